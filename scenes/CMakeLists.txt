@@ -1,0 +1,6 @@
+# datnav_scenes: procedural rooms, asset catalogue, exporter.
+add_library(datnav_scenes src/primitive_room.cpp)
+target_include_directories(datnav_scenes PUBLIC include)
+target_link_libraries(datnav_scenes
+  PUBLIC datnav_sim
+  PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json)

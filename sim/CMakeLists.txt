@@ -1,0 +1,24 @@
+# datnav_sim: scene model, assimp import, Bullet world, motion, navigation grid,
+# visibility (and later the EGL renderer and environments).
+pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
+
+add_library(datnav_sim
+  src/categories.cpp
+  src/scene.cpp
+  src/protocol.cpp
+  src/zip_io.cpp
+  src/mesh_import.cpp
+  src/scene_loader.cpp
+  src/physics.cpp
+  src/motion.cpp
+  src/nav_graph.cpp
+  src/visibility.cpp
+  src/world.cpp
+)
+target_include_directories(datnav_sim PUBLIC include PRIVATE src)
+# Eigen appears in public headers (geometry types); Bullet, assimp, OpenCV and
+# JSON are implementation details.
+target_link_libraries(datnav_sim
+  PUBLIC Eigen3::Eigen
+  PRIVATE datnav_warnings PkgConfig::BULLET assimp::assimp PkgConfig::MINIZIP
+          nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)

@@ -1,0 +1,40 @@
+// Mesh import through assimp (GLB/glTF, OBJ+MTL, PLY, FBX, DAE, ...).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "datnav/sim/expected.h"
+#include "datnav/sim/scene.h"
+
+namespace datnav {
+
+enum class UpAxis { Y, Z };
+
+struct ImportOptions {
+  UpAxis up = UpAxis::Y;    // z-up files are rotated so that their +z becomes +y
+  float unit_scale = 1.0f;  // metres per file unit (0.01 for centimetres)
+  // Move the model so that its bounding box sits on y = 0 and is centred in x, z
+  // (Sweet Home 3D models have arbitrary origins).
+  bool pivot_at_base = false;
+};
+
+// A model with its own materials and textures (material indices are local to
+// this import until add_model() merges them into a scene).
+struct ImportedModel {
+  Model model;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+};
+
+// Reads a mesh file. `path` is a file, or "ARCHIVE!/inner/path" for a file
+// inside a zip archive (Sweet Home 3D .sh3f / .zip): the MTL and textures it
+// refers to are read from the same archive. Fails with a message naming the
+// file for: missing file, unreadable format, no triangles, non-finite vertices.
+Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions& options);
+
+// Splits "archive.sh3f!/inner/path.obj" into ("archive.sh3f", "inner/path.obj");
+// returns false for a plain path.
+bool split_archive_path(const std::string& path, std::string& archive, std::string& inner);
+
+}  // namespace datnav

@@ -1,0 +1,114 @@
+#include "datnav/sim/categories.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <vector>
+
+namespace datnav {
+namespace {
+
+constexpr std::array<std::string_view, kNumTargetCategories> kTargets = {
+    "AlarmClock",  "Book",        "Bowl",       "CellPhone",  "Chair",  "CoffeeMachine",
+    "DeskLamp",    "FloorLamp",   "Fridge",     "GarbageCan", "Kettle", "Laptop",
+    "LightSwitch", "Microwave",   "Pan",        "Plate",      "Pot",    "RemoteControl",
+    "Sink",        "StoveBurner", "Television", "Toaster"};
+
+constexpr std::array<std::string_view, 15> kKitchen = {
+    "Bowl",       "CellPhone", "Chair",       "CoffeeMachine", "Fridge",
+    "GarbageCan", "Kettle",    "LightSwitch", "Microwave",     "Pan",
+    "Plate",      "Pot",       "Sink",        "StoveBurner",   "Toaster"};
+constexpr std::array<std::string_view, 10> kLivingRoom = {
+    "Book",       "CellPhone", "Chair",       "DeskLamp",      "FloorLamp",
+    "GarbageCan", "Laptop",    "LightSwitch", "RemoteControl", "Television"};
+constexpr std::array<std::string_view, 8> kBedroom = {
+    "AlarmClock", "Book", "CellPhone", "Chair", "DeskLamp", "GarbageCan", "Laptop", "LightSwitch"};
+constexpr std::array<std::string_view, 3> kBathroom = {"GarbageCan", "LightSwitch", "Sink"};
+
+// Structure, furniture and distractors: what real rooms hold besides targets.
+constexpr std::array<std::string_view, 52> kOthers = {
+    "Floor",    "Wall",    "Ceiling",     "Door",           "Window",    "Structure",
+    "ArmChair", "Bathtub", "Bed",         "Bench",          "Cabinet",   "CoffeeTable",
+    "Counter",  "Desk",    "DiningTable", "Dishwasher",     "Dresser",   "NightStand",
+    "Oven",     "Shelf",   "ShowerStall", "SideTable",      "Sofa",      "Stool",
+    "TVStand",  "Toilet",  "Vanity",      "WashingMachine", "Bottle",    "Box",
+    "Candle",   "Clock",   "Cup",         "Curtains",       "Fork",      "Knife",
+    "Mirror",   "Mug",     "Painting",    "Pillow",         "Plant",     "Radiator",
+    "Rug",      "Spoon",   "Statue",      "Towel",          "TowelRack", "ToiletPaper",
+    "Vase",     "Lamp",    "Speaker",     "Decor"};
+
+constexpr std::array<std::string_view, kNumRoomTypes> kRoomNames = {"kitchen", "living_room",
+                                                                    "bedroom", "bathroom"};
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const bool same = std::tolower(a[i - 1]) == std::tolower(b[j - 1]);
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (same ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+std::string_view room_type_name(RoomType type) { return kRoomNames[static_cast<int>(type)]; }
+
+std::optional<RoomType> parse_room_type(std::string_view name) {
+  for (int i = 0; i < kNumRoomTypes; ++i) {
+    if (kRoomNames[i] == name) return static_cast<RoomType>(i);
+  }
+  return std::nullopt;
+}
+
+std::span<const std::string_view> target_categories() { return kTargets; }
+
+std::optional<int> target_category_index(std::string_view name) {
+  const auto it = std::find(kTargets.begin(), kTargets.end(), name);
+  if (it == kTargets.end()) return std::nullopt;
+  return static_cast<int>(it - kTargets.begin());
+}
+
+std::span<const std::string_view> targets_of(RoomType type) {
+  switch (type) {
+    case RoomType::Kitchen:
+      return kKitchen;
+    case RoomType::LivingRoom:
+      return kLivingRoom;
+    case RoomType::Bedroom:
+      return kBedroom;
+    case RoomType::Bathroom:
+      return kBathroom;
+  }
+  return {};
+}
+
+std::span<const std::string_view> non_target_categories() { return kOthers; }
+
+bool is_known_category(std::string_view name) {
+  return target_category_index(name).has_value() ||
+         std::find(kOthers.begin(), kOthers.end(), name) != kOthers.end();
+}
+
+std::string suggest_category(std::string_view name) {
+  std::string_view best;
+  std::size_t best_distance = 4;  // suggest only close matches
+  auto consider = [&](std::string_view candidate) {
+    const std::size_t d = edit_distance(name, candidate);
+    if (d < best_distance) {
+      best_distance = d;
+      best = candidate;
+    }
+  };
+  for (auto c : kTargets) consider(c);
+  for (auto c : kOthers) consider(c);
+  return std::string(best);
+}
+
+}  // namespace datnav

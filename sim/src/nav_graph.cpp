@@ -1,0 +1,293 @@
+#include "datnav/sim/nav_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <queue>
+
+namespace datnav {
+namespace {
+
+constexpr int kHeadings = 8;  // MoveAhead directions, every 45 degrees
+
+struct Region {
+  std::vector<GridPosition> cells;
+  std::map<std::pair<int, int>, int> index;       // (ix, iz) -> cell
+  std::vector<std::array<int, kHeadings>> moves;  // cell -> neighbour cell per heading, -1 blocked
+};
+
+// Breadth-first flood fill with the agent's own MoveAhead test.
+Region flood_fill(const PhysicsWorld& world, const ProtocolConfig& config,
+                  const GridPosition& seed) {
+  Region region;
+  region.cells.push_back(seed);
+  region.index[{seed.ix, seed.iz}] = 0;
+  for (std::size_t head = 0; head < region.cells.size(); ++head) {
+    std::array<int, kHeadings> targets;
+    targets.fill(-1);
+    for (int h = 0; h < kHeadings; ++h) {
+      AgentPose pose;
+      pose.ix = region.cells[head].ix;
+      pose.iz = region.cells[head].iz;
+      pose.floor_y = region.cells[head].floor_y;
+      pose.rotation = h * 45;
+      const auto next = try_move_ahead(world, config, pose);
+      if (!next) continue;
+      const auto key = std::make_pair(next->ix, next->iz);
+      auto it = region.index.find(key);
+      if (it == region.index.end()) {
+        it = region.index.emplace(key, static_cast<int>(region.cells.size())).first;
+        region.cells.push_back({next->ix, next->iz, next->floor_y});
+      }
+      targets[h] = it->second;
+    }
+    region.moves.push_back(targets);
+  }
+  return region;
+}
+
+// Floor heights at a grid cell where the capsule fits, lowest first.
+std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolConfig& config,
+                                    float x, float z, float top, float bottom) {
+  std::vector<float> heights;
+  const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
+  for (const RayHit& hit : world.ray_cast_all({x, top, z}, {x, bottom, z})) {
+    if (std::abs(hit.normal.y()) < min_up) continue;
+    if (!heights.empty() && std::abs(heights.back() - hit.point.y()) < 1e-3f) continue;
+    if (world.capsule_fits(hit.point)) heights.push_back(hit.point.y());
+  }
+  std::sort(heights.begin(), heights.end());
+  return heights;
+}
+
+}  // namespace
+
+Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConfig& config,
+                                   std::optional<Eigen::Vector2f> start) {
+  if (const std::string problem = config.validate(); !problem.empty()) {
+    return make_error("protocol config", problem);
+  }
+  const Eigen::AlignedBox3f bounds = world.bounds();
+  if (bounds.isEmpty()) return make_error("scene", "has no collision geometry");
+  const float g = config.grid_size;
+  const float top = bounds.max().y() + 1.0f;
+  const float bottom = bounds.min().y() - 1.0f;
+  Region best;
+  if (start) {
+    const int ix = static_cast<int>(std::lround(start->x() / g));
+    const int iz = static_cast<int>(std::lround(start->y() / g));
+    const auto heights = standing_heights(world, config, ix * g, iz * g, top, bottom);
+    if (heights.empty()) {
+      char where[96];
+      std::snprintf(where, sizeof where, "start (%.2f, %.2f)", ix * g, iz * g);
+      return make_error(where,
+                        "no floor there, or the agent's capsule would be inside an obstacle");
+    }
+    best = flood_fill(world, config, {ix, iz, heights.front()});
+  } else {
+    // Every cell where the capsule stands on floor is a seed; keep the largest region.
+    std::map<std::pair<int, int>, bool> claimed;
+    const int x0 = static_cast<int>(std::ceil(bounds.min().x() / g));
+    const int x1 = static_cast<int>(std::floor(bounds.max().x() / g));
+    const int z0 = static_cast<int>(std::ceil(bounds.min().z() / g));
+    const int z1 = static_cast<int>(std::floor(bounds.max().z() / g));
+    for (int ix = x0; ix <= x1; ++ix) {
+      for (int iz = z0; iz <= z1; ++iz) {
+        if (claimed.count({ix, iz})) continue;
+        for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
+          Region region = flood_fill(world, config, {ix, iz, y});
+          for (const auto& cell : region.cells) claimed[{cell.ix, cell.iz}] = true;
+          if (region.cells.size() > best.cells.size()) best = std::move(region);
+          break;  // one seed per cell: the lowest floor
+        }
+      }
+    }
+    if (best.cells.empty()) {
+      return make_error("scene",
+                        "no navigable floor: no upward surface where the agent's capsule fits");
+    }
+  }
+
+  NavGraph graph;
+  graph.config_ = config;
+  graph.rotations_ = config.rotation_count();
+  graph.horizons_ = config.horizon_count();
+  graph.per_position_ = graph.rotations_ * graph.horizons_;
+  // Positions sorted by (ix, iz) so that indices do not depend on fill order.
+  std::vector<int> order(best.cells.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return std::make_pair(best.cells[a].ix, best.cells[a].iz) <
+           std::make_pair(best.cells[b].ix, best.cells[b].iz);
+  });
+  std::vector<int> rank(order.size());
+  for (std::size_t r = 0; r < order.size(); ++r) rank[order[r]] = static_cast<int>(r);
+  graph.min_ix_ = graph.min_iz_ = 1 << 30;
+  int max_ix = -(1 << 30), max_iz = -(1 << 30);
+  for (int cell : order) {
+    const GridPosition& p = best.cells[cell];
+    graph.positions_.push_back(p);
+    graph.min_ix_ = std::min(graph.min_ix_, p.ix);
+    graph.min_iz_ = std::min(graph.min_iz_, p.iz);
+    max_ix = std::max(max_ix, p.ix);
+    max_iz = std::max(max_iz, p.iz);
+    for (int h = 0; h < kHeadings; ++h) {
+      const int target = best.moves[cell][h];
+      graph.moves_.push_back(target < 0 ? -1 : rank[target]);
+    }
+  }
+  graph.span_x_ = max_ix - graph.min_ix_ + 1;
+  graph.span_z_ = max_iz - graph.min_iz_ + 1;
+  graph.lookup_.assign(std::size_t(graph.span_x_) * graph.span_z_, -1);
+  for (int p = 0; p < graph.position_count(); ++p) {
+    const GridPosition& pos = graph.positions_[p];
+    graph.lookup_[std::size_t(pos.ix - graph.min_ix_) * graph.span_z_ + (pos.iz - graph.min_iz_)] =
+        p;
+  }
+  return graph;
+}
+
+int NavGraph::position_index(int ix, int iz) const {
+  const int dx = ix - min_ix_;
+  const int dz = iz - min_iz_;
+  if (dx < 0 || dz < 0 || dx >= span_x_ || dz >= span_z_) return -1;
+  return lookup_[std::size_t(dx) * span_z_ + dz];
+}
+
+AgentPose NavGraph::pose(int state) const {
+  const int p = state / per_position_;
+  const int r = (state % per_position_) / horizons_;
+  const int h = state % horizons_;
+  AgentPose pose;
+  pose.ix = positions_[p].ix;
+  pose.iz = positions_[p].iz;
+  pose.floor_y = positions_[p].floor_y;
+  pose.rotation = r * config_.rotate_step_deg;
+  pose.horizon = config_.horizon_min_deg + h * config_.look_step_deg;
+  return pose;
+}
+
+int NavGraph::state_of(const AgentPose& pose) const {
+  const int p = position_index(pose.ix, pose.iz);
+  if (p < 0) return -1;
+  if (pose.rotation < 0 || pose.rotation >= 360 || pose.rotation % config_.rotate_step_deg)
+    return -1;
+  const int dh = pose.horizon - config_.horizon_min_deg;
+  if (dh < 0 || dh % config_.look_step_deg || dh / config_.look_step_deg >= horizons_) return -1;
+  return p * per_position_ + (pose.rotation / config_.rotate_step_deg) * horizons_ +
+         dh / config_.look_step_deg;
+}
+
+int NavGraph::next(int state, Action action) const {
+  const int p = state / per_position_;
+  const int r = (state % per_position_) / horizons_;
+  const int h = state % horizons_;
+  auto make = [&](int p2, int r2, int h2) { return p2 * per_position_ + r2 * horizons_ + h2; };
+  switch (action) {
+    case Action::MoveAhead: {
+      const int heading = r * config_.rotate_step_deg / 45;
+      const int target = moves_[p * kHeadings + heading];
+      return target < 0 ? state : make(target, r, h);
+    }
+    case Action::RotateLeft:  // adds rotate_step (motion.h)
+      return make(p, (r + 1) % rotations_, h);
+    case Action::RotateRight:
+      return make(p, (r + rotations_ - 1) % rotations_, h);
+    case Action::LookUp:
+      return h > 0 ? make(p, r, h - 1) : state;
+    case Action::LookDown:
+      return h + 1 < horizons_ ? make(p, r, h + 1) : state;
+    case Action::Done:
+      return state;
+  }
+  return state;
+}
+
+PathResult shortest_path(const NavGraph& graph, int start, const std::vector<std::uint8_t>& goal) {
+  PathResult result;
+  const int n = graph.state_count();
+  if (start < 0 || start >= n || static_cast<int>(goal.size()) != n) return result;
+  std::vector<int> parent(n, -2);
+  std::vector<std::int8_t> via(n, -1);
+  std::queue<int> frontier;
+  parent[start] = -1;
+  frontier.push(start);
+  int found = goal[start] ? start : -1;
+  while (found < 0 && !frontier.empty()) {
+    const int s = frontier.front();
+    frontier.pop();
+    for (Action a : kAllActions) {
+      if (a == Action::Done) continue;
+      const int t = graph.next(s, a);
+      if (parent[t] != -2) continue;
+      parent[t] = s;
+      via[t] = static_cast<std::int8_t>(a);
+      if (goal[t]) {
+        found = t;
+        break;
+      }
+      frontier.push(t);
+    }
+  }
+  if (found < 0) return result;
+  for (int s = found; s != -1; s = parent[s]) result.states.push_back(s);
+  std::reverse(result.states.begin(), result.states.end());
+  const float g = graph.config().grid_size;
+  for (std::size_t i = 1; i < result.states.size(); ++i) {
+    const Action a = static_cast<Action>(via[result.states[i]]);
+    result.actions.push_back(a);
+    if (a == Action::MoveAhead) {
+      const AgentPose from = graph.pose(result.states[i - 1]);
+      const AgentPose to = graph.pose(result.states[i]);
+      result.length_m += g * std::hypot(double(to.ix - from.ix), double(to.iz - from.iz));
+    }
+  }
+  result.actions.push_back(Action::Done);
+  result.found = true;
+  result.goal_state = found;
+  result.optimal_actions = static_cast<int>(result.actions.size());
+  return result;
+}
+
+std::vector<int> distances_to_goal(const NavGraph& graph, const std::vector<std::uint8_t>& goal) {
+  const int n = graph.state_count();
+  // Reverse adjacency in compressed rows: predecessors of every state.
+  std::vector<int> count(n + 1, 0);
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(std::size_t(n) * 5);
+  for (int s = 0; s < n; ++s) {
+    for (Action a : kAllActions) {
+      if (a == Action::Done) continue;
+      const int t = graph.next(s, a);
+      if (t != s) edges.emplace_back(t, s);
+    }
+  }
+  for (const auto& e : edges) ++count[e.first + 1];
+  for (int i = 0; i < n; ++i) count[i + 1] += count[i];
+  std::vector<int> predecessors(edges.size());
+  std::vector<int> fill(count.begin(), count.end() - 1);
+  for (const auto& e : edges) predecessors[fill[e.first]++] = e.second;
+  std::vector<int> distance(n, -1);
+  std::deque<int> frontier;
+  for (int s = 0; s < n; ++s) {
+    if (goal[s]) {
+      distance[s] = 0;
+      frontier.push_back(s);
+    }
+  }
+  while (!frontier.empty()) {
+    const int t = frontier.front();
+    frontier.pop_front();
+    for (int k = count[t]; k < count[t + 1]; ++k) {
+      const int s = predecessors[k];
+      if (distance[s] < 0) {
+        distance[s] = distance[t] + 1;
+        frontier.push_back(s);
+      }
+    }
+  }
+  return distance;
+}
+
+}  // namespace datnav

@@ -1,0 +1,328 @@
+#include "datnav/sim/scene_loader.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "datnav/sim/categories.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Collects the first error of a parse; each check names the JSON location.
+struct Parser {
+  std::string file;
+  std::string base_dir;
+  Scene scene;
+  UpAxis default_up = UpAxis::Y;
+  float default_scale = 1.0f;
+  std::map<std::tuple<std::string, int, float, bool>, int> model_cache;
+  std::optional<Error> error;
+
+  bool fail(const std::string& where, const std::string& what) {
+    if (!error) error = make_error(file, where + ": " + what);
+    return false;
+  }
+
+  bool check_keys(const json& j, const std::string& where, std::set<std::string> allowed) {
+    if (!j.is_object()) return fail(where, "must be a JSON object");
+    for (const auto& [key, value] : j.items()) {
+      if (!allowed.count(key)) return fail(where, "unknown field \"" + key + "\"");
+    }
+    return true;
+  }
+
+  bool read_number(const json& j, const std::string& where, float& out) {
+    if (!j.is_number()) return fail(where, "must be a number");
+    out = j.get<float>();
+    if (!std::isfinite(out)) return fail(where, "must be finite");
+    return true;
+  }
+
+  bool read_vector(const json& j, const std::string& where, int n, float* out) {
+    if (!j.is_array() || static_cast<int>(j.size()) != n) {
+      return fail(where, "must be an array of " + std::to_string(n) + " numbers");
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!read_number(j[i], where + "[" + std::to_string(i) + "]", out[i])) return false;
+    }
+    return true;
+  }
+
+  bool read_up(const json& j, const std::string& where, UpAxis& out) {
+    if (j == "y" || j == "Y") {
+      out = UpAxis::Y;
+    } else if (j == "z" || j == "Z") {
+      out = UpAxis::Z;
+    } else {
+      return fail(where, "must be \"y\" or \"z\"");
+    }
+    return true;
+  }
+
+  bool read_transform(const json& j, const std::string& where, Eigen::Affine3f& out) {
+    out = Eigen::Affine3f::Identity();
+    if (!check_keys(j, where, {"position", "yaw_deg", "rotation", "scale"})) return false;
+    Eigen::Vector3f position = Eigen::Vector3f::Zero();
+    Eigen::Quaternionf rotation = Eigen::Quaternionf::Identity();
+    Eigen::Vector3f scale = Eigen::Vector3f::Ones();
+    if (j.contains("position") &&
+        !read_vector(j["position"], where + ".position", 3, position.data())) {
+      return false;
+    }
+    if (j.contains("yaw_deg") && j.contains("rotation")) {
+      return fail(where, "give either yaw_deg or rotation, not both");
+    }
+    if (j.contains("yaw_deg")) {
+      float yaw = 0;
+      if (!read_number(j["yaw_deg"], where + ".yaw_deg", yaw)) return false;
+      rotation = Eigen::AngleAxisf(yaw * float(M_PI) / 180.0f, Eigen::Vector3f::UnitY());
+    }
+    if (j.contains("rotation")) {
+      float q[4];
+      if (!read_vector(j["rotation"], where + ".rotation (quaternion x, y, z, w)", 4, q))
+        return false;
+      rotation = Eigen::Quaternionf(q[3], q[0], q[1], q[2]);
+      if (std::abs(rotation.norm() - 1.0f) > 1e-3f)
+        return fail(where + ".rotation", "quaternion is not unit length");
+      rotation.normalize();
+    }
+    if (j.contains("scale")) {
+      if (j["scale"].is_number()) {
+        float s = 1;
+        if (!read_number(j["scale"], where + ".scale", s)) return false;
+        scale.setConstant(s);
+      } else if (!read_vector(j["scale"], where + ".scale", 3, scale.data())) {
+        return false;
+      }
+      if (!(scale.minCoeff() > 0)) return fail(where + ".scale", "must be positive");
+    }
+    out.translate(position);
+    out.rotate(rotation);
+    out.scale(scale);
+    return true;
+  }
+
+  // Loads (or reuses) the model of a mesh reference; -1 on error.
+  int read_mesh(const json& entry, const std::string& where, bool pivot_at_base) {
+    if (!entry.contains("mesh") || !entry["mesh"].is_string() ||
+        entry["mesh"].get<std::string>().empty()) {
+      fail(where, "needs a \"mesh\" file name");
+      return -1;
+    }
+    ImportOptions options;
+    options.up = default_up;
+    options.unit_scale = default_scale;
+    options.pivot_at_base = pivot_at_base;
+    if (entry.contains("up_axis") && !read_up(entry["up_axis"], where + ".up_axis", options.up))
+      return -1;
+    if (entry.contains("unit_scale")) {
+      if (!read_number(entry["unit_scale"], where + ".unit_scale", options.unit_scale)) return -1;
+      if (!(options.unit_scale > 0)) {
+        fail(where + ".unit_scale", "must be positive");
+        return -1;
+      }
+    }
+    std::string mesh = entry["mesh"].get<std::string>();
+    std::string archive, inner;
+    if (split_archive_path(mesh, archive, inner)) {
+      if (fs::path(archive).is_relative())
+        mesh = (fs::path(base_dir) / archive).string() + "!/" + inner;
+    } else if (fs::path(mesh).is_relative()) {
+      mesh = (fs::path(base_dir) / mesh).string();
+    }
+    const auto key =
+        std::make_tuple(mesh, static_cast<int>(options.up), options.unit_scale, pivot_at_base);
+    if (const auto it = model_cache.find(key); it != model_cache.end()) return it->second;
+    auto imported = import_mesh(mesh, options);
+    if (!imported) {
+      fail(where, "mesh \"" + entry["mesh"].get<std::string>() + "\": " + imported.error().message);
+      return -1;
+    }
+    const int index = add_model(scene, std::move(imported->model), std::move(imported->materials),
+                                std::move(imported->textures));
+    model_cache[key] = index;
+    return index;
+  }
+
+  bool parse(const json& root) {
+    if (!check_keys(root, "top level",
+                    {"format", "name", "room_type", "up_axis", "unit_scale", "architecture",
+                     "objects", "agent_start", "attribution", "metadata"})) {
+      return false;
+    }
+    if (root.contains("format") && root["format"] != "datnav-scene/1") {
+      return fail("format", "expected \"datnav-scene/1\"");
+    }
+    scene.name = root.value("name", fs::path(base_dir).filename().string());
+    if (root.contains("room_type")) {
+      if (!root["room_type"].is_string() ||
+          !parse_room_type(root["room_type"].get<std::string>())) {
+        return fail("room_type", "must be one of kitchen, living_room, bedroom, bathroom");
+      }
+      scene.room_type = root["room_type"].get<std::string>();
+    }
+    if (root.contains("up_axis") && !read_up(root["up_axis"], "up_axis", default_up)) return false;
+    if (root.contains("unit_scale")) {
+      if (!read_number(root["unit_scale"], "unit_scale", default_scale)) return false;
+      if (!(default_scale > 0)) return fail("unit_scale", "must be positive");
+    }
+    if (!root.contains("architecture") || !root["architecture"].is_array()) {
+      return fail("architecture", "must be an array of {mesh, transform}");
+    }
+    for (std::size_t i = 0; i < root["architecture"].size(); ++i) {
+      const json& entry = root["architecture"][i];
+      const std::string where = "architecture[" + std::to_string(i) + "]";
+      if (!check_keys(entry, where, {"mesh", "transform", "up_axis", "unit_scale"})) return false;
+      ArchitecturePiece piece;
+      piece.model = read_mesh(entry, where, false);
+      if (piece.model < 0) return false;
+      if (entry.contains("transform") &&
+          !read_transform(entry["transform"], where + ".transform", piece.transform)) {
+        return false;
+      }
+      scene.architecture.push_back(piece);
+    }
+    const json objects = root.value("objects", json::array());
+    if (!objects.is_array()) return fail("objects", "must be an array");
+    std::vector<std::string> parents;
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const json& entry = objects[i];
+      std::string where = "objects[" + std::to_string(i) + "]";
+      if (!check_keys(entry, where,
+                      {"id", "category", "mesh", "transform", "static", "parent", "up_axis",
+                       "unit_scale", "pivot", "source", "license"})) {
+        return false;
+      }
+      SceneObject object;
+      if (!entry.contains("id") || !entry["id"].is_string() ||
+          entry["id"].get<std::string>().empty()) {
+        return fail(where, "needs a non-empty string \"id\"");
+      }
+      object.id = entry["id"].get<std::string>();
+      where += " (\"" + object.id + "\")";
+      if (scene.find_object(object.id) >= 0) return fail(where, "duplicate id");
+      if (!entry.contains("category") || !entry["category"].is_string()) {
+        return fail(where, "needs a string \"category\"");
+      }
+      object.category = entry["category"].get<std::string>();
+      if (!is_known_category(object.category)) {
+        const std::string hint = suggest_category(object.category);
+        return fail(where, "unknown category \"" + object.category + "\"" +
+                               (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)"));
+      }
+      if (entry.contains("static")) {
+        if (!entry["static"].is_boolean()) return fail(where + ".static", "must be true or false");
+        object.is_static = entry["static"].get<bool>();
+      }
+      bool pivot_at_base = false;
+      if (entry.contains("pivot")) {
+        if (entry["pivot"] == "base") {
+          pivot_at_base = true;
+        } else if (entry["pivot"] != "file") {
+          return fail(where + ".pivot", "must be \"base\" or \"file\"");
+        }
+      }
+      object.model = read_mesh(entry, where, pivot_at_base);
+      if (object.model < 0) return false;
+      if (entry.contains("transform") &&
+          !read_transform(entry["transform"], where + ".transform", object.transform)) {
+        return false;
+      }
+      std::string parent;
+      if (entry.contains("parent") && !entry["parent"].is_null()) {
+        if (!entry["parent"].is_string())
+          return fail(where + ".parent", "must be an object id or null");
+        parent = entry["parent"].get<std::string>();
+      }
+      parents.push_back(parent);
+      scene.objects.push_back(std::move(object));
+    }
+    for (std::size_t i = 0; i < parents.size(); ++i) {
+      if (parents[i].empty()) continue;
+      const int p = scene.find_object(parents[i]);
+      if (p < 0 || p == static_cast<int>(i)) {
+        return fail("objects[" + std::to_string(i) + "] (\"" + scene.objects[i].id + "\").parent",
+                    "no other object has id \"" + parents[i] + "\"");
+      }
+      scene.objects[i].parent = p;
+    }
+    if (root.contains("agent_start")) {
+      float xz[2];
+      if (!read_vector(root["agent_start"], "agent_start (x, z)", 2, xz)) return false;
+      scene.agent_start = Eigen::Vector2f(xz[0], xz[1]);
+    }
+    scene.compute_bounds();
+    return true;
+  }
+};
+
+std::string lower_extension(const fs::path& p) {
+  std::string e = p.extension().string();
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+}  // namespace
+
+bool is_scene_description(const std::string& path) {
+  return fs::is_directory(path) || lower_extension(path) == ".json";
+}
+
+Expected<Scene> parse_scene_json(const std::string& json_text, const std::string& file_name,
+                                 const std::string& base_dir) {
+  json root;
+  try {
+    root = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    return make_error(file_name, std::string("malformed JSON: ") + e.what());
+  }
+  Parser parser;
+  parser.file = file_name;
+  parser.base_dir = base_dir;
+  try {
+    parser.parse(root);
+  } catch (const json::exception& e) {
+    parser.fail("structure", e.what());
+  }
+  if (parser.error) return *parser.error;
+  parser.scene.source = file_name;
+  return std::move(parser.scene);
+}
+
+Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& options) {
+  if (!fs::exists(path)) return make_error(path, "no such file or folder");
+  if (is_scene_description(path)) {
+    const fs::path file = fs::is_directory(path) ? fs::path(path) / "scene.json" : fs::path(path);
+    if (!fs::exists(file)) return make_error(file.string(), "no scene.json in this folder");
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return make_error(file.string(), "cannot be read");
+    std::stringstream text;
+    text << in.rdbuf();
+    return parse_scene_json(text.str(), file.string(), file.parent_path().string());
+  }
+  ImportOptions import_options;
+  import_options.up = options.up;
+  import_options.unit_scale = options.unit_scale;
+  auto imported = import_mesh(path, import_options);
+  if (!imported) return imported.error();
+  Scene scene;
+  scene.name = fs::path(path).stem().string();
+  scene.source = path;
+  ArchitecturePiece piece;
+  piece.model = add_model(scene, std::move(imported->model), std::move(imported->materials),
+                          std::move(imported->textures));
+  scene.architecture.push_back(piece);
+  scene.compute_bounds();
+  return scene;
+}
+
+}  // namespace datnav

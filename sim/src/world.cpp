@@ -1,0 +1,140 @@
+#include "datnav/sim/world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "datnav/sim/categories.h"
+
+namespace datnav {
+namespace {
+
+Error name_scene(const Scene& scene, const Error& error) {
+  if (error.message.rfind(scene.source, 0) == 0) return error;
+  return make_error(scene.source.empty() ? scene.name : scene.source, error.message);
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<World>> make_world(Scene scene, const WorldOptions& options) {
+  if (const std::string problem = options.protocol.validate(); !problem.empty()) {
+    return make_error("protocol config", problem);
+  }
+  auto owned = std::make_unique<const Scene>(std::move(scene));
+  auto physics = PhysicsWorld::build(*owned, options.protocol.body, options.physics);
+  if (!physics) return name_scene(*owned, physics.error());
+  const auto start = options.start ? options.start : owned->agent_start;
+  auto graph = NavGraph::build(*physics, options.protocol, start);
+  if (!graph) return name_scene(*owned, graph.error());
+  VisibilityOracle oracle(*owned, options.protocol, options.visibility);
+  auto world = std::unique_ptr<World>(new World{std::move(owned), options.protocol,
+                                                std::move(physics).value(),
+                                                std::move(graph).value(), std::move(oracle)});
+  return world;
+}
+
+Expected<std::unique_ptr<World>> open_world(const std::string& path, const WorldOptions& options) {
+  auto scene = load_scene(path, options.load);
+  if (!scene) return scene.error();
+  return make_world(std::move(scene).value(), options);
+}
+
+SceneSummary summarize(const World& world) {
+  const Scene& scene = *world.scene;
+  SceneSummary s;
+  s.name = scene.name;
+  s.source = scene.source;
+  s.room_type = scene.room_type.value_or("");
+  s.triangles = scene.triangle_count();
+  s.bounds = scene.bounds;
+  s.objects = static_cast<int>(scene.objects.size());
+  s.positions = world.graph.position_count();
+  s.states = world.graph.state_count();
+  std::map<std::string, int> counts;
+  for (const auto& o : scene.objects) ++counts[o.category];
+  for (const auto& [category, n] : counts) {
+    CategorySummary c;
+    c.category = category;
+    c.instances = n;
+    c.is_target = target_category_index(category).has_value();
+    const auto goal = world.visibility.states_seeing(world.physics, world.graph, category);
+    c.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
+    s.categories.push_back(c);
+  }
+  if (scene.room_type) {
+    if (const auto type = parse_room_type(*scene.room_type)) {
+      for (auto target : targets_of(*type)) {
+        if (!counts.count(std::string(target))) s.missing_targets.emplace_back(target);
+      }
+    }
+  }
+  return s;
+}
+
+Expected<AgentPose> parse_pose(const World& world, const std::string& text) {
+  const ProtocolConfig& c = world.protocol;
+  double x, z, rotation, horizon;
+  char tail;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf,%lf%c", &x, &z, &rotation, &horizon, &tail) != 4 ||
+      !std::isfinite(x) || !std::isfinite(z)) {
+    return make_error("pose \"" + text + "\"",
+                      "expected x,z,rotation,horizon (m, m, degrees, degrees)");
+  }
+  AgentPose pose;
+  pose.ix = static_cast<int>(std::lround(x / c.grid_size));
+  pose.iz = static_cast<int>(std::lround(z / c.grid_size));
+  if (std::abs(pose.ix * c.grid_size - x) > 1e-3 || std::abs(pose.iz * c.grid_size - z) > 1e-3) {
+    return make_error("pose \"" + text + "\"",
+                      "x and z must lie on the " + std::to_string(c.grid_size) + " m grid");
+  }
+  pose.rotation = static_cast<int>(std::lround(rotation));
+  pose.horizon = static_cast<int>(std::lround(horizon));
+  pose.rotation = ((pose.rotation % 360) + 360) % 360;
+  if (std::abs(rotation - std::lround(rotation)) > 1e-6 || pose.rotation % c.rotate_step_deg != 0) {
+    return make_error("pose \"" + text + "\"",
+                      "rotation must be a multiple of " + std::to_string(c.rotate_step_deg));
+  }
+  if (pose.horizon < c.horizon_min_deg || pose.horizon > c.horizon_max_deg ||
+      (pose.horizon - c.horizon_min_deg) % c.look_step_deg != 0) {
+    return make_error("pose \"" + text + "\"",
+                      "horizon must be one of " + std::to_string(c.horizon_min_deg) + ".." +
+                          std::to_string(c.horizon_max_deg) + " in steps of " +
+                          std::to_string(c.look_step_deg));
+  }
+  const int p = world.graph.position_index(pose.ix, pose.iz);
+  if (p < 0) {
+    return make_error(world.scene->source,
+                      "pose \"" + text +
+                          "\" is not a reachable grid position (inside an obstacle, "
+                          "off the floor, or outside the navigable region)");
+  }
+  pose.floor_y = world.graph.position(p).floor_y;
+  return pose;
+}
+
+Expected<PathResult> path_to_category(const World& world, const AgentPose& start,
+                                      const std::string& category) {
+  if (!is_known_category(category)) {
+    const std::string hint = suggest_category(category);
+    return make_error(
+        "category \"" + category + "\"",
+        "unknown" + (hint.empty() ? std::string() : " (did you mean \"" + hint + "\"?)"));
+  }
+  const Scene& scene = *world.scene;
+  if (std::none_of(scene.objects.begin(), scene.objects.end(),
+                   [&](const SceneObject& o) { return o.category == category; })) {
+    return make_error(scene.source, "has no object of category \"" + category + "\"");
+  }
+  const int state = world.graph.state_of(start);
+  if (state < 0) return make_error(scene.source, "the start pose is not a reachable state");
+  const auto goal = world.visibility.states_seeing(world.physics, world.graph, category);
+  PathResult path = shortest_path(world.graph, state, goal);
+  if (!path.found) {
+    return make_error(scene.source,
+                      "no reachable state sees a \"" + category + "\" from this start");
+  }
+  return path;
+}
+
+}  // namespace datnav

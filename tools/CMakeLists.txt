@@ -1,0 +1,9 @@
+# The datnav CLI: thin commands that parse flags into config structs.
+add_executable(datnav main.cpp common.cpp cmd_scene.cpp cmd_misc.cpp)
+target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes datnav_eval CLI11::CLI11
+                                     nlohmann_json::nlohmann_json)
+target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
+if(DATNAV_WITH_TORCH)
+  target_link_libraries(datnav PRIVATE datnav_dat)
+  target_compile_definitions(datnav PRIVATE DATNAV_HAVE_TORCH=1)
+endif()

@@ -1,0 +1,133 @@
+// scene-info and path: what a scene holds and how to reach a category.
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "common.h"
+
+namespace datnav::cli {
+namespace {
+
+nlohmann::json box_json(const Eigen::AlignedBox3f& b) {
+  return {{"min", {b.min().x(), b.min().y(), b.min().z()}},
+          {"max", {b.max().x(), b.max().y(), b.max().z()}}};
+}
+
+void print_summary(const SceneSummary& s) {
+  std::cout << std::fixed << std::setprecision(2);
+  std::cout << "scene      " << s.name << "  (" << s.source << ")\n";
+  if (!s.room_type.empty()) std::cout << "room type  " << s.room_type << "\n";
+  const Eigen::Vector3f size = s.bounds.sizes();
+  std::cout << "bounds     x " << s.bounds.min().x() << ".." << s.bounds.max().x() << "  y "
+            << s.bounds.min().y() << ".." << s.bounds.max().y() << "  z " << s.bounds.min().z()
+            << ".." << s.bounds.max().z() << "  (" << size.x() << " x " << size.y() << " x "
+            << size.z() << " m)\n";
+  std::cout << "triangles  " << s.triangles << "\n";
+  std::cout << "objects    " << s.objects << "\n";
+  std::cout << "reachable  " << s.positions << " positions, " << s.states << " states\n";
+  if (!s.categories.empty()) {
+    std::cout << "\n  " << std::left << std::setw(16) << "category" << std::right << std::setw(10)
+              << "instances" << std::setw(15) << "seen from"
+              << "  target\n";
+    for (const auto& c : s.categories) {
+      std::cout << "  " << std::left << std::setw(16) << c.category << std::right << std::setw(10)
+                << c.instances << std::setw(9) << c.states_seeing << " states"
+                << (c.is_target ? "  yes" : "") << "\n";
+    }
+  }
+  for (const auto& t : s.missing_targets)
+    std::cout << "warning: target " << t << " of this room type is missing\n";
+}
+
+}  // namespace
+
+Runner add_scene_info(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "scene-info",
+      "Objects by category, bounds, triangle count, reachable positions and states, and per "
+      "category the number of reachable states from which an instance is visible");
+  auto args = std::make_shared<SceneArgs>();
+  auto json = std::make_shared<bool>(false);
+  add_scene_args(*command, *args);
+  command->add_flag("--json", *json, "Print JSON instead of a table");
+  return [args, json]() {
+    auto options = world_options(*args);
+    if (!options) return fail(options.error().message);
+    auto world = open_world(args->path, *options);
+    if (!world) return fail(world.error().message);
+    const SceneSummary s = summarize(**world);
+    if (!*json) {
+      print_summary(s);
+      return 0;
+    }
+    nlohmann::json j = {{"name", s.name},
+                        {"source", s.source},
+                        {"room_type", s.room_type},
+                        {"triangles", s.triangles},
+                        {"bounds", box_json(s.bounds)},
+                        {"objects", s.objects},
+                        {"reachable_positions", s.positions},
+                        {"reachable_states", s.states},
+                        {"missing_targets", s.missing_targets}};
+    j["categories"] = nlohmann::json::array();
+    for (const auto& c : s.categories) {
+      j["categories"].push_back({{"category", c.category},
+                                 {"target", c.is_target},
+                                 {"instances", c.instances},
+                                 {"states_seeing", c.states_seeing},
+                                 {"visible", c.states_seeing > 0}});
+    }
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  };
+}
+
+Runner add_path(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "path",
+      "Shortest action sequence from a pose to a state where an instance of CATEGORY is visible: "
+      "the actions, L* (Done included) and the geodesic length in metres");
+  auto args = std::make_shared<SceneArgs>();
+  auto from = std::make_shared<std::string>();
+  auto to = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  add_scene_args(*command, *args);
+  command->add_option("--from", *from, "Start pose x,z,rotation,horizon (m, m, degrees, degrees)")
+      ->required();
+  command->add_option("--to", *to, "Target category, e.g. Television")->required();
+  command->add_flag("--json", *json, "Print JSON");
+  return [args, from, to, json]() {
+    auto options = world_options(*args);
+    if (!options) return fail(options.error().message);
+    auto world = open_world(args->path, *options);
+    if (!world) return fail(world.error().message);
+    auto start = parse_pose(**world, *from);
+    if (!start) return fail(start.error().message);
+    auto path = path_to_category(**world, *start, *to);
+    if (!path) return fail(path.error().message);
+    const ProtocolConfig& c = (*world)->protocol;
+    const AgentPose goal = (*world)->graph.pose(path->goal_state);
+    if (*json) {
+      nlohmann::json actions = nlohmann::json::array();
+      for (Action a : path->actions) actions.push_back(std::string(action_name(a)));
+      std::cout << nlohmann::json{{"from", state_key(*start, c)},
+                                  {"to", *to},
+                                  {"actions", actions},
+                                  {"optimal_actions", path->optimal_actions},
+                                  {"length_m", path->length_m},
+                                  {"goal", state_key(goal, c)}}
+                       .dump(2)
+                << "\n";
+      return 0;
+    }
+    std::cout << "from    " << state_key(*start, c) << "\nto      " << *to << " (visible from "
+              << state_key(goal, c) << ")\nactions";
+    for (Action a : path->actions) std::cout << " " << action_name(a);
+    std::cout << "\nL*      " << path->optimal_actions << " actions (Done included)\nlength  "
+              << std::fixed << std::setprecision(3) << path->length_m << " m\n";
+    return 0;
+  };
+}
+
+}  // namespace datnav::cli

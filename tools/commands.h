@@ -1,0 +1,20 @@
+// Subcommands of the datnav CLI. Each registers its options on the app and
+// returns the function that runs it (exit code 0 on success).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace datnav::cli {
+
+using Runner = std::function<int()>;
+
+Runner add_scene_info(CLI::App& app);
+Runner add_path(CLI::App& app);
+Runner add_make_scene(CLI::App& app);
+Runner add_version(CLI::App& app);
+
+// Prints "datnav: <message>" to stderr and returns 1.
+int fail(const std::string& message);
+
+}  // namespace datnav::cli

@@ -1,0 +1,23 @@
+// Options shared by the commands that open a scene.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "datnav/sim/world.h"
+
+namespace datnav::cli {
+
+struct SceneArgs {
+  std::string path;
+  std::string up = "y";
+  float unit_scale = 1.0f;
+  std::string start;  // "x,z"
+};
+
+// Adds SCENE plus --up, --unit-scale and --start to a subcommand.
+void add_scene_args(CLI::App& command, SceneArgs& args);
+// Turns them into WorldOptions; fails on a malformed --start.
+Expected<WorldOptions> world_options(const SceneArgs& args);
+
+}  // namespace datnav::cli

@@ -1,0 +1,31 @@
+// datnav: benchmark harness for embodied object navigation.
+#include <iostream>
+#include <map>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
+      "Run 'datnav COMMAND --help' for the options of a command."};
+  app.require_subcommand(1);
+  std::map<CLI::App*, datnav::cli::Runner> runners;
+  auto add = [&](datnav::cli::Runner (*adder)(CLI::App&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    datnav::cli::Runner runner = adder(app);
+    runners[app.get_subcommands({})[before]] = std::move(runner);
+  };
+  add(datnav::cli::add_scene_info);
+  add(datnav::cli::add_path);
+  add(datnav::cli::add_make_scene);
+  add(datnav::cli::add_version);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  for (auto& [command, runner] : runners) {
+    if (command->parsed()) return runner();
+  }
+  return 1;
+}
