@@ -22,3 +22,4 @@ target_link_libraries(datnav_sim
   PUBLIC Eigen3::Eigen
   PRIVATE datnav_warnings PkgConfig::BULLET assimp::assimp PkgConfig::MINIZIP
           nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+include(render.cmake OPTIONAL)

@@ -13,6 +13,9 @@ Runner add_scene_info(CLI::App& app);
 Runner add_path(CLI::App& app);
 Runner add_make_scene(CLI::App& app);
 Runner add_version(CLI::App& app);
+Runner add_render(CLI::App& app);
+Runner add_topdown(CLI::App& app);
+Runner add_egl_info(CLI::App& app);
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);
