@@ -1,6 +1,6 @@
 # datnav_scenes: procedural rooms, asset catalogue, exporter.
-add_library(datnav_scenes src/primitive_room.cpp)
+add_library(datnav_scenes src/primitive_room.cpp src/sh3d_catalog.cpp)
 target_include_directories(datnav_scenes PUBLIC include)
 target_link_libraries(datnav_scenes
   PUBLIC datnav_sim
-  PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json)
+  PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json PkgConfig::MINIZIP)

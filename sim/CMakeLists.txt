@@ -1,6 +1,5 @@
 # datnav_sim: scene model, assimp import, Bullet world, motion, navigation grid,
 # visibility (and later the EGL renderer and environments).
-pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET minizip)
 
 add_library(datnav_sim
   src/categories.cpp

@@ -19,6 +19,11 @@ int main(int argc, char** argv) {
   add(datnav::cli::add_path);
   add(datnav::cli::add_make_scene);
   add(datnav::cli::add_version);
+#ifdef DATNAV_HAVE_RENDER_COMMANDS
+  add(datnav::cli::add_render);
+  add(datnav::cli::add_topdown);
+  add(datnav::cli::add_egl_info);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

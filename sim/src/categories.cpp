@@ -98,7 +98,7 @@ bool is_known_category(std::string_view name) {
 
 std::string suggest_category(std::string_view name) {
   std::string_view best;
-  std::size_t best_distance = 4;  // suggest only close matches
+  std::size_t best_distance = 3;  // suggest only close matches (at most 2 edits)
   auto consider = [&](std::string_view candidate) {
     const std::size_t d = edit_distance(name, candidate);
     if (d < best_distance) {

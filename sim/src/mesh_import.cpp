@@ -151,11 +151,6 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
     part.positions.reserve(mesh.mNumVertices);
     for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
       const aiVector3D& p = mesh.mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        error = make_error(ctx.path, "mesh '" + std::string(mesh.mName.C_Str()) + "' vertex " +
-                                         std::to_string(v) + " is not finite (NaN or infinity)");
-        return &error;
-      }
       const Eigen::Vector4f q = full * Eigen::Vector4f(p.x, p.y, p.z, 1);
       part.positions.push_back(q.head<3>());
       Eigen::Vector3f n(0, 1, 0);
@@ -225,13 +220,26 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
   }
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                         aiProcess_GenSmoothNormals | aiProcess_SortByPType |
-                         aiProcess_ValidateDataStructure;
-  ctx.ai = importer.ReadFile(file_to_read, flags);
+  // Vertices are checked before JoinIdenticalVertices, which silently merges NaNs away.
+  ctx.ai = importer.ReadFile(file_to_read, aiProcess_Triangulate | aiProcess_SortByPType);
   if (!ctx.ai || !ctx.ai->mRootNode) {
     return make_error(path, std::string("assimp could not read it: ") + importer.GetErrorString());
   }
+  for (unsigned m = 0; m < ctx.ai->mNumMeshes; ++m) {
+    const aiMesh& mesh = *ctx.ai->mMeshes[m];
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D& p = mesh.mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        return make_error(path, "mesh '" + std::string(mesh.mName.C_Str()) + "' vertex " +
+                                    std::to_string(v) + " is not finite (NaN or infinity)");
+      }
+    }
+  }
+  ctx.ai =
+      importer.ApplyPostProcessing(aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals);
+  if (!ctx.ai)
+    return make_error(path,
+                      std::string("assimp post-processing failed: ") + importer.GetErrorString());
   for (unsigned i = 0; i < ctx.ai->mNumMaterials; ++i) {
     ctx.out.materials.push_back(convert_material(ctx, *ctx.ai->mMaterials[i]));
   }
@@ -240,7 +248,8 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
     // (x, y, z) -> (x, z, -y): the file's +z becomes +y, a proper rotation.
     axis_and_scale << 1, 0, 0, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 0, 0, 1;
   }
-  axis_and_scale.topLeftCorner<3, 3>() *= options.unit_scale;
+  axis_and_scale.topLeftCorner<3, 3>() =
+      options.model_rotation * axis_and_scale.topLeftCorner<3, 3>() * options.unit_scale;
   Error error;
   if (walk(ctx, *ctx.ai->mRootNode, Eigen::Matrix4f::Identity(), axis_and_scale, error)) {
     return error;
@@ -250,6 +259,20 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
   if (model.triangle_count() == 0) return make_error(path, "the mesh has no triangles");
   for (const auto& part : model.parts) {
     for (const auto& p : part.positions) model.bounds.extend(p);
+  }
+  if (options.fit_size) {
+    const Eigen::Vector3f size = model.bounds.sizes();
+    if (!(options.fit_size->minCoeff() > 0) || !(size.minCoeff() > 1e-9f)) {
+      return make_error(path, "cannot fit a flat or empty model to a size");
+    }
+    const Eigen::Vector3f factor = options.fit_size->cwiseQuotient(size);
+    for (auto& part : model.parts) {
+      for (auto& p : part.positions) p = p.cwiseProduct(factor);
+      // Normals transform with the inverse scale.
+      for (auto& n : part.normals) n = n.cwiseQuotient(factor).normalized();
+    }
+    model.bounds = Eigen::AlignedBox3f(model.bounds.min().cwiseProduct(factor),
+                                       model.bounds.max().cwiseProduct(factor));
   }
   if (options.pivot_at_base) {
     const Eigen::Vector3f centre = model.bounds.center();

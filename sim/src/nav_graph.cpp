@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 #include <queue>
 
@@ -77,8 +78,16 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
   if (start) {
     const int ix = static_cast<int>(std::lround(start->x() / g));
     const int iz = static_cast<int>(std::lround(start->y() / g));
+    // The start stands on the lowest upward surface under it (the floor, not a
+    // table top); if the capsule does not fit there, the start is blocked.
     const auto heights = standing_heights(world, config, ix * g, iz * g, top, bottom);
-    if (heights.empty()) {
+    const auto floor_hits = world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g});
+    float lowest = std::numeric_limits<float>::infinity();
+    const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
+    for (const RayHit& hit : floor_hits) {
+      if (std::abs(hit.normal.y()) >= min_up) lowest = std::min(lowest, hit.point.y());
+    }
+    if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) {
       char where[96];
       std::snprintf(where, sizeof where, "start (%.2f, %.2f)", ix * g, iz * g);
       return make_error(where,
@@ -88,6 +97,7 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
   } else {
     // Every cell where the capsule stands on floor is a seed; keep the largest region.
     std::map<std::pair<int, int>, bool> claimed;
+    bool best_covered = false;
     const int x0 = static_cast<int>(std::ceil(bounds.min().x() / g));
     const int x1 = static_cast<int>(std::floor(bounds.max().x() / g));
     const int z0 = static_cast<int>(std::ceil(bounds.min().z() / g));
@@ -98,7 +108,16 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
         for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
           Region region = flood_fill(world, config, {ix, iz, y});
           for (const auto& cell : region.cells) claimed[{cell.ix, cell.iz}] = true;
-          if (region.cells.size() > best.cells.size()) best = std::move(region);
+          // Indoors first: a region with a ceiling over its seed beats a larger
+          // roof or terrace; then the larger region.
+          const bool covered =
+              world.ray_cast({ix * g, y + config.body.height, iz * g}, {ix * g, top, iz * g})
+                  .has_value();
+          if (std::make_pair(covered, region.cells.size()) >
+              std::make_pair(best_covered, best.cells.size())) {
+            best = std::move(region);
+            best_covered = covered;
+          }
           break;  // one seed per cell: the lowest floor
         }
       }

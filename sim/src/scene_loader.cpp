@@ -299,8 +299,10 @@ Expected<Scene> parse_scene_json(const std::string& json_text, const std::string
 }
 
 Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& options) {
-  if (!fs::exists(path)) return make_error(path, "no such file or folder");
-  if (is_scene_description(path)) {
+  std::string archive, inner;
+  const bool in_archive = split_archive_path(path, archive, inner);
+  if (!in_archive && !fs::exists(path)) return make_error(path, "no such file or folder");
+  if (!in_archive && is_scene_description(path)) {
     const fs::path file = fs::is_directory(path) ? fs::path(path) / "scene.json" : fs::path(path);
     if (!fs::exists(file)) return make_error(file.string(), "no scene.json in this folder");
     std::ifstream in(file, std::ios::binary);
@@ -321,6 +323,7 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
   piece.model = add_model(scene, std::move(imported->model), std::move(imported->materials),
                           std::move(imported->textures));
   scene.architecture.push_back(piece);
+  scene.from_bare_mesh = true;
   scene.compute_bounds();
   return scene;
 }

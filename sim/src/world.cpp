@@ -21,12 +21,32 @@ Expected<std::unique_ptr<World>> make_world(Scene scene, const WorldOptions& opt
   if (const std::string problem = options.protocol.validate(); !problem.empty()) {
     return make_error("protocol config", problem);
   }
-  auto owned = std::make_unique<const Scene>(std::move(scene));
-  auto physics = PhysicsWorld::build(*owned, options.protocol.body, options.physics);
-  if (!physics) return name_scene(*owned, physics.error());
-  const auto start = options.start ? options.start : owned->agent_start;
+  const auto start = options.start ? options.start : scene.agent_start;
+  auto physics = PhysicsWorld::build(scene, options.protocol.body, options.physics);
+  if (!physics) return name_scene(scene, physics.error());
   auto graph = NavGraph::build(*physics, options.protocol, start);
-  if (!graph) return name_scene(*owned, graph.error());
+  if (!graph) return name_scene(scene, graph.error());
+  if (scene.from_bare_mesh) {
+    // DESIGN.md: the floor is y = 0 after loading. A bare mesh's floor is
+    // whatever its authors modelled (simple_room.glb's is 0.145 m above z = 0):
+    // move the mesh down by the median floor height of the navigable region.
+    std::vector<float> heights;
+    for (int p = 0; p < graph->position_count(); ++p) heights.push_back(graph->position(p).floor_y);
+    std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+    const float floor = heights[heights.size() / 2];
+    if (std::abs(floor) > 1e-5f) {
+      for (auto& piece : scene.architecture)
+        piece.transform = Eigen::Translation3f(0, -floor, 0) * piece.transform;
+      for (auto& object : scene.objects)
+        object.transform = Eigen::Translation3f(0, -floor, 0) * object.transform;
+      scene.compute_bounds();
+      physics = PhysicsWorld::build(scene, options.protocol.body, options.physics);
+      if (!physics) return name_scene(scene, physics.error());
+      graph = NavGraph::build(*physics, options.protocol, start);
+      if (!graph) return name_scene(scene, graph.error());
+    }
+  }
+  auto owned = std::make_unique<const Scene>(std::move(scene));
   VisibilityOracle oracle(*owned, options.protocol, options.visibility);
   auto world = std::unique_ptr<World>(new World{std::move(owned), options.protocol,
                                                 std::move(physics).value(),

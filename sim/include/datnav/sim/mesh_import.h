@@ -1,6 +1,7 @@
 // Mesh import through assimp (GLB/glTF, OBJ+MTL, PLY, FBX, DAE, ...).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,12 @@ struct ImportOptions {
   // Move the model so that its bounding box sits on y = 0 and is centred in x, z
   // (Sweet Home 3D models have arbitrary origins).
   bool pivot_at_base = false;
+  // Extra rotation applied after the up axis (Sweet Home 3D's modelRotation).
+  Eigen::Matrix3f model_rotation = Eigen::Matrix3f::Identity();
+  // When set, the model is scaled along each axis so that its bounding box has
+  // exactly this size (x, y, z in m), as Sweet Home 3D resizes every model to
+  // its catalogue's width, height and depth. Applied after unit_scale.
+  std::optional<Eigen::Vector3f> fit_size;
 };
 
 // A model with its own materials and textures (material indices are local to

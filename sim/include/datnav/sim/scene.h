@@ -75,6 +75,8 @@ struct Scene {
   // Optional floor point (x, z) from which the navigable region is flood-filled.
   std::optional<Eigen::Vector2f> agent_start;
   Eigen::AlignedBox3f bounds;  // of everything, world frame
+  // Loaded from a bare mesh file: make_world() moves it so its floor is y = 0.
+  bool from_bare_mesh = false;
 
   std::size_t triangle_count() const;  // architecture + objects, as placed
   // Index of the object with this id, or -1.

@@ -1,0 +1,46 @@
+# GoogleTest suite: one test file per source file, plus end-to-end tests.
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+include(GoogleTest)
+
+get_filename_component(DATNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+
+# datnav_add_test(NAME SOURCE [LIBS...]): a test executable registered with ctest.
+function(datnav_add_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE datnav_warnings datnav_sim datnav_scenes GTest::gtest_main ${ARGN})
+  target_compile_definitions(${name} PRIVATE DATNAV_SHARED_DIR="${DATNAV_SHARED_DIR}"
+                                             DATNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+datnav_add_test(test_categories sim/test_categories.cpp)
+datnav_add_test(test_scene sim/test_scene.cpp)
+datnav_add_test(test_protocol sim/test_protocol.cpp)
+datnav_add_test(test_zip_io sim/test_zip_io.cpp)
+target_include_directories(test_zip_io PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+target_link_libraries(test_zip_io PRIVATE assimp::assimp PkgConfig::MINIZIP)
+datnav_add_test(test_mesh_import sim/test_mesh_import.cpp)
+datnav_add_test(test_scene_loader sim/test_scene_loader.cpp)
+datnav_add_test(test_physics sim/test_physics.cpp)
+datnav_add_test(test_motion sim/test_motion.cpp)
+datnav_add_test(test_nav_graph sim/test_nav_graph.cpp)
+datnav_add_test(test_visibility sim/test_visibility.cpp)
+datnav_add_test(test_world sim/test_world.cpp)
+datnav_add_test(test_primitive_room scenes/test_primitive_room.cpp)
+datnav_add_test(test_sh3d_catalog scenes/test_sh3d_catalog.cpp)
+if(DATNAV_WITH_TORCH)
+  datnav_add_test(test_torch_info agent/test_torch_info.cpp datnav_dat)
+endif()
+
+# End-to-end: the CLI on real files, including every bad-input exit path.
+add_test(NAME cli_end_to_end
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> DATNAV_SHARED_DIR=${DATNAV_SHARED_DIR}
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
+
+include(sim/render_tests.cmake OPTIONAL)
+
+# Benchmarks (not run by ctest; figures go into the issue notes).
+add_executable(bench_sim bench/bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)
+include(bench/render_bench.cmake OPTIONAL)

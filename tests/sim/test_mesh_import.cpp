@@ -1,0 +1,166 @@
+#include "datnav/sim/mesh_import.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "test_files.h"
+
+namespace datnav {
+namespace {
+
+using testing::shared_asset;
+
+TEST(MeshImport, SimpleRoomZUpComesOutYUpWithFloorAtZero) {
+  ImportOptions z_up;
+  z_up.up = UpAxis::Z;
+  auto room = import_mesh(shared_asset("simple_room.glb"), z_up);
+  ASSERT_TRUE(room.ok()) << room.error().message;
+  const Eigen::Vector3f size = room->model.bounds.sizes();
+  // SOURCES.md: about 10.5 x 10.8 x 2.2 m, floor near z = 0. Measured: the
+  // floor slab spans z = -0.061 .. 0.145 m (make_world() puts its top at y = 0).
+  EXPECT_NEAR(room->model.bounds.min().y(), -0.061f, 0.005f);
+  EXPECT_NEAR(size.y(), 2.2f, 0.15f);
+  EXPECT_NEAR(std::max(size.x(), size.z()), 10.8f, 0.3f);
+  EXPECT_NEAR(std::min(size.x(), size.z()), 10.5f, 0.3f);
+  EXPECT_EQ(room->model.triangle_count(), 84u);
+  // Read as y-up the same file stands on its side: the declared axis matters.
+  auto wrong = import_mesh(shared_asset("simple_room.glb"), {});
+  ASSERT_TRUE(wrong.ok());
+  EXPECT_GT(wrong->model.bounds.sizes().y(), 10.0f);
+}
+
+TEST(MeshImport, ChairMatchesDocumentedSizeAndKeepsEmbeddedTexture) {
+  auto chair = import_mesh(shared_asset("chair.glb"), {});
+  ASSERT_TRUE(chair.ok()) << chair.error().message;
+  const Eigen::Vector3f size = chair->model.bounds.sizes();
+  EXPECT_NEAR(size.x(), 0.52f, 0.01f);
+  EXPECT_NEAR(size.y(), 0.90f, 0.01f);
+  EXPECT_NEAR(size.z(), 0.43f, 0.01f);
+  // The origin is not at the base (SOURCES.md): the model reaches well below y = 0.
+  EXPECT_LT(chair->model.bounds.min().y(), -0.3f);
+  ASSERT_FALSE(chair->textures.empty());
+  EXPECT_GT(chair->textures[0].width, 0);
+  EXPECT_EQ(chair->textures[0].rgba.size(),
+            std::size_t(chair->textures[0].width) * chair->textures[0].height * 4);
+  bool textured = false;
+  for (const auto& m : chair->materials) textured |= m.texture >= 0;
+  EXPECT_TRUE(textured);
+  // Pivot at base: bounds sit on y = 0, centred in x and z.
+  ImportOptions base;
+  base.pivot_at_base = true;
+  auto placed = import_mesh(shared_asset("chair.glb"), base);
+  ASSERT_TRUE(placed.ok());
+  EXPECT_NEAR(placed->model.bounds.min().y(), 0.0f, 1e-5f);
+  EXPECT_NEAR(placed->model.bounds.center().x(), 0.0f, 1e-5f);
+  EXPECT_NEAR(placed->model.bounds.center().z(), 0.0f, 1e-5f);
+}
+
+TEST(MeshImport, KitchenCounterSize) {
+  auto counter = import_mesh(shared_asset("kitchen_counter.glb"), {});
+  ASSERT_TRUE(counter.ok()) << counter.error().message;
+  // SOURCES.md lists 3.1 x 0.98 x 0.67 m; in the file the long side runs along z.
+  const Eigen::Vector3f size = counter->model.bounds.sizes();
+  EXPECT_NEAR(size.z(), 3.1f, 0.1f);
+  EXPECT_NEAR(size.y(), 0.98f, 0.05f);
+  EXPECT_NEAR(size.x(), 0.67f, 0.05f);
+}
+
+TEST(MeshImport, ObjWithMtlUnitScaleAndFit) {
+  const auto dir = testing::temp_folder();
+  testing::write_cube_obj(dir);
+  ImportOptions cm;
+  cm.unit_scale = 0.01f;
+  auto cube = import_mesh((dir / "cube.obj").string(), cm);
+  ASSERT_TRUE(cube.ok()) << cube.error().message;
+  EXPECT_EQ(cube->model.triangle_count(), 12u);
+  EXPECT_TRUE(cube->model.bounds.sizes().isApprox(Eigen::Vector3f(0.01f, 0.01f, 0.01f), 1e-5f));
+  ASSERT_FALSE(cube->materials.empty());
+  EXPECT_TRUE(cube->materials[cube->model.parts[0].material].base_color.head<3>().isApprox(
+      Eigen::Vector3f(1, 0, 0)));
+  ImportOptions fit;
+  fit.fit_size = Eigen::Vector3f(0.27f, 0.174f, 0.155f);
+  auto fitted = import_mesh((dir / "cube.obj").string(), fit);
+  ASSERT_TRUE(fitted.ok());
+  EXPECT_TRUE(fitted->model.bounds.sizes().isApprox(*fit.fit_size, 1e-5f));
+  for (const auto& n : fitted->model.parts[0].normals) EXPECT_NEAR(n.norm(), 1.0f, 1e-5f);
+}
+
+TEST(MeshImport, ZUpIsAProperRotation) {
+  const auto dir = testing::temp_folder();
+  // One triangle in the z = 1 plane facing +z: after z-up import it faces +y at y = 1.
+  testing::write_file(dir / "tri.obj", "v 0 0 1\nv 1 0 1\nv 0 1 1\nvn 0 0 1\nf 1//1 2//1 3//1\n");
+  ImportOptions z_up;
+  z_up.up = UpAxis::Z;
+  auto tri = import_mesh((dir / "tri.obj").string(), z_up);
+  ASSERT_TRUE(tri.ok()) << tri.error().message;
+  const MeshPart& part = tri->model.parts[0];
+  for (const auto& p : part.positions) EXPECT_NEAR(p.y(), 1.0f, 1e-6f);
+  EXPECT_TRUE(part.normals[0].isApprox(Eigen::Vector3f(0, 1, 0), 1e-5f));
+  // File (0, 1, 1) -> (0, 1, -1): +y of the file becomes -z (right-handed).
+  bool found = false;
+  for (const auto& p : part.positions) found |= p.isApprox(Eigen::Vector3f(0, 1, -1), 1e-6f);
+  EXPECT_TRUE(found);
+}
+
+TEST(MeshImport, PlyLoads) {
+  const auto dir = testing::temp_folder();
+  testing::write_file(dir / "tri.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float "
+                      "y\nproperty float z\n"
+                      "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                      "0 0 0\n2 0 0\n0 0 2\n3 0 1 2\n");
+  auto tri = import_mesh((dir / "tri.ply").string(), {});
+  ASSERT_TRUE(tri.ok()) << tri.error().message;
+  EXPECT_EQ(tri->model.triangle_count(), 1u);
+  EXPECT_NEAR(tri->model.bounds.sizes().x(), 2.0f, 1e-6f);
+}
+
+TEST(MeshImport, BadFilesGiveMessagesNamingTheFile) {
+  const auto dir = testing::temp_folder();
+  auto missing = import_mesh((dir / "nope.glb").string(), {});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("nope.glb"), std::string::npos);
+  EXPECT_NE(missing.error().message.find("not found"), std::string::npos);
+
+  testing::write_file(dir / "garbage.glb", "this is not a mesh");
+  auto garbage = import_mesh((dir / "garbage.glb").string(), {});
+  ASSERT_FALSE(garbage.ok());
+  EXPECT_NE(garbage.error().message.find("garbage.glb"), std::string::npos);
+
+  // Points and a line but no face: nothing to collide with or render.
+  testing::write_file(dir / "lines.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\n");
+  auto lines = import_mesh((dir / "lines.obj").string(), {});
+  ASSERT_FALSE(lines.ok());
+  EXPECT_NE(lines.error().message.find("lines.obj"), std::string::npos);
+
+  // Binary PLY with a NaN coordinate (bit-exact, no text parsing involved).
+  std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float vertices[9] = {0, 0, 0, 1, 0, 0, 0, nan, 1};
+  ply.append(reinterpret_cast<const char*>(vertices), sizeof vertices);
+  const unsigned char count = 3;
+  const int indices[3] = {0, 1, 2};
+  ply.append(reinterpret_cast<const char*>(&count), 1);
+  ply.append(reinterpret_cast<const char*>(indices), sizeof indices);
+  testing::write_file(dir / "nan.ply", ply);
+  auto bad = import_mesh((dir / "nan.ply").string(), {});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("nan.ply"), std::string::npos);
+  EXPECT_NE(bad.error().message.find("not finite"), std::string::npos) << bad.error().message;
+}
+
+TEST(MeshImport, SplitArchivePath) {
+  std::string archive, inner;
+  EXPECT_TRUE(split_archive_path("/x/Scopia.sh3f!/scopia/toaster/toaster.obj", archive, inner));
+  EXPECT_EQ(archive, "/x/Scopia.sh3f");
+  EXPECT_EQ(inner, "scopia/toaster/toaster.obj");
+  EXPECT_FALSE(split_archive_path("/x/room.glb", archive, inner));
+}
+
+}  // namespace
+}  // namespace datnav

@@ -1,0 +1,135 @@
+#include "datnav/sim/scene_loader.h"
+
+#include <gtest/gtest.h>
+
+#include "test_files.h"
+
+namespace datnav {
+namespace {
+
+using testing::write_file;
+
+std::string scene_json(const std::string& objects, const std::string& extra = "") {
+  return R"({"format": "datnav-scene/1", "name": "t", "room_type": "kitchen", )" + extra +
+         R"("architecture": [{"mesh": "cube.obj", "transform": {"scale": [4, 0.1, 4], "position": [0, -0.1, 0]}}],
+            "objects": [)" +
+         objects + "]}";
+}
+
+class SceneLoader : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::temp_folder();
+    testing::write_cube_obj(dir_);
+  }
+  Expected<Scene> load(const std::string& json) {
+    write_file(dir_ / "scene.json", json);
+    return load_scene(dir_.string());
+  }
+  std::filesystem::path dir_;
+};
+
+TEST_F(SceneLoader, TransformsAndSharedModels) {
+  auto scene = load(scene_json(
+      R"({"id": "Toaster_0", "category": "Toaster", "mesh": "cube.obj", "static": false, "parent": "Counter_0",
+          "transform": {"position": [1, 0.9, 2], "yaw_deg": 90, "scale": [0.3, 0.2, 0.1]}},
+         {"id": "Counter_0", "category": "Counter", "mesh": "cube.obj",
+          "transform": {"scale": [2, 0.9, 0.6]}})"));
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->name, "t");
+  EXPECT_EQ(scene->room_type, "kitchen");
+  EXPECT_EQ(scene->models.size(), 1u) << "the same mesh file is imported once";
+  ASSERT_EQ(scene->objects.size(), 2u);
+  const SceneObject& toaster = scene->objects[0];
+  EXPECT_FALSE(toaster.is_static);
+  EXPECT_EQ(toaster.parent, 1);
+  // Unit cube scaled (0.3, 0.2, 0.1), then yaw 90 (x -> -z, z -> x), then moved:
+  // x spans 1 + [0, 0.1], y 0.9 + [0, 0.2], z 2 - [0, 0.3].
+  EXPECT_TRUE(toaster.world_bounds.min().isApprox(Eigen::Vector3f(1.0f, 0.9f, 1.7f), 1e-5f));
+  EXPECT_TRUE(toaster.world_bounds.max().isApprox(Eigen::Vector3f(1.1f, 1.1f, 2.0f), 1e-5f));
+  EXPECT_NEAR(scene->bounds.min().y(), -0.1f, 1e-6f);
+  EXPECT_NEAR(scene->bounds.max().x(), 4.0f, 1e-6f);
+}
+
+TEST_F(SceneLoader, AgentStartAndQuaternion) {
+  auto scene = load(scene_json(
+      R"({"id": "a", "category": "Bowl", "mesh": "cube.obj", "transform": {"rotation": [0, 0.7071068, 0, 0.7071068]}})",
+      R"("agent_start": [1.5, 2.0], )"));
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_TRUE(scene->agent_start.has_value());
+  EXPECT_FLOAT_EQ(scene->agent_start->x(), 1.5f);
+  // Quaternion of yaw 90: the cube's x extent moves to -z.
+  EXPECT_NEAR(scene->objects[0].world_bounds.min().z(), -1.0f, 1e-5f);
+}
+
+TEST_F(SceneLoader, BareMeshBecomesArchitecture) {
+  SceneLoadOptions z_up;
+  z_up.up = UpAxis::Z;
+  auto scene = load_scene(testing::shared_asset("simple_room.glb"), z_up);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  EXPECT_EQ(scene->name, "simple_room");
+  EXPECT_TRUE(scene->objects.empty());
+  EXPECT_EQ(scene->architecture.size(), 1u);
+  EXPECT_TRUE(scene->from_bare_mesh);
+  EXPECT_NEAR(scene->bounds.min().y(), -0.061f,
+              0.005f);  // as in the file; make_world() moves the floor to 0
+}
+
+struct BadCase {
+  const char* name;
+  std::string json;
+  const char* expected;  // part of the message
+};
+
+TEST_F(SceneLoader, BadInputNamesTheFileAndTheProblem) {
+  const std::vector<BadCase> cases = {
+      {"malformed", R"({"architecture": [)", "malformed JSON"},
+      {"missing mesh", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "gone.glb"})"),
+       "gone.glb"},
+      {"unknown category", scene_json(R"({"id": "a", "category": "Toastr", "mesh": "cube.obj"})"),
+       "unknown category \"Toastr\" (did you mean \"Toaster\"?)"},
+      {"unknown field",
+       scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj", "positon": [0,0,0]})"),
+       "unknown field \"positon\""},
+      {"duplicate id", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj"},
+                                     {"id": "a", "category": "Pan", "mesh": "cube.obj"})"),
+       "duplicate id"},
+      {"bad parent",
+       scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj", "parent": "b"})"),
+       "no other object has id \"b\""},
+      {"bad room type", R"({"room_type": "garage", "architecture": []})", "room_type"},
+      {"nan position", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
+                                     "transform": {"position": [0, "x", 0]}})"),
+       "must be a number"},
+      {"no architecture", R"({"objects": []})", "architecture"},
+      {"both rotations", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
+                                       "transform": {"yaw_deg": 1, "rotation": [0, 0, 0, 1]}})"),
+       "either yaw_deg or rotation"},
+      {"negative scale", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
+                                       "transform": {"scale": -1}})"),
+       "must be positive"},
+  };
+  for (const auto& c : cases) {
+    auto scene = load(c.json);
+    ASSERT_FALSE(scene.ok()) << c.name;
+    EXPECT_NE(scene.error().message.find("scene.json"), std::string::npos)
+        << c.name << ": " << scene.error().message;
+    EXPECT_NE(scene.error().message.find(c.expected), std::string::npos)
+        << c.name << ": " << scene.error().message;
+  }
+}
+
+TEST_F(SceneLoader, MissingFiles) {
+  auto none = load_scene((dir_ / "nope").string());
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("nope"), std::string::npos);
+  std::filesystem::create_directories(dir_ / "empty");
+  auto empty = load_scene((dir_ / "empty").string());
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().message.find("no scene.json"), std::string::npos);
+  EXPECT_TRUE(is_scene_description(dir_.string()));
+  EXPECT_FALSE(is_scene_description((dir_ / "cube.obj").string()));
+}
+
+}  // namespace
+}  // namespace datnav

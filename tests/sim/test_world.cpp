@@ -1,0 +1,71 @@
+#include "datnav/sim/world.h"
+
+#include <gtest/gtest.h>
+
+#include "hand_room.h"
+
+namespace datnav {
+namespace {
+
+class WorldTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto world = make_world(testing::make_hand_room());
+    ASSERT_TRUE(world.ok());
+    world_ = std::move(world).value();
+  }
+  std::unique_ptr<World> world_;
+};
+
+TEST_F(WorldTest, Summary) {
+  const SceneSummary s = summarize(*world_);
+  EXPECT_EQ(s.positions, 213);
+  EXPECT_EQ(s.states, 213 * 16);
+  EXPECT_EQ(s.objects, 3);
+  EXPECT_EQ(s.triangles, 96u);
+  ASSERT_EQ(s.categories.size(), 3u);
+  EXPECT_EQ(s.categories[0].category, "Bowl");
+  EXPECT_TRUE(s.categories[0].is_target);
+  EXPECT_GT(s.categories[0].states_seeing, 0);
+  EXPECT_FALSE(s.categories[2].is_target);  // Shelf
+  // A bedroom lacks 7 of its 8 targets here (only GarbageCan is present).
+  EXPECT_EQ(s.missing_targets.size(), 7u);
+}
+
+TEST_F(WorldTest, ParsePose) {
+  auto ok = parse_pose(*world_, "1.0,1.25,315,30");
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(ok->ix, 4);
+  EXPECT_EQ(ok->iz, 5);
+  EXPECT_EQ(ok->rotation, 315);
+  EXPECT_EQ(ok->horizon, 30);
+  EXPECT_EQ(parse_pose(*world_, "1,1,-45,0")->rotation, 315);
+  for (const char* bad : {"1,1,0", "a,b,c,d", "1.1,1,0,0", "1,1,30,0", "1,1,0,15", "1,1,0,60",
+                          "2,2,0,0", "1,1,0,0,0", "9,9,0,0"}) {
+    EXPECT_FALSE(parse_pose(*world_, bad).ok()) << bad;
+  }
+  EXPECT_NE(parse_pose(*world_, "2,2,0,0").error().message.find("not a reachable grid position"),
+            std::string::npos);
+}
+
+TEST_F(WorldTest, PathToCategory) {
+  auto start = parse_pose(*world_, "2.0,1.25,180,0");
+  ASSERT_TRUE(start.ok());
+  auto path = path_to_category(*world_, *start, "Bowl");
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  // Facing away: four rotations turn it round (the bowl is visible from
+  // (2, 1.25) facing +z), unless a cheaper state sees it; never more than 5.
+  EXPECT_LE(path->optimal_actions, 5);
+  EXPECT_GE(path->optimal_actions, 2);
+  EXPECT_TRUE(
+      world_->visibility.is_visible(world_->physics, world_->graph.pose(path->goal_state), 1));
+  auto unknown = path_to_category(*world_, *start, "Toastr");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("did you mean \"Toaster\""), std::string::npos);
+  auto absent = path_to_category(*world_, *start, "Fridge");
+  ASSERT_FALSE(absent.ok());
+  EXPECT_NE(absent.error().message.find("no object of category"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace datnav
