@@ -1,0 +1,124 @@
+// First-person RGB, depth and instance sensors and top-down maps, rendered
+// headlessly through EGL + OpenGL 3.3 core (renderer internals behind a pimpl).
+//
+// Camera: camera_frame() of visibility.h, so rendering and the ray-based
+// visibility share one convention; pixel (u, v), row v from the top, looks
+// along forward + ((2(u + 0.5) / W - 1) tan_h) right + ((1 - 2(v + 0.5) / H) tan_v) up,
+// with tan_v = tan(vertical_fov / 2) and tan_h = (W / H) tan_v.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "datnav/sim/egl_context.h"
+#include "datnav/sim/expected.h"
+#include "datnav/sim/motion.h"
+#include "datnav/sim/scene.h"
+#include "datnav/sim/visibility.h"
+
+namespace datnav {
+
+// Instance mask values besides object indices (Scene::objects, >= 0).
+inline constexpr std::int32_t kInstanceBackground = -1;    // nothing drawn
+inline constexpr std::int32_t kInstanceArchitecture = -2;  // floor, walls, ceiling, ...
+
+// Which buffers render() reads back (drawing is the same for all).
+enum Sensor : unsigned {
+  kSensorRgb = 1u,
+  kSensorDepth = 2u,
+  kSensorInstance = 4u,
+  kSensorAll = 7u
+};
+
+struct RenderConfig {
+  int width = 300;   // pixels
+  int height = 300;  // pixels
+  float near_m = 0.02f;
+  float far_m = 40.0f;
+  bool cull = true;      // skip objects whose bounding box is outside the view frustum
+  float ambient = 0.4f;  // light = ambient + (1 - ambient) (0.6 directional + 0.4 hemispheric)
+  Eigen::Vector3f light_direction{0.35f, 1.0f, 0.25f};  // towards the light, world frame
+  Eigen::Vector3f clear_color{0.0f, 0.0f, 0.0f};        // background RGB in [0, 1]
+  EglContextConfig egl;
+};
+
+// One rendered view. Rows top to bottom; buffers not requested stay empty.
+struct Frame {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;       // width * height * 3
+  std::vector<float> depth;            // width * height, metres along the view axis; 0: nothing
+  std::vector<std::int32_t> instance;  // width * height: object index or kInstance*
+  float vertical_fov_deg = 0;          // of the camera that rendered it (0: orthographic)
+
+  std::int32_t instance_at(int u, int v) const { return instance[std::size_t(v) * width + u]; }
+  float depth_at(int u, int v) const { return depth[std::size_t(v) * width + u]; }
+};
+
+struct RenderStats {
+  int draw_calls = 0;
+  std::size_t triangles = 0;  // submitted to GL in the last frame
+  int objects_drawn = 0;      // scene objects not culled
+};
+
+struct TopDownConfig {
+  float pixels_per_metre = 50.0f;
+  float cut_height = 2.0f;  // geometry above this height (m, world y) is cut away (ceiling)
+  float margin_m = 0.25f;   // around the scene bounds
+  int max_pixels = 4096;    // per side; pixels_per_metre shrinks to fit
+};
+
+// A top-down orthographic render: image x = world +x, image rows = world +z,
+// so the map is unmirrored seen from above with north (-z) up.
+struct TopDownMap {
+  Frame frame;                   // rgb + instance; depth = metres below cut_height
+  Eigen::Vector2f origin{0, 0};  // world (x, z) of the top-left image corner, m
+  float metres_per_pixel = 0.02f;
+  Eigen::Vector2f pixel_of(float x, float z) const {
+    return {(x - origin.x()) / metres_per_pixel, (z - origin.y()) / metres_per_pixel};
+  }
+};
+
+// Owns an EGL context and the scene's geometry uploaded once. Used by one
+// thread at a time: call release() before handing it to another thread. Move-only.
+class Renderer {
+ public:
+  static Expected<Renderer> create(const Scene& scene, const RenderConfig& config = {});
+
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  ~Renderer();
+
+  // First-person view of a pose (camera height, horizon and vertical field of
+  // view from `protocol`). The frame is reused by the next call.
+  const Frame& render(const AgentPose& pose, const ProtocolConfig& protocol,
+                      unsigned sensors = kSensorAll);
+  const Frame& render(const CameraFrame& camera, float vertical_fov_deg,
+                      unsigned sensors = kSensorAll);
+  TopDownMap render_top_down(const TopDownConfig& config = {});
+
+  // Benchmark reference ("bare GL loop"): one draw of the first `triangles`
+  // triangles of the scene with a constant-colour shader, then the RGB read-back.
+  void render_bare(const CameraFrame& camera, float vertical_fov_deg, std::size_t triangles);
+
+  const RenderStats& stats() const;
+  const RenderConfig& config() const;
+  const EglContextInfo& context_info() const;
+  std::size_t scene_triangles() const;
+  void release();  // frees the context from the calling thread
+
+ private:
+  struct Impl;
+  explicit Renderer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Ray of pixel centre (u, v) in the camera frame convention above (unit length).
+Eigen::Vector3f pixel_ray(const CameraFrame& camera, float vertical_fov_deg, int width, int height,
+                          float u, float v);
+
+}  // namespace datnav

@@ -1,0 +1,562 @@
+// Renderer: the scene uploaded once into one vertex and one index buffer,
+// grouped by texture so a frame is one multi-draw per texture, with per-object
+// frustum culling; three render targets (colour, instance, depth).
+#include "datnav/sim/renderer.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+#include "gl_api.h"
+
+namespace datnav {
+namespace {
+
+constexpr float kDegToRad = float(M_PI) / 180.0f;
+
+struct Vertex {
+  float position[3];
+  float normal[3];
+  float uv[2];
+  std::uint8_t color[4];
+  std::int32_t instance;
+};
+static_assert(sizeof(Vertex) == 40);
+
+const char* kVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec2 a_uv;
+layout(location = 3) in vec4 a_color;
+layout(location = 4) in int a_instance;
+uniform mat4 u_view_proj;
+out vec3 v_position;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec4 v_color;
+flat out int v_instance;
+void main() {
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+  v_position = a_position;
+  v_normal = a_normal;
+  v_uv = a_uv;
+  v_color = a_color;
+  v_instance = a_instance;
+}
+)";
+
+// Normals face the viewer (meshes from the wild have inconsistent winding);
+// ambient + directional + hemispheric light; texture alpha below 0.5 is a cut-out.
+const char* kFragmentShader = R"(#version 330 core
+uniform sampler2D u_texture;
+uniform int u_textured;
+uniform vec3 u_eye;
+uniform vec3 u_view_dir;
+uniform int u_orthographic;
+uniform vec3 u_light_dir;
+uniform float u_ambient;
+in vec3 v_position;
+in vec3 v_normal;
+in vec2 v_uv;
+in vec4 v_color;
+flat in int v_instance;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out int o_instance;
+void main() {
+  vec4 c = v_color;
+  if (u_textured != 0) {
+    c *= texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y));
+    if (c.a < 0.5) discard;
+  }
+  vec3 n = normalize(v_normal);
+  vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - v_position;
+  if (dot(n, to_eye) < 0.0) n = -n;
+  float directional = max(dot(n, u_light_dir), 0.0);
+  float hemispheric = 0.5 + 0.5 * n.y;
+  float light = u_ambient + (1.0 - u_ambient) * (0.6 * directional + 0.4 * hemispheric);
+  o_color = vec4(c.rgb * light, 1.0);
+  o_instance = v_instance;
+}
+)";
+
+const char* kBareVertexShader = R"(#version 330 core
+layout(location = 0) in vec3 a_position;
+uniform mat4 u_view_proj;
+void main() { gl_Position = u_view_proj * vec4(a_position, 1.0); }
+)";
+const char* kBareFragmentShader = R"(#version 330 core
+layout(location = 0) out vec4 o_color;
+void main() { o_color = vec4(0.8, 0.8, 0.8, 1.0); }
+)";
+
+// A contiguous index range of one object (or architecture piece) and texture.
+struct Item {
+  int object = -1;  // Scene::objects index, -1 for architecture (never culled)
+  GLsizei count = 0;
+  std::size_t offset_bytes = 0;
+  Eigen::AlignedBox3f box;
+};
+
+struct Group {
+  int texture = -1;  // Scene::textures index or -1
+  GLuint gl_texture = 0;
+  std::vector<Item> items;
+};
+
+std::uint8_t unorm8(float v) { return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255)); }
+
+Eigen::Matrix4f view_matrix(const CameraFrame& c) {
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  m.block<1, 3>(0, 0) = c.right.transpose();
+  m.block<1, 3>(1, 0) = c.up.transpose();
+  m.block<1, 3>(2, 0) = -c.forward.transpose();
+  m(0, 3) = -c.right.dot(c.position);
+  m(1, 3) = -c.up.dot(c.position);
+  m(2, 3) = c.forward.dot(c.position);
+  return m;
+}
+
+// Standard GL projections with y negated, so that GL's bottom-up read-back
+// order yields rows top to bottom without a copy (winding is unused).
+Eigen::Matrix4f perspective(float vertical_fov_deg, float aspect, float n, float f) {
+  const float t = 1.0f / std::tan(0.5f * vertical_fov_deg * kDegToRad);
+  Eigen::Matrix4f m = Eigen::Matrix4f::Zero();
+  m(0, 0) = t / aspect;
+  m(1, 1) = -t;
+  m(2, 2) = -(f + n) / (f - n);
+  m(2, 3) = -2.0f * f * n / (f - n);
+  m(3, 2) = -1.0f;
+  return m;
+}
+
+Eigen::Matrix4f orthographic(float half_w, float half_h, float n, float f) {
+  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+  m(0, 0) = 1.0f / half_w;
+  m(1, 1) = -1.0f / half_h;
+  m(2, 2) = -2.0f / (f - n);
+  m(2, 3) = -(f + n) / (f - n);
+  return m;
+}
+
+// Gribb-Hartmann frustum planes; a box is outside when it lies fully behind one.
+bool box_outside(const Eigen::Matrix4f& view_proj, const Eigen::AlignedBox3f& box) {
+  for (int i = 0; i < 3; ++i) {
+    for (float s : {1.0f, -1.0f}) {
+      const Eigen::Vector4f plane = view_proj.row(3) + s * view_proj.row(i);
+      Eigen::Vector3f p;
+      for (int k = 0; k < 3; ++k) p[k] = plane[k] >= 0 ? box.max()[k] : box.min()[k];
+      if (plane.head<3>().dot(p) + plane[3] < 0) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+Eigen::Vector3f pixel_ray(const CameraFrame& camera, float vertical_fov_deg, int width, int height,
+                          float u, float v) {
+  const float tan_v = std::tan(0.5f * vertical_fov_deg * kDegToRad);
+  const float tan_h = tan_v * float(width) / float(height);
+  const float x = (2.0f * (u + 0.5f) / float(width) - 1.0f) * tan_h;
+  const float y = (1.0f - 2.0f * (v + 0.5f) / float(height)) * tan_v;
+  return (camera.forward + x * camera.right + y * camera.up).normalized();
+}
+
+struct Renderer::Impl {
+  EglContext context;
+  render::Gl gl;
+  RenderConfig config;
+  const Scene* scene = nullptr;
+  std::size_t scene_triangles = 0;
+  GLuint vao = 0, vbo = 0, ibo = 0;
+  GLuint program = 0, bare_program = 0;
+  GLint u_view_proj = -1, u_textured = -1, u_eye = -1, u_view_dir = -1, u_orthographic = -1,
+        u_light_dir = -1, u_ambient = -1, u_texture = -1, u_bare_view_proj = -1;
+  GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
+  int fbo_width = 0, fbo_height = 0;
+  std::vector<Group> groups;
+  Frame frame;
+  RenderStats stats;
+  std::vector<float> depth_scratch;
+  std::vector<GLsizei> counts;
+  std::vector<const void*> offsets;
+
+  explicit Impl(EglContext ctx) : context(std::move(ctx)) {}
+
+  std::string compile(const char* vs, const char* fs, GLuint& out) {
+    auto stage = [&](GLenum type, const char* src, GLuint& shader) -> std::string {
+      shader = gl.CreateShader(type);
+      gl.ShaderSource(shader, 1, &src, nullptr);
+      gl.CompileShader(shader);
+      GLint ok = 0;
+      gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+      if (ok) return "";
+      char log[2048] = {0};
+      gl.GetShaderInfoLog(shader, sizeof(log) - 1, nullptr, log);
+      return std::string("shader compilation failed: ") + log;
+    };
+    GLuint v = 0, f = 0;
+    if (auto e = stage(GL_VERTEX_SHADER, vs, v); !e.empty()) return e;
+    if (auto e = stage(GL_FRAGMENT_SHADER, fs, f); !e.empty()) return e;
+    out = gl.CreateProgram();
+    gl.AttachShader(out, v);
+    gl.AttachShader(out, f);
+    gl.LinkProgram(out);
+    gl.DeleteShader(v);
+    gl.DeleteShader(f);
+    GLint ok = 0;
+    gl.GetProgramiv(out, GL_LINK_STATUS, &ok);
+    if (ok) return "";
+    char log[2048] = {0};
+    gl.GetProgramInfoLog(out, sizeof(log) - 1, nullptr, log);
+    return std::string("shader link failed: ") + log;
+  }
+
+  void upload_textures() {
+    for (Group& g : groups) {
+      if (g.texture < 0) continue;
+      const Texture& t = scene->textures[g.texture];
+      gl.GenTextures(1, &g.gl_texture);
+      gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+      gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, t.width, t.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
+                    t.rgba.data());
+      gl.GenerateMipmap(GL_TEXTURE_2D);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    }
+  }
+
+  // Vertices in world space (the scene is immutable), grouped by texture,
+  // then by owner, so each (owner, texture) pair is one index range.
+  void upload_geometry() {
+    struct Owner {
+      int object;
+      int model;
+      Eigen::Affine3f transform;
+    };
+    std::vector<Owner> owners;
+    for (const auto& a : scene->architecture) owners.push_back({-1, a.model, a.transform});
+    for (int i = 0; i < int(scene->objects.size()); ++i)
+      owners.push_back({i, scene->objects[i].model, scene->objects[i].transform});
+    auto texture_of = [&](const MeshPart& part) {
+      if (part.material < 0 || part.uvs.size() != part.positions.size()) return -1;
+      const int t = scene->materials[part.material].texture;
+      return (t >= 0 && t < int(scene->textures.size()) && scene->textures[t].width > 0) ? t : -1;
+    };
+    std::map<int, int> group_of;  // texture -> group index, -1 first
+    for (const Owner& o : owners) {
+      for (const auto& part : scene->models[o.model].parts) {
+        const int t = texture_of(part);
+        if (!group_of.count(t)) group_of[t] = 0;
+      }
+    }
+    for (auto& [t, index] : group_of) {
+      index = int(groups.size());
+      groups.push_back(Group{t, 0, {}});
+    }
+    std::vector<Vertex> vertices;
+    std::vector<std::uint32_t> indices;
+    for (Group& g : groups) {
+      for (const Owner& o : owners) {
+        Item item;
+        item.object = o.object;
+        item.offset_bytes = indices.size() * sizeof(std::uint32_t);
+        const Eigen::Matrix3f normal_matrix = o.transform.linear().inverse().transpose();
+        for (const auto& part : scene->models[o.model].parts) {
+          if (texture_of(part) != g.texture) continue;
+          const Eigen::Vector4f color = part.material >= 0
+                                            ? scene->materials[part.material].base_color
+                                            : Eigen::Vector4f(0.8f, 0.8f, 0.8f, 1.0f);
+          const std::uint32_t base = std::uint32_t(vertices.size());
+          for (std::size_t k = 0; k < part.positions.size(); ++k) {
+            Vertex v{};
+            const Eigen::Vector3f p = o.transform * part.positions[k];
+            Eigen::Vector3f n = k < part.normals.size()
+                                    ? Eigen::Vector3f(normal_matrix * part.normals[k])
+                                    : Eigen::Vector3f::UnitY();
+            if (n.squaredNorm() > 0) n.normalize();
+            std::memcpy(v.position, p.data(), sizeof(v.position));
+            std::memcpy(v.normal, n.data(), sizeof(v.normal));
+            if (k < part.uvs.size()) {
+              v.uv[0] = part.uvs[k].x();
+              v.uv[1] = part.uvs[k].y();
+            }
+            for (int c = 0; c < 4; ++c) v.color[c] = unorm8(color[c]);
+            v.instance = o.object >= 0 ? o.object : kInstanceArchitecture;
+            vertices.push_back(v);
+            item.box.extend(p);
+          }
+          for (std::uint32_t i : part.indices) indices.push_back(base + i);
+        }
+        item.count = GLsizei(indices.size() - item.offset_bytes / sizeof(std::uint32_t));
+        if (item.count > 0) g.items.push_back(item);
+      }
+    }
+    scene_triangles = indices.size() / 3;
+    gl.GenVertexArrays(1, &vao);
+    gl.BindVertexArray(vao);
+    gl.GenBuffers(1, &vbo);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(vertices.size() * sizeof(Vertex)), vertices.data(),
+                  GL_STATIC_DRAW);
+    gl.GenBuffers(1, &ibo);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, ibo);
+    gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(indices.size() * sizeof(std::uint32_t)),
+                  indices.data(), GL_STATIC_DRAW);
+    const GLsizei stride = sizeof(Vertex);
+    gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<void*>(offsetof(Vertex, position)));
+    gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<void*>(offsetof(Vertex, normal)));
+    gl.VertexAttribPointer(2, 2, GL_FLOAT, GL_FALSE, stride,
+                           reinterpret_cast<void*>(offsetof(Vertex, uv)));
+    gl.VertexAttribPointer(3, 4, GL_UNSIGNED_BYTE, GL_TRUE, stride,
+                           reinterpret_cast<void*>(offsetof(Vertex, color)));
+    gl.VertexAttribIPointer(4, 1, GL_INT, stride,
+                            reinterpret_cast<void*>(offsetof(Vertex, instance)));
+    for (GLuint a = 0; a < 5; ++a) gl.EnableVertexAttribArray(a);
+  }
+
+  std::string ensure_framebuffer(int width, int height) {
+    if (fbo && width == fbo_width && height == fbo_height) return "";
+    if (fbo) {
+      gl.DeleteFramebuffers(1, &fbo);
+      GLuint rbs[] = {rb_color, rb_instance, rb_depth};
+      gl.DeleteRenderbuffers(3, rbs);
+    }
+    gl.GenFramebuffers(1, &fbo);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+    auto attach = [&](GLuint& rb, GLenum format, GLenum attachment) {
+      gl.GenRenderbuffers(1, &rb);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, rb);
+      gl.RenderbufferStorage(GL_RENDERBUFFER, format, width, height);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, attachment, GL_RENDERBUFFER, rb);
+    };
+    attach(rb_color, GL_RGBA8, GL_COLOR_ATTACHMENT0);
+    attach(rb_instance, GL_R32I, GL_COLOR_ATTACHMENT1);
+    attach(rb_depth, GL_DEPTH_COMPONENT32F, GL_DEPTH_ATTACHMENT);
+    const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    gl.DrawBuffers(2, buffers);
+    if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      return "framebuffer " + std::to_string(width) + "x" + std::to_string(height) + " incomplete";
+    fbo_width = width;
+    fbo_height = height;
+    return "";
+  }
+
+  // Draws the scene and reads back the requested buffers into `frame`.
+  void draw(const Eigen::Matrix4f& view_proj, const CameraFrame& camera, bool ortho, int width,
+            int height, unsigned sensors, float near_m, float far_m) {
+    const bool ok = context.make_current();
+    assert(ok && "renderer used from two threads at once");
+    (void)ok;
+    const std::string fb = ensure_framebuffer(width, height);
+    assert(fb.empty());
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+    gl.Viewport(0, 0, width, height);
+    const float clear[] = {config.clear_color.x(), config.clear_color.y(), config.clear_color.z(),
+                           1.0f};
+    const GLint clear_instance[] = {kInstanceBackground, 0, 0, 0};
+    const float clear_depth = 1.0f;
+    gl.ClearBufferfv(GL_COLOR, 0, clear);
+    gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
+    gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
+    gl.UseProgram(program);
+    gl.UniformMatrix4fv(u_view_proj, 1, GL_FALSE, view_proj.data());
+    gl.Uniform3fv(u_eye, 1, camera.position.data());
+    gl.Uniform3fv(u_view_dir, 1, camera.forward.data());
+    gl.Uniform1i(u_orthographic, ortho ? 1 : 0);
+    const Eigen::Vector3f light = config.light_direction.normalized();
+    gl.Uniform3fv(u_light_dir, 1, light.data());
+    gl.Uniform1f(u_ambient, config.ambient);
+    gl.BindVertexArray(vao);
+    stats = {};
+    std::vector<char> drawn(scene->objects.size(), 0);
+    for (const Group& g : groups) {
+      counts.clear();
+      offsets.clear();
+      for (const Item& item : g.items) {
+        if (config.cull && item.object >= 0 && box_outside(view_proj, item.box)) continue;
+        counts.push_back(item.count);
+        offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
+        stats.triangles += std::size_t(item.count) / 3;
+        if (item.object >= 0) drawn[item.object] = 1;
+      }
+      if (counts.empty()) continue;
+      gl.Uniform1i(u_textured, g.texture >= 0 ? 1 : 0);
+      if (g.texture >= 0) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+      gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
+                           GLsizei(counts.size()));
+      ++stats.draw_calls;
+    }
+    stats.objects_drawn = int(std::count(drawn.begin(), drawn.end(), 1));
+    read_back(width, height, sensors, ortho, near_m, far_m);
+  }
+
+  void read_back(int width, int height, unsigned sensors, bool ortho, float n, float f) {
+    const std::size_t pixels = std::size_t(width) * height;
+    frame.width = width;
+    frame.height = height;
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    if (sensors & kSensorRgb) {
+      frame.rgb.resize(pixels * 3);
+      gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+      gl.ReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, frame.rgb.data());
+    } else {
+      frame.rgb.clear();
+    }
+    if (sensors & kSensorInstance) {
+      frame.instance.resize(pixels);
+      gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
+      gl.ReadPixels(0, 0, width, height, GL_RED_INTEGER, GL_INT, frame.instance.data());
+    } else {
+      frame.instance.clear();
+    }
+    if (sensors & kSensorDepth) {
+      frame.depth.resize(pixels);
+      gl.ReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data());
+      for (float& d : frame.depth) {
+        if (d >= 1.0f) {
+          d = 0.0f;  // nothing drawn
+        } else if (ortho) {
+          d = n + d * (f - n);
+        } else {
+          d = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
+        }
+      }
+    } else {
+      frame.depth.clear();
+    }
+  }
+};
+
+Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& config) {
+  if (config.width < 1 || config.height < 1 || config.width > 8192 || config.height > 8192)
+    return make_error("renderer", "image size must be 1..8192 pixels per side");
+  if (!(config.near_m > 0) || !(config.far_m > config.near_m))
+    return make_error("renderer", "need 0 < near_m < far_m");
+  auto context = EglContext::create(config.egl);
+  if (!context) return context.error();
+  auto impl = std::make_unique<Impl>(std::move(*context));
+  impl->config = config;
+  impl->scene = &scene;
+  if (!impl->context.make_current())
+    return make_error("renderer", "eglMakeCurrent failed on the creating thread");
+  if (const std::string missing = impl->gl.load(impl->context); !missing.empty())
+    return make_error("renderer", "OpenGL entry point " + missing + " not found");
+  Impl& r = *impl;
+  if (auto e = r.compile(kVertexShader, kFragmentShader, r.program); !e.empty())
+    return make_error("renderer", e);
+  if (auto e = r.compile(kBareVertexShader, kBareFragmentShader, r.bare_program); !e.empty())
+    return make_error("renderer", e);
+  r.u_view_proj = r.gl.GetUniformLocation(r.program, "u_view_proj");
+  r.u_textured = r.gl.GetUniformLocation(r.program, "u_textured");
+  r.u_eye = r.gl.GetUniformLocation(r.program, "u_eye");
+  r.u_view_dir = r.gl.GetUniformLocation(r.program, "u_view_dir");
+  r.u_orthographic = r.gl.GetUniformLocation(r.program, "u_orthographic");
+  r.u_light_dir = r.gl.GetUniformLocation(r.program, "u_light_dir");
+  r.u_ambient = r.gl.GetUniformLocation(r.program, "u_ambient");
+  r.u_texture = r.gl.GetUniformLocation(r.program, "u_texture");
+  r.u_bare_view_proj = r.gl.GetUniformLocation(r.bare_program, "u_view_proj");
+  r.gl.UseProgram(r.program);
+  r.gl.Uniform1i(r.u_texture, 0);
+  r.gl.ActiveTexture(GL_TEXTURE0);
+  r.gl.Enable(GL_DEPTH_TEST);
+  r.gl.DepthFunc(GL_LESS);
+  r.gl.Disable(GL_CULL_FACE);
+  r.gl.Disable(GL_DITHER);
+  r.upload_geometry();
+  r.upload_textures();
+  if (auto e = r.ensure_framebuffer(config.width, config.height); !e.empty())
+    return make_error("renderer", e);
+  if (const GLenum error = r.gl.GetError(); error != GL_NO_ERROR)
+    return make_error("renderer", "OpenGL error " + std::to_string(error) + " during set-up");
+  return Renderer(std::move(impl));
+}
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+Renderer::~Renderer() = default;  // destroying the context frees its GL objects
+
+const Frame& Renderer::render(const AgentPose& pose, const ProtocolConfig& protocol,
+                              unsigned sensors) {
+  return render(camera_frame(pose, protocol), protocol.vertical_fov_deg, sensors);
+}
+
+const Frame& Renderer::render(const CameraFrame& camera, float vertical_fov_deg, unsigned sensors) {
+  Impl& r = *impl_;
+  const RenderConfig& c = r.config;
+  const Eigen::Matrix4f view_proj =
+      perspective(vertical_fov_deg, float(c.width) / float(c.height), c.near_m, c.far_m) *
+      view_matrix(camera);
+  r.draw(view_proj, camera, false, c.width, c.height, sensors, c.near_m, c.far_m);
+  r.frame.vertical_fov_deg = vertical_fov_deg;
+  return r.frame;
+}
+
+TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
+  Impl& r = *impl_;
+  const Eigen::AlignedBox3f& b = r.scene->bounds;
+  const float x0 = b.min().x() - config.margin_m, x1 = b.max().x() + config.margin_m;
+  const float z0 = b.min().z() - config.margin_m, z1 = b.max().z() + config.margin_m;
+  float ppm = config.pixels_per_metre;
+  ppm = std::min({ppm, float(config.max_pixels) / (x1 - x0), float(config.max_pixels) / (z1 - z0)});
+  const int width = std::max(1, int(std::ceil((x1 - x0) * ppm)));
+  const int height = std::max(1, int(std::ceil((z1 - z0) * ppm)));
+  TopDownMap map;
+  map.metres_per_pixel = 1.0f / ppm;
+  map.origin = {x0, z0};
+  const float half_w = 0.5f * width * map.metres_per_pixel;
+  const float half_h = 0.5f * height * map.metres_per_pixel;
+  CameraFrame camera;
+  camera.position = {x0 + half_w, config.cut_height, z0 + half_h};
+  camera.forward = {0, -1, 0};
+  camera.right = {1, 0, 0};
+  camera.up = {0, 0, -1};  // image rows grow with +z
+  const float far_m = std::max(0.1f, config.cut_height - b.min().y() + 1.0f);
+  const Eigen::Matrix4f view_proj = orthographic(half_w, half_h, 0.0f, far_m) * view_matrix(camera);
+  r.draw(view_proj, camera, true, width, height, kSensorAll, 0.0f, far_m);
+  r.frame.vertical_fov_deg = 0;
+  map.frame = r.frame;
+  return map;
+}
+
+void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg,
+                           std::size_t triangles) {
+  Impl& r = *impl_;
+  const RenderConfig& c = r.config;
+  r.context.make_current();
+  r.gl.BindFramebuffer(GL_FRAMEBUFFER, r.fbo);
+  r.gl.Viewport(0, 0, c.width, c.height);
+  const float clear[] = {0, 0, 0, 1};
+  const float clear_depth = 1.0f;
+  r.gl.ClearBufferfv(GL_COLOR, 0, clear);
+  r.gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
+  const Eigen::Matrix4f view_proj =
+      perspective(vertical_fov_deg, float(c.width) / float(c.height), c.near_m, c.far_m) *
+      view_matrix(camera);
+  r.gl.UseProgram(r.bare_program);
+  r.gl.UniformMatrix4fv(r.u_bare_view_proj, 1, GL_FALSE, view_proj.data());
+  r.gl.BindVertexArray(r.vao);
+  triangles = std::min(triangles, r.scene_triangles);
+  r.gl.DrawElements(GL_TRIANGLES, GLsizei(triangles * 3), GL_UNSIGNED_INT, nullptr);
+  r.stats = {1, triangles, 0};
+  r.frame.rgb.resize(std::size_t(c.width) * c.height * 3);
+  r.gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  r.gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+  r.gl.ReadPixels(0, 0, c.width, c.height, GL_RGB, GL_UNSIGNED_BYTE, r.frame.rgb.data());
+}
+
+const RenderStats& Renderer::stats() const { return impl_->stats; }
+const RenderConfig& Renderer::config() const { return impl_->config; }
+const EglContextInfo& Renderer::context_info() const { return impl_->context.info(); }
+std::size_t Renderer::scene_triangles() const { return impl_->scene_triangles; }
+void Renderer::release() { impl_->context.release_current(); }
+
+}  // namespace datnav

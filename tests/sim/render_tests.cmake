@@ -1,0 +1,21 @@
+# Renderer tests (issue 3); included from tests/CMakeLists.txt, which defines
+# datnav_add_test(). Paths are relative to this file, whoever includes it.
+set(DATNAV_RENDER_TEST_DIR ${CMAKE_CURRENT_LIST_DIR})
+datnav_add_test(test_egl_context ${DATNAV_RENDER_TEST_DIR}/test_egl_context.cpp)
+datnav_add_test(test_renderer ${DATNAV_RENDER_TEST_DIR}/test_renderer.cpp)
+datnav_add_test(test_detector ${DATNAV_RENDER_TEST_DIR}/test_detector.cpp)
+datnav_add_test(test_pixel_visibility ${DATNAV_RENDER_TEST_DIR}/test_pixel_visibility.cpp)
+target_include_directories(test_renderer PRIVATE ${DATNAV_RENDER_TEST_DIR})
+target_include_directories(test_detector PRIVATE ${DATNAV_RENDER_TEST_DIR})
+target_include_directories(test_pixel_visibility PRIVATE ${DATNAV_RENDER_TEST_DIR})
+
+# Without an EGL vendor library `datnav render` must exit non-zero with the
+# diagnostic (not crash): point glvnd at an empty vendor directory.
+if(TARGET datnav)
+  set(DATNAV_EMPTY_EGL_VENDORS ${CMAKE_CURRENT_BINARY_DIR}/empty_egl_vendor.d)
+  file(MAKE_DIRECTORY ${DATNAV_EMPTY_EGL_VENDORS})
+  add_test(NAME render_without_egl
+           COMMAND ${CMAKE_COMMAND} -E env __EGL_VENDOR_LIBRARY_DIRS=${DATNAV_EMPTY_EGL_VENDORS}
+                   bash -c "out=$($<TARGET_FILE:datnav> render ${DATNAV_SHARED_DIR}/assets/simple_room.glb --up z --pose 0,0,0,0 --rgb /tmp/datnav_no_egl.png 2>&1); rc=$?; echo \"$out\"; [ $rc -ne 0 ] && [ $rc -lt 128 ] && echo \"$out\" | grep -q 'no EGL vendor file'")
+  set_tests_properties(render_without_egl PROPERTIES TIMEOUT 120)
+endif()

@@ -1,0 +1,128 @@
+#include "datnav/sim/egl_context.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <thread>
+
+namespace datnav {
+namespace {
+
+#define DATNAV_CONTEXT(var, config)                                                          \
+  auto var##_made = EglContext::create(config);                                              \
+  if (!var##_made) {                                                                         \
+    if (std::getenv("DATNAV_SKIP_RENDER_TESTS")) GTEST_SKIP() << var##_made.error().message; \
+    FAIL() << var##_made.error().message;                                                    \
+  }                                                                                          \
+  EglContext& var = *var##_made
+
+TEST(EglDeviceSpec, Parses) {
+  EXPECT_EQ(parse_egl_device_spec("auto")->kind, EglDeviceSpec::Kind::Auto);
+  EXPECT_EQ(parse_egl_device_spec("cpu")->kind, EglDeviceSpec::Kind::Cpu);
+  auto index = parse_egl_device_spec("2");
+  ASSERT_TRUE(index);
+  EXPECT_EQ(index->kind, EglDeviceSpec::Kind::Index);
+  EXPECT_EQ(index->number, 2);
+  auto cuda = parse_egl_device_spec("cuda:1");
+  ASSERT_TRUE(cuda);
+  EXPECT_EQ(cuda->kind, EglDeviceSpec::Kind::Cuda);
+  EXPECT_EQ(cuda->number, 1);
+  for (const char* bad : {"gpu", "-1", "cuda:", "cuda:x", "1.5", "99999"}) {
+    auto r = parse_egl_device_spec(bad);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_NE(r.error().message.find("expected auto, cpu"), std::string::npos);
+  }
+}
+
+TEST(EglContext, CreatesACoreContextOnTheCpu) {
+  EglContextConfig config;
+  config.device = "cpu";
+  DATNAV_CONTEXT(context, config);
+  const EglContextInfo& info = context.info();
+  EXPECT_FALSE(info.gl_renderer.empty());
+  EXPECT_FALSE(info.platform.empty());
+  EXPECT_GE(info.gl_major * 10 + info.gl_minor, 33) << info.gl_version;
+  EXPECT_TRUE(info.software) << info.gl_renderer;
+  EXPECT_FALSE(context.is_current());  // creation leaves it free for any thread
+  EXPECT_TRUE(context.make_current());
+  EXPECT_TRUE(context.is_current());
+  EXPECT_NE(context.proc_address("glDrawElements"), nullptr);
+  context.release_current();
+  EXPECT_FALSE(context.is_current());
+}
+
+TEST(EglContext, AutoFallsBackToMesaWithoutAGpu) {
+  DATNAV_CONTEXT(context, EglContextConfig{});
+  EXPECT_GE(context.info().gl_major, 3);
+}
+
+TEST(EglContext, MovesOwnership) {
+  EglContextConfig config;
+  config.device = "cpu";
+  DATNAV_CONTEXT(a, config);
+  const std::string renderer = a.info().gl_renderer;
+  EglContext b = std::move(a);
+  EXPECT_EQ(b.info().gl_renderer, renderer);
+  EXPECT_TRUE(b.make_current());
+  EglContext c = std::move(b);
+  EXPECT_TRUE(c.is_current());  // the same EGL context moved
+}
+
+TEST(EglContext, OnePerThread) {
+  EglContextConfig config;
+  config.device = "cpu";
+  DATNAV_CONTEXT(a, config);
+  DATNAV_CONTEXT(b, config);
+  bool ok_a = false, ok_b = false;
+  std::thread ta([&] {
+    ok_a = a.make_current();
+    a.release_current();
+  });
+  std::thread tb([&] {
+    ok_b = b.make_current();
+    b.release_current();
+  });
+  ta.join();
+  tb.join();
+  EXPECT_TRUE(ok_a);
+  EXPECT_TRUE(ok_b);
+  // Destroying one context leaves the other (same EGL display) usable.
+  { EglContext gone = std::move(a); }
+  EXPECT_TRUE(b.make_current());
+}
+
+TEST(EglContext, ANonexistentDeviceIsAClearError) {
+  EglContextConfig config;
+  config.device = "57";
+  auto context = EglContext::create(config);
+  ASSERT_FALSE(context);
+  EXPECT_NE(context.error().message.find("EGL device 57 does not exist"), std::string::npos)
+      << context.error().message;
+}
+
+TEST(EglContext, ACudaDeviceWithoutNvidiaIsAClearError) {
+  auto devices = list_egl_devices();
+  ASSERT_TRUE(devices) << devices.error().message;
+  for (const auto& d : *devices)
+    if (d.cuda_device) GTEST_SKIP() << "an NVIDIA device is present";
+  EglContextConfig config;
+  config.device = "cuda:0";
+  auto context = EglContext::create(config);
+  ASSERT_FALSE(context);
+  EXPECT_NE(context.error().message.find("CUDA device"), std::string::npos)
+      << context.error().message;
+}
+
+TEST(EglContext, ListsDevicesAndDiagnoses) {
+  auto devices = list_egl_devices();
+  ASSERT_TRUE(devices) << devices.error().message;
+  for (int i = 0; i < int(devices->size()); ++i) {
+    EXPECT_EQ((*devices)[i].index, i);
+    EXPECT_FALSE((*devices)[i].kind.empty());
+  }
+  const std::string hints = egl_diagnostics();
+  EXPECT_NE(hints.find("EGL vendor files"), std::string::npos) << hints;
+}
+
+}  // namespace
+}  // namespace datnav

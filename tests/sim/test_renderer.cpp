@@ -1,0 +1,223 @@
+#include "datnav/sim/renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "datnav/sim/world.h"
+#include "render_test_scene.h"
+#include "test_files.h"
+
+namespace datnav {
+namespace {
+
+using testing::make_box_scene;
+
+// Camera at (0, 1.5, 0), yaw 0 (forward +z, right -x), horizon 0.
+ProtocolConfig protocol() { return ProtocolConfig{}; }
+AgentPose origin_pose(int rotation = 0, int horizon = 0) {
+  AgentPose p;
+  p.rotation = rotation;
+  p.horizon = horizon;
+  return p;
+}
+
+RenderConfig config(int size) {
+  RenderConfig c;
+  c.width = c.height = size;
+  return c;
+}
+
+struct PixelBox {
+  int u0 = 1 << 30, v0 = 1 << 30, u1 = -1, v1 = -1;  // inclusive
+  int count = 0;
+};
+PixelBox mask_box(const Frame& f, int id) {
+  PixelBox b;
+  for (int v = 0; v < f.height; ++v)
+    for (int u = 0; u < f.width; ++u)
+      if (f.instance_at(u, v) == id) {
+        b.u0 = std::min(b.u0, u), b.v0 = std::min(b.v0, v);
+        b.u1 = std::max(b.u1, u), b.v1 = std::max(b.v1, v);
+        ++b.count;
+      }
+  return b;
+}
+
+// Box 0.4 m on a side centred at world (-0.5, 1.5, 2): 0.5 m to the camera's
+// right. 200 px, 90 deg: tan = 1, pixel centre u + 0.5 = (x + 1) * 100.
+// Nearest face at z = 1.8 spans right 0.3..0.7 -> x in [0.1667, 0.3889];
+// its far edge at z = 2.2, right 0.3 -> x = 0.1364, so the mask spans
+// x in [0.1364, 0.3889]: u + 0.5 in [113.64, 138.89] -> columns 114..138.
+// Vertically +-0.2 m at z = 1.8 -> y in [-0.1111, 0.1111]: rows
+// v + 0.5 in [88.89, 111.11] -> rows 89..110.
+TEST(Renderer, BoxCoversTheProjectedPixels) {
+  const Scene scene = make_box_scene({-0.5f, 1.5f, 2.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(200));
+  const Frame& f = r.render(origin_pose(), protocol());
+  ASSERT_EQ(f.width, 200);
+  ASSERT_EQ(f.instance.size(), 200u * 200u);
+  const PixelBox b = mask_box(f, 0);
+  EXPECT_EQ(b.u0, 114);
+  EXPECT_EQ(b.u1, 138);
+  EXPECT_EQ(b.v0, 89);
+  EXPECT_EQ(b.v1, 110);
+  // Near face fully labelled: columns 117..138 (u + 0.5 >= 116.67), rows 89..110.
+  for (int v = 89; v <= 110; ++v)
+    for (int u = 117; u <= 138; ++u) ASSERT_EQ(f.instance_at(u, v), 0) << u << "," << v;
+  // Red box, lit: red dominates, green and blue stay 0.
+  const std::uint8_t* px = &f.rgb[(100 * 200 + 128) * 3];
+  EXPECT_GT(px[0], 100);
+  EXPECT_EQ(px[1], 0);
+  EXPECT_EQ(px[2], 0);
+  // Below the horizon the floor (architecture), above it nothing.
+  EXPECT_EQ(f.instance_at(20, 190), kInstanceArchitecture);
+  EXPECT_EQ(f.instance_at(20, 10), kInstanceBackground);
+  EXPECT_EQ(f.depth_at(20, 10), 0.0f);
+}
+
+TEST(Renderer, CentreDepthIsTheDistance) {
+  const Scene scene = make_box_scene({0.0f, 1.5f, 2.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(201));
+  const Frame& f = r.render(origin_pose(), protocol());
+  EXPECT_EQ(f.instance_at(100, 100), 0);
+  EXPECT_NEAR(f.depth_at(100, 100), 1.8f, 0.01f);
+  // Floor seen at row 190 of 201: y = 1 - 2 * 190.5 / 201 = -0.8955, the ray
+  // meets y = 0 at planar depth 1.5 / 0.8955 = 1.675 m.
+  EXPECT_NEAR(f.depth_at(5, 190), 1.5f / (2.0f * 190.5f / 201.0f - 1.0f), 0.01f);
+}
+
+TEST(Renderer, TurningAndLookingDownMoveTheBoxAsProjected) {
+  // Box straight ahead of yaw 90 (along +x): at (2, 1.5, 0), near face x = 1.8.
+  const Scene scene = make_box_scene({2.0f, 1.5f, 0.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(200));
+  EXPECT_EQ(mask_box(r.render(origin_pose(0, 0), protocol()), 0).count, 0);
+  const PixelBox level = mask_box(r.render(origin_pose(90, 0), protocol()), 0);
+  EXPECT_EQ(level.u0, 89);
+  EXPECT_EQ(level.u1, 110);
+  EXPECT_EQ(level.v0, 89);
+  EXPECT_EQ(level.v1, 110);
+  // Looking down 30 deg: the near face (x = 1.8, y 1.3..1.7) spans the angles
+  // 30 -+ atan(0.2 / 1.8) above the view axis; row centre v + 0.5 = 100 (1 - tan a).
+  const PixelBox down = mask_box(r.render(origin_pose(90, 30), protocol()), 0);
+  const float half = std::atan(0.2f / 1.8f), pitch = float(M_PI) / 6;
+  const float top = 100.0f * (1.0f - std::tan(pitch + half));     // 26.4
+  const float bottom = 100.0f * (1.0f - std::tan(pitch - half));  // 56.2
+  EXPECT_NEAR(down.v0 + 0.5f, top, 1.0f);
+  EXPECT_NEAR(down.v1 + 0.5f, bottom, 1.0f);
+  EXPECT_NEAR(0.5f * (down.u0 + down.u1 + 1), 100.0f, 0.6f);
+}
+
+TEST(Renderer, SameBytesTwiceAndAcrossRenderers) {
+  const Scene scene = make_box_scene({-0.3f, 1.2f, 1.5f}, {0.3f, 0.5f, 0.2f});
+  DATNAV_RENDERER(a, scene, config(128));
+  DATNAV_RENDERER(b, scene, config(128));
+  const Frame first = a.render(origin_pose(0, 30), protocol());
+  const Frame& second = a.render(origin_pose(0, 30), protocol());
+  EXPECT_EQ(first.rgb, second.rgb);
+  EXPECT_EQ(first.depth, second.depth);
+  EXPECT_EQ(first.instance, second.instance);
+  const Frame& other = b.render(origin_pose(0, 30), protocol());
+  EXPECT_EQ(first.rgb, other.rgb);
+  EXPECT_EQ(first.instance, other.instance);
+}
+
+TEST(Renderer, SensorsNotAskedForStayEmpty) {
+  const Scene scene = make_box_scene({0, 1.5f, 2}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(64));
+  const Frame& f = r.render(origin_pose(), protocol(), kSensorInstance);
+  EXPECT_TRUE(f.rgb.empty());
+  EXPECT_TRUE(f.depth.empty());
+  EXPECT_EQ(f.instance.size(), 64u * 64u);
+}
+
+TEST(Renderer, CullingDropsObjectsBehindTheCamera) {
+  const Scene scene = make_box_scene({0, 1.5f, -2}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(64));
+  r.render(origin_pose(), protocol());
+  EXPECT_EQ(r.stats().objects_drawn, 0);
+  EXPECT_EQ(r.stats().triangles, 12u);  // the floor box only
+  r.render(origin_pose(180, 0), protocol());
+  EXPECT_EQ(r.stats().objects_drawn, 1);
+  EXPECT_EQ(r.stats().triangles, 24u);
+  EXPECT_EQ(r.scene_triangles(), 24u);
+}
+
+// Independent cross-check on a real mesh: for sampled pixels the rendered
+// planar depth equals the Bullet ray distance through that pixel times the
+// cosine to the view axis.
+TEST(Renderer, DepthMatchesBulletRaysOnARealMesh) {
+  WorldOptions options;
+  options.load.up = UpAxis::Z;  // habitat's simple_room is z-up
+  auto world = open_world(testing::shared_asset("simple_room.glb"), options);
+  ASSERT_TRUE(world) << world.error().message;
+  const World& w = **world;
+  DATNAV_RENDERER(r, *w.scene, config(96));
+  int compared = 0;
+  for (int s = 0; s < w.graph.state_count(); s += std::max(1, w.graph.state_count() / 12)) {
+    const AgentPose pose = w.graph.pose(s);
+    const CameraFrame cam = camera_frame(pose, w.protocol);
+    const Frame& f = r.render(pose, w.protocol);
+    for (int v = 3; v < 96; v += 11) {
+      for (int u = 5; u < 96; u += 13) {
+        const Eigen::Vector3f ray = pixel_ray(cam, w.protocol.vertical_fov_deg, 96, 96, u, v);
+        const auto hit = w.physics.ray_cast(cam.position, cam.position + 30.0f * ray);
+        if (!hit) {
+          EXPECT_EQ(f.depth_at(u, v), 0.0f);
+          continue;
+        }
+        const float planar = (hit->point - cam.position).dot(cam.forward);
+        // Pixels on an edge between two surfaces may legitimately differ.
+        const float neighbour_spread =
+            std::abs(f.depth_at(std::min(u + 1, 95), v) - f.depth_at(std::max(u - 1, 0), v)) +
+            std::abs(f.depth_at(u, std::min(v + 1, 95)) - f.depth_at(u, std::max(v - 1, 0)));
+        if (neighbour_spread > 0.3f) continue;
+        EXPECT_NEAR(f.depth_at(u, v), planar, 0.03f) << "state " << s << " pixel " << u << "," << v;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 300);
+}
+
+TEST(Renderer, TopDownMapsWorldToPixels) {
+  const Scene scene = make_box_scene({1.0f, 0.5f, 2.0f}, {0.4f, 1.0f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(64));
+  TopDownConfig c;
+  c.pixels_per_metre = 20;
+  c.margin_m = 0;
+  const TopDownMap map = r.render_top_down(c);
+  // Scene bounds: the floor, x and z in [-5, 5] -> 200 x 200 px, origin (-5, -5).
+  ASSERT_EQ(map.frame.width, 200);
+  ASSERT_EQ(map.frame.height, 200);
+  EXPECT_FLOAT_EQ(map.origin.x(), -5.0f);
+  EXPECT_FLOAT_EQ(map.origin.y(), -5.0f);
+  const Eigen::Vector2f p = map.pixel_of(1.0f, 2.0f);  // (120, 140)
+  EXPECT_EQ(map.frame.instance_at(int(p.x()), int(p.y())), 0);
+  // Unmirrored: the box is at +x (right) and +z (down), not at the mirror image.
+  EXPECT_EQ(map.frame.instance_at(200 - int(p.x()), int(p.y())), kInstanceArchitecture);
+  EXPECT_EQ(map.frame.instance_at(int(p.x()), 200 - int(p.y())), kInstanceArchitecture);
+  // Depth below the cut (2 m): the box top at 1 m, the floor at 0.
+  EXPECT_NEAR(map.frame.depth_at(int(p.x()), int(p.y())), 1.0f, 0.01f);
+  EXPECT_NEAR(map.frame.depth_at(10, 10), 2.0f, 0.01f);
+  // First-person frames still work after the size change.
+  EXPECT_EQ(r.render(origin_pose(), ProtocolConfig{}).width, 64);
+}
+
+TEST(Renderer, PixelRayFollowsTheConvention) {
+  const CameraFrame cam = camera_frame(AgentPose{}, ProtocolConfig{});
+  // Top-left pixel of a 2 x 2 image at 90 deg: (x, y) = (-0.5, 0.5).
+  const Eigen::Vector3f ray = pixel_ray(cam, 90.0f, 2, 2, 0, 0);
+  const Eigen::Vector3f expected = (cam.forward - 0.5f * cam.right + 0.5f * cam.up).normalized();
+  EXPECT_LT((ray - expected).norm(), 1e-6f);
+}
+
+TEST(Renderer, RejectsBadSizes) {
+  const Scene scene = make_box_scene({0, 1, 1}, {0.1f, 0.1f, 0.1f});
+  auto r = Renderer::create(scene, config(0));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("image size"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace datnav
