@@ -60,7 +60,8 @@ std::optional<AgentPose> try_move_ahead(const PhysicsWorld& world, const Protoco
   const float step = config.body.step_height;
   const auto hit = world.ray_cast({x, pose.floor_y + step + 0.01f, z}, {x, pose.floor_y - step, z});
   const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
-  if (!hit || std::abs(hit->normal.y()) < min_up) return std::nullopt;
+  if (!hit || hit->normal.y() < min_up)
+    return std::nullopt;  // no floor, or the underside of something
   next.floor_y = hit->point.y();
   const Eigen::Vector3f from(pose.x(config), pose.floor_y, pose.z(config));
   const Eigen::Vector3f to(x, next.floor_y, z);

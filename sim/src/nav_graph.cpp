@@ -54,7 +54,7 @@ std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolCon
   std::vector<float> heights;
   const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
   for (const RayHit& hit : world.ray_cast_all({x, top, z}, {x, bottom, z})) {
-    if (std::abs(hit.normal.y()) < min_up) continue;
+    if (hit.normal.y() < min_up) continue;  // walls and undersides (ceilings, slabs) are not floor
     if (!heights.empty() && std::abs(heights.back() - hit.point.y()) < 1e-3f) continue;
     if (world.capsule_fits(hit.point)) heights.push_back(hit.point.y());
   }
@@ -85,7 +85,7 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
     float lowest = std::numeric_limits<float>::infinity();
     const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
     for (const RayHit& hit : floor_hits) {
-      if (std::abs(hit.normal.y()) >= min_up) lowest = std::min(lowest, hit.point.y());
+      if (hit.normal.y() >= min_up) lowest = std::min(lowest, hit.point.y());
     }
     if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) {
       char where[96];
@@ -95,33 +95,55 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
     }
     best = flood_fill(world, config, {ix, iz, heights.front()});
   } else {
-    // Every cell where the capsule stands on floor is a seed; keep the largest region.
-    std::map<std::pair<int, int>, bool> claimed;
-    bool best_covered = false;
+    // Every (cell, floor height) where the capsule stands is a seed; regions are
+    // claimed per level, so a roof over the room does not hide the room.
+    std::map<std::pair<int, int>, std::vector<float>> claimed;
+    auto is_claimed = [&](int ix, int iz, float y) {
+      const auto it = claimed.find({ix, iz});
+      if (it == claimed.end()) return false;
+      return std::any_of(it->second.begin(), it->second.end(),
+                         [&](float h) { return std::abs(h - y) <= config.body.step_height; });
+    };
+    std::vector<Region> regions;
     const int x0 = static_cast<int>(std::ceil(bounds.min().x() / g));
     const int x1 = static_cast<int>(std::floor(bounds.max().x() / g));
     const int z0 = static_cast<int>(std::ceil(bounds.min().z() / g));
     const int z1 = static_cast<int>(std::floor(bounds.max().z() / g));
     for (int ix = x0; ix <= x1; ++ix) {
       for (int iz = z0; iz <= z1; ++iz) {
-        if (claimed.count({ix, iz})) continue;
         for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
-          Region region = flood_fill(world, config, {ix, iz, y});
-          for (const auto& cell : region.cells) claimed[{cell.ix, cell.iz}] = true;
-          // Indoors first: a region with a ceiling over its seed beats a larger
-          // roof or terrace; then the larger region.
-          const bool covered =
-              world.ray_cast({ix * g, y + config.body.height, iz * g}, {ix * g, top, iz * g})
-                  .has_value();
-          if (std::make_pair(covered, region.cells.size()) >
-              std::make_pair(best_covered, best.cells.size())) {
-            best = std::move(region);
-            best_covered = covered;
-          }
-          break;  // one seed per cell: the lowest floor
+          if (is_claimed(ix, iz, y)) continue;
+          regions.push_back(flood_fill(world, config, {ix, iz, y}));
+          for (const auto& cell : regions.back().cells)
+            claimed[{cell.ix, cell.iz}].push_back(cell.floor_y);
         }
       }
     }
+    // A region lying mostly over another one is an upper level (a roof, the
+    // top of a wardrobe or ceiling slab): the largest region of the lowest
+    // level is the room's floor.
+    auto is_upper = [&](const Region& r) {
+      std::size_t over = 0;
+      for (const auto& cell : r.cells) {
+        const auto& heights = claimed[{cell.ix, cell.iz}];
+        over += std::any_of(heights.begin(), heights.end(),
+                            [&](float h) { return h < cell.floor_y - config.body.step_height; });
+      }
+      return 2 * over > r.cells.size();
+    };
+    std::size_t chosen = regions.size();
+    for (std::size_t i = 0; i < regions.size(); ++i) {
+      if (is_upper(regions[i])) continue;
+      if (chosen == regions.size() || regions[i].cells.size() > regions[chosen].cells.size())
+        chosen = i;
+    }
+    if (chosen == regions.size()) {  // only upper levels: take the largest
+      for (std::size_t i = 0; i < regions.size(); ++i) {
+        if (chosen == regions.size() || regions[i].cells.size() > regions[chosen].cells.size())
+          chosen = i;
+      }
+    }
+    if (chosen < regions.size()) best = std::move(regions[chosen]);
     if (best.cells.empty()) {
       return make_error("scene",
                         "no navigable floor: no upward surface where the agent's capsule fits");

@@ -1,5 +1,6 @@
 #include "datnav/sim/physics.h"
 
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <btBulletCollisionCommon.h>
 #include <btBulletDynamicsCommon.h>
 
@@ -174,6 +175,7 @@ bool PhysicsWorld::capsule_sweep_free(const Eigen::Vector3f& from,
 std::optional<RayHit> PhysicsWorld::ray_cast(const Eigen::Vector3f& from,
                                              const Eigen::Vector3f& to) const {
   btCollisionWorld::ClosestRayResultCallback callback(bt(from), bt(to));
+  callback.m_flags |= btTriangleRaycastCallback::kF_KeepUnflippedNormal;
   impl_->world.rayTest(bt(from), bt(to), callback);
   if (!callback.hasHit()) return std::nullopt;
   RayHit hit;
@@ -187,6 +189,7 @@ std::optional<RayHit> PhysicsWorld::ray_cast(const Eigen::Vector3f& from,
 std::vector<RayHit> PhysicsWorld::ray_cast_all(const Eigen::Vector3f& from,
                                                const Eigen::Vector3f& to) const {
   btCollisionWorld::AllHitsRayResultCallback callback(bt(from), bt(to));
+  callback.m_flags |= btTriangleRaycastCallback::kF_KeepUnflippedNormal;
   impl_->world.rayTest(bt(from), bt(to), callback);
   std::vector<RayHit> hits;
   for (int i = 0; i < callback.m_hitFractions.size(); ++i) {

@@ -35,6 +35,18 @@ TEST(PrimitiveRoom, HasEveryLivingRoomTargetAndEachIsVisible) {
   EXPECT_LT(s.positions, 23 * 23);
 }
 
+TEST(PrimitiveRoom, WithoutAStartTheRoomIsChosenNotItsRoof) {
+  // The ceiling slab's top is a larger flat region (the whole 6.2 x 6.2 m) than
+  // the furnished floor; the region with a ceiling above it must win.
+  Scene scene = scenes::make_primitive_room();
+  auto with_start = make_world(scene);
+  scene.agent_start.reset();
+  auto without = make_world(std::move(scene));
+  ASSERT_TRUE(with_start.ok() && without.ok());
+  EXPECT_EQ((*without)->graph.position_count(), (*with_start)->graph.position_count());
+  EXPECT_NEAR((*without)->graph.position(0).floor_y, 0.0f, 1e-5f);
+}
+
 TEST(PrimitiveRoom, WrittenThroughAssimpAndLoadedBackIdentically) {
   const auto dir = testing::temp_folder();
   const Scene original = scenes::make_primitive_room();

@@ -26,6 +26,8 @@ struct PhysicsConfig {
 struct RayHit {
   float fraction = 1.0f;  // along the ray, 0..1
   Eigen::Vector3f point{0, 0, 0};
+  // The surface's own normal (triangle winding for meshes, outward for hulls),
+  // not flipped towards the ray: a ceiling seen from above still faces down.
   Eigen::Vector3f normal{0, 0, 0};
   int object = -1;  // Scene::objects index, or -1 for architecture
 };
