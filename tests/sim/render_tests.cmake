@@ -14,8 +14,14 @@ target_include_directories(test_pixel_visibility PRIVATE ${DATNAV_RENDER_TEST_DI
 if(TARGET datnav)
   set(DATNAV_EMPTY_EGL_VENDORS ${CMAKE_CURRENT_BINARY_DIR}/empty_egl_vendor.d)
   file(MAKE_DIRECTORY ${DATNAV_EMPTY_EGL_VENDORS})
+  set(DATNAV_NO_EGL_SCENE ${CMAKE_CURRENT_BINARY_DIR}/render_without_egl_scene)
   add_test(NAME render_without_egl
-           COMMAND ${CMAKE_COMMAND} -E env __EGL_VENDOR_LIBRARY_DIRS=${DATNAV_EMPTY_EGL_VENDORS}
-                   bash -c "out=$($<TARGET_FILE:datnav> render ${DATNAV_SHARED_DIR}/assets/simple_room.glb --up z --pose 0,0,0,0 --rgb /tmp/datnav_no_egl.png 2>&1); rc=$?; echo \"$out\"; [ $rc -ne 0 ] && [ $rc -lt 128 ] && echo \"$out\" | grep -q 'no EGL vendor file'")
+           COMMAND bash -c "\
+             $<TARGET_FILE:datnav> make-scene --out ${DATNAV_NO_EGL_SCENE} >/dev/null || exit 1; \
+             out=$(__EGL_VENDOR_LIBRARY_DIRS=${DATNAV_EMPTY_EGL_VENDORS} $<TARGET_FILE:datnav> \
+                   render ${DATNAV_NO_EGL_SCENE} --pose 3,4.5,270,0 --rgb ${DATNAV_NO_EGL_SCENE}/x.png 2>&1); \
+             rc=$?; echo \"$out\"; \
+             [ $rc -eq 1 ] && echo \"$out\" | grep -q 'no EGL vendor file' && \
+             [ ! -e ${DATNAV_NO_EGL_SCENE}/x.png ]")
   set_tests_properties(render_without_egl PROPERTIES TIMEOUT 120)
 endif()

@@ -25,68 +25,75 @@ struct Vertex {
 };
 static_assert(sizeof(Vertex) == 40);
 
-const char* kVertexShader = R"(#version 330 core
+// Two variants (untextured: 3 + 1 varyings; TEXTURED: 6 + 1), since llvmpipe's
+// cost per triangle grows with the varyings. Lighting per vertex: normals turned towards the viewer
+// (meshes from the wild have inconsistent winding; all vertices of a flat face agree), ambient +
+// directional + hemispheric light. Texture alpha below 0.5 is a cut-out.
+const char* kVertexShader = R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
 layout(location = 3) in vec4 a_color;
 layout(location = 4) in int a_instance;
 uniform mat4 u_view_proj;
-out vec3 v_position;
-out vec3 v_normal;
-out vec2 v_uv;
-out vec4 v_color;
-flat out int v_instance;
-void main() {
-  gl_Position = u_view_proj * vec4(a_position, 1.0);
-  v_position = a_position;
-  v_normal = a_normal;
-  v_uv = a_uv;
-  v_color = a_color;
-  v_instance = a_instance;
-}
-)";
-
-// Normals face the viewer (meshes from the wild have inconsistent winding);
-// ambient + directional + hemispheric light; texture alpha below 0.5 is a cut-out.
-const char* kFragmentShader = R"(#version 330 core
-uniform sampler2D u_texture;
-uniform int u_textured;
 uniform vec3 u_eye;
 uniform vec3 u_view_dir;
 uniform int u_orthographic;
 uniform vec3 u_light_dir;
 uniform float u_ambient;
-in vec3 v_position;
-in vec3 v_normal;
-in vec2 v_uv;
-in vec4 v_color;
-flat in int v_instance;
-layout(location = 0) out vec4 o_color;
-layout(location = 1) out int o_instance;
+#ifdef TEXTURED
+out vec4 v_color;
+out vec2 v_uv;
+#else
+out vec3 v_color;
+#endif
+flat out int v_instance;
 void main() {
-  vec4 c = v_color;
-  if (u_textured != 0) {
-    c *= texture(u_texture, vec2(v_uv.x, 1.0 - v_uv.y));
-    if (c.a < 0.5) discard;
-  }
-  vec3 n = normalize(v_normal);
-  vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - v_position;
-  if (dot(n, to_eye) < 0.0) n = -n;
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+  vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - a_position;
+  vec3 n = dot(a_normal, to_eye) < 0.0 ? -a_normal : a_normal;
   float directional = max(dot(n, u_light_dir), 0.0);
   float hemispheric = 0.5 + 0.5 * n.y;
   float light = u_ambient + (1.0 - u_ambient) * (0.6 * directional + 0.4 * hemispheric);
-  o_color = vec4(c.rgb * light, 1.0);
-  o_instance = v_instance;
+#ifdef TEXTURED
+  v_color = vec4(a_color.rgb * light, a_color.a);
+  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
+#else
+  v_color = a_color.rgb * light;
+#endif
+  v_instance = a_instance;
 }
 )";
 
-const char* kBareVertexShader = R"(#version 330 core
+const char* kFragmentShader = R"(
+flat in int v_instance;
+layout(location = 0) out vec4 o_color;
+layout(location = 1) out int o_instance;
+#ifdef TEXTURED
+uniform sampler2D u_texture;
+in vec4 v_color;
+in vec2 v_uv;
+void main() {
+  vec4 c = v_color * texture(u_texture, v_uv);
+  if (c.a < 0.5) discard;
+  o_color = vec4(c.rgb, 1.0);
+  o_instance = v_instance;
+}
+#else
+in vec3 v_color;
+void main() {
+  o_color = vec4(v_color, 1.0);
+  o_instance = v_instance;
+}
+#endif
+)";
+
+const char* kBareVertexShader = R"(
 layout(location = 0) in vec3 a_position;
 uniform mat4 u_view_proj;
 void main() { gl_Position = u_view_proj * vec4(a_position, 1.0); }
 )";
-const char* kBareFragmentShader = R"(#version 330 core
+const char* kBareFragmentShader = R"(
 layout(location = 0) out vec4 o_color;
 void main() { o_color = vec4(0.8, 0.8, 0.8, 1.0); }
 )";
@@ -171,9 +178,15 @@ struct Renderer::Impl {
   const Scene* scene = nullptr;
   std::size_t scene_triangles = 0;
   GLuint vao = 0, vbo = 0, ibo = 0;
-  GLuint program = 0, bare_program = 0;
-  GLint u_view_proj = -1, u_textured = -1, u_eye = -1, u_view_dir = -1, u_orthographic = -1,
-        u_light_dir = -1, u_ambient = -1, u_texture = -1, u_bare_view_proj = -1;
+  // programs[0]: untextured, programs[1]: textured.
+  struct Program {
+    GLuint id = 0;
+    GLint view_proj = -1, eye = -1, view_dir = -1, orthographic = -1, light_dir = -1, ambient = -1,
+          texture = -1;
+  };
+  Program programs[2];
+  GLuint bare_program = 0;
+  GLint u_bare_view_proj = -1;
   GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
   int fbo_width = 0, fbo_height = 0;
   std::vector<Group> groups;
@@ -182,13 +195,20 @@ struct Renderer::Impl {
   std::vector<float> depth_scratch;
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
+  std::vector<std::uint32_t> indices;  // CPU copy, for the bare loop's index buffer
+  std::vector<std::pair<std::size_t, GLsizei>> last_drawn;  // (offset bytes, count)
+  std::vector<std::pair<std::size_t, GLsizei>> bare_ranges;
+  GLuint bare_ibo = 0;
+  GLsizei bare_count = 0;
+  std::vector<char> drawn;
 
   explicit Impl(EglContext ctx) : context(std::move(ctx)) {}
 
-  std::string compile(const char* vs, const char* fs, GLuint& out) {
+  std::string compile(const char* header, const char* vs, const char* fs, GLuint& out) {
     auto stage = [&](GLenum type, const char* src, GLuint& shader) -> std::string {
       shader = gl.CreateShader(type);
-      gl.ShaderSource(shader, 1, &src, nullptr);
+      const char* sources[] = {header, src};
+      gl.ShaderSource(shader, 2, sources, nullptr);
       gl.CompileShader(shader);
       GLint ok = 0;
       gl.GetShaderiv(shader, GL_COMPILE_STATUS, &ok);
@@ -224,7 +244,7 @@ struct Renderer::Impl {
       gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, t.width, t.height, 0, GL_RGBA, GL_UNSIGNED_BYTE,
                     t.rgba.data());
       gl.GenerateMipmap(GL_TEXTURE_2D);
-      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+      gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_NEAREST);
       gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
       gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
       gl.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
@@ -260,7 +280,7 @@ struct Renderer::Impl {
       groups.push_back(Group{t, 0, {}});
     }
     std::vector<Vertex> vertices;
-    std::vector<std::uint32_t> indices;
+    indices.clear();
     for (Group& g : groups) {
       for (const Owner& o : owners) {
         Item item;
@@ -366,17 +386,21 @@ struct Renderer::Impl {
     gl.ClearBufferfv(GL_COLOR, 0, clear);
     gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
     gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
-    gl.UseProgram(program);
-    gl.UniformMatrix4fv(u_view_proj, 1, GL_FALSE, view_proj.data());
-    gl.Uniform3fv(u_eye, 1, camera.position.data());
-    gl.Uniform3fv(u_view_dir, 1, camera.forward.data());
-    gl.Uniform1i(u_orthographic, ortho ? 1 : 0);
     const Eigen::Vector3f light = config.light_direction.normalized();
-    gl.Uniform3fv(u_light_dir, 1, light.data());
-    gl.Uniform1f(u_ambient, config.ambient);
+    for (const Program& p : programs) {
+      gl.UseProgram(p.id);
+      gl.UniformMatrix4fv(p.view_proj, 1, GL_FALSE, view_proj.data());
+      gl.Uniform3fv(p.eye, 1, camera.position.data());
+      gl.Uniform3fv(p.view_dir, 1, camera.forward.data());
+      gl.Uniform1i(p.orthographic, ortho ? 1 : 0);
+      gl.Uniform3fv(p.light_dir, 1, light.data());
+      gl.Uniform1f(p.ambient, config.ambient);
+    }
+    int bound = 1;  // programs[1] is in use after the loop
     gl.BindVertexArray(vao);
     stats = {};
-    std::vector<char> drawn(scene->objects.size(), 0);
+    drawn.assign(scene->objects.size(), 0);
+    last_drawn.clear();
     for (const Group& g : groups) {
       counts.clear();
       offsets.clear();
@@ -384,12 +408,14 @@ struct Renderer::Impl {
         if (config.cull && item.object >= 0 && box_outside(view_proj, item.box)) continue;
         counts.push_back(item.count);
         offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
+        last_drawn.emplace_back(item.offset_bytes, item.count);
         stats.triangles += std::size_t(item.count) / 3;
         if (item.object >= 0) drawn[item.object] = 1;
       }
       if (counts.empty()) continue;
-      gl.Uniform1i(u_textured, g.texture >= 0 ? 1 : 0);
-      if (g.texture >= 0) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+      const int textured = g.texture >= 0 ? 1 : 0;
+      if (textured != bound) gl.UseProgram(programs[bound = textured].id);
+      if (textured) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
       gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
                            GLsizei(counts.size()));
       ++stats.draw_calls;
@@ -450,21 +476,27 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
   if (const std::string missing = impl->gl.load(impl->context); !missing.empty())
     return make_error("renderer", "OpenGL entry point " + missing + " not found");
   Impl& r = *impl;
-  if (auto e = r.compile(kVertexShader, kFragmentShader, r.program); !e.empty())
+  for (int textured = 0; textured < 2; ++textured) {
+    Impl::Program& p = r.programs[textured];
+    const char* header =
+        textured ? "#version 330 core\n#define TEXTURED 1\n" : "#version 330 core\n";
+    if (auto e = r.compile(header, kVertexShader, kFragmentShader, p.id); !e.empty())
+      return make_error("renderer", e);
+    p.view_proj = r.gl.GetUniformLocation(p.id, "u_view_proj");
+    p.eye = r.gl.GetUniformLocation(p.id, "u_eye");
+    p.view_dir = r.gl.GetUniformLocation(p.id, "u_view_dir");
+    p.orthographic = r.gl.GetUniformLocation(p.id, "u_orthographic");
+    p.light_dir = r.gl.GetUniformLocation(p.id, "u_light_dir");
+    p.ambient = r.gl.GetUniformLocation(p.id, "u_ambient");
+    p.texture = r.gl.GetUniformLocation(p.id, "u_texture");
+    r.gl.UseProgram(p.id);
+    if (p.texture >= 0) r.gl.Uniform1i(p.texture, 0);
+  }
+  if (auto e =
+          r.compile("#version 330 core\n", kBareVertexShader, kBareFragmentShader, r.bare_program);
+      !e.empty())
     return make_error("renderer", e);
-  if (auto e = r.compile(kBareVertexShader, kBareFragmentShader, r.bare_program); !e.empty())
-    return make_error("renderer", e);
-  r.u_view_proj = r.gl.GetUniformLocation(r.program, "u_view_proj");
-  r.u_textured = r.gl.GetUniformLocation(r.program, "u_textured");
-  r.u_eye = r.gl.GetUniformLocation(r.program, "u_eye");
-  r.u_view_dir = r.gl.GetUniformLocation(r.program, "u_view_dir");
-  r.u_orthographic = r.gl.GetUniformLocation(r.program, "u_orthographic");
-  r.u_light_dir = r.gl.GetUniformLocation(r.program, "u_light_dir");
-  r.u_ambient = r.gl.GetUniformLocation(r.program, "u_ambient");
-  r.u_texture = r.gl.GetUniformLocation(r.program, "u_texture");
   r.u_bare_view_proj = r.gl.GetUniformLocation(r.bare_program, "u_view_proj");
-  r.gl.UseProgram(r.program);
-  r.gl.Uniform1i(r.u_texture, 0);
   r.gl.ActiveTexture(GL_TEXTURE0);
   r.gl.Enable(GL_DEPTH_TEST);
   r.gl.DepthFunc(GL_LESS);
@@ -527,13 +559,28 @@ TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
   return map;
 }
 
-void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg,
-                           std::size_t triangles) {
+void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   Impl& r = *impl_;
   const RenderConfig& c = r.config;
   r.context.make_current();
+  r.gl.BindVertexArray(r.vao);
+  if (!r.bare_ibo || r.bare_ranges != r.last_drawn) {
+    // The last frame's index ranges, concatenated so that one draw covers them.
+    std::vector<std::uint32_t> merged;
+    for (const auto& [offset, count] : r.last_drawn) {
+      const auto* first = r.indices.data() + offset / sizeof(std::uint32_t);
+      merged.insert(merged.end(), first, first + count);
+    }
+    if (!r.bare_ibo) r.gl.GenBuffers(1, &r.bare_ibo);
+    r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.bare_ibo);
+    r.gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(merged.size() * sizeof(std::uint32_t)),
+                    merged.data(), GL_STATIC_DRAW);
+    r.bare_ranges = r.last_drawn;
+    r.bare_count = GLsizei(merged.size());
+  }
+  r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.bare_ibo);
   r.gl.BindFramebuffer(GL_FRAMEBUFFER, r.fbo);
-  r.gl.Viewport(0, 0, c.width, c.height);
+  r.gl.Viewport(0, 0, r.fbo_width, r.fbo_height);
   const float clear[] = {0, 0, 0, 1};
   const float clear_depth = 1.0f;
   r.gl.ClearBufferfv(GL_COLOR, 0, clear);
@@ -543,14 +590,14 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg,
       view_matrix(camera);
   r.gl.UseProgram(r.bare_program);
   r.gl.UniformMatrix4fv(r.u_bare_view_proj, 1, GL_FALSE, view_proj.data());
-  r.gl.BindVertexArray(r.vao);
-  triangles = std::min(triangles, r.scene_triangles);
-  r.gl.DrawElements(GL_TRIANGLES, GLsizei(triangles * 3), GL_UNSIGNED_INT, nullptr);
-  r.stats = {1, triangles, 0};
-  r.frame.rgb.resize(std::size_t(c.width) * c.height * 3);
+  r.gl.DrawElements(GL_TRIANGLES, r.bare_count, GL_UNSIGNED_INT, nullptr);
+  r.stats = {1, std::size_t(r.bare_count) / 3, 0};
+  r.frame.rgb.resize(std::size_t(r.fbo_width) * r.fbo_height * 3);
   r.gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
   r.gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-  r.gl.ReadPixels(0, 0, c.width, c.height, GL_RGB, GL_UNSIGNED_BYTE, r.frame.rgb.data());
+  r.gl.ReadPixels(0, 0, r.fbo_width, r.fbo_height, GL_RGB, GL_UNSIGNED_BYTE, r.frame.rgb.data());
+  // The scene's index buffer is the one the VAO keeps for render().
+  r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.ibo);
 }
 
 const RenderStats& Renderer::stats() const { return impl_->stats; }

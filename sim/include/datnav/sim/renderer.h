@@ -101,9 +101,10 @@ class Renderer {
                       unsigned sensors = kSensorAll);
   TopDownMap render_top_down(const TopDownConfig& config = {});
 
-  // Benchmark reference ("bare GL loop"): one draw of the first `triangles`
-  // triangles of the scene with a constant-colour shader, then the RGB read-back.
-  void render_bare(const CameraFrame& camera, float vertical_fov_deg, std::size_t triangles);
+  // Benchmark reference ("bare GL loop"): the triangles the last render() drew,
+  // in one draw with a constant-colour shader and no materials, then the RGB
+  // read-back. Leaves the frame's RGB buffer overwritten.
+  void render_bare(const CameraFrame& camera, float vertical_fov_deg);
 
   const RenderStats& stats() const;
   const RenderConfig& config() const;
