@@ -5,8 +5,10 @@
 #include <cstdio>
 
 #include "datnav/scenes/primitive_room.h"
+#include "datnav/sim/mesh_import.h"
 #include "hand_room.h"
 #include "render_test_scene.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {
@@ -105,6 +107,44 @@ TEST(PixelVisibility, AgreesWithRayVisibilityOnTheDefaultScene) {
   DATNAV_RENDERER(r, *(*world)->scene, size(300));
   const VisibilityAgreement a = compare_with_ray_visibility(**world, r, {}, 3, 5);
   print("default scene (every 3rd state)", a);
+  EXPECT_GT(a.both, 100);
+  EXPECT_GE(a.agreement(), 0.95);
+  EXPECT_LE(a.ray_only, a.pairs / 200 + 2);
+}
+
+// Real meshes (ReplicaCAD chair twice, kitchen counter) in a 5 x 7 m default room.
+Scene real_mesh_room() {
+  scenes::PrimitiveRoomConfig config;
+  config.width = 5;
+  config.depth = 7;
+  Scene scene = scenes::make_primitive_room(config);
+  auto place = [&](const ImportedModel& m, const char* id, const char* category, float x, float z) {
+    SceneObject o;
+    o.id = id;
+    o.category = category;
+    o.model = add_model(scene, m.model, m.materials, m.textures);
+    o.transform =
+        Eigen::Translation3f(x, -m.model.bounds.min().y(), z) * Eigen::Affine3f::Identity();
+    scene.objects.push_back(o);
+  };
+  auto chair = import_mesh(testing::shared_asset("chair.glb"), {});
+  auto counter = import_mesh(testing::shared_asset("kitchen_counter.glb"), {});
+  EXPECT_TRUE(chair && counter);
+  if (chair && counter) {
+    place(*chair, "Chair_1", "Chair", 1.5f, 5.5f);
+    place(*chair, "Chair_2", "Chair", 3.5f, 1.2f);
+    place(*counter, "Shelf_1", "Shelf", 2.5f, 6.6f);
+  }
+  scene.compute_bounds();
+  return scene;
+}
+
+TEST(PixelVisibility, AgreesWithRayVisibilityOnRealMeshes) {
+  auto world = make_world(real_mesh_room());
+  ASSERT_TRUE(world) << world.error().message;
+  DATNAV_RENDERER(r, *(*world)->scene, size(300));
+  const VisibilityAgreement a = compare_with_ray_visibility(**world, r, {}, 3, 5);
+  print("real meshes (every 3rd state)", a);
   EXPECT_GT(a.both, 100);
   EXPECT_GE(a.agreement(), 0.95);
   EXPECT_LE(a.ray_only, a.pairs / 200 + 2);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
 
 #include "datnav/sim/world.h"
 #include "render_test_scene.h"
@@ -120,6 +121,34 @@ TEST(Renderer, SameBytesTwiceAndAcrossRenderers) {
   const Frame& other = b.render(origin_pose(0, 30), protocol());
   EXPECT_EQ(first.rgb, other.rgb);
   EXPECT_EQ(first.instance, other.instance);
+}
+
+// Two renderers rendering at the same time on two threads give the bytes of
+// one renderer alone.
+TEST(Renderer, TwoRenderersInTwoThreads) {
+  const Scene scene = make_box_scene({-0.3f, 1.2f, 1.5f}, {0.3f, 0.5f, 0.2f});
+  DATNAV_RENDERER(reference, scene, config(96));
+  const Frame expected = reference.render(origin_pose(0, 30), protocol());
+  reference.release();
+  DATNAV_RENDERER(a, scene, config(96));
+  DATNAV_RENDERER(b, scene, config(96));
+  a.release();
+  b.release();
+  bool same_a = true, same_b = true;
+  auto work = [&](Renderer& r, bool& same) {
+    for (int i = 0; i < 20; ++i) {
+      const Frame& f = r.render(origin_pose(0, 30), protocol());
+      same = same && f.rgb == expected.rgb && f.instance == expected.instance &&
+             f.depth == expected.depth;
+    }
+    r.release();
+  };
+  std::thread ta(work, std::ref(a), std::ref(same_a));
+  std::thread tb(work, std::ref(b), std::ref(same_b));
+  ta.join();
+  tb.join();
+  EXPECT_TRUE(same_a);
+  EXPECT_TRUE(same_b);
 }
 
 TEST(Renderer, SensorsNotAskedForStayEmpty) {

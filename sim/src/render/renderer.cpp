@@ -100,7 +100,7 @@ void main() { o_color = vec4(0.8, 0.8, 0.8, 1.0); }
 
 // A contiguous index range of one object (or architecture piece) and texture.
 struct Item {
-  int object = -1;  // Scene::objects index, -1 for architecture (never culled)
+  int object = -1;  // Scene::objects index, -1 for an architecture piece
   GLsizei count = 0;
   std::size_t offset_bytes = 0;
   Eigen::AlignedBox3f box;
@@ -405,7 +405,7 @@ struct Renderer::Impl {
       counts.clear();
       offsets.clear();
       for (const Item& item : g.items) {
-        if (config.cull && item.object >= 0 && box_outside(view_proj, item.box)) continue;
+        if (config.cull && box_outside(view_proj, item.box)) continue;
         counts.push_back(item.count);
         offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
         last_drawn.emplace_back(item.offset_bytes, item.count);

@@ -37,7 +37,7 @@ struct RenderConfig {
   int height = 300;  // pixels
   float near_m = 0.02f;
   float far_m = 40.0f;
-  bool cull = true;      // skip objects whose bounding box is outside the view frustum
+  bool cull = true;      // skip objects and architecture pieces outside the view frustum
   float ambient = 0.4f;  // light = ambient + (1 - ambient) (0.6 directional + 0.4 hemispheric)
   Eigen::Vector3f light_direction{0.35f, 1.0f, 0.25f};  // towards the light, world frame
   Eigen::Vector3f clear_color{0.0f, 0.0f, 0.0f};        // background RGB in [0, 1]
