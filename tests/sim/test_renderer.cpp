@@ -151,6 +151,22 @@ TEST(Renderer, TwoRenderersInTwoThreads) {
   EXPECT_TRUE(same_b);
 }
 
+TEST(Renderer, MovedObjectsRenderWhereTheyAre) {
+  // The box of BoxCoversTheProjectedPixels, built 1 m to the left and moved.
+  const Scene scene = make_box_scene({0.5f, 1.5f, 2.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, config(200));
+  r.set_object_transform(0, Eigen::Translation3f(-0.5f, 1.5f, 2.0f) * Eigen::Affine3f::Identity());
+  const PixelBox b = mask_box(r.render(origin_pose(), protocol()), 0);
+  EXPECT_EQ(b.u0, 114);
+  EXPECT_EQ(b.u1, 138);
+  EXPECT_EQ(b.v0, 89);
+  EXPECT_EQ(b.v1, 110);
+  // Moved behind the camera: culled, not drawn.
+  r.set_object_transform(0, Eigen::Translation3f(0, 1.5f, -2.0f) * Eigen::Affine3f::Identity());
+  EXPECT_EQ(mask_box(r.render(origin_pose(), protocol()), 0).count, 0);
+  EXPECT_EQ(r.stats().objects_drawn, 0);
+}
+
 TEST(Renderer, SensorsNotAskedForStayEmpty) {
   const Scene scene = make_box_scene({0, 1.5f, 2}, {0.4f, 0.4f, 0.4f});
   DATNAV_RENDERER(r, scene, config(64));

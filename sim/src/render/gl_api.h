@@ -28,6 +28,7 @@ namespace datnav::render {
   X(PFNGLDELETEBUFFERSPROC, DeleteBuffers, glDeleteBuffers)                               \
   X(PFNGLBINDBUFFERPROC, BindBuffer, glBindBuffer)                                        \
   X(PFNGLBUFFERDATAPROC, BufferData, glBufferData)                                        \
+  X(PFNGLBUFFERSUBDATAPROC, BufferSubData, glBufferSubData)                               \
   X(PFNGLGENVERTEXARRAYSPROC, GenVertexArrays, glGenVertexArrays)                         \
   X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray, glBindVertexArray)                         \
   X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer, glVertexAttribPointer)             \

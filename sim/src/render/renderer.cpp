@@ -190,6 +190,15 @@ struct Renderer::Impl {
   GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
   int fbo_width = 0, fbo_height = 0;
   std::vector<Group> groups;
+  // Where each object's vertices live, to move it (set_object_transform).
+  struct Span {
+    std::size_t first_vertex = 0;
+    const MeshPart* part = nullptr;
+    int group = 0;
+    int item = 0;
+  };
+  std::vector<std::vector<Span>> object_spans;
+  std::vector<Vertex> vertices;  // CPU copy of the vertex buffer
   Frame frame;
   RenderStats stats;
   std::vector<float> depth_scratch;
@@ -251,8 +260,36 @@ struct Renderer::Impl {
     }
   }
 
-  // Vertices in world space (the scene is immutable), grouped by texture,
-  // then by owner, so each (owner, texture) pair is one index range.
+  // Writes the world position and normal of vertex k of `part`; returns the position.
+  static Eigen::Vector3f place_vertex(Vertex& v, const MeshPart& part, std::size_t k,
+                                      const Eigen::Affine3f& transform,
+                                      const Eigen::Matrix3f& normal_matrix) {
+    const Eigen::Vector3f p = transform * part.positions[k];
+    Eigen::Vector3f n = k < part.normals.size() ? Eigen::Vector3f(normal_matrix * part.normals[k])
+                                                : Eigen::Vector3f::UnitY();
+    if (n.squaredNorm() > 0) n.normalize();
+    std::memcpy(v.position, p.data(), sizeof(v.position));
+    std::memcpy(v.normal, n.data(), sizeof(v.normal));
+    return p;
+  }
+
+  void move_object(int object, const Eigen::Affine3f& transform) {
+    const Eigen::Matrix3f normal_matrix = transform.linear().inverse().transpose();
+    for (const Span& s : object_spans[object]) groups[s.group].items[s.item].box.setEmpty();
+    for (const Span& s : object_spans[object]) {
+      Eigen::AlignedBox3f& box = groups[s.group].items[s.item].box;
+      for (std::size_t k = 0; k < s.part->positions.size(); ++k)
+        box.extend(
+            place_vertex(vertices[s.first_vertex + k], *s.part, k, transform, normal_matrix));
+      gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+      gl.BufferSubData(GL_ARRAY_BUFFER, GLintptr(s.first_vertex * sizeof(Vertex)),
+                       GLsizeiptr(s.part->positions.size() * sizeof(Vertex)),
+                       vertices.data() + s.first_vertex);
+    }
+  }
+
+  // Vertices in world space (the scene is immutable; set_object_transform moves one), grouped by
+  // texture, then by owner, so each (owner, texture) pair is one index range.
   void upload_geometry() {
     struct Owner {
       int object;
@@ -279,9 +316,11 @@ struct Renderer::Impl {
       index = int(groups.size());
       groups.push_back(Group{t, 0, {}});
     }
-    std::vector<Vertex> vertices;
+    vertices.clear();
     indices.clear();
-    for (Group& g : groups) {
+    object_spans.assign(scene->objects.size(), {});
+    for (int gi = 0; gi < int(groups.size()); ++gi) {
+      Group& g = groups[gi];
       for (const Owner& o : owners) {
         Item item;
         item.object = o.object;
@@ -293,15 +332,11 @@ struct Renderer::Impl {
                                             ? scene->materials[part.material].base_color
                                             : Eigen::Vector4f(0.8f, 0.8f, 0.8f, 1.0f);
           const std::uint32_t base = std::uint32_t(vertices.size());
+          if (o.object >= 0)
+            object_spans[o.object].push_back({base, &part, gi, int(g.items.size())});
           for (std::size_t k = 0; k < part.positions.size(); ++k) {
             Vertex v{};
-            const Eigen::Vector3f p = o.transform * part.positions[k];
-            Eigen::Vector3f n = k < part.normals.size()
-                                    ? Eigen::Vector3f(normal_matrix * part.normals[k])
-                                    : Eigen::Vector3f::UnitY();
-            if (n.squaredNorm() > 0) n.normalize();
-            std::memcpy(v.position, p.data(), sizeof(v.position));
-            std::memcpy(v.normal, n.data(), sizeof(v.normal));
+            const Eigen::Vector3f p = place_vertex(v, part, k, o.transform, normal_matrix);
             if (k < part.uvs.size()) {
               v.uv[0] = part.uvs[k].x();
               v.uv[1] = part.uvs[k].y();
@@ -598,6 +633,12 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   r.gl.ReadPixels(0, 0, r.fbo_width, r.fbo_height, GL_RGB, GL_UNSIGNED_BYTE, r.frame.rgb.data());
   // The scene's index buffer is the one the VAO keeps for render().
   r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.ibo);
+}
+
+void Renderer::set_object_transform(int object, const Eigen::Affine3f& model_to_world) {
+  assert(object >= 0 && object < int(impl_->object_spans.size()));
+  impl_->context.make_current();
+  impl_->move_object(object, model_to_world);
 }
 
 const RenderStats& Renderer::stats() const { return impl_->stats; }

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -100,6 +101,10 @@ class Renderer {
   const Frame& render(const CameraFrame& camera, float vertical_fov_deg,
                       unsigned sensors = kSensorAll);
   TopDownMap render_top_down(const TopDownConfig& config = {});
+
+  // Moves an object (model -> world), e.g. to PhysicsWorld::object_transform()
+  // after physics moved a dynamic object; objects start at Scene::objects' transforms.
+  void set_object_transform(int object, const Eigen::Affine3f& model_to_world);
 
   // Benchmark reference ("bare GL loop"): the triangles the last render() drew,
   // in one draw with a constant-colour shader and no materials, then the RGB
