@@ -39,6 +39,8 @@ add_test(NAME cli_end_to_end
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
 
 include(sim/render_tests.cmake OPTIONAL)
+include(scenes/scenes_tests.cmake OPTIONAL)
+include(eval/eval_tests.cmake OPTIONAL)
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)

@@ -16,6 +16,8 @@ Runner add_version(CLI::App& app);
 Runner add_render(CLI::App& app);
 Runner add_topdown(CLI::App& app);
 Runner add_egl_info(CLI::App& app);
+Runner add_gen_scenes(CLI::App& app);
+Runner add_scene_stats(CLI::App& app);
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

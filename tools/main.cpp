@@ -24,6 +24,10 @@ int main(int argc, char** argv) {
   add(datnav::cli::add_topdown);
   add(datnav::cli::add_egl_info);
 #endif
+#ifdef DATNAV_HAVE_SCENE_COMMANDS
+  add(datnav::cli::add_gen_scenes);
+  add(datnav::cli::add_scene_stats);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
