@@ -229,6 +229,7 @@ Runner add_egl_info(CLI::App& app) {
   auto device = std::make_shared<std::string>("auto");
   add_device_option(*command, *device);
   return [device]() {
+    if (auto spec = parse_egl_device_spec(*device); !spec) return fail(spec.error().message);
     auto devices = list_egl_devices();
     if (devices) {
       std::cout << "EGL devices (EGL_EXT_device_enumeration): " << devices->size() << "\n";

@@ -2,8 +2,10 @@
 // triangles drawn per frame, one renderer on one core and two renderers on two
 // cores, against a bare GL loop (one draw of the same triangles, no materials).
 //
-// LP_NUM_THREADS=1 is set before the first context, so every llvmpipe
-// renderer rasterises on one thread (the harness's one-renderer-per-core model).
+// LP_NUM_THREADS=1 is set before the first context (unless already set), so
+// every llvmpipe renderer has one rasteriser thread besides the thread that
+// calls it. LP_NUM_THREADS=0 rasterises in the calling thread: exactly one
+// core per renderer (on this 2-core VM the faster setting, see docs/rendering.md).
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -135,7 +137,8 @@ BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
 BENCHMARK(BM_RenderRgb)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
 BENCHMARK(BM_BareLoop)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
 BENCHMARK(BM_RenderDefaultRoom)->Arg(224)->UseRealTime();
-// Two renderers on two threads (fps counter is per thread; the sum is the total).
+// Two renderers on two threads. Google Benchmark reports the time per frame of
+// both together (wall time / frames of both) and fps summed over them.
 BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->Threads(2)->UseRealTime();
 BENCHMARK(BM_BareLoop)->Arg(224)->Threads(2)->UseRealTime();
 

@@ -113,6 +113,34 @@ TEST(EglContext, ACudaDeviceWithoutNvidiaIsAClearError) {
       << context.error().message;
 }
 
+// cuda:N counts among CUDA_VISIBLE_DEVICES, as CUDA itself does.
+TEST(EglContext, CudaOrdinalsFollowCudaVisibleDevices) {
+  auto devices = list_egl_devices();
+  ASSERT_TRUE(devices) << devices.error().message;
+  for (const auto& d : *devices)
+    if (d.cuda_device) GTEST_SKIP() << "an NVIDIA device is present";
+  const char* saved = std::getenv("CUDA_VISIBLE_DEVICES");
+  const std::string before = saved ? saved : "";
+  setenv("CUDA_VISIBLE_DEVICES", "3,5", 1);
+  EglContextConfig config;
+  config.device = "cuda:1";
+  auto second = EglContext::create(config);
+  config.device = "cuda:2";
+  auto third = EglContext::create(config);
+  if (saved) {
+    setenv("CUDA_VISIBLE_DEVICES", before.c_str(), 1);
+  } else {
+    unsetenv("CUDA_VISIBLE_DEVICES");
+  }
+  ASSERT_FALSE(second);
+  EXPECT_NE(second.error().message.find("reports CUDA device 5"), std::string::npos)
+      << second.error().message;
+  ASSERT_FALSE(third);
+  EXPECT_NE(third.error().message.find("CUDA device 2 is not among CUDA_VISIBLE_DEVICES=\"3,5\""),
+            std::string::npos)
+      << third.error().message;
+}
+
 TEST(EglContext, ListsDevicesAndDiagnoses) {
   auto devices = list_egl_devices();
   ASSERT_TRUE(devices) << devices.error().message;

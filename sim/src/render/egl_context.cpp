@@ -264,8 +264,8 @@ std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_no
       const auto physical = physical_cuda_device(spec.number);
       if (!physical) {
         why_none = "CUDA device " + std::to_string(spec.number) +
-                   " is not among CUDA_VISIBLE_DEVICES=" +
-                   std::string(std::getenv("CUDA_VISIBLE_DEVICES"));
+                   " is not among CUDA_VISIBLE_DEVICES=\"" +
+                   std::string(std::getenv("CUDA_VISIBLE_DEVICES")) + "\"";
         return {};
       }
       for (int i = 0; i < int(devices.size()); ++i) {
