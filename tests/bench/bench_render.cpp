@@ -8,10 +8,13 @@
 // core per renderer (on this 2-core VM the faster setting, see docs/rendering.md).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/sh3d_catalog.h"
@@ -133,7 +136,40 @@ void BM_BareLoop(benchmark::State& state) {
   report(state, r);
 }
 
+// Renderer and bare loop alternating frame by frame, so that load from other
+// processes hits both alike: medians of each and their ratio (1 = as fast as bare).
+void BM_VersusBare(benchmark::State& state) {
+  Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index());
+  const CameraFrame camera = bench_camera();
+  const unsigned sensors = state.range(1) ? kSensorAll : kSensorRgb;
+  std::vector<double> ours, bare;
+  using Clock = std::chrono::steady_clock;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    r.render(camera, 90.0f, sensors);
+    const auto t1 = Clock::now();
+    r.render_bare(camera, 90.0f);
+    const auto t2 = Clock::now();
+    ours.push_back(std::chrono::duration<double>(t1 - t0).count());
+    bare.push_back(std::chrono::duration<double>(t2 - t1).count());
+  }
+  auto median = [](std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double m_ours = median(ours), m_bare = median(bare);
+  r.render(camera, 90.0f, sensors);
+  state.counters["fps"] = 1.0 / m_ours;
+  state.counters["bare_fps"] = 1.0 / m_bare;
+  state.counters["bare_over_ours"] = m_bare / m_ours;
+  state.counters["triangles"] = double(r.stats().triangles);
+}
+
 BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
+BENCHMARK(BM_VersusBare)
+    ->ArgsProduct({{128, 224, 300}, {0, 1}})
+    ->ArgNames({"px", "all_sensors"})
+    ->UseRealTime();
 BENCHMARK(BM_RenderRgb)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
 BENCHMARK(BM_BareLoop)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
 BENCHMARK(BM_RenderDefaultRoom)->Arg(224)->UseRealTime();

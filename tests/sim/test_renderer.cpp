@@ -174,6 +174,14 @@ TEST(Renderer, SensorsNotAskedForStayEmpty) {
   EXPECT_TRUE(f.rgb.empty());
   EXPECT_TRUE(f.depth.empty());
   EXPECT_EQ(f.instance.size(), 64u * 64u);
+  const std::vector<std::int32_t> instance_only = f.instance;
+  // Switching the written attachments back and forth changes nothing drawn.
+  const Frame rgb_only = r.render(origin_pose(), protocol(), kSensorRgb);
+  const Frame& all = r.render(origin_pose(), protocol());
+  EXPECT_EQ(all.instance, instance_only);
+  EXPECT_EQ(all.rgb, rgb_only.rgb);
+  EXPECT_EQ(all.rgb[(32 * 64 + 32) * 3 + 1], 0);  // the red box in the centre
+  EXPECT_GT(all.rgb[(32 * 64 + 32) * 3], 100);
 }
 
 TEST(Renderer, CullingDropsObjectsBehindTheCamera) {

@@ -189,6 +189,7 @@ struct Renderer::Impl {
   GLint u_bare_view_proj = -1;
   GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
   int fbo_width = 0, fbo_height = 0;
+  int draw_mask = 3;  // bit 0: colour attachment written, bit 1: instance attachment
   std::vector<Group> groups;
   // Where each object's vertices live, to move it (set_object_transform).
   struct Span {
@@ -401,7 +402,16 @@ struct Renderer::Impl {
       return "framebuffer " + std::to_string(width) + "x" + std::to_string(height) + " incomplete";
     fbo_width = width;
     fbo_height = height;
+    draw_mask = 3;
     return "";
+  }
+
+  void set_draw_mask(int mask) {
+    if (mask == draw_mask) return;
+    const GLenum buffers[] = {(mask & 1) ? GLenum(GL_COLOR_ATTACHMENT0) : GLenum(GL_NONE),
+                              (mask & 2) ? GLenum(GL_COLOR_ATTACHMENT1) : GLenum(GL_NONE)};
+    gl.DrawBuffers(2, buffers);
+    draw_mask = mask;
   }
 
   // Draws the scene and reads back the requested buffers into `frame`.
@@ -414,6 +424,8 @@ struct Renderer::Impl {
     assert(fb.empty());
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
     gl.Viewport(0, 0, width, height);
+    // Attachments no sensor reads are not written (less fill work on llvmpipe).
+    set_draw_mask(((sensors & kSensorRgb) ? 1 : 0) | ((sensors & kSensorInstance) ? 2 : 0));
     const float clear[] = {config.clear_color.x(), config.clear_color.y(), config.clear_color.z(),
                            1.0f};
     const GLint clear_instance[] = {kInstanceBackground, 0, 0, 0};
@@ -615,6 +627,7 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   }
   r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.bare_ibo);
   r.gl.BindFramebuffer(GL_FRAMEBUFFER, r.fbo);
+  r.set_draw_mask(1);
   r.gl.Viewport(0, 0, r.fbo_width, r.fbo_height);
   const float clear[] = {0, 0, 0, 1};
   const float clear_depth = 1.0f;
