@@ -555,6 +555,7 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
     return make_error("renderer", e);
   if (const GLenum error = r.gl.GetError(); error != GL_NO_ERROR)
     return make_error("renderer", "OpenGL error " + std::to_string(error) + " during set-up");
+  r.context.release_current();  // any thread may render first
   return Renderer(std::move(impl));
 }
 

@@ -82,8 +82,10 @@ struct TopDownMap {
   }
 };
 
-// Owns an EGL context and the scene's geometry uploaded once. Used by one
-// thread at a time: call release() before handing it to another thread. Move-only.
+// Owns an EGL context and the scene's geometry uploaded once; `scene` must
+// outlive it. Used by one thread at a time: creation leaves the context current
+// nowhere, the first render makes it current on the calling thread, and
+// release() frees it before another thread takes over. Move-only.
 class Renderer {
  public:
   static Expected<Renderer> create(const Scene& scene, const RenderConfig& config = {});
