@@ -1,6 +1,9 @@
 # datnav_scenes: procedural rooms, asset catalogue, exporter.
-add_library(datnav_scenes src/primitive_room.cpp src/sh3d_catalog.cpp)
+find_package(meshoptimizer REQUIRED)
+add_library(datnav_scenes src/primitive_room.cpp src/sh3d_catalog.cpp src/asset_pack.cpp
+                          src/room_generator.cpp)
 target_include_directories(datnav_scenes PUBLIC include)
 target_link_libraries(datnav_scenes
   PUBLIC datnav_sim
-  PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json PkgConfig::MINIZIP)
+  PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json PkgConfig::MINIZIP
+          meshoptimizer::meshoptimizer)

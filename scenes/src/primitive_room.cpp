@@ -172,6 +172,11 @@ nlohmann::json transform_json(const Eigen::Affine3f& t) {
 }  // namespace
 
 Expected<std::string> write_scene_folder(const Scene& scene, const std::string& folder) {
+  return write_scene_folder(scene, folder, SceneFolderExtras{});
+}
+
+Expected<std::string> write_scene_folder(const Scene& scene, const std::string& folder,
+                                         const SceneFolderExtras& extras) {
   std::error_code ec;
   fs::create_directories(fs::path(folder) / "meshes", ec);
   if (ec) return make_error(folder, "cannot create the folder: " + ec.message());
@@ -200,7 +205,8 @@ Expected<std::string> write_scene_folder(const Scene& scene, const std::string& 
         {{"mesh", files[piece.model]}, {"transform", transform_json(piece.transform)}});
   }
   j["objects"] = nlohmann::json::array();
-  for (const auto& o : scene.objects) {
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const SceneObject& o = scene.objects[i];
     nlohmann::json entry = {{"id", o.id},
                             {"category", o.category},
                             {"mesh", files[o.model]},
@@ -208,9 +214,19 @@ Expected<std::string> write_scene_folder(const Scene& scene, const std::string& 
                             {"static", o.is_static}};
     entry["parent"] =
         o.parent >= 0 ? nlohmann::json(scene.objects[o.parent].id) : nlohmann::json(nullptr);
+    if (i < extras.object_source.size()) entry["source"] = extras.object_source[i];
+    if (i < extras.object_license.size()) entry["license"] = extras.object_license[i];
     j["objects"].push_back(entry);
   }
   if (scene.agent_start) j["agent_start"] = {scene.agent_start->x(), scene.agent_start->y()};
+  for (const auto& [key, text] :
+       {std::pair<const char*, const std::string&>{"metadata", extras.metadata_json},
+        {"attribution", extras.attribution_json}}) {
+    if (text.empty()) continue;
+    auto parsed = nlohmann::json::parse(text, nullptr, false);
+    if (parsed.is_discarded()) return make_error(folder, std::string(key) + " is not valid JSON");
+    j[key] = std::move(parsed);
+  }
   const fs::path json_path = fs::path(folder) / "scene.json";
   std::ofstream out(json_path);
   out << j.dump(2) << "\n";

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "datnav/sim/expected.h"
 #include "datnav/sim/scene.h"
@@ -26,5 +27,17 @@ Scene make_primitive_room(const PrimitiveRoomConfig& config = {});
 // Writes `scene` as a scene folder: one GLB per model plus scene.json.
 // Fails with a message naming the file that could not be written.
 Expected<std::string> write_scene_folder(const Scene& scene, const std::string& folder);
+
+// What scene.json may carry beyond the geometry (the loader ignores or accepts
+// these): per-object model source and licence, and free-form JSON text for
+// the "metadata" and "attribution" fields ("" = none).
+struct SceneFolderExtras {
+  std::vector<std::string> object_source;   // empty or one per scene object
+  std::vector<std::string> object_license;  // empty or one per scene object
+  std::string metadata_json;
+  std::string attribution_json;
+};
+Expected<std::string> write_scene_folder(const Scene& scene, const std::string& folder,
+                                         const SceneFolderExtras& extras);
 
 }  // namespace datnav::scenes

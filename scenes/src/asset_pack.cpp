@@ -1,0 +1,634 @@
+#include "datnav/scenes/asset_pack.h"
+
+#include <meshoptimizer.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <numeric>
+
+#include "datnav/scenes/sh3d_catalog.h"
+
+namespace datnav::scenes {
+namespace {
+
+namespace fs = std::filesystem;
+
+// name, category, triangle budget (a few hundred for small objects, under 2k
+// for the largest furniture, so that a room stays under 15k).
+const std::vector<AssetKind> kKinds = [] {
+  std::vector<AssetKind> k = {{"AlarmClock", "AlarmClock", 200},
+                              {"ArmChair", "ArmChair", 900},
+                              {"Bathtub", "Bathtub", 900},
+                              {"BathroomSink", "Sink", 900},
+                              {"Bed", "Bed", 1500},
+                              {"Book", "Book", 60},
+                              {"Bottle", "Bottle", 120},
+                              {"Bowl", "Bowl", 200},
+                              {"CellPhone", "CellPhone", 100},
+                              {"Chair", "Chair", 500},
+                              {"CoffeeMachine", "CoffeeMachine", 400},
+                              {"CoffeeTable", "CoffeeTable", 500},
+                              {"Cooktop", "StoveBurner", 300},
+                              {"Counter", "Counter", 250},
+                              {"Desk", "Desk", 700},
+                              {"DeskLamp", "DeskLamp", 350},
+                              {"DiningTable", "DiningTable", 600},
+                              {"Door", "Door", 100},
+                              {"Dresser", "Dresser", 700},
+                              {"FloorLamp", "FloorLamp", 400},
+                              {"FloorPlant", "Plant", 700},
+                              {"Fridge", "Fridge", 1000},
+                              {"GarbageCan", "GarbageCan", 300},
+                              {"Kettle", "Kettle", 300},
+                              {"KitchenSink", "Sink", 1000},
+                              {"Laptop", "Laptop", 300},
+                              {"LightSwitch", "LightSwitch", 60},
+                              {"Microwave", "Microwave", 300},
+                              {"Mirror", "Mirror", 40},
+                              {"Mug", "Mug", 150},
+                              {"NightStand", "NightStand", 400},
+                              {"Painting", "Painting", 40},
+                              {"Pan", "Pan", 200},
+                              {"Plate", "Plate", 100},
+                              {"Pot", "Pot", 300},
+                              {"RemoteControl", "RemoteControl", 100},
+                              {"Rug", "Rug", 60},
+                              {"Shelf", "Shelf", 700},
+                              {"ShowerStall", "ShowerStall", 800},
+                              {"SmallPlant", "Plant", 300},
+                              {"Sofa", "Sofa", 1500},
+                              {"Stool", "Stool", 400},
+                              {"TVStand", "TVStand", 500},
+                              {"Television", "Television", 400},
+                              {"Toaster", "Toaster", 300},
+                              {"Toilet", "Toilet", 900},
+                              {"ToiletPaper", "ToiletPaper", 150},
+                              {"TowelRack", "TowelRack", 200},
+                              {"Window", "Window", 100}};
+  std::sort(k.begin(), k.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  return k;
+}();
+
+// ---------------------------------------------------------------- builtin --
+
+// A model assembled from boxes and cylinders, one part per primitive.
+struct Shape {
+  ImportedModel m;
+  int mat(float r, float g, float b) {
+    Material material;
+    material.name = "m" + std::to_string(m.materials.size());
+    material.base_color = {r, g, b, 1};
+    m.materials.push_back(material);
+    return static_cast<int>(m.materials.size()) - 1;
+  }
+  // Box of `size` whose bottom face is centred at `base`.
+  void box(Eigen::Vector3f size, Eigen::Vector3f base, int material) {
+    Model b = make_box_model(size, base + Eigen::Vector3f(0, size.y() / 2, 0), material);
+    m.model.parts.push_back(std::move(b.parts[0]));
+  }
+  // Frustum of radii r0 (bottom) and r1 (top) standing on `base`, capped.
+  void cyl(float r0, float r1, float h, Eigen::Vector3f base, int material, int segments = 12) {
+    MeshPart p;
+    p.material = material;
+    const float slope = (r0 - r1) / h;
+    for (int i = 0; i <= segments; ++i) {
+      const float a = 2.0f * float(M_PI) * i / segments;
+      const Eigen::Vector3f dir(std::sin(a), 0, std::cos(a));
+      const Eigen::Vector3f n = (dir + Eigen::Vector3f(0, slope, 0)).normalized();
+      p.positions.push_back(base + dir * r0);
+      p.positions.push_back(base + dir * r1 + Eigen::Vector3f(0, h, 0));
+      p.normals.push_back(n);
+      p.normals.push_back(n);
+    }
+    for (int i = 0; i < segments; ++i) {
+      const auto b = static_cast<std::uint32_t>(2 * i);
+      p.indices.insert(p.indices.end(), {b, b + 2, b + 1, b + 1, b + 2, b + 3});
+    }
+    // Caps: a fan around a centre vertex each.
+    for (int cap = 0; cap < 2; ++cap) {
+      const float y = cap ? h : 0.0f;
+      const float r = cap ? r1 : r0;
+      const Eigen::Vector3f n(0, cap ? 1.0f : -1.0f, 0);
+      const auto centre = static_cast<std::uint32_t>(p.positions.size());
+      p.positions.push_back(base + Eigen::Vector3f(0, y, 0));
+      p.normals.push_back(n);
+      for (int i = 0; i < segments; ++i) {
+        const float a = 2.0f * float(M_PI) * i / segments;
+        p.positions.push_back(base + Eigen::Vector3f(std::sin(a) * r, y, std::cos(a) * r));
+        p.normals.push_back(n);
+      }
+      for (int i = 0; i < segments; ++i) {
+        const std::uint32_t a = centre + 1 + i, b = centre + 1 + (i + 1) % segments;
+        if (cap) {
+          p.indices.insert(p.indices.end(), {centre, a, b});
+        } else {
+          p.indices.insert(p.indices.end(), {centre, b, a});
+        }
+      }
+    }
+    m.model.parts.push_back(std::move(p));
+  }
+};
+
+// Moves a model so that its bounds sit on y = 0, centred in x and z.
+void pivot_to_base(Model& model) {
+  model.bounds.setEmpty();
+  for (const auto& part : model.parts) {
+    for (const auto& p : part.positions) model.bounds.extend(p);
+  }
+  const Eigen::Vector3f c = model.bounds.center();
+  const Eigen::Vector3f shift(-c.x(), -model.bounds.min().y(), -c.z());
+  for (auto& part : model.parts) {
+    for (auto& p : part.positions) p += shift;
+  }
+  model.bounds.translate(shift);
+}
+
+using V = Eigen::Vector3f;
+
+// Builtin geometry of a kind; variant 0 or 1 changes proportions and colours.
+ImportedModel builtin_geometry(std::string_view kind, int variant) {
+  Shape s;
+  const float v = static_cast<float>(variant);
+  const auto wood = [&] { return s.mat(0.50f - 0.12f * v, 0.34f - 0.08f * v, 0.20f - 0.04f * v); };
+  const auto white = [&] { return s.mat(0.90f, 0.90f - 0.03f * v, 0.88f - 0.06f * v); };
+  const auto dark = [&] { return s.mat(0.08f, 0.08f, 0.10f); };
+  const auto metal = [&] { return s.mat(0.70f, 0.71f, 0.73f); };
+  const auto fabric = [&] { return s.mat(0.25f + 0.35f * v, 0.35f, 0.55f - 0.25f * v); };
+  const auto legs4 = [&](float w, float d, float h, float t, int m) {
+    for (float sx : {-1.0f, 1.0f}) {
+      for (float sz : {-1.0f, 1.0f}) s.box(V(t, h, t), V(sx * (w - t) / 2, 0, sz * (d - t) / 2), m);
+    }
+  };
+  if (kind == "Counter") {
+    const float w = variant ? 0.8f : 0.6f;
+    s.box(V(w, 0.86f, 0.58f), V(0, 0, -0.01f), white());
+    s.box(V(w, 0.04f, 0.6f), V(0, 0.86f, 0), s.mat(0.35f, 0.35f, 0.37f));
+    s.box(V(w * 0.3f, 0.02f, 0.02f), V(0, 0.7f, 0.29f), metal());
+  } else if (kind == "KitchenSink") {
+    s.box(V(0.8f, 0.86f, 0.58f), V(0, 0, -0.01f), white());
+    s.box(V(0.8f, 0.04f, 0.6f), V(0, 0.86f, 0), s.mat(0.35f, 0.35f, 0.37f));
+    s.box(V(0.5f, 0.01f, 0.38f), V(0, 0.9f, 0.02f), metal());
+    s.cyl(0.015f, 0.015f, 0.28f, V(0, 0.9f, -0.24f), metal(), 8);
+    s.box(V(0.03f, 0.03f, 0.18f), V(0, 1.15f, -0.16f), metal());
+  } else if (kind == "Cooktop") {
+    s.box(V(0.58f, 0.02f, 0.5f), V(0, 0, 0), dark());
+    const int red = s.mat(0.45f, 0.1f, 0.08f);
+    for (float x : {-0.14f, 0.14f}) {
+      for (float z : {-0.12f, 0.12f}) s.cyl(0.08f, 0.08f, 0.01f, V(x, 0.02f, z), red, 12);
+    }
+  } else if (kind == "Fridge") {
+    const float h = variant ? 1.85f : 1.7f;
+    s.box(V(0.7f, h, 0.68f), V(0, 0, 0), white());
+    s.box(V(0.03f, 0.5f, 0.04f), V(0.28f, h * 0.55f, 0.36f), metal());
+  } else if (kind == "Microwave") {
+    s.box(V(0.48f, 0.28f, 0.36f), V(0, 0, 0), variant ? dark() : white());
+    s.box(V(0.3f, 0.18f, 0.01f), V(-0.06f, 0.05f, 0.18f), s.mat(0.05f, 0.05f, 0.05f));
+  } else if (kind == "CoffeeMachine") {
+    const int body = variant ? metal() : dark();
+    s.box(V(0.22f, 0.04f, 0.28f), V(0, 0, 0), body);
+    s.box(V(0.22f, 0.34f, 0.1f), V(0, 0, -0.09f), body);
+    s.box(V(0.22f, 0.06f, 0.2f), V(0, 0.28f, -0.04f), body);
+    s.cyl(0.035f, 0.04f, 0.08f, V(0, 0.04f, 0.04f), white(), 10);
+  } else if (kind == "Toaster") {
+    s.box(V(0.27f, 0.18f, 0.16f), V(0, 0, 0), variant ? s.mat(0.7f, 0.1f, 0.1f) : metal());
+    s.box(V(0.2f, 0.005f, 0.03f), V(0, 0.18f, -0.035f), dark());
+    s.box(V(0.2f, 0.005f, 0.03f), V(0, 0.18f, 0.035f), dark());
+  } else if (kind == "Kettle") {
+    const int body = variant ? white() : metal();
+    s.cyl(0.09f, 0.07f, 0.2f, V(0, 0, 0), body, 12);
+    s.box(V(0.03f, 0.16f, 0.04f), V(0, 0.04f, -0.1f), dark());
+    s.box(V(0.03f, 0.03f, 0.08f), V(0, 0.12f, 0.1f), body);
+  } else if (kind == "Pot") {
+    const int body = variant ? s.mat(0.2f, 0.25f, 0.45f) : metal();
+    s.cyl(0.12f, 0.12f, 0.14f, V(0, 0, 0), body, 14);
+    s.box(V(0.32f, 0.02f, 0.04f), V(0, 0.11f, 0), dark());
+    s.cyl(0.015f, 0.015f, 0.02f, V(0, 0.14f, 0), dark(), 6);
+  } else if (kind == "Pan") {
+    const int body = variant ? s.mat(0.15f, 0.15f, 0.15f) : s.mat(0.3f, 0.3f, 0.32f);
+    s.cyl(0.12f, 0.14f, 0.05f, V(0, 0, -0.1f), body, 14);
+    s.box(V(0.03f, 0.02f, 0.2f), V(0, 0.03f, 0.14f), dark());
+  } else if (kind == "Plate") {
+    s.cyl(0.08f, 0.12f, 0.02f, V(0, 0, 0), white(), 16);
+  } else if (kind == "Bowl") {
+    s.cyl(0.05f, 0.08f, 0.07f, V(0, 0, 0), variant ? s.mat(0.8f, 0.6f, 0.2f) : white(), 14);
+  } else if (kind == "CellPhone") {
+    s.box(V(0.07f, 0.01f, 0.145f), V(0, 0, 0), dark());
+    s.box(V(0.06f, 0.002f, 0.12f), V(0, 0.01f, 0), s.mat(0.1f, 0.2f, 0.35f));
+  } else if (kind == "DiningTable") {
+    const float w = variant ? 1.4f : 1.1f, d = variant ? 0.9f : 0.8f;
+    const int m = wood();
+    s.box(V(w, 0.04f, d), V(0, 0.71f, 0), m);
+    legs4(w - 0.04f, d - 0.04f, 0.71f, 0.05f, m);
+  } else if (kind == "Chair") {
+    const int m = variant ? wood() : s.mat(0.2f, 0.2f, 0.22f);
+    s.box(V(0.45f, 0.05f, 0.45f), V(0, 0.43f, 0), m);
+    legs4(0.45f, 0.45f, 0.43f, 0.04f, m);
+    s.box(V(0.45f, 0.45f, 0.04f), V(0, 0.48f, -0.205f), m);
+  } else if (kind == "GarbageCan") {
+    s.cyl(0.13f, 0.15f, 0.38f, V(0, 0, 0), variant ? s.mat(0.2f, 0.55f, 0.25f) : metal(), 12);
+  } else if (kind == "LightSwitch") {
+    s.box(V(0.08f, 0.12f, 0.012f), V(0, 0, 0), white());
+    s.box(V(0.02f, 0.03f, 0.008f), V(0, 0.045f, 0.01f), s.mat(0.75f, 0.75f, 0.72f));
+  } else if (kind == "Mug") {
+    s.cyl(0.04f, 0.04f, 0.1f, V(0, 0, 0), variant ? s.mat(0.2f, 0.4f, 0.7f) : white(), 10);
+    s.box(V(0.015f, 0.06f, 0.03f), V(0.048f, 0.02f, 0), white());
+  } else if (kind == "Bottle") {
+    const int m = s.mat(0.15f, 0.45f - 0.2f * v, 0.2f + 0.3f * v);
+    s.cyl(0.035f, 0.035f, 0.18f, V(0, 0, 0), m, 10);
+    s.cyl(0.035f, 0.013f, 0.07f, V(0, 0.18f, 0), m, 10);
+  } else if (kind == "SmallPlant") {
+    s.cyl(0.06f, 0.08f, 0.1f, V(0, 0, 0), s.mat(0.6f, 0.3f, 0.2f), 10);
+    s.cyl(0.1f, 0.05f, 0.16f, V(0, 0.1f, 0), s.mat(0.15f, 0.5f, 0.2f), 10);
+  } else if (kind == "Stool") {
+    const int m = wood();
+    s.cyl(0.18f, 0.18f, 0.04f, V(0, 0.62f, 0), m, 12);
+    legs4(0.3f, 0.3f, 0.62f, 0.035f, m);
+  } else if (kind == "Sofa") {
+    const float w = variant ? 2.2f : 1.9f;
+    const int m = fabric();
+    s.box(V(w, 0.42f, 0.9f), V(0, 0, 0), m);
+    s.box(V(w, 0.42f, 0.22f), V(0, 0.42f, -0.34f), m);
+    s.box(V(0.2f, 0.2f, 0.9f), V(-(w - 0.2f) / 2, 0.42f, 0), m);
+    s.box(V(0.2f, 0.2f, 0.9f), V((w - 0.2f) / 2, 0.42f, 0), m);
+  } else if (kind == "TVStand") {
+    s.box(V(variant ? 1.6f : 1.3f, 0.5f, 0.45f), V(0, 0, 0), variant ? dark() : wood());
+  } else if (kind == "Television") {
+    const float w = variant ? 1.2f : 1.0f;
+    s.box(V(0.35f, 0.03f, 0.22f), V(0, 0, 0), dark());
+    s.box(V(0.06f, 0.1f, 0.04f), V(0, 0.03f, -0.03f), dark());
+    s.box(V(w, w * 0.58f, 0.06f), V(0, 0.12f, -0.03f), dark());
+  } else if (kind == "CoffeeTable") {
+    const int m = wood();
+    const float w = variant ? 1.2f : 1.0f;
+    s.box(V(w, 0.04f, 0.6f), V(0, 0.38f, 0), m);
+    legs4(w - 0.04f, 0.56f, 0.38f, 0.05f, m);
+  } else if (kind == "RemoteControl") {
+    s.box(V(0.05f, 0.02f, 0.17f), V(0, 0, 0), dark());
+  } else if (kind == "Book") {
+    const float c[3][3] = {{0.7f, 0.15f, 0.12f}, {0.15f, 0.3f, 0.6f}, {0.2f, 0.5f, 0.25f}};
+    s.box(V(0.17f, 0.03f, 0.23f), V(0, 0, 0),
+          s.mat(c[variant % 3][0], c[variant % 3][1], c[variant % 3][2]));
+  } else if (kind == "FloorLamp") {
+    s.cyl(0.15f, 0.15f, 0.03f, V(0, 0, 0), dark(), 12);
+    s.cyl(0.015f, 0.015f, 1.35f, V(0, 0.03f, 0), metal(), 6);
+    s.cyl(0.2f, 0.13f, 0.3f, V(0, 1.35f, 0), s.mat(0.95f, 0.9f, 0.75f), 14);
+  } else if (kind == "Desk") {
+    const int m = wood();
+    const float w = variant ? 1.4f : 1.2f;
+    s.box(V(w, 0.04f, 0.6f), V(0, 0.71f, 0), m);
+    s.box(V(0.04f, 0.71f, 0.6f), V(-(w - 0.04f) / 2, 0, 0), m);
+    s.box(V(0.04f, 0.71f, 0.6f), V((w - 0.04f) / 2, 0, 0), m);
+  } else if (kind == "Laptop") {
+    const int m = variant ? dark() : metal();
+    s.box(V(0.34f, 0.02f, 0.24f), V(0, 0, 0), m);
+    s.box(V(0.34f, 0.22f, 0.01f), V(0, 0.02f, -0.115f), m);
+  } else if (kind == "DeskLamp") {
+    const int m = variant ? white() : dark();
+    s.cyl(0.07f, 0.07f, 0.02f, V(0, 0, 0), m, 10);
+    s.box(V(0.02f, 0.32f, 0.02f), V(0, 0.02f, -0.03f), m);
+    s.cyl(0.07f, 0.03f, 0.08f, V(0, 0.26f, 0.03f), s.mat(0.95f, 0.9f, 0.7f), 10);
+  } else if (kind == "Shelf") {
+    const int m = wood();
+    const float w = variant ? 1.2f : 0.9f, h = variant ? 1.8f : 1.2f;
+    s.box(V(0.03f, h, 0.35f), V(-(w - 0.03f) / 2, 0, 0), m);
+    s.box(V(0.03f, h, 0.35f), V((w - 0.03f) / 2, 0, 0), m);
+    s.box(V(w, h, 0.02f), V(0, 0, -0.165f), m);
+    for (float y = 0; y < h; y += 0.4f) s.box(V(w, 0.03f, 0.35f), V(0, y, 0), m);
+    s.box(V(w, 0.03f, 0.35f), V(0, h - 0.03f, 0), m);
+  } else if (kind == "ArmChair") {
+    const int m = fabric();
+    s.box(V(0.85f, 0.42f, 0.85f), V(0, 0, 0), m);
+    s.box(V(0.85f, 0.45f, 0.2f), V(0, 0.42f, -0.325f), m);
+    s.box(V(0.15f, 0.2f, 0.85f), V(-0.35f, 0.42f, 0), m);
+    s.box(V(0.15f, 0.2f, 0.85f), V(0.35f, 0.42f, 0), m);
+  } else if (kind == "FloorPlant") {
+    s.cyl(0.16f, 0.2f, 0.35f, V(0, 0, 0), s.mat(0.55f, 0.3f, 0.2f), 12);
+    s.cyl(0.3f, 0.15f, 0.8f, V(0, 0.35f, 0), s.mat(0.12f, 0.45f, 0.18f), 12);
+  } else if (kind == "Rug") {
+    s.box(V(variant ? 2.0f : 1.6f, 0.01f, variant ? 1.4f : 1.1f), V(0, 0, 0),
+          s.mat(0.6f, 0.25f + 0.2f * v, 0.2f));
+  } else if (kind == "Painting") {
+    s.box(V(0.8f, 0.6f, 0.03f), V(0, 0, 0), s.mat(0.3f + 0.4f * v, 0.5f, 0.6f - 0.3f * v));
+  } else if (kind == "Bed") {
+    const float w = variant ? 1.6f : 1.4f;
+    s.box(V(w, 0.3f, 2.05f), V(0, 0, 0), wood());
+    s.box(V(w - 0.05f, 0.2f, 2.0f), V(0, 0.3f, 0.01f), white());
+    s.box(V(w, 1.0f, 0.06f), V(0, 0, -1.0f), wood());
+    s.box(V(w * 0.8f, 0.1f, 0.35f), V(0, 0.5f, -0.75f), white());
+    s.box(V(w, 0.04f, 1.3f), V(0, 0.5f, 0.35f), fabric());
+  } else if (kind == "NightStand") {
+    s.box(V(0.45f, 0.55f, 0.4f), V(0, 0, 0), wood());
+    s.box(V(0.1f, 0.02f, 0.02f), V(0, 0.4f, 0.2f), metal());
+  } else if (kind == "AlarmClock") {
+    s.box(V(0.12f, 0.08f, 0.06f), V(0, 0, 0), variant ? s.mat(0.7f, 0.2f, 0.2f) : dark());
+    s.box(V(0.09f, 0.04f, 0.005f), V(0, 0.02f, 0.03f), s.mat(0.2f, 0.8f, 0.3f));
+  } else if (kind == "Dresser") {
+    s.box(V(variant ? 1.2f : 1.0f, 0.8f, 0.5f), V(0, 0, 0), wood());
+    for (float y : {0.15f, 0.4f, 0.65f}) s.box(V(0.2f, 0.02f, 0.02f), V(0, y, 0.25f), metal());
+  } else if (kind == "Toilet") {
+    const int m = white();
+    s.box(V(0.36f, 0.4f, 0.5f), V(0, 0, 0.05f), m);
+    s.box(V(0.4f, 0.4f, 0.18f), V(0, 0.4f, -0.2f), m);
+    s.box(V(0.38f, 0.03f, 0.45f), V(0, 0.4f, 0.07f), m);
+  } else if (kind == "BathroomSink") {
+    const int m = white();
+    s.cyl(0.08f, 0.1f, 0.8f, V(0, 0, -0.08f), m, 10);
+    s.box(V(0.56f, 0.14f, 0.44f), V(0, 0.76f, 0), m);
+    s.cyl(0.015f, 0.015f, 0.18f, V(0, 0.9f, -0.17f), metal(), 8);
+  } else if (kind == "Bathtub") {
+    const int m = white();
+    const float w = variant ? 1.7f : 1.5f;
+    s.box(V(w, 0.1f, 0.75f), V(0, 0, 0), m);
+    s.box(V(w, 0.45f, 0.08f), V(0, 0.1f, -0.335f), m);
+    s.box(V(w, 0.45f, 0.08f), V(0, 0.1f, 0.335f), m);
+    s.box(V(0.08f, 0.45f, 0.6f), V(-(w - 0.08f) / 2, 0.1f, 0), m);
+    s.box(V(0.08f, 0.45f, 0.6f), V((w - 0.08f) / 2, 0.1f, 0), m);
+  } else if (kind == "ShowerStall") {
+    s.box(V(0.9f, 0.1f, 0.9f), V(0, 0, 0), white());
+    const int glass = s.mat(0.7f, 0.85f, 0.9f);
+    s.box(V(0.9f, 1.9f, 0.02f), V(0, 0.1f, 0.44f), glass);
+    s.box(V(0.02f, 1.9f, 0.88f), V(-0.44f, 0.1f, 0), glass);
+    s.box(V(0.02f, 1.9f, 0.88f), V(0.44f, 0.1f, 0), glass);
+  } else if (kind == "TowelRack") {
+    const int m = metal();
+    s.box(V(0.6f, 0.03f, 0.03f), V(0, 0.05f, 0.07f), m);
+    s.box(V(0.03f, 0.08f, 0.09f), V(-0.28f, 0, 0.0f), m);
+    s.box(V(0.03f, 0.08f, 0.09f), V(0.28f, 0, 0.0f), m);
+    s.box(V(0.3f, 0.35f, 0.02f), V(0.05f, -0.28f, 0.09f), s.mat(0.3f, 0.5f, 0.75f));
+  } else if (kind == "ToiletPaper") {
+    s.box(V(0.15f, 0.03f, 0.1f), V(0, 0.09f, 0), metal());
+    s.cyl(0.055f, 0.055f, 0.1f, V(0, 0, 0.0f), white(), 10);
+  } else if (kind == "Mirror") {
+    s.box(V(0.6f, 0.8f, 0.02f), V(0, 0, 0), s.mat(0.75f, 0.82f, 0.88f));
+  } else if (kind == "Door") {
+    s.box(V(0.9f, 2.05f, 0.04f), V(0, 0, 0), variant ? white() : wood());
+    s.box(V(0.03f, 0.03f, 0.06f), V(0.35f, 1.0f, 0.02f), metal());
+  } else if (kind == "Window") {
+    const int frame = white();
+    const float w = variant ? 1.4f : 1.0f;
+    s.box(V(w, 1.2f, 0.02f), V(0, 0, 0), s.mat(0.55f, 0.75f, 0.95f));
+    s.box(V(w + 0.08f, 0.06f, 0.05f), V(0, -0.06f, 0), frame);
+    s.box(V(w + 0.08f, 0.06f, 0.05f), V(0, 1.2f, 0), frame);
+    s.box(V(0.05f, 1.2f, 0.05f), V(0, 0, 0), frame);
+  } else {
+    assert(false && "kind without builtin geometry");
+    s.box(V(0.2f, 0.2f, 0.2f), V(0, 0, 0), white());
+  }
+  pivot_to_base(s.m.model);
+  s.m.model.source = "builtin:" + std::string(kind);
+  return std::move(s.m);
+}
+
+class BuiltinPack : public AssetPack {
+ public:
+  std::string name() const override { return "builtin"; }
+  int variants(std::string_view) const override { return 2; }
+  Expected<const Asset*> get(std::string_view kind, int variant) override {
+    const AssetKind* k = find_asset_kind(kind);
+    if (!k) return make_error(std::string(kind), "unknown asset kind");
+    variant = ((variant % 2) + 2) % 2;
+    std::lock_guard lock(mutex_);
+    auto& slot = cache_[{std::string(kind), variant}];
+    if (!slot) {
+      slot = std::make_unique<Asset>();
+      slot->kind = kind;
+      slot->category = k->category;
+      slot->geometry = builtin_geometry(kind, variant);
+      slot->source =
+          "datnav builtin primitive " + std::string(kind) + " v" + std::to_string(variant);
+      slot->license = "CC0-1.0";
+    }
+    return static_cast<const Asset*>(slot.get());
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::pair<std::string, int>, std::unique_ptr<Asset>> cache_;
+};
+
+// ------------------------------------------------------------------- sh3d --
+
+// Catalogue names (exact, any archive) that stand for a kind, with size
+// limits in cm (0 = none) that keep odd entries out.
+struct Sh3dRule {
+  std::string_view kind;
+  std::vector<std::string_view> names;
+  float min_height = 0, max_height = 0, max_width = 0;
+};
+
+const std::vector<Sh3dRule> kSh3dRules = {
+    {"AlarmClock", {"Clock"}, 0, 20, 0},
+    {"ArmChair", {"Armchair"}, 0, 110, 110},
+    {"Bathtub", {"Bath"}},
+    {"BathroomSink", {"Washbasin"}, 80, 100, 0},
+    {"Bed", {"Bed"}, 0, 0, 210},
+    {"Book", {"Book"}},
+    {"Bottle", {"Milk", "Beer bottle", "Yogurt bottle"}},
+    {"Bowl", {"Bowl"}},
+    {"CellPhone", {"Mobile phone", "Apple iPhone"}},
+    {"Chair", {"Chair", "Oak chair", "Chair with cushion", "Osaka chair"}, 0, 110, 60},
+    {"CoffeeMachine", {"Coffee maker", "Coffee brewer", "Coffee machine"}},
+    {"CoffeeTable", {"Coffee table"}, 0, 0, 130},
+    {"Cooktop", {"Cooktop", "Induction cooker 4 zones"}},
+    {"Counter", {"Lower cabinet", "Drawers cabinet", "Small lower cabinet"}},
+    {"Desk", {"Desk", "Wooden desk", "Desk table"}, 0, 80, 165},
+    {"DeskLamp", {"Desk lamp"}},
+    {"DiningTable", {"Table with tablecloth", "Round table", "Oak table"}, 0, 0, 125},
+    {"Dresser", {"Dresser with drawers", "Chest"}},
+    {"FloorLamp", {"Lamp"}, 120, 0, 0},
+    {"FloorPlant", {"Plant", "Decorative plant", "Indoor plant"}, 30, 0, 90},
+    {"Fridge", {"Fridge", "Refrigerator", "Large fridge"}},
+    {"GarbageCan", {"Dustbin", "Recycling bin", "Bullet trash can"}},
+    {"Kettle", {"Espresso kettle", "Teapot"}},
+    {"KitchenSink", {"Sink cabinet", "Sink"}},
+    {"Laptop", {"Laptop", "Apple iBook"}},
+    {"LightSwitch", {"Wall switch", "Square switch", "Rounded switch"}},
+    {"Microwave", {"Microwave"}},
+    {"Mug", {"Coffee mug", "Coffee cup"}},
+    {"NightStand", {"Bedside table"}},
+    {"Plate", {"Plate", "Oval plate"}},
+    {"Pot", {"Large pan"}},
+    {"RemoteControl", {"TV remote control"}},
+    {"Rug", {"Oriental rug", "Round carpet"}},
+    {"Shelf", {"Shelves", "Bookcase"}, 0, 190, 170},
+    {"ShowerStall", {"Shower stall"}},
+    {"SmallPlant", {"Little plant", "Cactus", "Succulent plant"}},
+    {"Sofa", {"Sofa", "Couch", "Sofa 2 seats"}, 0, 0, 230},
+    {"Stool", {"Stool"}},
+    {"TVStand", {"TV stand"}},
+    {"Television", {"TV", "TV 16:9"}},
+    {"Toaster", {"Toaster"}},
+    {"Toilet", {"Toilets unit"}},
+    {"ToiletPaper", {"Toilet paper dispenser"}},
+    {"TowelRack", {"Towel rack"}, 20, 0, 0},
+};
+
+// Textures become their mean colour (the scene writer keeps base colours only).
+void fold_textures(ImportedModel& m) {
+  for (auto& material : m.materials) {
+    if (material.texture < 0 || material.texture >= static_cast<int>(m.textures.size())) continue;
+    const Texture& t = m.textures[material.texture];
+    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+    const std::size_t n = t.rgba.size() / 4;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (int c = 0; c < 4; ++c) sum[c] += t.rgba[4 * i + c];
+    }
+    if (n > 0) {
+      const Eigen::Vector4f mean = (sum / (255.0 * n)).cast<float>();
+      material.base_color = material.base_color.cwiseProduct(mean);
+      material.base_color[3] = 1.0f;
+    }
+    material.texture = -1;
+  }
+  m.textures.clear();
+  for (auto& part : m.model.parts) part.uvs.clear();
+}
+
+class Sh3dPack : public AssetPack {
+ public:
+  explicit Sh3dPack(std::vector<CatalogEntry> entries) : entries_(std::move(entries)) {
+    for (const auto& rule : kSh3dRules) {
+      auto& list = variants_[std::string(rule.kind)];
+      for (std::size_t i = 0; i < entries_.size(); ++i) {
+        const CatalogEntry& e = entries_[i];
+        if (std::find(rule.names.begin(), rule.names.end(), e.name) == rule.names.end()) continue;
+        if (rule.min_height > 0 && e.height_cm < rule.min_height) continue;
+        if (rule.max_height > 0 && e.height_cm > rule.max_height) continue;
+        if (rule.max_width > 0 && std::max(e.width_cm, e.depth_cm) > rule.max_width) continue;
+        list.push_back(i);
+      }
+    }
+  }
+  std::string name() const override { return "sh3d"; }
+  int variants(std::string_view kind) const override {
+    const auto it = variants_.find(std::string(kind));
+    return it == variants_.end() || it->second.empty() ? builtin_.variants(kind)
+                                                       : static_cast<int>(it->second.size());
+  }
+  Expected<const Asset*> get(std::string_view kind, int variant) override {
+    const AssetKind* k = find_asset_kind(kind);
+    if (!k) return make_error(std::string(kind), "unknown asset kind");
+    const auto it = variants_.find(std::string(kind));
+    if (it == variants_.end() || it->second.empty()) return builtin_.get(kind, variant);
+    const int n = static_cast<int>(it->second.size());
+    variant = ((variant % n) + n) % n;
+    std::lock_guard lock(mutex_);
+    auto& slot = cache_[{std::string(kind), variant}];
+    if (!slot) {
+      const CatalogEntry& e = entries_[it->second[variant]];
+      auto imported = import_mesh(e.mesh_path(), e.import_options());
+      if (!imported) return imported.error();
+      auto asset = std::make_unique<Asset>();
+      asset->kind = kind;
+      asset->category = k->category;
+      asset->geometry = std::move(imported.value());
+      fold_textures(asset->geometry);
+      simplify_model(asset->geometry.model, static_cast<std::size_t>(k->triangle_budget));
+      pivot_to_base(asset->geometry.model);
+      asset->source = "sweethome3d-furniture " + fs::path(e.archive).filename().string() + " #" +
+                      std::to_string(e.number) + " \"" + e.name + "\"" +
+                      (e.creator.empty() ? "" : " by " + e.creator);
+      asset->license = e.license;
+      slot = std::move(asset);
+    }
+    return static_cast<const Asset*>(slot.get());
+  }
+
+ private:
+  std::vector<CatalogEntry> entries_;
+  std::map<std::string, std::vector<std::size_t>> variants_;
+  BuiltinPack builtin_;
+  std::mutex mutex_;
+  std::map<std::pair<std::string, int>, std::unique_ptr<Asset>> cache_;
+};
+
+}  // namespace
+
+const std::vector<AssetKind>& asset_kinds() { return kKinds; }
+
+const AssetKind* find_asset_kind(std::string_view name) {
+  const auto it =
+      std::lower_bound(kKinds.begin(), kKinds.end(), name,
+                       [](const AssetKind& k, std::string_view n) { return k.name < n; });
+  return it != kKinds.end() && it->name == name ? &*it : nullptr;
+}
+
+std::unique_ptr<AssetPack> make_builtin_pack() { return std::make_unique<BuiltinPack>(); }
+
+Expected<std::unique_ptr<AssetPack>> make_sh3d_pack(const std::string& folder) {
+  const auto archives = sh3d_archives(folder);
+  if (archives.empty()) {
+    return make_error(folder,
+                      "no Sweet Home 3D furniture archives (.sh3f) found "
+                      "(install the Debian package sweethome3d-furniture)");
+  }
+  std::vector<CatalogEntry> entries;
+  for (const auto& archive : archives) {
+    auto catalog = read_sh3d_catalog(archive);
+    if (!catalog) return catalog.error();
+    for (auto& e : *catalog) entries.push_back(std::move(e));
+  }
+  return std::unique_ptr<AssetPack>(std::make_unique<Sh3dPack>(std::move(entries)));
+}
+
+void simplify_model(Model& model, std::size_t max_triangles) {
+  const std::size_t total = model.triangle_count();
+  if (total <= max_triangles || total == 0) return;
+  const Model original = model;
+  for (int pass = 0; pass < 2 && model.triangle_count() > max_triangles; ++pass) {
+    const double ratio =
+        static_cast<double>(max_triangles) / static_cast<double>(model.triangle_count());
+    for (auto& part : model.parts) {
+      const std::size_t count = part.indices.size();
+      if (count == 0) continue;
+      const std::size_t target =
+          std::max<std::size_t>(3, 3 * static_cast<std::size_t>(part.triangle_count() * ratio));
+      // Weld by position only, so that normal seams do not lock edges.
+      std::vector<std::uint32_t> shadow(count);
+      meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count,
+                                        part.positions.data(), part.positions.size(),
+                                        sizeof(Eigen::Vector3f), sizeof(Eigen::Vector3f));
+      std::vector<std::uint32_t> out(count);
+      const float* xyz = part.positions.front().data();
+      std::size_t n =
+          pass == 0 ? meshopt_simplify(out.data(), shadow.data(), count, xyz, part.positions.size(),
+                                       sizeof(Eigen::Vector3f), target, 0.02f, 0, nullptr)
+                    : count;
+      if (n > target + target / 2) {
+        n = meshopt_simplifySloppy(out.data(), shadow.data(), count, xyz, part.positions.size(),
+                                   sizeof(Eigen::Vector3f), target, 0.05f, nullptr);
+      }
+      if (n == 0) {
+        part.indices.clear();
+        continue;
+      }
+      out.resize(n);
+      // Keep only the vertices still used, in first-use order.
+      std::vector<std::uint32_t> remap(part.positions.size(), UINT32_MAX);
+      MeshPart compact;
+      compact.material = part.material;
+      for (auto& index : out) {
+        if (remap[index] == UINT32_MAX) {
+          remap[index] = static_cast<std::uint32_t>(compact.positions.size());
+          compact.positions.push_back(part.positions[index]);
+          compact.normals.push_back(part.normals[index]);
+          if (!part.uvs.empty()) compact.uvs.push_back(part.uvs[index]);
+        }
+        index = remap[index];
+      }
+      compact.indices = std::move(out);
+      part = std::move(compact);
+    }
+    std::erase_if(model.parts, [](const MeshPart& p) { return p.indices.empty(); });
+  }
+  if (model.parts.empty()) model = original;
+  model.bounds.setEmpty();
+  for (const auto& part : model.parts) {
+    for (const auto& p : part.positions) model.bounds.extend(p);
+  }
+}
+
+}  // namespace datnav::scenes

@@ -1,0 +1,916 @@
+#include "datnav/scenes/room_generator.h"
+
+#include <unistd.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "datnav/scenes/primitive_room.h"
+#include "datnav/sim/physics.h"
+#include "datnav/sim/world.h"
+
+namespace datnav::scenes {
+namespace {
+
+namespace fs = std::filesystem;
+using V = Eigen::Vector3f;
+
+constexpr float kGrid = 0.25f;
+constexpr float kAgentRadius = 0.2f;
+constexpr float kGap = 0.02f;  // between pieces of furniture, m
+
+// Counter-based RNG (SplitMix64 of key + counter): the n-th draw depends only
+// on the key and n, never on a library's distribution implementation.
+std::uint64_t mix(std::uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+struct Rng {
+  std::uint64_t key = 0;
+  std::uint64_t counter = 0;
+  std::uint64_t next() { return mix(key ^ mix(++counter)); }
+  float uniform() { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
+  float range(float a, float b) { return a + (b - a) * uniform(); }
+  int below(int n) {
+    return n <= 1 ? 0 : static_cast<int>((next() >> 33) % static_cast<std::uint64_t>(n));
+  }
+  bool chance(float p) { return uniform() < p; }
+  // A multiple of `step` in [a, b].
+  float grid(float a, float b, float step) {
+    const int n = static_cast<int>(std::floor((b - a) / step + 1e-4f));
+    return a + step * static_cast<float>(below(n + 1));
+  }
+  template <class T>
+  void shuffle(std::vector<T>& v) {
+    for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[below(static_cast<int>(i))]);
+  }
+};
+
+struct Rect {
+  float x0 = 0, z0 = 0, x1 = 0, z1 = 0;
+  bool overlaps(const Rect& o, float gap) const {
+    return x0 < o.x1 + gap && o.x0 < x1 + gap && z0 < o.z1 + gap && o.z0 < z1 + gap;
+  }
+  float distance(float x, float z) const {
+    const float dx = std::max({x0 - x, 0.0f, x - x1});
+    const float dz = std::max({z0 - z, 0.0f, z - z1});
+    return std::sqrt(dx * dx + dz * dz);
+  }
+};
+
+enum class Mode { Floor, Flat, Mounted, Reserved };
+
+struct Block {
+  Rect rect;
+  float y0 = 0, y1 = 0;
+  Mode mode = Mode::Floor;
+};
+
+struct Failure {
+  std::string reason;
+};
+
+// One attempt at laying out a room.
+class Layout {
+ public:
+  Layout(AssetPack& pack, const GenerateConfig& config, int attempt)
+      : pack_(pack), config_(config) {
+    rng_.key = mix(mix(mix(config.seed) ^ (0x100u + static_cast<unsigned>(config.type))) ^
+                   static_cast<std::uint64_t>(config.floorplan)) ^
+               mix(0xA77E0000ull + static_cast<std::uint64_t>(attempt));
+  }
+
+  Expected<GeneratedRoom> run();
+
+ private:
+  // --- placement primitives ---
+  const Asset* asset(const std::string& kind, int variant = -1);
+  int variant_of(const std::string& kind) {
+    auto it = variants_.find(kind);
+    if (it == variants_.end()) it = variants_.emplace(kind, rng_.below(pack_.variants(kind))).first;
+    return it->second;
+  }
+  Rect footprint(const Asset& a, float cx, float cz, int yaw) const {
+    const V s = a.size();
+    const bool swapped = yaw == 90 || yaw == 270;
+    const float hx = (swapped ? s.z() : s.x()) / 2, hz = (swapped ? s.x() : s.z()) / 2;
+    return {cx - hx, cz - hz, cx + hx, cz + hz};
+  }
+  bool free_floor_connected(const std::vector<Block>& blocks) const;
+  int add_object(const Asset& a, V position, int yaw, bool is_static, int parent);
+  int place_at(const std::string& kind, float cx, float cz, int yaw, float y0, Mode mode,
+               int variant = -1);
+  // Against wall w (0: z = 0, 1: x = W, 2: z = D, 3: x = 0), centred at s along it.
+  int place_wall(const std::string& kind, int wall, float s, float y0 = 0, Mode mode = Mode::Floor,
+                 int variant = -1);
+  int place_wall_random(const std::string& kind, int tries = 30, float y0 = 0,
+                        Mode mode = Mode::Floor, int variant = -1);
+  int place_free(const std::string& kind, int tries = 40, Mode mode = Mode::Floor);
+  // Small object dropped on one of `receptacles`; dynamic unless is_static.
+  int place_on(const std::string& kind, const std::vector<int>& receptacles, bool is_static = false,
+               int tries = 40);
+  void need(int object, const std::string& what) {
+    if (object < 0) throw Failure{"could not place " + what};
+  }
+  float wall_length(int wall) const { return wall % 2 == 0 ? width_ : depth_; }
+  static int wall_yaw(int wall) {
+    static constexpr int kYaw[4] = {0, 270, 180, 90};
+    return kYaw[wall];
+  }
+  void wall_point(int wall, float s, float offset, float& x, float& z) const {
+    switch (wall) {
+      case 0:
+        x = s, z = offset;
+        break;
+      case 1:
+        x = width_ - offset, z = s;
+        break;
+      case 2:
+        x = s, z = depth_ - offset;
+        break;
+      default:
+        x = offset, z = s;
+        break;
+    }
+  }
+
+  // --- room parts ---
+  void shell();
+  void kitchen();
+  void living_room();
+  void bedroom();
+  void bathroom();
+  int desk_corner(std::vector<int>& surfaces);
+  void build_physics();
+  void settle(GeneratedRoom& room);
+  void check(GeneratedRoom& room);
+
+  AssetPack& pack_;
+  const GenerateConfig& config_;
+  Rng rng_;
+  float width_ = 0, depth_ = 0, height_ = 0;
+  int door_wall_ = 0;
+  float door_s_ = 0;
+  Scene scene_;
+  std::vector<std::string> source_, license_;
+  std::vector<int> yaw_;  // per object, degrees
+  std::vector<Block> blocks_;
+  std::map<const Asset*, int> model_of_;
+  std::map<std::string, int> variants_;
+  std::optional<PhysicsWorld> statics_;  // static geometry, for dropping small objects
+  std::vector<Block> small_;             // footprints of small objects, by surface height
+};
+
+const Asset* Layout::asset(const std::string& kind, int variant) {
+  auto a = pack_.get(kind, variant < 0 ? variant_of(kind) : variant);
+  if (!a) throw a.error();
+  return *a;
+}
+
+bool Layout::free_floor_connected(const std::vector<Block>& blocks) const {
+  const int nx = static_cast<int>(std::lround(width_ / kGrid));
+  const int nz = static_cast<int>(std::lround(depth_ / kGrid));
+  std::vector<std::uint8_t> free((nx + 1) * (nz + 1), 0);
+  int total = 0, first = -1;
+  for (int ix = 1; ix < nx; ++ix) {
+    for (int iz = 1; iz < nz; ++iz) {
+      const float x = ix * kGrid, z = iz * kGrid;
+      bool ok = true;
+      for (const auto& b : blocks) {
+        if (b.mode == Mode::Floor && b.rect.distance(x, z) < kAgentRadius + 0.03f) {
+          ok = false;
+          break;
+        }
+      }
+      if (ok) {
+        free[ix * (nz + 1) + iz] = 1;
+        ++total;
+        if (first < 0) first = ix * (nz + 1) + iz;
+      }
+    }
+  }
+  if (total < 4) return false;
+  std::vector<int> stack = {first};
+  free[first] = 2;
+  int seen = 1;
+  while (!stack.empty()) {
+    const int c = stack.back();
+    stack.pop_back();
+    const int ix = c / (nz + 1), iz = c % (nz + 1);
+    const int nb[4][2] = {{ix + 1, iz}, {ix - 1, iz}, {ix, iz + 1}, {ix, iz - 1}};
+    for (const auto& n : nb) {
+      if (n[0] < 0 || n[0] > nx || n[1] < 0 || n[1] > nz) continue;
+      const int k = n[0] * (nz + 1) + n[1];
+      if (free[k] == 1) {
+        free[k] = 2;
+        ++seen;
+        stack.push_back(k);
+      }
+    }
+  }
+  return seen == total;
+}
+
+int Layout::add_object(const Asset& a, V position, int yaw, bool is_static, int parent) {
+  auto [it, inserted] = model_of_.emplace(&a, -1);
+  if (inserted) {
+    it->second = add_model(scene_, a.geometry.model, a.geometry.materials, a.geometry.textures);
+  }
+  int count = 0;
+  for (const auto& o : scene_.objects) count += o.category == a.category;
+  SceneObject o;
+  o.id = a.category + "_" + std::to_string(count);
+  o.category = a.category;
+  o.model = it->second;
+  o.transform = Eigen::Translation3f(position) *
+                Eigen::AngleAxisf(static_cast<float>(yaw) * float(M_PI) / 180.0f, V::UnitY());
+  o.is_static = is_static;
+  o.parent = parent;
+  scene_.objects.push_back(o);
+  source_.push_back(a.source);
+  license_.push_back(a.license);
+  yaw_.push_back(yaw);
+  return static_cast<int>(scene_.objects.size()) - 1;
+}
+
+int Layout::place_at(const std::string& kind, float cx, float cz, int yaw, float y0, Mode mode,
+                     int variant) {
+  const Asset* a = asset(kind, variant);
+  const Rect r = footprint(*a, cx, cz, yaw);
+  constexpr float eps = 1e-3f;
+  if (r.x0 < -eps || r.z0 < -eps || r.x1 > width_ + eps || r.z1 > depth_ + eps) return -1;
+  const float y1 = y0 + a->size().y();
+  if (y1 > height_ - 0.05f) return -1;
+  for (const auto& b : blocks_) {
+    if (mode == Mode::Flat || b.mode == Mode::Flat) {
+      if (mode == Mode::Flat && b.mode == Mode::Flat && r.overlaps(b.rect, kGap)) return -1;
+      continue;
+    }
+    if (b.mode == Mode::Reserved && mode == Mode::Mounted) continue;
+    if (r.overlaps(b.rect, kGap) && y0 < b.y1 && b.y0 < y1) return -1;
+  }
+  Block block{r, y0, y1, mode};
+  if (mode == Mode::Floor) {
+    blocks_.push_back(block);
+    const bool ok = free_floor_connected(blocks_);
+    blocks_.pop_back();
+    if (!ok) return -1;
+  }
+  blocks_.push_back(block);
+  return add_object(*a, V(cx, y0, cz), yaw, true, -1);
+}
+
+int Layout::place_wall(const std::string& kind, int wall, float s, float y0, Mode mode,
+                       int variant) {
+  const Asset* a = asset(kind, variant);
+  const float d = a->size().z();
+  float x, z;
+  wall_point(wall, s, d / 2 + 0.001f, x, z);
+  return place_at(kind, x, z, wall_yaw(wall), y0, mode, variant);
+}
+
+int Layout::place_wall_random(const std::string& kind, int tries, float y0, Mode mode,
+                              int variant) {
+  const Asset* a = asset(kind, variant);
+  const float w = a->size().x();
+  for (int t = 0; t < tries; ++t) {
+    const int wall = rng_.below(4);
+    const float len = wall_length(wall);
+    if (w > len - 0.1f) continue;
+    // Corners are as likely as anywhere else.
+    const float s = rng_.chance(0.3f) ? (rng_.chance(0.5f) ? w / 2 + 0.01f : len - w / 2 - 0.01f)
+                                      : rng_.range(w / 2, len - w / 2);
+    const int placed = place_wall(kind, wall, s, y0, mode, variant);
+    if (placed >= 0) return placed;
+  }
+  return -1;
+}
+
+int Layout::place_free(const std::string& kind, int tries, Mode mode) {
+  const Asset* a = asset(kind);
+  for (int t = 0; t < tries; ++t) {
+    const int yaw = 90 * rng_.below(4);
+    const float r = 0.5f * std::max(a->size().x(), a->size().z());
+    if (!(width_ - 2 * r - 0.8f > 0) || !(depth_ - 2 * r - 0.8f > 0)) return -1;
+    const float x = rng_.range(r + 0.4f, width_ - r - 0.4f);
+    const float z = rng_.range(r + 0.4f, depth_ - r - 0.4f);
+    const int placed = place_at(kind, x, z, yaw, 0, mode);
+    if (placed >= 0) return placed;
+  }
+  return -1;
+}
+
+void Layout::build_physics() {
+  Scene statics = scene_;
+  statics.objects.erase(std::remove_if(statics.objects.begin(), statics.objects.end(),
+                                       [](const SceneObject& o) { return !o.is_static; }),
+                        statics.objects.end());
+  // Keep indices: every object placed so far is static (small ones come after).
+  statics.compute_bounds();
+  auto world = PhysicsWorld::build(statics, AgentBody{});
+  if (!world) throw world.error();
+  statics_.emplace(std::move(world).value());
+}
+
+int Layout::place_on(const std::string& kind, const std::vector<int>& receptacles, bool is_static,
+                     int tries) {
+  if (receptacles.empty()) return -1;
+  if (!statics_) build_physics();
+  const Asset* a = asset(kind);
+  const V size = a->size();
+  for (int t = 0; t < tries; ++t) {
+    const int parent = receptacles[rng_.below(static_cast<int>(receptacles.size()))];
+    if (parent < 0) continue;
+    const SceneObject& p = scene_.objects[parent];
+    const Eigen::AlignedBox3f& pb = p.world_bounds;
+    const int yaw = (yaw_[parent] + (rng_.chance(0.3f) ? 90 * rng_.below(4) : 0)) % 360;
+    const bool swapped = yaw == 90 || yaw == 270;
+    const float hx = (swapped ? size.z() : size.x()) / 2 + 0.02f;
+    const float hz = (swapped ? size.x() : size.z()) / 2 + 0.02f;
+    if (pb.min().x() + hx > pb.max().x() - hx || pb.min().z() + hz > pb.max().z() - hz) continue;
+    const float x = rng_.range(pb.min().x() + hx, pb.max().x() - hx);
+    const float z = rng_.range(pb.min().z() + hz, pb.max().z() - hz);
+    // The support must be the receptacle itself under the centre and all four
+    // corners, and flat; nothing may hang over the object.
+    float top = -1e9f, bottom = 1e9f;
+    bool ok = true;
+    const float cx[5] = {0, -0.8f, 0.8f, -0.8f, 0.8f}, cz[5] = {0, -0.8f, -0.8f, 0.8f, 0.8f};
+    for (int k = 0; k < 5 && ok; ++k) {
+      const float px = x + cx[k] * (hx - 0.02f), pz = z + cz[k] * (hz - 0.02f);
+      const auto hit = statics_->ray_cast(V(px, pb.max().y() + 0.5f, pz), V(px, pb.min().y(), pz));
+      if (!hit || hit->object != parent || hit->normal.y() < 0.9f) {
+        ok = false;
+      } else {
+        top = std::max(top, hit->point.y());
+        bottom = std::min(bottom, hit->point.y());
+      }
+    }
+    if (!ok || top - bottom > 0.02f) continue;
+    if (statics_->ray_cast(V(x, top + 0.01f, z), V(x, top + size.y() + 0.05f, z))) continue;
+    const Rect r{x - hx + 0.02f, z - hz + 0.02f, x + hx - 0.02f, z + hz - 0.02f};
+    const float y0 = top + (is_static ? 0.0f : 0.002f), y1 = y0 + size.y();
+    bool clear = true;
+    for (const auto& b : small_) {
+      if (r.overlaps(b.rect, kGap) && y0 < b.y1 && b.y0 < y1) clear = false;
+    }
+    // Also clear of furniture standing next to the receptacle.
+    for (const auto& b : blocks_) {
+      if (b.mode == Mode::Floor && r.overlaps(b.rect, 0) && y0 < b.y1 && b.y0 < y1 &&
+          !b.rect.overlaps(Rect{pb.min().x(), pb.min().z(), pb.max().x(), pb.max().z()}, -0.01f)) {
+        clear = false;
+      }
+    }
+    if (!clear) continue;
+    small_.push_back({r, y0, y1, Mode::Floor});
+    const int object = add_object(*a, V(x, y0, z), yaw, is_static, parent);
+    scene_.objects[object].world_bounds = Eigen::AlignedBox3f(V(r.x0, y0, r.z0), V(r.x1, y1, r.z1));
+    return object;
+  }
+  return -1;
+}
+
+// ------------------------------------------------------------------ rooms --
+
+struct Palette {
+  float r, g, b;
+};
+constexpr Palette kFloors[] = {{0.55f, 0.40f, 0.26f}, {0.70f, 0.55f, 0.38f}, {0.42f, 0.30f, 0.20f},
+                               {0.62f, 0.62f, 0.60f}, {0.80f, 0.78f, 0.72f}, {0.35f, 0.36f, 0.40f},
+                               {0.72f, 0.60f, 0.50f}, {0.50f, 0.52f, 0.45f}};
+constexpr Palette kWalls[] = {{0.90f, 0.88f, 0.82f}, {0.85f, 0.87f, 0.90f}, {0.80f, 0.86f, 0.78f},
+                              {0.92f, 0.84f, 0.74f}, {0.78f, 0.80f, 0.85f}, {0.95f, 0.93f, 0.90f},
+                              {0.86f, 0.78f, 0.80f}, {0.70f, 0.76f, 0.80f}};
+
+void Layout::shell() {
+  float lo_w, hi_w, lo_d, hi_d;
+  switch (config_.type) {
+    case RoomType::Kitchen:
+      lo_w = 3.5f, hi_w = 6.0f, lo_d = 3.5f, hi_d = 6.5f;
+      break;
+    case RoomType::LivingRoom:
+      lo_w = 4.5f, hi_w = 9.0f, lo_d = 4.0f, hi_d = 8.0f;
+      break;
+    case RoomType::Bedroom:
+      lo_w = 3.5f, hi_w = 5.5f, lo_d = 3.5f, hi_d = 6.0f;
+      break;
+    default:
+      lo_w = 2.25f, hi_w = 3.75f, lo_d = 2.5f, hi_d = 4.0f;
+      break;
+  }
+  width_ = rng_.grid(lo_w, hi_w, kGrid);
+  depth_ = rng_.grid(lo_d, hi_d, kGrid);
+  height_ = rng_.grid(2.5f, 3.0f, 0.1f);
+  const float t = 0.1f;
+  auto mat = [&](const char* name, const Palette& p) {
+    Material m;
+    m.name = name;
+    const float j = rng_.range(0.92f, 1.05f);
+    m.base_color = {std::min(1.0f, p.r * j), std::min(1.0f, p.g * j), std::min(1.0f, p.b * j), 1};
+    scene_.materials.push_back(m);
+    return static_cast<int>(scene_.materials.size()) - 1;
+  };
+  const int floor_mat = mat("floor", kFloors[rng_.below(std::size(kFloors))]);
+  const int wall_mat = mat("wall", kWalls[rng_.below(std::size(kWalls))]);
+  const int ceiling_mat = mat("ceiling", {0.95f, 0.95f, 0.93f});
+  auto piece = [&](const char* name, V size, V centre, int material) {
+    scene_.models.push_back(
+        make_box_model(size, V::Zero(), material, std::string("shell_") + name));
+    ArchitecturePiece a;
+    a.model = static_cast<int>(scene_.models.size()) - 1;
+    a.transform = Eigen::Translation3f(centre);
+    scene_.architecture.push_back(a);
+  };
+  const float w = width_, d = depth_, h = height_;
+  piece("floor", V(w + 2 * t, t, d + 2 * t), V(w / 2, -t / 2, d / 2), floor_mat);
+  piece("ceiling", V(w + 2 * t, t, d + 2 * t), V(w / 2, h + t / 2, d / 2), ceiling_mat);
+  piece("wall_south", V(w + 2 * t, h, t), V(w / 2, h / 2, -t / 2), wall_mat);
+  piece("wall_north", V(w + 2 * t, h, t), V(w / 2, h / 2, d + t / 2), wall_mat);
+  piece("wall_west", V(t, h, d), V(-t / 2, h / 2, d / 2), wall_mat);
+  piece("wall_east", V(t, h, d), V(w + t / 2, h / 2, d / 2), wall_mat);
+
+  // Door panel with free floor in front of it, a light switch beside it.
+  door_wall_ = rng_.below(4);
+  const float len = wall_length(door_wall_);
+  door_s_ = rng_.range(0.7f, len - 0.7f);
+  need(place_wall("Door", door_wall_, door_s_, 0, Mode::Mounted), "the door");
+  {
+    float x, z;
+    wall_point(door_wall_, door_s_, 0.5f, x, z);
+    const bool along_x = door_wall_ % 2 == 0;
+    const Rect r = along_x ? Rect{x - 0.5f, z - 0.5f, x + 0.5f, z + 0.5f}
+                           : Rect{x - 0.5f, z - 0.5f, x + 0.5f, z + 0.5f};
+    blocks_.push_back({r, 0, 2.2f, Mode::Reserved});
+    scene_.agent_start =
+        Eigen::Vector2f(std::round(x / kGrid) * kGrid, std::round(z / kGrid) * kGrid);
+  }
+  const float side = rng_.chance(0.5f) ? 1.0f : -1.0f;
+  int sw = place_wall("LightSwitch", door_wall_, door_s_ + side * 0.65f, 1.15f, Mode::Mounted);
+  if (sw < 0)
+    sw = place_wall("LightSwitch", door_wall_, door_s_ - side * 0.65f, 1.15f, Mode::Mounted);
+  need(sw, "the light switch");
+  // A window on another wall (bathrooms: high up).
+  const int window_wall = (door_wall_ + 1 + rng_.below(3)) % 4;
+  const float wlen = wall_length(window_wall);
+  const float y = config_.type == RoomType::Bathroom ? 1.4f : 0.95f;
+  if (wlen > 1.8f)
+    place_wall("Window", window_wall, rng_.range(0.9f, wlen - 0.9f), y, Mode::Mounted);
+}
+
+int Layout::desk_corner(std::vector<int>& surfaces) {
+  const int desk = place_wall_random("Desk", 40);
+  need(desk, "a desk");
+  surfaces.push_back(desk);
+  // The chair in front of the desk, facing it.
+  const SceneObject& d = scene_.objects[desk];
+  const int yaw = yaw_[desk];
+  const float a = static_cast<float>(yaw) * float(M_PI) / 180.0f;
+  const V front(std::sin(a), 0, std::cos(a));
+  const float depth = asset("Desk")->size().z();
+  const float chair_d = asset("Chair")->size().z();
+  const V c = d.transform.translation() + front * (depth / 2 + chair_d / 2 + 0.05f);
+  int chair = place_at("Chair", c.x(), c.z(), (yaw + 180) % 360, 0, Mode::Floor);
+  if (chair < 0) chair = place_wall_random("Chair", 30);
+  need(chair, "a chair");
+  return desk;
+}
+
+void Layout::kitchen() {
+  // Counter run along one wall (and round a corner when it is short).
+  std::vector<int> walls = {0, 1, 2, 3};
+  rng_.shuffle(walls);
+  std::stable_partition(walls.begin(), walls.end(), [&](int w) { return w != door_wall_; });
+  const int a = walls[0];
+  const int b = (a + (rng_.chance(0.5f) ? 1 : 3)) % 4;
+  std::vector<std::string> modules = {"KitchenSink", "Counter", "Counter", "Counter",
+                                      "Counter",     "Counter", "Counter", "Counter"};
+  rng_.shuffle(modules);
+  std::vector<int> counters;
+  int sink = -1, fridge = -1;
+  auto run = [&](int wall, bool with_fridge) {
+    float s = 0.0f;
+    const float len = wall_length(wall);
+    std::size_t next = 0;
+    bool fridge_pending = with_fridge;
+    while (s < len && next < modules.size()) {
+      const std::string kind = fridge_pending ? "Fridge" : modules[next];
+      const float w = asset(kind)->size().x();
+      if (s + w > len + 1e-3f) break;
+      const int placed = place_wall(kind, wall, s + w / 2 + 0.005f, 0, Mode::Floor);
+      if (placed < 0) {
+        s += 0.1f;
+        continue;
+      }
+      s += w + 0.01f;
+      if (fridge_pending) {
+        fridge = placed;
+        fridge_pending = false;
+        s += 0.02f;
+        continue;
+      }
+      if (kind == "KitchenSink") sink = placed;
+      if (kind == "Counter") counters.push_back(placed);
+      ++next;
+    }
+    modules.erase(modules.begin(), modules.begin() + static_cast<long>(next));
+  };
+  run(a, true);
+  if (!modules.empty()) run(b, false);
+  if (fridge < 0) fridge = place_wall_random("Fridge");
+  if (sink < 0) sink = place_wall_random("KitchenSink");
+  need(fridge, "the fridge");
+  need(sink, "the sink");
+  // The cooktop on a counter wide enough for it.
+  const float cooktop_w = asset("Cooktop")->size().x(), cooktop_d = asset("Cooktop")->size().z();
+  int cooktop = -1;
+  for (std::size_t k = 0; k < counters.size() && cooktop < 0; ++k) {
+    const std::size_t idx = (k + counters.size() / 2) % counters.size();
+    const int host = counters[idx];
+    const V size = asset("Counter")->size();
+    if (size.x() < cooktop_w + 0.01f || size.z() < cooktop_d + 0.01f) continue;
+    if (!statics_) build_physics();
+    const V p = scene_.objects[host].transform.translation();
+    const auto hit = statics_->ray_cast(V(p.x(), 2.0f, p.z()), V(p.x(), 0.1f, p.z()));
+    if (!hit || hit->object != host) continue;
+    cooktop = add_object(*asset("Cooktop"), V(p.x(), hit->point.y() + 0.001f, p.z()), yaw_[host],
+                         true, host);
+    scene_.objects[cooktop].world_bounds.setEmpty();
+    counters.erase(counters.begin() + static_cast<long>(idx));
+  }
+  need(cooktop, "the cooktop");
+  statics_.reset();  // the cooktop is new static geometry
+  scene_.compute_bounds();
+  need(counters.size() >= 2 ? 0 : -1, "enough counters");
+
+  // Table with chairs, else chairs along a wall.
+  int table = place_free("DiningTable", 40);
+  std::vector<int> tops = counters;
+  int chairs = 0;
+  if (table >= 0) {
+    tops.push_back(table);
+    const Eigen::AlignedBox3f& tb = scene_.objects[table].world_bounds;
+    const float cd = asset("Chair")->size().z();
+    const V c = tb.center();
+    const float spots[4][3] = {{c.x(), tb.min().z() - cd / 2 - 0.02f, 0},
+                               {c.x(), tb.max().z() + cd / 2 + 0.02f, 180},
+                               {tb.min().x() - cd / 2 - 0.02f, c.z(), 90},
+                               {tb.max().x() + cd / 2 + 0.02f, c.z(), 270}};
+    for (const auto& spot : spots) {
+      if (place_at("Chair", spot[0], spot[1], static_cast<int>(spot[2]), 0, Mode::Floor) >= 0)
+        ++chairs;
+    }
+  }
+  if (chairs == 0) need(place_wall_random("Chair"), "a chair");
+  if (rng_.chance(0.4f)) place_wall_random("Stool", 10);
+  need(place_wall_random("GarbageCan", 60), "the garbage can");
+
+  scene_.compute_bounds();
+  build_physics();
+  std::vector<int> on_cooktop = {cooktop};
+  for (int c : counters) on_cooktop.push_back(c);
+  need(place_on("Microwave", counters), "the microwave");
+  need(place_on("CoffeeMachine", counters), "the coffee machine");
+  need(place_on("Toaster", counters), "the toaster");
+  need(place_on("Kettle", counters), "the kettle");
+  need(place_on("Pot", on_cooktop), "the pot");
+  need(place_on("Pan", on_cooktop), "the pan");
+  need(place_on("Plate", tops), "a plate");
+  need(place_on("Bowl", tops), "a bowl");
+  need(place_on("CellPhone", tops), "the cell phone");
+  if (table >= 0 && rng_.chance(0.6f)) place_on("Plate", {table}, false, 10);
+  for (const char* kind : {"Mug", "Bottle", "SmallPlant", "Mug"}) {
+    if (rng_.chance(0.6f)) place_on(kind, tops, false, 10);
+  }
+}
+
+void Layout::living_room() {
+  const int sofa_wall = rng_.below(4);
+  const float len = wall_length(sofa_wall);
+  int sofa = -1;
+  for (int t = 0; t < 20 && sofa < 0; ++t) {
+    sofa = place_wall("Sofa", sofa_wall, rng_.range(len * 0.3f, len * 0.7f));
+  }
+  if (sofa < 0) sofa = place_wall_random("Sofa", 40);
+  need(sofa, "the sofa");
+  const int wall = [&] {
+    const int yaw = yaw_[sofa];
+    return yaw == 0 ? 0 : yaw == 270 ? 1 : yaw == 180 ? 2 : 3;
+  }();
+  const int opposite = (wall + 2) % 4;
+  const V sp = scene_.objects[sofa].transform.translation();
+  const float s = wall % 2 == 0 ? sp.x() : sp.z();
+  int stand = -1;
+  for (int t = 0; t < 10 && stand < 0; ++t)
+    stand = place_wall("TVStand", opposite, s + rng_.range(-0.5f, 0.5f));
+  if (stand < 0) stand = place_wall_random("TVStand", 40);
+  need(stand, "the TV stand");
+  // Coffee table in front of the sofa.
+  const float a = static_cast<float>(yaw_[sofa]) * float(M_PI) / 180.0f;
+  const V front(std::sin(a), 0, std::cos(a));
+  const V ct =
+      sp + front * (asset("Sofa")->size().z() / 2 + 0.45f + asset("CoffeeTable")->size().z() / 2);
+  int table = place_at("CoffeeTable", ct.x(), ct.z(), yaw_[sofa], 0, Mode::Floor);
+  if (table < 0) table = place_free("CoffeeTable");
+  need(table, "the coffee table");
+  std::vector<int> surfaces = {table};
+  desk_corner(surfaces);
+  need(place_wall_random("FloorLamp", 60), "the floor lamp");
+  const int shelf = place_wall_random("Shelf", 30);
+  need(place_wall_random("GarbageCan", 60), "the garbage can");
+  if (rng_.chance(0.7f)) place_wall_random("ArmChair", 20);
+  if (rng_.chance(0.7f)) place_wall_random("FloorPlant", 20);
+  if (rng_.chance(0.6f)) place_free("Rug", 20, Mode::Flat);
+  if (rng_.chance(0.7f)) place_wall_random("Painting", 20, 1.4f, Mode::Mounted);
+
+  scene_.compute_bounds();
+  build_physics();
+  need(place_on("Television", {stand}, true), "the television");
+  need(place_on("Laptop", {surfaces[1]}), "the laptop");
+  need(place_on("DeskLamp", {surfaces[1]}), "the desk lamp");
+  need(place_on("RemoteControl", {table, sofa}), "the remote control");
+  need(place_on("Book", {table}), "a book");
+  std::vector<int> book_places = surfaces;
+  if (shelf >= 0) book_places.push_back(shelf);
+  place_on("Book", book_places, false, 10);
+  need(place_on("CellPhone", surfaces), "the cell phone");
+  for (const char* kind : {"Mug", "SmallPlant", "Bottle"}) {
+    if (rng_.chance(0.5f)) place_on(kind, surfaces, false, 10);
+  }
+}
+
+void Layout::bedroom() {
+  int bed = -1;
+  for (int t = 0; t < 30 && bed < 0; ++t) {
+    const int wall = rng_.below(4);
+    const float len = wall_length(wall);
+    bed = place_wall("Bed", wall, rng_.range(len * 0.3f, len * 0.7f));
+  }
+  need(bed, "the bed");
+  const int wall = [&] {
+    const int yaw = yaw_[bed];
+    return yaw == 0 ? 0 : yaw == 270 ? 1 : yaw == 180 ? 2 : 3;
+  }();
+  const V bp = scene_.objects[bed].transform.translation();
+  const float s = wall % 2 == 0 ? bp.x() : bp.z();
+  const float half = asset("Bed")->size().x() / 2 + asset("NightStand")->size().x() / 2 + 0.05f;
+  std::vector<int> stands;
+  for (float side : {-1.0f, 1.0f}) {
+    const int n = place_wall("NightStand", wall, s + side * half);
+    if (n >= 0) stands.push_back(n);
+  }
+  if (stands.empty()) {
+    const int n = place_wall_random("NightStand", 40);
+    if (n >= 0) stands.push_back(n);
+  }
+  need(stands.empty() ? -1 : 0, "a night stand");
+  std::vector<int> surfaces = stands;
+  desk_corner(surfaces);
+  need(place_wall_random("GarbageCan", 60), "the garbage can");
+  if (rng_.chance(0.7f)) place_wall_random("Dresser", 20);
+  if (rng_.chance(0.4f)) place_wall_random("Shelf", 20);
+  if (rng_.chance(0.5f)) place_free("Rug", 20, Mode::Flat);
+  if (rng_.chance(0.6f)) place_wall_random("Painting", 20, 1.4f, Mode::Mounted);
+
+  scene_.compute_bounds();
+  build_physics();
+  const int desk = surfaces[stands.size()];
+  need(place_on("AlarmClock", stands), "the alarm clock");
+  need(place_on("Laptop", {desk}), "the laptop");
+  need(place_on("DeskLamp", {desk}), "the desk lamp");
+  if (rng_.chance(0.5f)) place_on("DeskLamp", stands, false, 10);
+  need(place_on("Book", surfaces), "a book");
+  need(place_on("CellPhone", surfaces), "the cell phone");
+  for (const char* kind : {"Mug", "Bottle", "Book"}) {
+    if (rng_.chance(0.5f)) place_on(kind, surfaces, false, 10);
+  }
+}
+
+void Layout::bathroom() {
+  // Bath (or shower) in a corner first: it is the largest piece.
+  const std::string wet = rng_.chance(0.6f) ? "Bathtub" : "ShowerStall";
+  int tub = -1;
+  for (int t = 0; t < 30 && tub < 0; ++t) {
+    const int wall = rng_.below(4);
+    const float w = asset(wet)->size().x(), len = wall_length(wall);
+    if (w > len) continue;
+    tub = place_wall(wet, wall, rng_.chance(0.5f) ? w / 2 + 0.005f : len - w / 2 - 0.005f);
+  }
+  if (tub < 0) tub = place_wall_random(wet == "Bathtub" ? "ShowerStall" : "Bathtub", 30);
+  need(tub, "the bath or shower");
+  const int toilet = place_wall_random("Toilet", 60);
+  need(toilet, "the toilet");
+  const int sink = place_wall_random("BathroomSink", 60);
+  need(sink, "the sink");
+  // Mirror above the sink, toilet paper beside the toilet.
+  {
+    const V p = scene_.objects[sink].transform.translation();
+    const int yaw = yaw_[sink];
+    const int wall = yaw == 0 ? 0 : yaw == 270 ? 1 : yaw == 180 ? 2 : 3;
+    place_wall("Mirror", wall, wall % 2 == 0 ? p.x() : p.z(), 1.25f, Mode::Mounted);
+    const V q = scene_.objects[toilet].transform.translation();
+    const int twall = yaw_[toilet] == 0 ? 0 : yaw_[toilet] == 270 ? 1 : yaw_[toilet] == 180 ? 2 : 3;
+    const float ts = twall % 2 == 0 ? q.x() : q.z();
+    if (place_wall("ToiletPaper", twall, ts + 0.4f, 0.65f, Mode::Mounted) < 0)
+      place_wall("ToiletPaper", twall, ts - 0.4f, 0.65f, Mode::Mounted);
+  }
+  need(place_wall_random("GarbageCan", 80), "the garbage can");
+  if (rng_.chance(0.8f)) place_wall_random("TowelRack", 20, 1.0f, Mode::Mounted);
+  if (rng_.chance(0.3f)) place_free("Rug", 10, Mode::Flat);
+}
+
+void Layout::settle(GeneratedRoom& room) {
+  scene_.compute_bounds();
+  auto world = PhysicsWorld::build(scene_, AgentBody{});
+  if (!world) throw world.error();
+  const float step = 1.0f / 240.0f;
+  int steps = 0;
+  for (int chunk = 0; chunk < 16; ++chunk) {
+    world->simulate(0.125f, step);
+    steps += 30;
+    if (chunk >= 3 && world->max_dynamic_speed() < 0.005f) break;
+  }
+  room.settle_steps = steps;
+  float worst = 0;
+  for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+    SceneObject& o = scene_.objects[i];
+    if (o.is_static) continue;
+    const Eigen::Affine3f t = world->object_transform(static_cast<int>(i));
+    const float moved = (t.translation() - o.transform.translation()).norm();
+    worst = std::max(worst, moved);
+    if (moved > 0.05f) throw Failure{o.id + " slid or fell off its receptacle while settling"};
+    o.transform = t;
+  }
+  room.max_settle_displacement = worst;
+  scene_.compute_bounds();
+}
+
+void Layout::check(GeneratedRoom& room) {
+  WorldOptions options;
+  auto world = make_world(scene_, options);
+  if (!world) throw world.error();
+  const World& w = **world;
+  room.positions = w.graph.position_count();
+  // Every capsule-sized spot of free floor must be reachable from the door.
+  const int nx = static_cast<int>(std::lround(width_ / kGrid));
+  const int nz = static_cast<int>(std::lround(depth_ / kGrid));
+  for (int ix = 1; ix < nx; ++ix) {
+    for (int iz = 1; iz < nz; ++iz) {
+      if (w.graph.position_index(ix, iz) >= 0) continue;
+      // Only floor at y = 0 (or a rug on it) counts: a bath's bottom is not floor.
+      const auto floor =
+          w.physics.ray_cast(V(ix * kGrid, 1.7f, iz * kGrid), V(ix * kGrid, -0.05f, iz * kGrid));
+      if (!floor || floor->point.y() > 0.03f) continue;
+      if (w.physics.capsule_fits(V(ix * kGrid, 0, iz * kGrid))) {
+        char where[64];
+        std::snprintf(where, sizeof where, "(%.2f, %.2f)", ix * kGrid, iz * kGrid);
+        throw Failure{std::string("free floor at ") + where + " is cut off from the door"};
+      }
+    }
+  }
+  for (const auto target : targets_of(config_.type)) {
+    TargetVisibility v;
+    v.category = target;
+    for (const auto& o : scene_.objects) v.instances += o.category == target;
+    if (v.instances == 0) throw Failure{"no " + v.category};
+    const auto goal = w.visibility.states_seeing(w.physics, w.graph, v.category);
+    v.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
+    if (v.states_seeing == 0)
+      throw Failure{v.category + " is not visible from any reachable state"};
+    room.targets.push_back(v);
+  }
+}
+
+Expected<GeneratedRoom> Layout::run() {
+  GeneratedRoom room;
+  scene_.name = room_folder_name(config_.type, config_.floorplan);
+  scene_.room_type = std::string(room_type_name(config_.type));
+  try {
+    shell();
+    switch (config_.type) {
+      case RoomType::Kitchen:
+        kitchen();
+        break;
+      case RoomType::LivingRoom:
+        living_room();
+        break;
+      case RoomType::Bedroom:
+        bedroom();
+        break;
+      case RoomType::Bathroom:
+        bathroom();
+        break;
+    }
+    statics_.reset();
+    settle(room);
+    check(room);
+  } catch (const Failure& f) {
+    return Error{f.reason};
+  }
+  room.scene = std::move(scene_);
+  room.object_source = std::move(source_);
+  room.object_license = std::move(license_);
+  room.pack = pack_.name();
+  room.split = floorplan_split(config_.floorplan);
+  room.floorplan = config_.floorplan;
+  room.seed = config_.seed;
+  room.width = width_;
+  room.depth = depth_;
+  room.height = height_;
+  return room;
+}
+
+}  // namespace
+
+std::string_view floorplan_split(int floorplan) {
+  if (floorplan <= 20) return "train";
+  return floorplan % 2 == 1 ? "val" : "test";
+}
+
+std::string room_folder_name(RoomType type, int floorplan) {
+  char number[8];
+  std::snprintf(number, sizeof number, "%02d", floorplan);
+  return std::string(room_type_name(type)) + "_" + number;
+}
+
+Expected<GeneratedRoom> generate_room(AssetPack& pack, const GenerateConfig& config) {
+  const std::string name = room_folder_name(config.type, config.floorplan);
+  if (config.floorplan < 1 || config.floorplan > kFloorplansPerType) {
+    return make_error(name, "floorplan must be in 1-" + std::to_string(kFloorplansPerType));
+  }
+  std::string last;
+  for (int attempt = 0; attempt < config.max_attempts; ++attempt) {
+    Layout layout(pack, config, attempt);
+    Expected<GeneratedRoom> room = Error{};
+    try {
+      room = layout.run();
+    } catch (const Error& e) {
+      return make_error(name, e.message);  // an asset could not be read: not worth retrying
+    }
+    if (room) {
+      room->attempt = attempt;
+      return room;
+    }
+    last = room.error().message;
+  }
+  return make_error(name, "no layout passed the checks in " + std::to_string(config.max_attempts) +
+                              " attempts (last: " + last + ")");
+}
+
+Expected<std::string> write_room(const GeneratedRoom& room, const std::string& parent) {
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec || !fs::is_directory(parent)) {
+    return make_error(parent, "cannot create the output folder" + (ec ? ": " + ec.message() : ""));
+  }
+  const fs::path final_dir = fs::path(parent) / room.scene.name;
+  const fs::path temp =
+      fs::path(parent) / ("." + room.scene.name + ".partial-" + std::to_string(getpid()));
+  fs::remove_all(temp, ec);
+  nlohmann::json meta = {{"generator", "datnav gen-scenes"},
+                         {"seed", room.seed},
+                         {"floorplan", room.floorplan},
+                         {"split", room.split},
+                         {"pack", room.pack},
+                         {"attempt", room.attempt},
+                         {"interior_size_m", {room.width, room.depth}},
+                         {"ceiling_height_m", room.height},
+                         {"triangles", room.scene.triangle_count()},
+                         {"reachable_positions", room.positions},
+                         {"settle_steps", room.settle_steps},
+                         {"max_settle_displacement_m", room.max_settle_displacement}};
+  nlohmann::json targets = nlohmann::json::object();
+  for (const auto& t : room.targets)
+    targets[t.category] = {{"instances", t.instances}, {"states_seeing", t.states_seeing}};
+  meta["targets"] = targets;
+  std::map<std::string, std::string> credits;
+  for (std::size_t i = 0; i < room.object_source.size(); ++i)
+    credits[room.object_source[i]] = room.object_license[i];
+  nlohmann::json attribution = nlohmann::json::array();
+  attribution.push_back(
+      {{"source", "datnav room shell (floor, walls, ceiling)"}, {"license", "CC0-1.0"}});
+  for (const auto& [source, license] : credits)
+    attribution.push_back({{"source", source}, {"license", license}});
+  SceneFolderExtras extras{room.object_source, room.object_license, meta.dump(),
+                           attribution.dump()};
+  auto written = write_scene_folder(room.scene, temp.string(), extras);
+  if (!written) {
+    fs::remove_all(temp, ec);
+    return written.error();
+  }
+  fs::remove_all(final_dir, ec);
+  fs::rename(temp, final_dir, ec);
+  if (ec) {
+    fs::remove_all(temp, ec);
+    return make_error(final_dir.string(),
+                      "cannot move the finished room into place: " + ec.message());
+  }
+  return final_dir.string();
+}
+
+}  // namespace datnav::scenes

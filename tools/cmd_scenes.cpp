@@ -1,0 +1,365 @@
+// gen-scenes and scene-stats: the procedural scene library.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "commands.h"
+#include "datnav/scenes/room_generator.h"
+#include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/sim/world.h"
+
+namespace datnav::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct GenArgs {
+  std::string out;
+  std::string types = "kitchen,living_room,bedroom,bathroom";
+  std::string floorplans = "1-30";
+  std::uint64_t seed = 0;
+  std::string pack = "auto";
+  std::string assets = scenes::kSh3dFurnitureDir;
+  int jobs = 0;
+  bool quiet = false;
+};
+
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, sep)) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+Expected<std::vector<RoomType>> parse_types(const std::string& text) {
+  std::vector<RoomType> out;
+  for (const auto& name : split(text, ',')) {
+    const auto type = parse_room_type(name);
+    if (!type) {
+      return make_error("--types", "unknown room type \"" + name +
+                                       "\" (expected kitchen, living_room, bedroom or bathroom)");
+    }
+    if (std::find(out.begin(), out.end(), *type) == out.end()) out.push_back(*type);
+  }
+  if (out.empty()) return make_error("--types", "no room type given");
+  return out;
+}
+
+// "1-30", "3", "1,5,21-25".
+Expected<std::vector<int>> parse_floorplans(const std::string& text) {
+  std::vector<int> out;
+  for (const auto& item : split(text, ',')) {
+    int a = 0, b = 0;
+    char tail = 0;
+    const int n = std::sscanf(item.c_str(), "%d-%d%c", &a, &b, &tail);
+    if (n == 1) {
+      b = a;
+    } else if (n != 2) {
+      return make_error("--floorplans", "\"" + item + "\" is not a number or a range like 1-30");
+    }
+    if (a < 1 || b > scenes::kFloorplansPerType || a > b) {
+      return make_error("--floorplans", "\"" + item + "\" is out of range (floorplans are 1-" +
+                                            std::to_string(scenes::kFloorplansPerType) + ")");
+    }
+    for (int f = a; f <= b; ++f) {
+      if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
+    }
+  }
+  if (out.empty()) return make_error("--floorplans", "no floorplan given");
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void progress(std::size_t done, std::size_t total, const std::string& last, double seconds) {
+  constexpr int kWidth = 30;
+  const int filled = static_cast<int>(kWidth * done / std::max<std::size_t>(total, 1));
+  std::cerr << "\r[" << std::string(filled, '#') << std::string(kWidth - filled, ' ') << "] "
+            << done << "/" << total << "  " << std::fixed << std::setprecision(1) << seconds
+            << " s  " << std::left << std::setw(16) << last << std::right << std::flush;
+}
+
+}  // namespace
+
+Runner add_gen_scenes(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "gen-scenes",
+      "Generate the scene library: rooms of 4 types x 30 floorplans furnished with Sweet Home 3D "
+      "models (or the builtin primitive pack), settled with Bullet, written as scene folders");
+  auto args = std::make_shared<GenArgs>();
+  command->add_option("--out", args->out, "Output folder (one subfolder per room)")->required();
+  command->add_option("--types", args->types, "Room types, comma separated")->capture_default_str();
+  command->add_option("--floorplans", args->floorplans, "Floorplans, e.g. 1-30 or 1,5,21-25")
+      ->capture_default_str();
+  command->add_option("--seed", args->seed, "Library seed")->capture_default_str();
+  command
+      ->add_option("--pack", args->pack,
+                   "Asset pack: sh3d (sweethome3d-furniture), builtin (primitives) or auto "
+                   "(sh3d when installed)")
+      ->check(CLI::IsMember({"auto", "sh3d", "builtin"}))
+      ->capture_default_str();
+  command->add_option("--assets", args->assets, "Folder of the .sh3f archives")
+      ->capture_default_str();
+  command->add_option("--jobs", args->jobs, "Worker threads (0: one per core)")
+      ->check(CLI::Range(0, 256));
+  command->add_flag("--quiet", args->quiet, "No progress bar");
+  return [args]() {
+    const auto types = parse_types(args->types);
+    if (!types) return fail(types.error().message);
+    const auto floorplans = parse_floorplans(args->floorplans);
+    if (!floorplans) return fail(floorplans.error().message);
+    std::unique_ptr<scenes::AssetPack> pack;
+    if (args->pack == "builtin" ||
+        (args->pack == "auto" && scenes::sh3d_archives(args->assets).empty())) {
+      pack = scenes::make_builtin_pack();
+    } else {
+      auto sh3d = scenes::make_sh3d_pack(args->assets);
+      if (!sh3d) return fail(sh3d.error().message);
+      pack = std::move(sh3d).value();
+    }
+    std::error_code ec;
+    fs::create_directories(args->out, ec);
+    if (ec || !fs::is_directory(args->out)) {
+      return fail(args->out + ": cannot create the output folder" +
+                  (ec ? ": " + ec.message() : ""));
+    }
+    {
+      // An unwritable folder fails here, before any room is generated.
+      const fs::path probe = fs::path(args->out) / ".datnav-write-test";
+      std::ofstream test(probe);
+      if (!test) return fail(args->out + ": output folder is not writable");
+      test.close();
+      fs::remove(probe, ec);
+    }
+    std::vector<scenes::GenerateConfig> jobs;
+    for (RoomType type : *types) {
+      for (int floorplan : *floorplans) {
+        scenes::GenerateConfig c;
+        c.type = type;
+        c.floorplan = floorplan;
+        c.seed = args->seed;
+        jobs.push_back(c);
+      }
+    }
+    std::cout << "generating " << jobs.size() << " rooms with the " << pack->name()
+              << " asset pack into " << args->out << "\n";
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> failed{false};
+    std::mutex mutex;
+    std::size_t done = 0, max_triangles = 0, sum_triangles = 0;
+    std::vector<std::string> errors;
+    auto worker = [&] {
+      for (std::size_t i = next++; i < jobs.size() && !failed; i = next++) {
+        auto room = scenes::generate_room(*pack, jobs[i]);
+        Expected<std::string> written =
+            room ? scenes::write_room(*room, args->out) : Expected<std::string>(room.error());
+        std::lock_guard lock(mutex);
+        if (!written) {
+          errors.push_back(written.error().message);
+          failed = true;
+          continue;
+        }
+        const std::size_t triangles = room->scene.triangle_count();
+        max_triangles = std::max(max_triangles, triangles);
+        sum_triangles += triangles;
+        ++done;
+        if (!args->quiet) progress(done, jobs.size(), room->scene.name, elapsed());
+      }
+    };
+    int threads =
+        args->jobs > 0 ? args->jobs : static_cast<int>(std::thread::hardware_concurrency());
+    threads = std::clamp(threads, 1, static_cast<int>(jobs.size()));
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+    if (!args->quiet) std::cerr << "\n";
+    if (!errors.empty()) {
+      for (std::size_t e = 1; e < errors.size(); ++e) std::cerr << "datnav: " << errors[e] << "\n";
+      return fail(errors.front());
+    }
+    std::cout << std::fixed << std::setprecision(1) << "wrote " << done << " rooms in " << elapsed()
+              << " s (" << threads << " threads, pack " << pack->name()
+              << "); triangles per room: mean " << sum_triangles / std::max<std::size_t>(done, 1)
+              << ", max " << max_triangles << "\n";
+    return 0;
+  };
+}
+
+namespace {
+
+struct RoomStats {
+  std::string name, type, split, pack;
+  double floor_area = 0;
+  int positions = 0, objects = 0, targets_present = 0, targets_expected = 0;
+  std::size_t triangles = 0;
+  std::vector<std::string> missing, invisible;
+};
+
+Expected<RoomStats> room_stats(const fs::path& folder) {
+  auto world = open_world(folder.string());
+  if (!world) return world.error();
+  const World& w = **world;
+  RoomStats s;
+  s.name = folder.filename().string();
+  s.type = w.scene->room_type.value_or("");
+  s.positions = w.graph.position_count();
+  s.objects = static_cast<int>(w.scene->objects.size());
+  s.triangles = w.scene->triangle_count();
+  // Floor area: the interior recorded by the generator, else the bounds.
+  std::ifstream in(folder / "scene.json");
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_discarded() && j.contains("metadata") && j["metadata"].contains("interior_size_m")) {
+    const auto& size = j["metadata"]["interior_size_m"];
+    s.floor_area = size[0].get<double>() * size[1].get<double>();
+    s.split = j["metadata"].value("split", "");
+    s.pack = j["metadata"].value("pack", "");
+  } else {
+    const Eigen::Vector3f size = w.scene->bounds.sizes();
+    s.floor_area = size.x() * size.z();
+  }
+  if (const auto type = parse_room_type(s.type)) {
+    for (const auto target : targets_of(*type)) {
+      ++s.targets_expected;
+      const std::string category(target);
+      bool present = false;
+      for (const auto& o : w.scene->objects) present = present || o.category == category;
+      if (!present) {
+        s.missing.push_back(category);
+        continue;
+      }
+      ++s.targets_present;
+      const auto goal = w.visibility.states_seeing(w.physics, w.graph, category);
+      if (std::count(goal.begin(), goal.end(), 1) == 0) s.invisible.push_back(category);
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+Runner add_scene_stats(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "scene-stats",
+      "Per room type: floor area, reachable positions, objects, targets and triangles of a "
+      "generated library, and every target that is missing or not visible from a reachable state");
+  auto dir = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  auto rooms = std::make_shared<bool>(false);
+  command->add_option("DIR", *dir, "Library folder written by gen-scenes")->required();
+  command->add_flag("--json", *json, "Print JSON (every room) instead of tables");
+  command->add_flag("--rooms", *rooms, "Also print one line per room");
+  return [dir, json, rooms]() {
+    std::error_code ec;
+    if (!fs::is_directory(*dir, ec)) return fail(*dir + ": not a folder");
+    std::vector<fs::path> folders;
+    for (const auto& entry : fs::directory_iterator(*dir, ec)) {
+      if (entry.is_directory() && entry.path().filename().string()[0] != '.' &&
+          fs::exists(entry.path() / "scene.json"))
+        folders.push_back(entry.path());
+    }
+    std::sort(folders.begin(), folders.end());
+    if (folders.empty()) return fail(*dir + ": no scene folders (subfolders with a scene.json)");
+    std::vector<RoomStats> stats;
+    for (const auto& folder : folders) {
+      auto s = room_stats(folder);
+      if (!s) return fail(s.error().message);
+      stats.push_back(std::move(s).value());
+    }
+    int problems = 0;
+    for (const auto& s : stats) problems += static_cast<int>(s.missing.size() + s.invisible.size());
+    if (*json) {
+      nlohmann::json out = nlohmann::json::array();
+      for (const auto& s : stats) {
+        out.push_back({{"name", s.name},
+                       {"room_type", s.type},
+                       {"split", s.split},
+                       {"pack", s.pack},
+                       {"floor_area_m2", s.floor_area},
+                       {"reachable_positions", s.positions},
+                       {"objects", s.objects},
+                       {"targets_present", s.targets_present},
+                       {"targets_expected", s.targets_expected},
+                       {"triangles", s.triangles},
+                       {"missing_targets", s.missing},
+                       {"invisible_targets", s.invisible}});
+      }
+      std::cout << out.dump(2) << "\n";
+      return problems ? 1 : 0;
+    }
+    std::cout << std::fixed << std::setprecision(1);
+    std::cout << std::left << std::setw(13) << "room type" << std::right << std::setw(6) << "rooms"
+              << std::setw(18) << "floor m2 (range)" << std::setw(16) << "positions" << std::setw(9)
+              << "objects" << std::setw(9) << "targets" << std::setw(20) << "triangles (max)"
+              << "\n";
+    for (int t = 0; t < kNumRoomTypes; ++t) {
+      const std::string type(room_type_name(static_cast<RoomType>(t)));
+      std::vector<const RoomStats*> of;
+      for (const auto& s : stats) {
+        if (s.type == type) of.push_back(&s);
+      }
+      if (of.empty()) continue;
+      double area = 0, amin = 1e9, amax = 0, positions = 0, objects = 0, targets = 0, tris = 0;
+      std::size_t tmax = 0;
+      int pmin = 1 << 30, pmax = 0;
+      for (const RoomStats* s : of) {
+        area += s->floor_area;
+        amin = std::min(amin, s->floor_area);
+        amax = std::max(amax, s->floor_area);
+        positions += s->positions;
+        pmin = std::min(pmin, s->positions);
+        pmax = std::max(pmax, s->positions);
+        objects += s->objects;
+        targets += s->targets_present;
+        tris += static_cast<double>(s->triangles);
+        tmax = std::max(tmax, s->triangles);
+      }
+      const double n = static_cast<double>(of.size());
+      std::ostringstream area_text, pos_text, tri_text, target_text;
+      area_text << std::fixed << std::setprecision(1) << area / n << " (" << amin << "-" << amax
+                << ")";
+      pos_text << std::fixed << std::setprecision(0) << positions / n << " (" << pmin << "-" << pmax
+               << ")";
+      tri_text << std::fixed << std::setprecision(0) << tris / n << " (" << tmax << ")";
+      target_text << std::fixed << std::setprecision(1) << targets / n << "/"
+                  << of.front()->targets_expected;
+      std::cout << std::left << std::setw(13) << type << std::right << std::setw(6) << of.size()
+                << std::setw(18) << area_text.str() << std::setw(16) << pos_text.str()
+                << std::setw(9) << objects / n << std::setw(9) << target_text.str() << std::setw(20)
+                << tri_text.str() << "\n";
+    }
+    if (*rooms) {
+      std::cout << "\n";
+      for (const auto& s : stats) {
+        std::cout << std::left << std::setw(16) << s.name << std::setw(7) << s.split << std::right
+                  << std::setw(7) << s.floor_area << " m2" << std::setw(6) << s.positions
+                  << " positions" << std::setw(4) << s.objects << " objects" << std::setw(3)
+                  << s.targets_present << "/" << s.targets_expected << " targets" << std::setw(7)
+                  << s.triangles << " triangles\n";
+      }
+    }
+    for (const auto& s : stats) {
+      for (const auto& m : s.missing) std::cout << "missing target: " << s.name << " " << m << "\n";
+      for (const auto& v : s.invisible)
+        std::cout << "target not visible from any reachable state: " << s.name << " " << v << "\n";
+    }
+    if (problems == 0) std::cout << "every target present and visible from a reachable state\n";
+    return problems ? 1 : 0;
+  };
+}
+
+}  // namespace datnav::cli

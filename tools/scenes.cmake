@@ -1,0 +1,1 @@
+target_sources(datnav PRIVATE cmd_scenes.cpp)
