@@ -1,8 +1,7 @@
-# datnav_agent: the Agent interface and simple agents (no LibTorch). Filled by
-# the episode-runner issue; for now an interface library carrying its edges.
-add_library(datnav_agent INTERFACE)
-target_include_directories(datnav_agent INTERFACE include)
-target_link_libraries(datnav_agent INTERFACE datnav_sim)
+# datnav_agent: the Agent interface and simple agents (no LibTorch).
+add_library(datnav_agent src/agent.cpp)
+target_include_directories(datnav_agent PUBLIC include)
+target_link_libraries(datnav_agent PUBLIC datnav_sim PRIVATE datnav_warnings)
 
 # datnav_dat: the DAT model family (the only library that includes LibTorch).
 if(DATNAV_WITH_TORCH)

@@ -1,5 +1,6 @@
-# datnav_eval: episodes, runner, metrics, tables. Filled by the episode-runner
-# issue; for now an interface library carrying its edges.
-add_library(datnav_eval INTERFACE)
-target_include_directories(datnav_eval INTERFACE include)
-target_link_libraries(datnav_eval INTERFACE datnav_sim datnav_agent)
+# datnav_eval: episodes, runner, metrics, tables.
+add_library(datnav_eval src/episodes.cpp src/runner.cpp src/metrics.cpp)
+target_include_directories(datnav_eval PUBLIC include)
+target_link_libraries(datnav_eval
+  PUBLIC datnav_sim datnav_agent
+  PRIVATE datnav_warnings nlohmann_json::nlohmann_json ZLIB::ZLIB Threads::Threads)

@@ -13,6 +13,7 @@ add_library(datnav_sim
   src/nav_graph.cpp
   src/visibility.cpp
   src/world.cpp
+  src/environment.cpp
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
 # Eigen appears in public headers (geometry types); Bullet, assimp, OpenCV and

@@ -10,7 +10,8 @@ function(datnav_add_test name source)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE datnav_warnings datnav_sim datnav_scenes GTest::gtest_main ${ARGN})
   target_compile_definitions(${name} PRIVATE DATNAV_SHARED_DIR="${DATNAV_SHARED_DIR}"
-                                             DATNAV_BINARY_DIR="${PROJECT_BINARY_DIR}")
+                                             DATNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
+                                             DATNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
@@ -40,7 +41,7 @@ add_test(NAME cli_end_to_end
 
 include(sim/render_tests.cmake OPTIONAL)
 include(scenes/scenes_tests.cmake OPTIONAL)
-include(eval/eval_tests.cmake OPTIONAL)
+include(eval/eval_tests.cmake)
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)

@@ -18,6 +18,10 @@ Runner add_topdown(CLI::App& app);
 Runner add_egl_info(CLI::App& app);
 Runner add_gen_scenes(CLI::App& app);
 Runner add_scene_stats(CLI::App& app);
+Runner add_gen_episodes(CLI::App& app);
+Runner add_eval(CLI::App& app);
+Runner add_metrics(CLI::App& app);
+Runner add_table(CLI::App& app);
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

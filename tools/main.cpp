@@ -18,6 +18,10 @@ int main(int argc, char** argv) {
   add(datnav::cli::add_scene_info);
   add(datnav::cli::add_path);
   add(datnav::cli::add_make_scene);
+  add(datnav::cli::add_gen_episodes);
+  add(datnav::cli::add_eval);
+  add(datnav::cli::add_metrics);
+  add(datnav::cli::add_table);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_RENDER_COMMANDS
   add(datnav::cli::add_render);

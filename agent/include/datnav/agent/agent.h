@@ -1,0 +1,61 @@
+// The Agent interface and the built-in agents (no LibTorch here).
+//
+// An agent sees only an Observation (environment.h): images, the detector's
+// 22 rows, its pose relative to the episode start, whether its last action
+// succeeded and the target category. The one exception is explicit: an agent
+// that declares itself privileged (the oracle upper bound) is handed a
+// PrivilegedView with the ground-truth planner; the runner records which
+// agents used it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "datnav/sim/environment.h"
+#include "datnav/sim/expected.h"
+#include "datnav/sim/motion.h"
+
+namespace datnav {
+
+struct EpisodeSpec {
+  std::string episode_id;
+  std::string scene_id;
+  std::string room_type;
+  int target = -1;  // target category index
+  std::string target_name;
+  std::uint64_t seed = 0;  // the run's seed; agents key their RNG on (seed, episode_id)
+};
+
+// Ground truth for privileged agents only.
+class PrivilegedView {
+ public:
+  virtual ~PrivilegedView() = default;
+  // The first action of a shortest path from the current state to a state
+  // where the target is visible (Done when already there).
+  virtual Action best_action() const = 0;
+};
+
+class Agent {
+ public:
+  virtual ~Agent() = default;
+  virtual void reset(const EpisodeSpec& episode) = 0;
+  virtual Action act(const Observation& observation) = 0;
+  virtual std::string name() const = 0;
+  // Privileged agents get the view before reset(); others never see it.
+  virtual bool privileged() const { return false; }
+  virtual void attach(const PrivilegedView* /*view*/) {}
+  // Sensors this agent needs (the runner renders only when some agent does).
+  virtual bool needs_images() const { return false; }
+};
+
+// "random" (uniform over the 6 actions, the paper's Random row) or "oracle".
+// Later issues add "dat:CHECKPOINT" and "torchscript:FILE". Unknown specs fail
+// with a message listing what is accepted.
+Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec);
+
+// Counter-based RNG (SplitMix64) keyed by (seed, text, counter): the same
+// numbers whatever thread or order an episode runs in.
+std::uint64_t keyed_random(std::uint64_t seed, const std::string& key, std::uint64_t counter);
+
+}  // namespace datnav

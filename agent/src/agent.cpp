@@ -1,0 +1,63 @@
+#include "datnav/agent/agent.h"
+
+namespace datnav {
+namespace {
+
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+class RandomAgent : public Agent {
+ public:
+  void reset(const EpisodeSpec& episode) override {
+    seed_ = episode.seed;
+    key_ = episode.episode_id;
+    step_ = 0;
+  }
+  Action act(const Observation&) override {
+    // Unbiased enough: 2^64 mod 6 is negligible.
+    return static_cast<Action>(keyed_random(seed_, key_, step_++) % kNumActions);
+  }
+  std::string name() const override { return "random"; }
+
+ private:
+  std::uint64_t seed_ = 0;
+  std::string key_;
+  std::uint64_t step_ = 0;
+};
+
+class OracleAgent : public Agent {
+ public:
+  void reset(const EpisodeSpec&) override {}
+  Action act(const Observation&) override { return view_ ? view_->best_action() : Action::Done; }
+  std::string name() const override { return "oracle"; }
+  bool privileged() const override { return true; }
+  void attach(const PrivilegedView* view) override { view_ = view; }
+
+ private:
+  const PrivilegedView* view_ = nullptr;
+};
+
+}  // namespace
+
+std::uint64_t keyed_random(std::uint64_t seed, const std::string& key, std::uint64_t counter) {
+  std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the key
+  for (unsigned char c : key) h = (h ^ c) * 1099511628211ull;
+  return splitmix(splitmix(seed ^ h) + counter);
+}
+
+Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec) {
+  if (spec == "random") return std::unique_ptr<Agent>(new RandomAgent());
+  if (spec == "oracle") return std::unique_ptr<Agent>(new OracleAgent());
+  if (spec.rfind("dat:", 0) == 0 || spec.rfind("torchscript:", 0) == 0) {
+    return make_error("agent \"" + spec + "\"",
+                      "DAT and TorchScript agents are not built into this version yet");
+  }
+  return make_error("agent \"" + spec + "\"",
+                    "unknown agent; expected random, oracle, dat:CHECKPOINT or torchscript:FILE");
+}
+
+}  // namespace datnav

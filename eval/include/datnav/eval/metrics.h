@@ -1,0 +1,62 @@
+// Metrics from result records alone (DESIGN.md): SR, SPL, SNE for ALL and
+// L* >= 5, episode length, the search / navigate phase split under both
+// "first saw the target" definitions, and breakdowns; Markdown, LaTeX and CSV
+// tables laid out like the paper's.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "datnav/eval/runner.h"
+#include "datnav/sim/expected.h"
+
+namespace datnav {
+
+struct MetricSet {
+  int episodes = 0;
+  double sr = 0;           // mean S_i
+  double spl = 0;          // mean S_i L*_i / max(L_i, L*_i)
+  double sne = 0;          // mean S_i L_i / (L^nav_i + 1), L^nav by ground-truth "seen"
+  double mean_length = 0;  // mean L_i
+};
+
+struct PhaseSplit {
+  double path_all = 0, path_search = 0, path_navigate = 0;  // mean actions per episode
+  double sr_all = 0;
+  double sr_seen = 0;  // success rate among episodes where the target was seen
+  int seen_episodes = 0;
+  double rotation_search = 0,
+         rotation_navigate = 0;  // share of RotateLeft/Right among phase actions
+};
+
+struct Metrics {
+  MetricSet all, long_paths;  // ALL and L* >= 5
+  PhaseSplit phase_gt, phase_detector;
+  std::map<std::string, MetricSet> by_room_type, by_category;
+};
+
+MetricSet metric_set(const std::vector<const EpisodeRecord*>& records);
+PhaseSplit phase_split(const std::vector<EpisodeRecord>& records, bool detector);
+Metrics compute_metrics(const std::vector<EpisodeRecord>& records);
+
+// Reads and merges result files (shards): identical duplicates are merged, a
+// conflicting duplicate or a malformed line is an error naming file and line.
+Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files);
+
+std::string metrics_json(const Metrics& m);
+std::string metrics_text(const Metrics& m);
+
+// A table row: a name and one result file per seed.
+struct TableRun {
+  std::string name;
+  std::vector<std::string> files;
+};
+// Parses NAME=file[,file...]
+Expected<TableRun> parse_table_run(const std::string& text);
+
+// kind: sota | ablation | tamsa | structures | phase; format: md | latex | csv.
+Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
+                                 const std::string& format);
+
+}  // namespace datnav

@@ -1,0 +1,72 @@
+// The batch runner: N worker threads, each with its own environments
+// (scenes loaded once per worker and kept while their episodes run), one JSON
+// line per finished episode flushed as it finishes, resumable and shardable.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "datnav/eval/episodes.h"
+#include "datnav/sim/environment.h"
+#include "datnav/sim/expected.h"
+
+namespace datnav {
+
+struct RunConfig {
+  std::string scenes_dir;
+  std::string episodes_file;
+  std::string agent = "random";
+  std::string out;  // results.jsonl
+  int workers = 1;
+  int shard_index = 0;  // this shard: episodes with index % shard_count == shard_index
+  int shard_count = 1;
+  bool resume = false;     // skip episodes already in `out`
+  int max_steps = 0;       // 0: the protocol's (100; 200 in living rooms)
+  std::uint64_t seed = 0;  // agents' and detector noise's RNG key
+  bool render = true;      // RGB + instance (detector) every step; off for blind agents
+  EnvironmentConfig environment;
+  ProtocolConfig protocol;
+  bool progress = true;  // progress bar on stderr
+};
+
+// One finished episode, as written to the JSON lines file.
+struct EpisodeRecord {
+  std::string episode_id, scene_id, room_type, object_category, agent;
+  std::uint64_t seed = 0;
+  bool success = false;
+  int length = 0;   // L: actions taken, Done included
+  int optimal = 0;  // L*
+  int seen_step_gt =
+      -1;  // actions taken when the target was first visible (ground truth), -1 never
+  int seen_step_detector = -1;  // the same by the detector (confidence > 0.4)
+  int collisions = 0;
+  bool called_done = false;
+  std::vector<std::string> actions;
+  std::vector<std::string> poses;  // state keys: the start, then after each action
+};
+
+std::string record_to_json_line(const EpisodeRecord& record);
+// Fails naming `where` on a malformed line.
+Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std::string& where);
+
+struct RunSummary {
+  int total = 0;      // episodes of this shard
+  int skipped = 0;    // already in the output (--resume)
+  int finished = 0;   // run now
+  int successes = 0;  // among finished
+  bool interrupted = false;
+  double seconds = 0;
+  long steps = 0;
+};
+
+// Runs the episodes. `stop` (may be null) is polled between episodes (Ctrl-C).
+Expected<RunSummary> run_evaluation(const RunConfig& config,
+                                    const std::atomic<bool>* stop = nullptr);
+
+// Parses "i/N" (0 <= i < N).
+Expected<std::pair<int, int>> parse_shard(const std::string& text);
+
+}  // namespace datnav

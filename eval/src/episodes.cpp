@@ -1,0 +1,294 @@
+#include "datnav/eval/episodes.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "datnav/agent/agent.h"
+#include "datnav/sim/categories.h"
+#include "datnav/sim/world.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+int trailing_number(const std::string& name) {
+  std::size_t i = name.size();
+  while (i > 0 && std::isdigit(static_cast<unsigned char>(name[i - 1]))) --i;
+  if (i == name.size()) return 0;
+  return std::stoi(name.substr(i, 6));
+}
+
+}  // namespace
+
+std::string split_of_floorplan(int floorplan) {
+  if (floorplan >= 1 && floorplan <= 20) return "train";
+  if (floorplan >= 21 && floorplan <= 30) return floorplan % 2 ? "val" : "test";
+  return "unknown";
+}
+
+Expected<std::string> read_maybe_gzip(const std::string& file) {
+  if (!fs::is_regular_file(file)) return make_error(file, "no such file");
+  gzFile in = gzopen(file.c_str(), "rb");  // reads plain files transparently too
+  if (!in) return make_error(file, "cannot be opened");
+  std::string text;
+  char buffer[1 << 16];
+  int n;
+  while ((n = gzread(in, buffer, sizeof buffer)) > 0) text.append(buffer, n);
+  int error = 0;
+  const char* message = gzerror(in, &error);
+  const bool failed = n < 0 || (error != Z_OK && error != Z_BUF_ERROR);
+  const std::string why = message ? message : "";
+  gzclose(in);
+  if (failed) return make_error(file, "corrupt gzip data: " + why);
+  return text;
+}
+
+Expected<std::vector<SceneEntry>> discover_scenes(const std::string& dir) {
+  if (!fs::is_directory(dir)) return make_error(dir, "scene folder not found");
+  std::vector<SceneEntry> out;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const fs::path json_path = entry.path() / "scene.json";
+    if (!entry.is_directory() || !fs::exists(json_path)) continue;
+    std::ifstream in(json_path);
+    json j;
+    try {
+      j = json::parse(in);
+    } catch (const json::exception& e) {
+      return make_error(json_path.string(), std::string("malformed JSON: ") + e.what());
+    }
+    SceneEntry s;
+    s.scene_id = entry.path().filename().string();
+    s.path = entry.path().string();
+    s.room_type = j.value("room_type", "");
+    const json meta = j.value("metadata", json::object());
+    s.floorplan =
+        meta.is_object() && meta.contains("floorplan") && meta["floorplan"].is_number_integer()
+            ? meta["floorplan"].get<int>()
+            : trailing_number(s.scene_id);
+    s.split = meta.is_object() && meta.contains("split") && meta["split"].is_string()
+                  ? meta["split"].get<std::string>()
+                  : split_of_floorplan(s.floorplan);
+    out.push_back(s);
+  }
+  if (out.empty()) return make_error(dir, "holds no scene folders (sub-folders with a scene.json)");
+  std::sort(out.begin(), out.end(),
+            [](const SceneEntry& a, const SceneEntry& b) { return a.scene_id < b.scene_id; });
+  return out;
+}
+
+Expected<std::vector<Episode>> generate_episodes(const std::vector<SceneEntry>& scenes,
+                                                 const EpisodeGenConfig& config) {
+  if (config.per_type <= 0) return make_error("--per-type", "must be positive");
+  std::vector<Episode> episodes;
+  WorldOptions options;
+  options.protocol = config.protocol;
+  for (int t = 0; t < kNumRoomTypes; ++t) {
+    const std::string type(room_type_name(static_cast<RoomType>(t)));
+    std::vector<const SceneEntry*> pool;
+    for (const auto& s : scenes) {
+      if (s.room_type == type && s.split == config.split) pool.push_back(&s);
+    }
+    if (pool.empty()) continue;
+    // Per scene: its world and, per eligible category, the distance field.
+    struct Candidate {
+      std::unique_ptr<World> world;
+      std::vector<std::string> categories;
+      std::vector<std::vector<int>> distance;
+    };
+    std::vector<Candidate> candidates;
+    for (const SceneEntry* s : pool) {
+      auto world = open_world(s->path, options);
+      if (!world) return world.error();
+      Candidate c;
+      for (auto target : targets_of(static_cast<RoomType>(t))) {
+        const std::string name(target);
+        const auto goal =
+            (*world)->visibility.states_seeing((*world)->physics, (*world)->graph, name);
+        if (std::find(goal.begin(), goal.end(), 1) == goal.end())
+          continue;  // absent or never visible
+        c.categories.push_back(name);
+        c.distance.push_back(distances_to_goal((*world)->graph, goal));
+      }
+      c.world = std::move(world).value();
+      if (!c.categories.empty()) candidates.push_back(std::move(c));
+    }
+    if (candidates.empty())
+      return make_error(type, "no " + config.split + " scene has a visible target");
+    for (int k = 0; k < config.per_type; ++k) {
+      const std::string key = config.split + "/" + type;
+      auto draw = [&](std::uint64_t what, std::size_t n) {
+        return static_cast<std::size_t>(
+            keyed_random(config.seed, key, std::uint64_t(k) * 8 + what) % n);
+      };
+      Candidate& c = candidates[draw(0, candidates.size())];
+      const std::size_t cat = draw(1, c.categories.size());
+      std::vector<int> starts;  // L* >= 2: not already seeing the target, but able to reach it
+      for (int s = 0; s < c.world->graph.state_count(); ++s) {
+        if (c.distance[cat][s] >= 1) starts.push_back(s);
+      }
+      if (starts.empty()) return make_error(type, "no start state for " + c.categories[cat]);
+      const int start = starts[draw(2, starts.size())];
+      std::vector<std::uint8_t> goal(c.world->graph.state_count(), 0);
+      for (int s = 0; s < c.world->graph.state_count(); ++s) goal[s] = c.distance[cat][s] == 0;
+      const PathResult path = shortest_path(c.world->graph, start, goal);
+      Episode e;
+      char id[64];
+      std::snprintf(id, sizeof id, "%s_%s_%04d", config.split.c_str(), type.c_str(), k);
+      e.episode_id = id;
+      e.scene_id = fs::path(c.world->scene->source).parent_path().filename().string();
+      e.room_type = type;
+      e.object_category = c.categories[cat];
+      e.start = c.world->graph.pose(start);
+      e.start_x = e.start.x(config.protocol);
+      e.start_y = e.start.floor_y;
+      e.start_z = e.start.z(config.protocol);
+      e.optimal_actions = path.optimal_actions;
+      e.geodesic_distance = path.length_m;
+      episodes.push_back(e);
+    }
+  }
+  if (episodes.empty())
+    return make_error("scenes", "no scene belongs to the " + config.split + " split");
+  return episodes;
+}
+
+Expected<std::string> write_episodes(const std::vector<Episode>& episodes, const std::string& file,
+                                     const EpisodeGenConfig& config) {
+  json root;
+  root["episodes"] = json::array();
+  for (const auto& e : episodes) {
+    const float half = e.start.rotation * float(M_PI) / 360.0f;
+    root["episodes"].push_back(
+        {{"episode_id", e.episode_id},
+         {"scene_id", e.scene_id},
+         {"room_type", e.room_type},
+         {"object_category", e.object_category},
+         {"start_position", {e.start_x, e.start_y, e.start_z}},
+         {"start_rotation",
+          {0.0, std::sin(half), 0.0, std::cos(half)}},  // quaternion x, y, z, w about +y
+         {"start_pose",
+          {{"x", e.start_x},
+           {"z", e.start_z},
+           {"rotation", e.start.rotation},
+           {"horizon", e.start.horizon}}},
+         {"info",
+          {{"geodesic_distance", e.geodesic_distance}, {"optimal_actions", e.optimal_actions}}}});
+  }
+  json categories = json::object();
+  for (int i = 0; i < kNumTargetCategories; ++i)
+    categories[std::string(target_categories()[i])] = i;
+  root["category_to_task_category_id"] = categories;
+  root["datnav"] = {{"format", "datnav-episodes/1"},
+                    {"split", config.split},
+                    {"per_type", config.per_type},
+                    {"seed", config.seed},
+                    {"grid_size", config.protocol.grid_size}};
+  const std::string tmp = file + ".tmp";
+  gzFile out = gzopen(tmp.c_str(), "wb9");
+  if (!out) return make_error(file, "cannot be written");
+  const std::string text = root.dump() + "\n";
+  const int written = gzwrite(out, text.data(), static_cast<unsigned>(text.size()));
+  if (gzclose(out) != Z_OK || written != static_cast<int>(text.size())) {
+    std::remove(tmp.c_str());
+    return make_error(file, "write failed");
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) return make_error(file, "cannot be written: " + ec.message());
+  return file;
+}
+
+Expected<std::vector<Episode>> read_episodes(const std::string& file) {
+  auto text = read_maybe_gzip(file);
+  if (!text) return text.error();
+  json root;
+  try {
+    root = json::parse(*text);
+  } catch (const json::exception& e) {
+    return make_error(file, std::string("malformed JSON: ") + e.what());
+  }
+  if (!root.is_object() || !root.contains("episodes") || !root["episodes"].is_array()) {
+    return make_error(file, "expected an object with an \"episodes\" array");
+  }
+  std::vector<Episode> out;
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < root["episodes"].size(); ++i) {
+    const json& j = root["episodes"][i];
+    std::string where = "episode " + std::to_string(i);
+    try {
+      Episode e;
+      e.episode_id = j.at("episode_id").get<std::string>();
+      where = "episode \"" + e.episode_id + "\"";
+      e.scene_id = j.at("scene_id").get<std::string>();
+      e.room_type = j.value("room_type", "");
+      e.object_category = j.at("object_category").get<std::string>();
+      const json& pose = j.at("start_pose");
+      e.start_x = pose.at("x").get<float>();
+      e.start_z = pose.at("z").get<float>();
+      e.start.rotation = pose.at("rotation").get<int>();
+      e.start.horizon = pose.at("horizon").get<int>();
+      if (j.contains("start_position")) e.start_y = j["start_position"].at(1).get<float>();
+      e.optimal_actions = j.at("info").at("optimal_actions").get<int>();
+      e.geodesic_distance = j.at("info").value("geodesic_distance", 0.0);
+      if (!target_category_index(e.object_category)) {
+        return make_error(file, where + ": unknown target category \"" + e.object_category + "\"");
+      }
+      if (!std::isfinite(e.start_x) || !std::isfinite(e.start_z))
+        return make_error(file, where + ": non-finite start");
+      if (e.optimal_actions < 1)
+        return make_error(file, where + ": info.optimal_actions must be >= 1");
+      if (!ids.insert(e.episode_id).second)
+        return make_error(file, where + ": duplicate episode_id");
+      out.push_back(e);
+    } catch (const json::exception& ex) {
+      return make_error(file, where + ": " + ex.what());
+    }
+  }
+  if (out.empty()) return make_error(file, "holds no episodes");
+  return out;
+}
+
+Expected<bool> validate_against(std::vector<Episode>& episodes,
+                                const std::vector<SceneEntry>& scenes,
+                                const ProtocolConfig& protocol, const std::string& file) {
+  std::map<std::string, const SceneEntry*> by_id;
+  for (const auto& s : scenes) by_id[s.scene_id] = &s;
+  std::map<std::string, std::unique_ptr<World>> worlds;
+  WorldOptions options;
+  options.protocol = protocol;
+  for (auto& e : episodes) {
+    const auto it = by_id.find(e.scene_id);
+    if (it == by_id.end())
+      return make_error(file,
+                        "episode \"" + e.episode_id + "\": unknown scene \"" + e.scene_id + "\"");
+    auto& world = worlds[e.scene_id];
+    if (!world) {
+      auto opened = open_world(it->second->path, options);
+      if (!opened) return opened.error();
+      world = std::move(opened).value();
+    }
+    e.start.ix = static_cast<int>(std::lround(e.start_x / protocol.grid_size));
+    e.start.iz = static_cast<int>(std::lround(e.start_z / protocol.grid_size));
+    const int state = world->graph.state_of(e.start);
+    if (state < 0) {
+      return make_error(file, "episode \"" + e.episode_id + "\": start " +
+                                  state_key(e.start, protocol) +
+                                  " is not a reachable state of scene \"" + e.scene_id + "\"");
+    }
+    e.start.floor_y = world->graph.pose(state).floor_y;
+  }
+  return true;
+}
+
+}  // namespace datnav

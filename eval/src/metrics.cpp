@@ -1,0 +1,331 @@
+#include "datnav/eval/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace datnav {
+namespace {
+
+using nlohmann::json;
+
+bool is_rotation(const std::string& a) { return a == "RotateLeft" || a == "RotateRight"; }
+
+json set_json(const MetricSet& s) {
+  return {{"episodes", s.episodes},
+          {"SR", s.sr},
+          {"SPL", s.spl},
+          {"SNE", s.sne},
+          {"mean_length", s.mean_length}};
+}
+json phase_json(const PhaseSplit& p) {
+  return {{"path_length_all", p.path_all},
+          {"path_length_search", p.path_search},
+          {"path_length_navigate", p.path_navigate},
+          {"success_rate_all", p.sr_all},
+          {"success_rate_seen", p.sr_seen},
+          {"seen_episodes", p.seen_episodes},
+          {"rotation_rate_search", p.rotation_search},
+          {"rotation_rate_navigate", p.rotation_navigate}};
+}
+
+}  // namespace
+
+MetricSet metric_set(const std::vector<const EpisodeRecord*>& records) {
+  MetricSet m;
+  m.episodes = static_cast<int>(records.size());
+  if (records.empty()) return m;
+  for (const EpisodeRecord* r : records) {
+    const double s = r->success ? 1.0 : 0.0;
+    m.sr += s;
+    m.spl += s * r->optimal / std::max(r->length, r->optimal);
+    const int nav = r->seen_step_gt >= 0 ? r->length - r->seen_step_gt : r->length;
+    m.sne += s * r->length / (nav + 1.0);
+    m.mean_length += r->length;
+  }
+  const double n = static_cast<double>(records.size());
+  m.sr /= n;
+  m.spl /= n;
+  m.sne /= n;
+  m.mean_length /= n;
+  return m;
+}
+
+PhaseSplit phase_split(const std::vector<EpisodeRecord>& records, bool detector) {
+  PhaseSplit p;
+  if (records.empty()) return p;
+  long search_actions = 0, search_rotations = 0, nav_actions = 0, nav_rotations = 0;
+  int seen_successes = 0;
+  for (const auto& r : records) {
+    const int seen = detector ? r.seen_step_detector : r.seen_step_gt;
+    const int split = seen >= 0 ? std::min(seen, r.length) : r.length;
+    p.path_all += r.length;
+    p.path_search += split;
+    p.path_navigate += r.length - split;
+    p.sr_all += r.success;
+    if (seen >= 0) {
+      ++p.seen_episodes;
+      seen_successes += r.success;
+    }
+    for (int i = 0; i < static_cast<int>(r.actions.size()); ++i) {
+      const bool rotation = is_rotation(r.actions[i]);
+      if (i < split) {
+        ++search_actions;
+        search_rotations += rotation;
+      } else {
+        ++nav_actions;
+        nav_rotations += rotation;
+      }
+    }
+  }
+  const double n = static_cast<double>(records.size());
+  p.path_all /= n;
+  p.path_search /= n;
+  p.path_navigate /= n;
+  p.sr_all /= n;
+  p.sr_seen = p.seen_episodes ? double(seen_successes) / p.seen_episodes : 0.0;
+  p.rotation_search = search_actions ? double(search_rotations) / search_actions : 0.0;
+  p.rotation_navigate = nav_actions ? double(nav_rotations) / nav_actions : 0.0;
+  return p;
+}
+
+Metrics compute_metrics(const std::vector<EpisodeRecord>& records) {
+  Metrics m;
+  std::vector<const EpisodeRecord*> all, long_paths;
+  std::map<std::string, std::vector<const EpisodeRecord*>> by_type, by_category;
+  for (const auto& r : records) {
+    all.push_back(&r);
+    if (r.optimal >= 5) long_paths.push_back(&r);
+    by_type[r.room_type].push_back(&r);
+    by_category[r.object_category].push_back(&r);
+  }
+  m.all = metric_set(all);
+  m.long_paths = metric_set(long_paths);
+  m.phase_gt = phase_split(records, false);
+  m.phase_detector = phase_split(records, true);
+  for (const auto& [k, v] : by_type) m.by_room_type[k] = metric_set(v);
+  for (const auto& [k, v] : by_category) m.by_category[k] = metric_set(v);
+  return m;
+}
+
+Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files) {
+  std::vector<EpisodeRecord> out;
+  std::map<std::string, std::pair<std::string, std::string>> seen;  // id -> (line, where)
+  for (const auto& file : files) {
+    std::ifstream in(file, std::ios::binary);
+    if (!in) return make_error(file, "no such result file");
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.empty()) continue;
+      const std::string where = file + ":" + std::to_string(number);
+      auto record = record_from_json_line(line, where);
+      if (!record) return record.error();
+      const auto it = seen.find(record->episode_id);
+      if (it != seen.end()) {
+        if (it->second.first != line) {
+          return make_error(where, "episode \"" + record->episode_id +
+                                       "\" differs from the one in " + it->second.second);
+        }
+        continue;
+      }
+      seen[record->episode_id] = {line, where};
+      out.push_back(std::move(record).value());
+    }
+  }
+  if (out.empty()) return make_error(files.empty() ? "metrics" : files.front(), "holds no results");
+  return out;
+}
+
+std::string metrics_json(const Metrics& m) {
+  json j = {{"all", set_json(m.all)},
+            {"L>=5", set_json(m.long_paths)},
+            {"phase_ground_truth", phase_json(m.phase_gt)},
+            {"phase_detector", phase_json(m.phase_detector)}};
+  for (const auto& [k, v] : m.by_room_type) j["by_room_type"][k] = set_json(v);
+  for (const auto& [k, v] : m.by_category) j["by_category"][k] = set_json(v);
+  return j.dump(2);
+}
+
+std::string metrics_text(const Metrics& m) {
+  std::ostringstream o;
+  char line[256];
+  auto row = [&](const std::string& name, const MetricSet& s) {
+    std::snprintf(line, sizeof line, "  %-16s %6d  %6.2f  %6.2f  %7.2f  %6.1f\n", name.c_str(),
+                  s.episodes, 100 * s.sr, 100 * s.spl, 100 * s.sne, s.mean_length);
+    o << line;
+  };
+  o << "                   episodes   SR %   SPL %   SNE %  length\n";
+  row("ALL", m.all);
+  row("L>=5", m.long_paths);
+  o << "\nby room type\n";
+  for (const auto& [k, v] : m.by_room_type) row(k, v);
+  o << "\nby category\n";
+  for (const auto& [k, v] : m.by_category) row(k, v);
+  auto phase = [&](const char* name, const PhaseSplit& p) {
+    std::snprintf(line, sizeof line,
+                  "  %-13s path %.2f = search %.2f + navigate %.2f | SR %.2f%%, after seen %.2f%% "
+                  "(%d seen) | "
+                  "rotations search %.2f%%, navigate %.2f%%\n",
+                  name, p.path_all, p.path_search, p.path_navigate, 100 * p.sr_all, 100 * p.sr_seen,
+                  p.seen_episodes, 100 * p.rotation_search, 100 * p.rotation_navigate);
+    o << line;
+  };
+  o << "\nphase split (first saw the target by ...)\n";
+  phase("ground truth", m.phase_gt);
+  phase("detector", m.phase_detector);
+  return o.str();
+}
+
+Expected<TableRun> parse_table_run(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size()) {
+    return make_error("--run \"" + text + "\"",
+                      "expected NAME=results.jsonl[,more.jsonl...] (one file per seed)");
+  }
+  TableRun run;
+  run.name = text.substr(0, eq);
+  std::stringstream files(text.substr(eq + 1));
+  std::string f;
+  while (std::getline(files, f, ',')) {
+    if (!f.empty()) run.files.push_back(f);
+  }
+  return run;
+}
+
+namespace {
+
+struct Stat {
+  double mean = 0, sd = 0;
+};
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  for (double x : v) s.mean += x;
+  s.mean /= v.size();
+  if (v.size() > 1) {
+    for (double x : v) s.sd += (x - s.mean) * (x - s.mean);
+    s.sd = std::sqrt(s.sd / (v.size() - 1));  // sample standard deviation over seeds
+  }
+  return s;
+}
+
+std::string cell(const Stat& s, const std::string& format, bool percent_sign, int seeds) {
+  char buffer[96];
+  const char* pct = percent_sign ? (format == "latex" ? "\\%" : "%") : "";
+  if (seeds < 2) {
+    std::snprintf(buffer, sizeof buffer, "%.2f%s", s.mean, pct);
+  } else if (format == "latex") {
+    std::snprintf(buffer, sizeof buffer, "$%.2f%s_{\\pm%.2f%s}$", s.mean, pct, s.sd, pct);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%.2f%s ± %.2f%s", s.mean, pct, s.sd, pct);
+  }
+  return buffer;
+}
+
+}  // namespace
+
+Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
+                                 const std::string& format) {
+  if (format != "md" && format != "latex" && format != "csv")
+    return make_error("--format", "must be md, latex or csv");
+  const bool phase = kind == "phase";
+  if (!phase && kind != "sota" && kind != "ablation" && kind != "tamsa" && kind != "structures") {
+    return make_error("--kind", "must be sota, ablation, tamsa, structures or phase");
+  }
+  if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+  std::vector<std::string> header;
+  std::vector<std::string> groups;
+  if (phase) {
+    header = {"Method", "Path ALL",       "Path Search",     "Path Navigate",
+              "SR ALL", "SR Seen Target", "Rotation Search", "Rotation Navigate"};
+  } else {
+    header = {kind == "sota" ? "Method" : "Model",
+              "ALL SR",
+              "ALL SPL",
+              "ALL SNE",
+              "L>=5 SR",
+              "L>=5 SPL",
+              "L>=5 SNE"};
+  }
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& run : runs) {
+    std::vector<std::vector<double>> columns(header.size() - 1);
+    for (const auto& file : run.files) {
+      auto records = read_results({file});
+      if (!records) return records.error();
+      const Metrics m = compute_metrics(*records);
+      std::vector<double> v;
+      if (phase) {
+        const PhaseSplit& p = m.phase_gt;
+        v = {p.path_all,      p.path_search,           p.path_navigate,          100 * p.sr_all,
+             100 * p.sr_seen, 100 * p.rotation_search, 100 * p.rotation_navigate};
+      } else {
+        v = {100 * m.all.sr,        100 * m.all.spl,        100 * m.all.sne,
+             100 * m.long_paths.sr, 100 * m.long_paths.spl, 100 * m.long_paths.sne};
+      }
+      for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
+    }
+    std::vector<std::string> row = {run.name};
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      const bool pct = phase && c >= 3;
+      if (format == "csv") {
+        const Stat s = stat(columns[c]);
+        char buffer[64];
+        std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
+        row.push_back(buffer);
+      } else {
+        row.push_back(cell(stat(columns[c]), format, pct, static_cast<int>(run.files.size())));
+      }
+    }
+    rows.push_back(row);
+  }
+  std::ostringstream o;
+  if (format == "csv") {
+    o << header[0];
+    for (std::size_t c = 1; c < header.size(); ++c)
+      o << "," << header[c] << " mean," << header[c] << " sd";
+    o << "\n";
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
+      o << "\n";
+    }
+  } else if (format == "md") {
+    o << "|";
+    for (const auto& h : header) o << " " << h << (phase || h == header[0] ? "" : " (%)") << " |";
+    o << "\n|";
+    for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
+    o << "\n";
+    for (const auto& row : rows) {
+      o << "|";
+      for (const auto& c : row) o << " " << c << " |";
+      o << "\n";
+    }
+  } else {
+    const std::size_t n = header.size();
+    o << "\\begin{tabular}{c|" << (phase ? "ccc|cc|cc" : "ccc|ccc") << "}\n\\hline\n";
+    if (phase) {
+      o << "\\multirow{2}{*}{Method} & \\multicolumn{3}{c|}{Path Length} & "
+           "\\multicolumn{2}{c|}{Success Rate} & "
+           "\\multicolumn{2}{c}{Rotation Action Rate} \\\\\n & ALL & Search & Navigate & ALL & "
+           "Seen Target & Search & "
+           "Navigate \\\\ \\hline \\hline\n";
+    } else {
+      o << "\\multirow{2}{*}{" << header[0]
+        << "} & \\multicolumn{3}{c|}{ALL (\\%)} & \\multicolumn{3}{c}{$\\mathbb{L}\\ge 5$ (\\%)} "
+           "\\\\\n & SR & SPL & "
+           "SNE & SR & SPL & SNE \\\\ \\hline \\hline\n";
+    }
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < n; ++c) o << (c ? " & " : "") << row[c];
+      o << " \\\\\n";
+    }
+    o << "\\hline\n\\end{tabular}\n";
+  }
+  return o.str();
+}
+
+}  // namespace datnav

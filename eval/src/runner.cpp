@@ -1,0 +1,346 @@
+#include "datnav/eval/runner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "datnav/agent/agent.h"
+#include "datnav/sim/categories.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+// Ground-truth planner handed to privileged agents (the oracle).
+class Planner : public PrivilegedView {
+ public:
+  Planner(const Environment& env, const std::vector<int>& distance)
+      : env_(env), distance_(distance) {}
+  Action best_action() const override {
+    const int s = env_.state();
+    if (s < 0 || distance_[s] <= 0) return Action::Done;
+    for (Action a : kAllActions) {
+      if (a == Action::Done) continue;
+      const int t = env_.world().graph.next(s, a);
+      if (distance_[t] == distance_[s] - 1) return a;
+    }
+    return Action::Done;
+  }
+
+ private:
+  const Environment& env_;
+  const std::vector<int>& distance_;
+};
+
+std::uint64_t episode_key(std::uint64_t seed, const std::string& id) {
+  return keyed_random(seed, id, 0x5eed);
+}
+
+struct Output {
+  std::mutex mutex;
+  std::FILE* file = nullptr;
+  int finished = 0, successes = 0;
+  long steps = 0;
+  void write(const EpisodeRecord& r) {
+    const std::string line = record_to_json_line(r) + "\n";
+    std::lock_guard<std::mutex> lock(mutex);
+    std::fwrite(line.data(), 1, line.size(), file);
+    std::fflush(file);  // a crash loses at most the episodes in flight
+    ++finished;
+    successes += r.success;
+    steps += r.length;
+  }
+};
+
+// Reads the records already in `file`; drops a torn last line (from a crash) by
+// truncating the file after the last complete record.
+Expected<std::set<std::string>> completed_episodes(const std::string& file) {
+  std::set<std::string> done;
+  if (!fs::exists(file)) return done;
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  std::uintmax_t good_bytes = 0, offset = 0;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const bool complete = !in.eof();  // getline hit a newline
+    offset += line.size() + (complete ? 1 : 0);
+    if (line.empty()) {
+      good_bytes = offset;
+      continue;
+    }
+    auto record = record_from_json_line(line, file + ":" + std::to_string(number));
+    if (!record || !complete) {
+      if (in.peek() == EOF) break;  // a torn last line: dropped below
+      return record ? make_error(file + ":" + std::to_string(number), "incomplete line")
+                    : record.error();
+    }
+    done.insert(record->episode_id);
+    good_bytes = offset;
+  }
+  in.close();
+  if (good_bytes < fs::file_size(file)) fs::resize_file(file, good_bytes);
+  return done;
+}
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--";
+  const int s = static_cast<int>(seconds + 0.5);
+  char buffer[32];
+  if (s >= 3600) {
+    std::snprintf(buffer, sizeof buffer, "%dh%02dm", s / 3600, (s / 60) % 60);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%dm%02ds", s / 60, s % 60);
+  }
+  return buffer;
+}
+
+}  // namespace
+
+std::string record_to_json_line(const EpisodeRecord& r) {
+  json j = {{"episode_id", r.episode_id},
+            {"scene_id", r.scene_id},
+            {"room_type", r.room_type},
+            {"object_category", r.object_category},
+            {"agent", r.agent},
+            {"seed", r.seed},
+            {"success", r.success},
+            {"L", r.length},
+            {"L_star", r.optimal},
+            {"seen_step_gt", r.seen_step_gt},
+            {"seen_step_detector", r.seen_step_detector},
+            {"collisions", r.collisions},
+            {"called_done", r.called_done},
+            {"actions", r.actions},
+            {"poses", r.poses}};
+  return j.dump();
+}
+
+Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std::string& where) {
+  try {
+    const json j = json::parse(line);
+    EpisodeRecord r;
+    r.episode_id = j.at("episode_id").get<std::string>();
+    r.scene_id = j.value("scene_id", "");
+    r.room_type = j.value("room_type", "");
+    r.object_category = j.value("object_category", "");
+    r.agent = j.value("agent", "");
+    r.seed = j.value("seed", std::uint64_t(0));
+    r.success = j.at("success").get<bool>();
+    r.length = j.at("L").get<int>();
+    r.optimal = j.at("L_star").get<int>();
+    r.seen_step_gt = j.value("seen_step_gt", -1);
+    r.seen_step_detector = j.value("seen_step_detector", -1);
+    r.collisions = j.value("collisions", 0);
+    r.called_done = j.value("called_done", false);
+    r.actions = j.value("actions", std::vector<std::string>{});
+    r.poses = j.value("poses", std::vector<std::string>{});
+    if (r.length < 0 || r.optimal < 1) return make_error(where, "L must be >= 0 and L_star >= 1");
+    if (!r.actions.empty() && static_cast<int>(r.actions.size()) != r.length) {
+      return make_error(where, "L does not match the number of actions");
+    }
+    return r;
+  } catch (const json::exception& e) {
+    return make_error(where, std::string("malformed result line: ") + e.what());
+  }
+}
+
+Expected<std::pair<int, int>> parse_shard(const std::string& text) {
+  int i = -1, n = -1;
+  char tail;
+  if (std::sscanf(text.c_str(), "%d/%d%c", &i, &n, &tail) != 2 || n < 1 || i < 0 || i >= n) {
+    return make_error("--shard \"" + text + "\"", "expected i/N with 0 <= i < N");
+  }
+  return std::make_pair(i, n);
+}
+
+Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<bool>* stop) {
+  if (config.workers < 1 || config.workers > 256)
+    return make_error("--workers", "must be in 1..256");
+  if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
+  auto agent_check = make_agent(config.agent);
+  if (!agent_check) return agent_check.error();
+  auto scenes = discover_scenes(config.scenes_dir);
+  if (!scenes) return scenes.error();
+  auto episodes = read_episodes(config.episodes_file);
+  if (!episodes) return episodes.error();
+  auto valid = validate_against(*episodes, *scenes, config.protocol, config.episodes_file);
+  if (!valid) return valid.error();
+
+  RunSummary summary;
+  std::vector<const Episode*> work;
+  for (std::size_t i = 0; i < episodes->size(); ++i) {
+    if (static_cast<int>(i % config.shard_count) == config.shard_index)
+      work.push_back(&(*episodes)[i]);
+  }
+  summary.total = static_cast<int>(work.size());
+  if (!config.resume && fs::exists(config.out) && fs::file_size(config.out) > 0) {
+    return make_error(
+        config.out, "already holds results; pass --resume to continue it or choose another --out");
+  }
+  if (config.resume) {
+    auto done = completed_episodes(config.out);
+    if (!done) return done.error();
+    const std::size_t before = work.size();
+    work.erase(std::remove_if(work.begin(), work.end(),
+                              [&](const Episode* e) { return done->count(e->episode_id) > 0; }),
+               work.end());
+    summary.skipped = static_cast<int>(before - work.size());
+  }
+  // Scene-major order so that each worker keeps one scene loaded for a run of episodes.
+  std::stable_sort(work.begin(), work.end(),
+                   [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
+  std::map<std::string, const SceneEntry*> scene_by_id;
+  for (const auto& s : *scenes) scene_by_id[s.scene_id] = &s;
+
+  Output output;
+  if (const auto parent = fs::path(config.out).parent_path(); !parent.empty())
+    fs::create_directories(parent);
+  output.file = std::fopen(config.out.c_str(), "ab");
+  if (!output.file) return make_error(config.out, "cannot be opened for writing");
+
+  std::atomic<std::size_t> next{0};
+  std::mutex error_mutex;
+  std::optional<Error> failure;
+  std::atomic<bool> failed{false};
+  const auto start_time = Clock::now();
+  auto worker = [&]() {
+    auto agent_or = make_agent(config.agent);
+    std::unique_ptr<Agent> agent = std::move(agent_or).value();
+    std::string loaded_scene;
+    std::optional<Environment> env;
+    std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
+    EnvironmentConfig env_config = config.environment;
+    env_config.render = config.render;
+    env_config.detector.seed = config.seed;
+    WorldOptions world_options;
+    world_options.protocol = config.protocol;
+    while (true) {
+      if ((stop && stop->load()) || failed.load()) return;
+      const std::size_t index = next.fetch_add(1);
+      if (index >= work.size()) return;
+      const Episode& e = *work[index];
+      if (e.scene_id != loaded_scene) {
+        env.reset();
+        distances.clear();
+        auto world = open_world(scene_by_id.at(e.scene_id)->path, world_options);
+        if (!world) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          failure = world.error();
+          failed = true;
+          return;
+        }
+        auto created = Environment::create(std::move(world).value(), env_config);
+        if (!created) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          failure = created.error();
+          failed = true;
+          return;
+        }
+        env.emplace(std::move(created).value());
+        loaded_scene = e.scene_id;
+      }
+      auto& distance = distances[e.object_category];
+      if (distance.empty())
+        distance = distances_to_goal(env->world().graph, env->goal_states(e.object_category));
+      Planner planner(*env, distance);
+      if (agent->privileged()) agent->attach(&planner);
+      EpisodeSpec spec{e.episode_id,      e.scene_id,
+                       e.room_type,       *target_category_index(e.object_category),
+                       e.object_category, config.seed};
+      agent->reset(spec);
+      const Observation* obs =
+          &env->reset(e.start, spec.target, episode_key(config.seed, e.episode_id));
+      EpisodeRecord r;
+      r.episode_id = e.episode_id;
+      r.scene_id = e.scene_id;
+      r.room_type = e.room_type;
+      r.object_category = e.object_category;
+      r.agent = agent->name();
+      r.seed = config.seed;
+      r.optimal = e.optimal_actions;
+      r.poses.push_back(state_key(env->pose(), config.protocol));
+      if (env->truth().target_visible) r.seen_step_gt = 0;
+      if (env->truth().detector_sees) r.seen_step_detector = 0;
+      const int limit =
+          config.max_steps > 0 ? config.max_steps : (e.room_type == "living_room" ? 200 : 100);
+      for (int step = 0; step < limit; ++step) {
+        const Action a = agent->act(*obs);
+        obs = &env->step(a);
+        const StepTruth& truth = env->truth();
+        r.actions.emplace_back(action_name(a));
+        r.poses.push_back(state_key(env->pose(), config.protocol));
+        r.collisions += truth.collided;
+        if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
+        if (r.seen_step_detector < 0 && truth.detector_sees) r.seen_step_detector = step + 1;
+        if (truth.done) {
+          r.called_done = true;
+          r.success = truth.target_visible;
+          break;
+        }
+      }
+      r.length = static_cast<int>(r.actions.size());
+      output.write(r);
+    }
+  };
+
+  std::vector<std::thread> threads;
+  for (int w = 0; w < config.workers; ++w) threads.emplace_back(worker);
+  // Progress on stderr: done, rate, ETA, running SR.
+  const std::size_t todo = work.size();
+  while (true) {
+    bool all_done;
+    {
+      std::lock_guard<std::mutex> lock(output.mutex);
+      all_done = static_cast<std::size_t>(output.finished) >= todo;
+    }
+    const bool stopping = (stop && stop->load()) || [&] {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      return failure.has_value();
+    }();
+    int finished, successes;
+    {
+      std::lock_guard<std::mutex> lock(output.mutex);
+      finished = output.finished;
+      successes = output.successes;
+    }
+    if (config.progress && todo > 0) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - start_time).count();
+      const double rate = elapsed > 0 ? finished / elapsed : 0;
+      const int width = 30;
+      const int filled = static_cast<int>(width * double(finished) / todo);
+      std::fprintf(stderr, "\r[%s%s] %d/%zu episodes  %.1f ep/s  ETA %s  SR %.1f%%   ",
+                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(),
+                   finished, todo, rate,
+                   format_duration(rate > 0 ? (todo - finished) / rate : NAN).c_str(),
+                   finished ? 100.0 * successes / finished : 0.0);
+      std::fflush(stderr);
+    }
+    if (all_done || stopping) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  for (auto& t : threads) t.join();
+  if (config.progress && todo > 0) std::fprintf(stderr, "\n");
+  std::fclose(output.file);
+  summary.finished = output.finished;
+  summary.successes = output.successes;
+  summary.steps = output.steps;
+  summary.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+  summary.interrupted = stop && stop->load() && summary.finished + summary.skipped < summary.total;
+  if (failure) return *failure;
+  return summary;
+}
+
+}  // namespace datnav

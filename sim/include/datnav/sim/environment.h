@@ -1,0 +1,103 @@
+// The live environment of one scene: physics motion, rendering, the detector,
+// and the ground truth an evaluator needs (kept out of the agent's observation).
+//
+// step(const model, mutable state) style: the World is the immutable model,
+// the pose and step count are this object's mutable state.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "datnav/sim/detector.h"
+#include "datnav/sim/expected.h"
+#include "datnav/sim/renderer.h"
+#include "datnav/sim/world.h"
+
+namespace datnav {
+
+// Pose relative to the episode start (what DAT's memory stores): x, z in m in
+// the start's frame (z ahead, x to the left, as yaw grows to the left), and
+// rotation / horizon in degrees (rotation relative to the start heading).
+struct RelativePose {
+  float x = 0;
+  float z = 0;
+  int rotation = 0;
+  int horizon = 0;
+};
+
+// What an agent may use, and nothing else (no object positions).
+struct Observation {
+  int step = 0;                                         // actions taken so far
+  int width = 0, height = 0;                            // of the images (0 when not rendered)
+  const std::vector<std::uint8_t>* rgb = nullptr;       // width * height * 3, or null
+  const std::vector<float>* depth = nullptr;            // metres, or null (when asked for)
+  const std::vector<std::int32_t>* instance = nullptr;  // only when asked for
+  Detections detections{};  // the detector's 22 rows (all absent when not rendered)
+  RelativePose pose;
+  bool last_action_success = true;
+  int target = -1;  // target category index (categories.h)
+  std::string target_name;
+};
+
+struct EnvironmentConfig {
+  bool render = true;              // RGB + instance (for the detector) every step
+  bool depth = false;              // also give the agent depth
+  bool instance_to_agent = false;  // also give the agent the instance mask
+  RenderConfig render_config;
+  DetectorConfig detector;
+  float detector_seen_confidence = 0.4f;  // "first saw" by the detector (DAT code's rule)
+};
+
+// Ground truth for the evaluator after each step.
+struct StepTruth {
+  bool target_visible = false;  // an instance of the target is visible (ray test)
+  bool detector_sees = false;   // the detector's target confidence > detector_seen_confidence
+  bool collided = false;
+  bool success_action = false;  // the action changed the pose (Done: true)
+  bool done = false;
+};
+
+class Environment {
+ public:
+  // Takes a world (owned) and, when rendering, creates its renderer.
+  static Expected<Environment> create(std::unique_ptr<World> world,
+                                      const EnvironmentConfig& config);
+  Environment(Environment&&) noexcept;
+  Environment& operator=(Environment&&) noexcept;
+  ~Environment();
+
+  const World& world() const { return *world_; }
+  // Starts an episode at `start` towards `target` (a target category index);
+  // `frame_key` seeds the detector's noise. Returns the first observation.
+  const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key);
+  const Observation& step(Action action);
+  const StepTruth& truth() const { return truth_; }
+  const AgentPose& pose() const { return pose_; }
+  int state() const { return world_->graph.state_of(pose_); }
+  // Goal mask of a category (states where it is visible), computed once and cached.
+  const std::vector<std::uint8_t>& goal_states(const std::string& category);
+
+ private:
+  Environment() = default;
+  void observe();
+
+  std::unique_ptr<World> world_;
+  EnvironmentConfig config_;
+  std::optional<Renderer> renderer_;
+  std::optional<Detector> detector_;
+  AgentPose start_, pose_;
+  std::uint64_t frame_key_ = 0;
+  Observation observation_;
+  StepTruth truth_;
+  std::vector<int> target_objects_;
+  std::vector<std::pair<std::string, std::vector<std::uint8_t>>> goals_;
+};
+
+RelativePose relative_pose(const AgentPose& start, const AgentPose& pose,
+                           const ProtocolConfig& config);
+
+}  // namespace datnav

@@ -1,0 +1,173 @@
+// gen-episodes, eval, metrics and table.
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "commands.h"
+#include "datnav/eval/episodes.h"
+#include "datnav/eval/metrics.h"
+#include "datnav/eval/runner.h"
+
+namespace datnav::cli {
+namespace {
+
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt(int) { g_interrupted = true; }
+
+}  // namespace
+
+Runner add_gen_episodes(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "gen-episodes",
+      "Generate an episode dataset (gzip JSON, Habitat ObjectNav-like): starts uniform over "
+      "reachable "
+      "states, a target visible from some reachable state, L* >= 2, stored with each episode");
+  auto scenes = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto config = std::make_shared<EpisodeGenConfig>();
+  command->add_option("--scenes", *scenes, "Folder of scene folders (each with a scene.json)")
+      ->required();
+  command
+      ->add_option("--split", config->split,
+                   "Which scenes: train, val or test (scene.json metadata or floorplan number)")
+      ->check(CLI::IsMember({"train", "val", "test"}))
+      ->capture_default_str();
+  command->add_option("--per-type", config->per_type, "Episodes per room type")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  command->add_option("--seed", config->seed, "Seed (same seed, same file)")->capture_default_str();
+  command->add_option("--out", *out, "Output file (.json.gz)")->required();
+  return [scenes, out, config]() {
+    auto found = discover_scenes(*scenes);
+    if (!found) return fail(found.error().message);
+    auto episodes = generate_episodes(*found, *config);
+    if (!episodes) return fail(episodes.error().message);
+    auto written = write_episodes(*episodes, *out, *config);
+    if (!written) return fail(written.error().message);
+    std::cout << "wrote " << episodes->size() << " " << config->split << " episodes to " << *written
+              << "\n";
+    return 0;
+  };
+}
+
+Runner add_eval(CLI::App& app) {
+  auto* command = app.add_subcommand("eval",
+                                     "Run an agent on an episode file with N worker threads; one "
+                                     "JSON line per finished episode, flushed as "
+                                     "it finishes. Same seed, same records, whatever --workers is");
+  auto config = std::make_shared<RunConfig>();
+  auto shard = std::make_shared<std::string>("0/1");
+  auto no_render = std::make_shared<bool>(false);
+  auto quiet = std::make_shared<bool>(false);
+  command->add_option("--scenes", config->scenes_dir, "Folder of scene folders")->required();
+  command->add_option("--episodes", config->episodes_file, "Episode file from gen-episodes")
+      ->required();
+  command
+      ->add_option("--agent", config->agent, "random | oracle | dat:CHECKPOINT | torchscript:FILE")
+      ->capture_default_str();
+  command->add_option("--out", config->out, "Results (.jsonl); must not exist unless --resume")
+      ->required();
+  command
+      ->add_option("--workers", config->workers,
+                   "Worker threads, each with its own environment and renderer")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command
+      ->add_option("--shard", *shard,
+                   "i/N: run every N-th episode starting at i (cluster job arrays)")
+      ->capture_default_str();
+  command->add_flag("--resume", config->resume,
+                    "Skip episodes already in --out and append the rest");
+  command
+      ->add_option("--max-steps", config->max_steps,
+                   "Step limit (default: 100, 200 in living rooms)")
+      ->check(CLI::Range(1, 100000));
+  command->add_option("--seed", config->seed, "Seed of the agent's and the detector's RNG")
+      ->capture_default_str();
+  command
+      ->add_option("--size", config->environment.render_config.width,
+                   "Image width and height, pixels")
+      ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
+  command
+      ->add_option("--device", config->environment.render_config.egl.device,
+                   "EGL device: auto, cpu, N or cuda:N")
+      ->capture_default_str();
+  command->add_flag("--no-render", *no_render,
+                    "Do not render (blind agents; the detector-based 'seen' is then -1)");
+  command->add_flag("--quiet", *quiet, "No progress bar");
+  return [config, shard, no_render, quiet]() {
+    auto parsed = parse_shard(*shard);
+    if (!parsed) return fail(parsed.error().message);
+    config->shard_index = parsed->first;
+    config->shard_count = parsed->second;
+    config->environment.render_config.height = config->environment.render_config.width;
+    config->render = !*no_render;
+    config->progress = !*quiet;
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+    auto summary = run_evaluation(*config, &g_interrupted);
+    if (!summary) return fail(summary.error().message);
+    std::cerr << "finished " << summary->finished << " episodes (" << summary->skipped
+              << " already done) in " << summary->seconds << " s, "
+              << summary->steps / std::max(summary->seconds, 1e-9) << " steps/s, SR "
+              << (summary->finished ? 100.0 * summary->successes / summary->finished : 0.0)
+              << "% -> " << config->out << "\n";
+    if (summary->interrupted) {
+      std::cerr << "datnav: interrupted; every finished episode is in " << config->out
+                << ", rerun with --resume\n";
+      return 130;
+    }
+    return 0;
+  };
+}
+
+Runner add_metrics(CLI::App& app) {
+  auto* command = app.add_subcommand("metrics",
+                                     "SR, SPL, SNE for ALL and L*>=5, episode length, the "
+                                     "search/navigate phase split under both 'seen' "
+                                     "definitions, and breakdowns by room type and category, from "
+                                     "result files (shards are merged)");
+  auto files = std::make_shared<std::vector<std::string>>();
+  auto json = std::make_shared<bool>(false);
+  command->add_option("RESULTS", *files, "results.jsonl files")->required();
+  command->add_flag("--json", *json, "Print JSON");
+  return [files, json]() {
+    auto records = read_results(*files);
+    if (!records) return fail(records.error().message);
+    const Metrics m = compute_metrics(*records);
+    std::cout << (*json ? metrics_json(m) + "\n" : metrics_text(m));
+    return 0;
+  };
+}
+
+Runner add_table(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "table",
+      "A table laid out like the paper's: one row per --run NAME=results.jsonl[,seed2.jsonl...], "
+      "mean +- standard deviation over the files (seeds) of each row");
+  auto kind = std::make_shared<std::string>("sota");
+  auto format = std::make_shared<std::string>("md");
+  auto runs = std::make_shared<std::vector<std::string>>();
+  command->add_option("--kind", *kind, "sota | ablation | tamsa | structures | phase")
+      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase"}))
+      ->capture_default_str();
+  command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]")->required();
+  command->add_option("--format", *format, "md | latex | csv")
+      ->check(CLI::IsMember({"md", "latex", "csv"}))
+      ->capture_default_str();
+  return [kind, format, runs]() {
+    std::vector<TableRun> parsed;
+    for (const auto& r : *runs) {
+      auto run = parse_table_run(r);
+      if (!run) return fail(run.error().message);
+      parsed.push_back(*run);
+    }
+    auto table = make_table(*kind, parsed, *format);
+    if (!table) return fail(table.error().message);
+    std::cout << *table;
+    return 0;
+  };
+}
+
+}  // namespace datnav::cli
