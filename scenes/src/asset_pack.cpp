@@ -508,6 +508,9 @@ class Sh3dPack : public AssetPack {
     return it == variants_.end() || it->second.empty() ? builtin_.variants(kind)
                                                        : static_cast<int>(it->second.size());
   }
+  // Variant `variant` of a kind, or the next one whose simplified model keeps
+  // within 1.5 x the kind's triangle budget (the smallest when none does; the
+  // builtin model when even that one needs more than 3 x the budget).
   Expected<const Asset*> get(std::string_view kind, int variant) override {
     const AssetKind* k = find_asset_kind(kind);
     if (!k) return make_error(std::string(kind), "unknown asset kind");
@@ -516,17 +519,31 @@ class Sh3dPack : public AssetPack {
     const int n = static_cast<int>(it->second.size());
     variant = ((variant % n) + n) % n;
     std::lock_guard lock(mutex_);
-    auto& slot = cache_[{std::string(kind), variant}];
+    const Asset* best = nullptr;
+    for (int step = 0; step < n; ++step) {
+      auto a = load(*k, it->second[(variant + step) % n]);
+      if (!a) return a.error();
+      if (!best || (*a)->triangles() < best->triangles()) best = *a;
+      if ((*a)->triangles() * 2 <= static_cast<std::size_t>(k->triangle_budget) * 3) return *a;
+    }
+    if (best->triangles() > static_cast<std::size_t>(k->triangle_budget) * 3)
+      return builtin_.get(kind, variant);
+    return best;
+  }
+
+ private:
+  Expected<const Asset*> load(const AssetKind& k, std::size_t entry) {
+    auto& slot = cache_[{std::string(k.name), static_cast<int>(entry)}];
     if (!slot) {
-      const CatalogEntry& e = entries_[it->second[variant]];
+      const CatalogEntry& e = entries_[entry];
       auto imported = import_mesh(e.mesh_path(), e.import_options());
       if (!imported) return imported.error();
       auto asset = std::make_unique<Asset>();
-      asset->kind = kind;
-      asset->category = k->category;
+      asset->kind = k.name;
+      asset->category = k.category;
       asset->geometry = std::move(imported.value());
       fold_textures(asset->geometry);
-      simplify_model(asset->geometry.model, static_cast<std::size_t>(k->triangle_budget));
+      simplify_model(asset->geometry.model, static_cast<std::size_t>(k.triangle_budget));
       pivot_to_base(asset->geometry.model);
       asset->source = "sweethome3d-furniture " + fs::path(e.archive).filename().string() + " #" +
                       std::to_string(e.number) + " \"" + e.name + "\"" +
@@ -537,7 +554,6 @@ class Sh3dPack : public AssetPack {
     return static_cast<const Asset*>(slot.get());
   }
 
- private:
   std::vector<CatalogEntry> entries_;
   std::map<std::string, std::vector<std::size_t>> variants_;
   BuiltinPack builtin_;
@@ -574,57 +590,97 @@ Expected<std::unique_ptr<AssetPack>> make_sh3d_pack(const std::string& folder) {
   return std::unique_ptr<AssetPack>(std::make_unique<Sh3dPack>(std::move(entries)));
 }
 
+namespace {
+
+Eigen::AlignedBox3f index_bounds(const std::vector<Eigen::Vector3f>& positions,
+                                 const std::vector<std::uint32_t>& indices, std::size_t count) {
+  Eigen::AlignedBox3f b;
+  for (std::size_t i = 0; i < count; ++i) b.extend(positions[indices[i]]);
+  return b;
+}
+
+// Drops triangles of (near) zero area.
+std::size_t drop_degenerate(const std::vector<Eigen::Vector3f>& positions,
+                            std::vector<std::uint32_t>& indices, std::size_t count) {
+  std::size_t out = 0;
+  for (std::size_t t = 0; t + 2 < count; t += 3) {
+    const auto &a = positions[indices[t]], &b = positions[indices[t + 1]],
+               &c = positions[indices[t + 2]];
+    if ((b - a).cross(c - a).norm() <= 1e-12f) continue;
+    for (int k = 0; k < 3; ++k) indices[out++] = indices[t + k];
+  }
+  return out;
+}
+
+// Simplified index list of one part, at most about `target` indices where
+// that keeps the part's silhouette: its bounds may shrink by at most 5%.
+std::vector<std::uint32_t> simplify_part(const MeshPart& part, std::size_t target) {
+  const std::size_t count = part.indices.size();
+  const std::size_t vertices = part.positions.size();
+  constexpr std::size_t stride = sizeof(Eigen::Vector3f);
+  const float* xyz = part.positions.front().data();
+  // Weld by position only, so that normal and uv seams do not lock edges.
+  std::vector<std::uint32_t> shadow(count);
+  meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count, xyz, vertices,
+                                    stride, stride);
+  const Eigen::AlignedBox3f before = index_bounds(part.positions, part.indices, count);
+  const auto keeps_shape = [&](const std::vector<std::uint32_t>& idx, std::size_t n) {
+    if (n == 0) return false;
+    const Eigen::Vector3f a = before.sizes(), b = index_bounds(part.positions, idx, n).sizes();
+    for (int k = 0; k < 3; ++k) {
+      if (b[k] < 0.95f * a[k] - 1e-4f) return false;
+    }
+    return true;
+  };
+  std::vector<std::uint32_t> best = part.indices;
+  std::vector<std::uint32_t> out(count);
+  for (const float error : {0.01f, 0.05f, 0.15f}) {
+    std::size_t n =
+        meshopt_simplify(out.data(), shadow.data(), count, xyz, vertices, stride, target, error);
+    n = drop_degenerate(part.positions, out, n);
+    if (keeps_shape(out, n) && n < best.size()) best.assign(out.begin(), out.begin() + n);
+    if (best.size() <= target + target / 2) return best;
+  }
+  for (const float error : {0.005f, 0.01f, 0.02f}) {
+    std::size_t n = meshopt_simplifySloppy(out.data(), shadow.data(), count, xyz, vertices, stride,
+                                           target, error);
+    n = drop_degenerate(part.positions, out, n);
+    if (keeps_shape(out, n) && n < best.size()) {
+      best.assign(out.begin(), out.begin() + n);
+      break;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 void simplify_model(Model& model, std::size_t max_triangles) {
   const std::size_t total = model.triangle_count();
   if (total <= max_triangles || total == 0) return;
-  const Model original = model;
-  for (int pass = 0; pass < 2 && model.triangle_count() > max_triangles; ++pass) {
-    const double ratio =
-        static_cast<double>(max_triangles) / static_cast<double>(model.triangle_count());
-    for (auto& part : model.parts) {
-      const std::size_t count = part.indices.size();
-      if (count == 0) continue;
-      const std::size_t target =
-          std::max<std::size_t>(3, 3 * static_cast<std::size_t>(part.triangle_count() * ratio));
-      // Weld by position only, so that normal seams do not lock edges.
-      std::vector<std::uint32_t> shadow(count);
-      meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count,
-                                        part.positions.data(), part.positions.size(),
-                                        sizeof(Eigen::Vector3f), sizeof(Eigen::Vector3f));
-      std::vector<std::uint32_t> out(count);
-      const float* xyz = part.positions.front().data();
-      std::size_t n =
-          pass == 0 ? meshopt_simplify(out.data(), shadow.data(), count, xyz, part.positions.size(),
-                                       sizeof(Eigen::Vector3f), target, 0.02f, 0, nullptr)
-                    : count;
-      if (n > target + target / 2) {
-        n = meshopt_simplifySloppy(out.data(), shadow.data(), count, xyz, part.positions.size(),
-                                   sizeof(Eigen::Vector3f), target, 0.05f, nullptr);
+  const double ratio = static_cast<double>(max_triangles) / static_cast<double>(total);
+  for (auto& part : model.parts) {
+    if (part.indices.empty()) continue;
+    const std::size_t target =
+        3 * std::max<std::size_t>(2, static_cast<std::size_t>(part.triangle_count() * ratio));
+    std::vector<std::uint32_t> out = simplify_part(part, target);
+    // Keep only the vertices still used, in first-use order.
+    std::vector<std::uint32_t> remap(part.positions.size(), UINT32_MAX);
+    MeshPart compact;
+    compact.material = part.material;
+    for (auto& index : out) {
+      if (remap[index] == UINT32_MAX) {
+        remap[index] = static_cast<std::uint32_t>(compact.positions.size());
+        compact.positions.push_back(part.positions[index]);
+        compact.normals.push_back(part.normals[index]);
+        if (!part.uvs.empty()) compact.uvs.push_back(part.uvs[index]);
       }
-      if (n == 0) {
-        part.indices.clear();
-        continue;
-      }
-      out.resize(n);
-      // Keep only the vertices still used, in first-use order.
-      std::vector<std::uint32_t> remap(part.positions.size(), UINT32_MAX);
-      MeshPart compact;
-      compact.material = part.material;
-      for (auto& index : out) {
-        if (remap[index] == UINT32_MAX) {
-          remap[index] = static_cast<std::uint32_t>(compact.positions.size());
-          compact.positions.push_back(part.positions[index]);
-          compact.normals.push_back(part.normals[index]);
-          if (!part.uvs.empty()) compact.uvs.push_back(part.uvs[index]);
-        }
-        index = remap[index];
-      }
-      compact.indices = std::move(out);
-      part = std::move(compact);
+      index = remap[index];
     }
-    std::erase_if(model.parts, [](const MeshPart& p) { return p.indices.empty(); });
+    compact.indices = std::move(out);
+    part = std::move(compact);
   }
-  if (model.parts.empty()) model = original;
+  std::erase_if(model.parts, [](const MeshPart& p) { return p.indices.empty(); });
   model.bounds.setEmpty();
   for (const auto& part : model.parts) {
     for (const auto& p : part.positions) model.bounds.extend(p);
