@@ -1,0 +1,268 @@
+#include "datnav/scenes/room_generator.h"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/sim/physics.h"
+#include "datnav/sim/scene_loader.h"
+#include "datnav/sim/world.h"
+
+namespace datnav::scenes {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("datnav_gen_" + name + "_" + std::to_string(getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+GeneratedRoom generate(AssetPack& pack, RoomType type, int floorplan, std::uint64_t seed = 0) {
+  GenerateConfig c;
+  c.type = type;
+  c.floorplan = floorplan;
+  c.seed = seed;
+  auto room = generate_room(pack, c);
+  EXPECT_TRUE(room) << room.error().message;
+  return room ? std::move(room).value() : GeneratedRoom{};
+}
+
+constexpr RoomType kTypes[] = {RoomType::Kitchen, RoomType::LivingRoom, RoomType::Bedroom,
+                               RoomType::Bathroom};
+
+TEST(Floorplans, SplitAndNames) {
+  for (int f = 1; f <= 20; ++f) EXPECT_EQ(floorplan_split(f), "train") << f;
+  for (int f : {21, 23, 25, 27, 29}) EXPECT_EQ(floorplan_split(f), "val") << f;
+  for (int f : {22, 24, 26, 28, 30}) EXPECT_EQ(floorplan_split(f), "test") << f;
+  EXPECT_EQ(room_folder_name(RoomType::LivingRoom, 7), "living_room_07");
+  EXPECT_EQ(room_folder_name(RoomType::Bathroom, 30), "bathroom_30");
+}
+
+TEST(Generator, OutOfRangeFloorplanFails) {
+  auto pack = make_builtin_pack();
+  for (int f : {0, 31, -2}) {
+    GenerateConfig c;
+    c.floorplan = f;
+    auto room = generate_room(*pack, c);
+    ASSERT_FALSE(room);
+    EXPECT_NE(room.error().message.find("floorplan must be in 1-30"), std::string::npos);
+  }
+}
+
+// Every type's targets present and visible from a reachable state, in the
+// room as generated and after writing it and loading it back.
+TEST(Generator, TargetsPresentAndVisibleEveryType) {
+  auto pack = make_builtin_pack();
+  const fs::path dir = temp_dir("targets");
+  for (RoomType type : kTypes) {
+    for (int floorplan : {1, 12, 22, 29}) {
+      SCOPED_TRACE(room_folder_name(type, floorplan));
+      const GeneratedRoom room = generate(*pack, type, floorplan);
+      ASSERT_EQ(room.targets.size(), targets_of(type).size());
+      for (const auto& t : room.targets) {
+        EXPECT_GE(t.instances, 1) << t.category;
+        EXPECT_GT(t.states_seeing, 0) << t.category;
+      }
+      EXPECT_EQ(room.split, floorplan_split(floorplan));
+      EXPECT_LT(room.scene.triangle_count(), 15000u);
+      EXPECT_GT(room.positions, 20);
+      auto written = write_room(room, dir.string());
+      ASSERT_TRUE(written) << written.error().message;
+      auto world = open_world(*written);
+      ASSERT_TRUE(world) << world.error().message;
+      const SceneSummary s = summarize(**world);
+      EXPECT_TRUE(s.missing_targets.empty());
+      EXPECT_EQ(s.positions, room.positions);
+      for (const auto& c : s.categories) {
+        if (c.is_target) {
+          EXPECT_GT(c.states_seeing, 0) << c.category;
+        }
+      }
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Generator, RoomSizesByType) {
+  auto pack = make_builtin_pack();
+  float bath_max = 0, living_max = 0;
+  for (int f = 1; f <= 10; ++f) {
+    const GeneratedRoom bath = generate(*pack, RoomType::Bathroom, f);
+    const GeneratedRoom living = generate(*pack, RoomType::LivingRoom, f);
+    EXPECT_GE(std::min(bath.width, bath.depth), 2.0f);
+    EXPECT_LE(std::max(bath.width, bath.depth), 4.0f);
+    bath_max = std::max(bath_max, bath.width * bath.depth);
+    living_max = std::max(living_max, living.width * living.depth);
+    EXPECT_LE(std::max(living.width, living.depth), 9.0f);
+    EXPECT_GT(living.width * living.depth, bath.width * bath.depth);
+  }
+  EXPECT_GT(living_max, 2 * bath_max);
+}
+
+TEST(Generator, SameSeedSameBytesOtherSeedOtherRoom) {
+  auto pack_a = make_builtin_pack();
+  auto pack_b = make_builtin_pack();
+  const fs::path a = temp_dir("det_a"), b = temp_dir("det_b"), c = temp_dir("det_c");
+  for (RoomType type : {RoomType::Kitchen, RoomType::LivingRoom}) {
+    ASSERT_TRUE(write_room(generate(*pack_a, type, 5, 11), a.string()));
+    ASSERT_TRUE(write_room(generate(*pack_b, type, 5, 11), b.string()));
+    ASSERT_TRUE(write_room(generate(*pack_b, type, 5, 12), c.string()));
+  }
+  int files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(a)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path rel = fs::relative(entry.path(), a);
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    EXPECT_EQ(read_file(entry.path()), read_file(b / rel)) << rel;
+    ++files;
+  }
+  EXPECT_GT(files, 10);
+  EXPECT_NE(read_file(a / "kitchen_05" / "scene.json"), read_file(c / "kitchen_05" / "scene.json"));
+  for (const auto& p : {a, b, c}) fs::remove_all(p);
+}
+
+// Dropped objects rest on their receptacle: no penetration, no motion when
+// simulated again, and the surface right below each one is its parent.
+TEST(Generator, SettledObjectsRestOnTheirReceptacles) {
+  auto pack = make_builtin_pack();
+  for (RoomType type : {RoomType::Kitchen, RoomType::LivingRoom, RoomType::Bedroom}) {
+    for (int floorplan : {2, 24}) {
+      const GeneratedRoom room = generate(*pack, type, floorplan);
+      SCOPED_TRACE(room.scene.name);
+      EXPECT_LT(room.max_settle_displacement, 0.05f);
+      auto world = PhysicsWorld::build(room.scene, AgentBody{});
+      ASSERT_TRUE(world) << world.error().message;
+      EXPECT_EQ(world->count_penetrations(0.005f), 0);
+      int dynamic = 0;
+      for (std::size_t i = 0; i < room.scene.objects.size(); ++i) {
+        const SceneObject& o = room.scene.objects[i];
+        if (o.is_static) continue;
+        ++dynamic;
+        ASSERT_GE(o.parent, 0) << o.id;
+        const Eigen::Vector3f c = o.world_bounds.center();
+        const float bottom = o.world_bounds.min().y();
+        bool found = false;
+        for (const auto& hit : world->ray_cast_all(Eigen::Vector3f(c.x(), bottom + 0.02f, c.z()),
+                                                   Eigen::Vector3f(c.x(), bottom - 0.5f, c.z()))) {
+          if (hit.object == static_cast<int>(i)) continue;
+          EXPECT_EQ(hit.object, o.parent) << o.id;
+          EXPECT_NEAR(hit.point.y(), bottom, 0.015f) << o.id;
+          found = true;
+          break;
+        }
+        EXPECT_TRUE(found) << o.id << " has nothing below it";
+      }
+      EXPECT_GE(dynamic, 3);
+      world->simulate(0.5f);
+      EXPECT_LT(world->max_dynamic_speed(), 0.02f);
+      for (std::size_t i = 0; i < room.scene.objects.size(); ++i) {
+        if (room.scene.objects[i].is_static) continue;
+        const float moved = (world->object_transform(static_cast<int>(i)).translation() -
+                             room.scene.objects[i].transform.translation())
+                                .norm();
+        EXPECT_LT(moved, 0.01f) << room.scene.objects[i].id;
+      }
+    }
+  }
+}
+
+TEST(Generator, RoundTripKeepsIdsCategoriesTransformsBounds) {
+  auto pack = make_builtin_pack();
+  const fs::path dir = temp_dir("roundtrip");
+  const GeneratedRoom room = generate(*pack, RoomType::Kitchen, 23);
+  auto written = write_room(room, dir.string());
+  ASSERT_TRUE(written) << written.error().message;
+  EXPECT_EQ(fs::path(*written).filename(), "kitchen_23");
+  auto loaded = load_scene(*written);
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  ASSERT_EQ(loaded->objects.size(), room.scene.objects.size());
+  EXPECT_EQ(loaded->room_type, room.scene.room_type);
+  EXPECT_EQ(loaded->architecture.size(), room.scene.architecture.size());
+  for (std::size_t i = 0; i < room.scene.objects.size(); ++i) {
+    const SceneObject &a = room.scene.objects[i], &b = loaded->objects[i];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(a.category, b.category);
+    EXPECT_EQ(a.is_static, b.is_static);
+    EXPECT_EQ(a.parent, b.parent);
+    EXPECT_TRUE(a.transform.matrix().isApprox(b.transform.matrix(), 1e-5f)) << a.id;
+    EXPECT_LT((a.world_bounds.min() - b.world_bounds.min()).norm(), 1e-3f) << a.id;
+    EXPECT_LT((a.world_bounds.max() - b.world_bounds.max()).norm(), 1e-3f) << a.id;
+  }
+  EXPECT_EQ(loaded->triangle_count(), room.scene.triangle_count());
+  // scene.json records the split, the pack and each model's source and licence.
+  const auto j = nlohmann::json::parse(read_file(fs::path(*written) / "scene.json"));
+  EXPECT_EQ(j["metadata"]["split"], "val");
+  EXPECT_EQ(j["metadata"]["pack"], "builtin");
+  EXPECT_EQ(j["metadata"]["floorplan"], 23);
+  for (const auto& o : j["objects"]) {
+    EXPECT_FALSE(o["source"].get<std::string>().empty());
+    EXPECT_EQ(o["license"], "CC0-1.0");
+  }
+  EXPECT_GE(j["attribution"].size(), 5u);
+  fs::remove_all(dir);
+}
+
+TEST(WriteRoom, UnwritableFolderFailsAndLeavesNothing) {
+  auto pack = make_builtin_pack();
+  const GeneratedRoom room = generate(*pack, RoomType::Bathroom, 3);
+  const fs::path dir = temp_dir("unwritable");
+  { std::ofstream(dir / "a_file") << "x"; }
+  auto written = write_room(room, (dir / "a_file" / "lib").string());
+  ASSERT_FALSE(written);
+  EXPECT_NE(written.error().message.find("a_file"), std::string::npos);
+  // Rewriting over an existing room replaces it whole, and leaves no temporary folder.
+  fs::create_directories(dir / "lib" / "bathroom_03");
+  { std::ofstream(dir / "lib" / "bathroom_03" / "stale.txt") << "old"; }
+  ASSERT_TRUE(write_room(room, (dir / "lib").string()));
+  EXPECT_FALSE(fs::exists(dir / "lib" / "bathroom_03" / "stale.txt"));
+  EXPECT_TRUE(fs::exists(dir / "lib" / "bathroom_03" / "scene.json"));
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir / "lib")) entries += e.is_directory();
+  EXPECT_EQ(entries, 1);
+  fs::remove_all(dir);
+}
+
+TEST(Generator, Sh3dPackRoomsAreValid) {
+  if (sh3d_archives().empty()) GTEST_SKIP() << "sweethome3d-furniture is not installed";
+  auto pack = make_sh3d_pack(kSh3dFurnitureDir);
+  ASSERT_TRUE(pack) << pack.error().message;
+  const fs::path dir = temp_dir("sh3d");
+  for (RoomType type : kTypes) {
+    const GeneratedRoom room = generate(**pack, type, 4);
+    SCOPED_TRACE(room.scene.name);
+    EXPECT_EQ(room.pack, "sh3d");
+    EXPECT_LT(room.scene.triangle_count(), 15000u);
+    for (const auto& t : room.targets) EXPECT_GT(t.states_seeing, 0) << t.category;
+    int real = 0;
+    for (const auto& s : room.object_source) real += s.find("sweethome3d-furniture") == 0;
+    EXPECT_GT(real * 2, static_cast<int>(room.object_source.size())) << "mostly real models";
+    auto world = PhysicsWorld::build(room.scene, AgentBody{});
+    ASSERT_TRUE(world);
+    EXPECT_EQ(world->count_penetrations(0.005f), 0);
+    auto written = write_room(room, dir.string());
+    ASSERT_TRUE(written) << written.error().message;
+    auto reopened = open_world(*written);
+    ASSERT_TRUE(reopened) << reopened.error().message;
+    EXPECT_TRUE(summarize(**reopened).missing_targets.empty());
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace datnav::scenes
