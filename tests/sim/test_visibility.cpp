@@ -83,7 +83,7 @@ TEST_F(Visibility, StatesSeeingAgreeWithIsVisible) {
   EXPECT_LT(seen, world_->graph.state_count() / 2);
   const auto none = world_->visibility.states_seeing(world_->physics, world_->graph, "Toaster");
   EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
-  EXPECT_EQ(world_->visibility.samples(kBowl).size(), 25u);  // 24 surface points + the centre
+  EXPECT_EQ(world_->visibility.samples(kBowl).size(), 49u);  // 48 surface points + the centre
 }
 
 }  // namespace

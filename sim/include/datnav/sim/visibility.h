@@ -18,8 +18,13 @@
 namespace datnav {
 
 struct VisibilityConfig {
-  int samples_per_object = 24;      // area-weighted surface points (plus the box centre)
-  float frustum_margin_deg = 0.0f;  // shrink the frustum by this much each side
+  // Area-weighted surface points (plus the box centre). 48 rather than fewer:
+  // with 24 the pixel test found visible corners of large objects that no
+  // sample reached (the renderer issue's agreement study).
+  int samples_per_object = 48;
+  // Shrink the frustum by about half a pixel (300 px over 90 degrees) each
+  // side: a face lying exactly in the view's edge plane covers no pixel.
+  float frustum_margin_deg = 0.15f;
 };
 
 // Camera frame of a pose: right-handed, x right, y up, looking along `forward`.
