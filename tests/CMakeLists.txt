@@ -32,6 +32,7 @@ datnav_add_test(test_primitive_room scenes/test_primitive_room.cpp)
 datnav_add_test(test_sh3d_catalog scenes/test_sh3d_catalog.cpp)
 if(DATNAV_WITH_TORCH)
   datnav_add_test(test_torch_info agent/test_torch_info.cpp datnav_dat)
+  include(agent/dat_tests.cmake OPTIONAL)
 endif()
 
 # End-to-end: the CLI on real files, including every bad-input exit path.
