@@ -61,14 +61,17 @@ Expected<std::vector<RoomType>> parse_types(const std::string& text) {
 Expected<std::vector<int>> parse_floorplans(const std::string& text) {
   std::vector<int> out;
   for (const auto& item : split(text, ',')) {
-    int a = 0, b = 0;
-    char tail = 0;
-    const int n = std::sscanf(item.c_str(), "%d-%d%c", &a, &b, &tail);
-    if (n == 1) {
-      b = a;
-    } else if (n != 2) {
+    const auto dash = item.find('-');
+    const std::string first = item.substr(0, dash);
+    const std::string second = dash == std::string::npos ? first : item.substr(dash + 1);
+    const auto digits = [](const std::string& t) {
+      return !t.empty() && t.size() < 6 &&
+             std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+    };
+    if (!digits(first) || !digits(second)) {
       return make_error("--floorplans", "\"" + item + "\" is not a number or a range like 1-30");
     }
+    const int a = std::stoi(first), b = std::stoi(second);
     if (a < 1 || b > scenes::kFloorplansPerType || a > b) {
       return make_error("--floorplans", "\"" + item + "\" is out of range (floorplans are 1-" +
                                             std::to_string(scenes::kFloorplansPerType) + ")");

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# gen-scenes and scene-stats end to end, including every bad-input exit path:
+# each must fail with one clear message and a non-zero exit, and leave no
+# half-written room behind.
+set -u
+DATNAV=${DATNAV:?set DATNAV to the datnav binary}
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+failures=0
+
+expect_fail() {  # expect_fail "what" "message part" command...
+  local what=$1 needle=$2
+  shift 2
+  if "$@" >"$TMP/out" 2>"$TMP/err"; then
+    echo "FAIL: $what exited 0"; failures=$((failures + 1)); return
+  fi
+  if ! grep -q -- "$needle" "$TMP/err"; then
+    echo "FAIL: $what: expected '$needle' in stderr, got:"; cat "$TMP/err"; failures=$((failures + 1))
+  fi
+}
+
+expect_fail "unknown room type" 'unknown room type "garage"' \
+  "$DATNAV" gen-scenes --out "$TMP/a" --types kitchen,garage --pack builtin
+expect_fail "floorplan out of range" 'out of range (floorplans are 1-30)' \
+  "$DATNAV" gen-scenes --out "$TMP/a" --floorplans 25-31 --pack builtin
+expect_fail "malformed floorplans" 'is not a number or a range' \
+  "$DATNAV" gen-scenes --out "$TMP/a" --floorplans 1-x --pack builtin
+[ -e "$TMP/a" ] && ls "$TMP/a" | grep -q . && { echo "FAIL: rooms written after bad flags"; failures=$((failures + 1)); }
+touch "$TMP/file"
+expect_fail "unwritable output folder" 'cannot create the output folder' \
+  "$DATNAV" gen-scenes --out "$TMP/file/lib" --pack builtin --floorplans 1
+expect_fail "missing asset archives" 'no Sweet Home 3D furniture archives' \
+  "$DATNAV" gen-scenes --out "$TMP/b" --pack sh3d --assets "$TMP/none" --floorplans 1
+mkdir -p "$TMP/corrupt"
+echo "not a zip" >"$TMP/corrupt/Broken.sh3f"
+expect_fail "corrupt asset archive" 'Broken.sh3f: not a zip archive' \
+  "$DATNAV" gen-scenes --out "$TMP/c" --pack sh3d --assets "$TMP/corrupt" --floorplans 1
+for d in b c; do
+  if [ -e "$TMP/$d" ] && ls -A "$TMP/$d" | grep -q .; then
+    echo "FAIL: something was written to $d after a bad asset folder"; failures=$((failures + 1))
+  fi
+done
+expect_fail "scene-stats of a missing folder" 'not a folder' "$DATNAV" scene-stats "$TMP/nothing"
+mkdir -p "$TMP/empty"
+expect_fail "scene-stats of an empty folder" 'no scene folders' "$DATNAV" scene-stats "$TMP/empty"
+
+# A small library, twice with the same seed: byte-identical; stats pass.
+"$DATNAV" gen-scenes --out "$TMP/lib1" --pack builtin --floorplans 1,22 --seed 3 --quiet >/dev/null ||
+  { echo "FAIL: gen-scenes"; failures=$((failures + 1)); }
+"$DATNAV" gen-scenes --out "$TMP/lib2" --pack builtin --floorplans 1,22 --seed 3 --quiet --jobs 1 >/dev/null
+diff -r "$TMP/lib1" "$TMP/lib2" >/dev/null || { echo "FAIL: same seed, different bytes"; failures=$((failures + 1)); }
+[ "$(ls "$TMP/lib1" | wc -l)" = 8 ] || { echo "FAIL: expected 8 rooms"; ls -a "$TMP/lib1"; failures=$((failures + 1)); }
+ls -A "$TMP/lib1" | grep -q '^\.' && { echo "FAIL: temporary folders left"; failures=$((failures + 1)); }
+"$DATNAV" scene-stats "$TMP/lib1" >"$TMP/stats" || { echo "FAIL: scene-stats exit"; cat "$TMP/stats"; failures=$((failures + 1)); }
+grep -q "every target present and visible" "$TMP/stats" || { echo "FAIL: scene-stats verdict"; failures=$((failures + 1)); }
+grep -q "^kitchen .* 15.0/15" "$TMP/stats" || { echo "FAIL: kitchen targets"; cat "$TMP/stats"; failures=$((failures + 1)); }
+"$DATNAV" scene-stats "$TMP/lib1" --json | grep -q '"split": "test"' || { echo "FAIL: stats json split"; failures=$((failures + 1)); }
+# A room whose target was removed is reported, with a non-zero exit.
+python3 - "$TMP/lib1/bathroom_01/scene.json" <<'PY' || exit 1
+import json, sys
+p = sys.argv[1]; d = json.load(open(p))
+d["objects"] = [o for o in d["objects"] if o["category"] != "GarbageCan"]
+json.dump(d, open(p, "w"))
+PY
+expect_fail_out() { if "$@" >"$TMP/out" 2>&1; then echo "FAIL: $* exited 0"; failures=$((failures + 1)); fi; }
+expect_fail_out "$DATNAV" scene-stats "$TMP/lib1"
+grep -q "missing target: bathroom_01 GarbageCan" "$TMP/out" || { echo "FAIL: missing target not reported"; cat "$TMP/out"; failures=$((failures + 1)); }
+
+if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
+echo "all scene CLI checks passed"
