@@ -1,4 +1,6 @@
 // scene-info and path: what a scene holds and how to reach a category.
+#include <cmath>
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -93,8 +95,10 @@ Runner add_path(CLI::App& app) {
   auto to = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   add_scene_args(*command, *args);
-  command->add_option("--from", *from, "Start pose x,z,rotation,horizon (m, m, degrees, degrees)")
-      ->required();
+  command->add_option(
+      "--from", *from,
+      "Start pose x,z,rotation,horizon (m, m, degrees, degrees); default: the scene's agent_start "
+      "facing +z, level");
   command->add_option("--to", *to, "Target category, e.g. Television")->required();
   command->add_flag("--json", *json, "Print JSON");
   return [args, from, to, json]() {
@@ -102,7 +106,19 @@ Runner add_path(CLI::App& app) {
     if (!options) return fail(options.error().message);
     auto world = open_world(args->path, *options);
     if (!world) return fail(world.error().message);
-    auto start = parse_pose(**world, *from);
+    std::string from_text = *from;
+    if (from_text.empty()) {
+      const auto& start = (*world)->scene->agent_start;
+      if (!start)
+        return fail((*world)->scene->source +
+                    ": has no agent_start; give --from x,z,rotation,horizon");
+      const float g = (*world)->protocol.grid_size;
+      char text[64];
+      std::snprintf(text, sizeof text, "%.4f,%.4f,0,%d", std::round(start->x() / g) * g,
+                    std::round(start->y() / g) * g, (*world)->protocol.horizon_min_deg);
+      from_text = text;
+    }
+    auto start = parse_pose(**world, from_text);
     if (!start) return fail(start.error().message);
     auto path = path_to_category(**world, *start, *to);
     if (!path) return fail(path.error().message);

@@ -8,13 +8,13 @@ bash tools/install-deps.sh
 bash tools/build.sh
 D=./build/tools/datnav
 OUT="${DATNAV_OUT:-out}"
-rm -rf "$OUT/main" && mkdir -p "$OUT/main/scenes"
-# Two test-split floorplans (22 and 24) of the built-in furnished room.
-$D make-scene --out "$OUT/main/scenes/living_room_22"
-$D make-scene --out "$OUT/main/scenes/living_room_24" --width 5 --depth 7
-$D scene-info "$OUT/main/scenes/living_room_22"
-$D path "$OUT/main/scenes/living_room_22" --from 3.0,1.5,0,0 --to Television
-$D gen-episodes --scenes "$OUT/main/scenes" --split test --per-type 100 --seed 1 --out "$OUT/main/test.json.gz"
+rm -rf "$OUT/main"
+# The test-split floorplans 22 and 24 of every room type from the scene library
+# (Sweet Home 3D models when sweethome3d-furniture is installed, else primitives).
+$D gen-scenes --out "$OUT/main/scenes" --floorplans 22,24 --seed 0
+$D scene-info "$OUT/main/scenes/kitchen_22"
+$D path "$OUT/main/scenes/living_room_22" --to Television
+$D gen-episodes --scenes "$OUT/main/scenes" --split test --per-type 50 --seed 1 --out "$OUT/main/test.json.gz"
 for agent in random oracle; do
   $D eval --scenes "$OUT/main/scenes" --episodes "$OUT/main/test.json.gz" --agent $agent --workers 2 \
     --seed 1 --out "$OUT/main/$agent.jsonl"
