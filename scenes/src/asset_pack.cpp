@@ -18,12 +18,12 @@ namespace fs = std::filesystem;
 // name, category, triangle budget (a few hundred for small objects, under 2k
 // for the largest furniture, so that a room stays under 15k).
 const std::vector<AssetKind> kKinds = [] {
-  std::vector<AssetKind> k = {{"AlarmClock", "AlarmClock", 200},
+  std::vector<AssetKind> k = {{"AlarmClock", "AlarmClock", 400},
                               {"ArmChair", "ArmChair", 900},
                               {"Bathtub", "Bathtub", 900},
                               {"BathroomSink", "Sink", 900},
                               {"Bed", "Bed", 1500},
-                              {"Book", "Book", 60},
+                              {"Book", "Book", 120},
                               {"Bottle", "Bottle", 120},
                               {"Bowl", "Bowl", 200},
                               {"CellPhone", "CellPhone", 100},
@@ -37,13 +37,13 @@ const std::vector<AssetKind> kKinds = [] {
                               {"DiningTable", "DiningTable", 600},
                               {"Door", "Door", 100},
                               {"Dresser", "Dresser", 700},
-                              {"FloorLamp", "FloorLamp", 400},
+                              {"FloorLamp", "FloorLamp", 500},
                               {"FloorPlant", "Plant", 700},
                               {"Fridge", "Fridge", 1000},
                               {"GarbageCan", "GarbageCan", 300},
                               {"Kettle", "Kettle", 300},
                               {"KitchenSink", "Sink", 1000},
-                              {"Laptop", "Laptop", 300},
+                              {"Laptop", "Laptop", 450},
                               {"LightSwitch", "LightSwitch", 60},
                               {"Microwave", "Microwave", 300},
                               {"Mirror", "Mirror", 40},
@@ -53,7 +53,7 @@ const std::vector<AssetKind> kKinds = [] {
                               {"Pan", "Pan", 200},
                               {"Plate", "Plate", 100},
                               {"Pot", "Pot", 300},
-                              {"RemoteControl", "RemoteControl", 100},
+                              {"RemoteControl", "RemoteControl", 120},
                               {"Rug", "Rug", 60},
                               {"Shelf", "Shelf", 700},
                               {"ShowerStall", "ShowerStall", 800},
@@ -62,7 +62,7 @@ const std::vector<AssetKind> kKinds = [] {
                               {"Stool", "Stool", 400},
                               {"TVStand", "TVStand", 500},
                               {"Television", "Television", 400},
-                              {"Toaster", "Toaster", 300},
+                              {"Toaster", "Toaster", 550},
                               {"Toilet", "Toilet", 900},
                               {"ToiletPaper", "ToiletPaper", 150},
                               {"TowelRack", "TowelRack", 200},
@@ -641,14 +641,12 @@ std::vector<std::uint32_t> simplify_part(const MeshPart& part, std::size_t targe
     if (keeps_shape(out, n) && n < best.size()) best.assign(out.begin(), out.begin() + n);
     if (best.size() <= target + target / 2) return best;
   }
-  for (const float error : {0.005f, 0.01f, 0.02f}) {
+  for (const float error : {0.005f, 0.01f, 0.02f, 0.04f, 0.08f}) {
     std::size_t n = meshopt_simplifySloppy(out.data(), shadow.data(), count, xyz, vertices, stride,
                                            target, error);
     n = drop_degenerate(part.positions, out, n);
-    if (keeps_shape(out, n) && n < best.size()) {
-      best.assign(out.begin(), out.begin() + n);
-      break;
-    }
+    if (keeps_shape(out, n) && n < best.size()) best.assign(out.begin(), out.begin() + n);
+    if (best.size() <= target + target / 2) break;
   }
   return best;
 }
