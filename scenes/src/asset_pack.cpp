@@ -651,32 +651,44 @@ std::vector<std::uint32_t> simplify_part(const MeshPart& part, std::size_t targe
   return best;
 }
 
+// Keeps only the vertices `indices` use, in first-use order.
+void compact_part(MeshPart& part, std::vector<std::uint32_t> indices) {
+  std::vector<std::uint32_t> remap(part.positions.size(), UINT32_MAX);
+  MeshPart compact;
+  compact.material = part.material;
+  for (auto& index : indices) {
+    if (remap[index] == UINT32_MAX) {
+      remap[index] = static_cast<std::uint32_t>(compact.positions.size());
+      compact.positions.push_back(part.positions[index]);
+      compact.normals.push_back(part.normals[index]);
+      if (!part.uvs.empty()) compact.uvs.push_back(part.uvs[index]);
+    }
+    index = remap[index];
+  }
+  compact.indices = std::move(indices);
+  part = std::move(compact);
+}
+
 }  // namespace
 
 void simplify_model(Model& model, std::size_t max_triangles) {
+  // Unused vertices would count in bounds and convex hulls: drop them first.
+  for (auto& part : model.parts) compact_part(part, part.indices);
   const std::size_t total = model.triangle_count();
-  if (total <= max_triangles || total == 0) return;
+  if (total <= max_triangles || total == 0) {
+    model.bounds.setEmpty();
+    for (const auto& part : model.parts) {
+      for (const auto& p : part.positions) model.bounds.extend(p);
+    }
+    return;
+  }
   const double ratio = static_cast<double>(max_triangles) / static_cast<double>(total);
   for (auto& part : model.parts) {
     if (part.indices.empty()) continue;
     const std::size_t target =
         3 * std::max<std::size_t>(2, static_cast<std::size_t>(part.triangle_count() * ratio));
     std::vector<std::uint32_t> out = simplify_part(part, target);
-    // Keep only the vertices still used, in first-use order.
-    std::vector<std::uint32_t> remap(part.positions.size(), UINT32_MAX);
-    MeshPart compact;
-    compact.material = part.material;
-    for (auto& index : out) {
-      if (remap[index] == UINT32_MAX) {
-        remap[index] = static_cast<std::uint32_t>(compact.positions.size());
-        compact.positions.push_back(part.positions[index]);
-        compact.normals.push_back(part.normals[index]);
-        if (!part.uvs.empty()) compact.uvs.push_back(part.uvs[index]);
-      }
-      index = remap[index];
-    }
-    compact.indices = std::move(out);
-    part = std::move(compact);
+    compact_part(part, std::move(out));
   }
   std::erase_if(model.parts, [](const MeshPart& p) { return p.indices.empty(); });
   model.bounds.setEmpty();

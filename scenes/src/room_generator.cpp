@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +12,7 @@
 
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/sim/physics.h"
+#include "datnav/sim/scene_loader.h"
 #include "datnav/sim/world.h"
 
 namespace datnav::scenes {
@@ -730,10 +732,14 @@ void Layout::settle(GeneratedRoom& room) {
   if (!world) throw world.error();
   const float step = 1.0f / 240.0f;
   int steps = 0;
-  for (int chunk = 0; chunk < 16; ++chunk) {
+  // At rest: slow for three chunks in a row (a rolling cup passes through
+  // low speeds), after at least half a second.
+  int quiet = 0;
+  for (int chunk = 0; chunk < 24; ++chunk) {
     world->simulate(0.125f, step);
     steps += 30;
-    if (chunk >= 3 && world->max_dynamic_speed() < 0.005f) break;
+    quiet = world->max_dynamic_speed() < 0.005f ? quiet + 1 : 0;
+    if (chunk >= 3 && quiet >= 3) break;
   }
   room.settle_steps = steps;
   float worst = 0;
@@ -748,6 +754,19 @@ void Layout::settle(GeneratedRoom& room) {
   }
   room.max_settle_displacement = worst;
   scene_.compute_bounds();
+  // The settled poses must be a rest state as written: a fresh world built
+  // from them (what a loader gets) keeps every object within 1 cm for 1 s.
+  auto again = PhysicsWorld::build(scene_, AgentBody{});
+  if (!again) throw again.error();
+  again->simulate(1.0f, step);
+  for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
+    const SceneObject& o = scene_.objects[i];
+    if (o.is_static) continue;
+    const float moved =
+        (again->object_transform(static_cast<int>(i)).translation() - o.transform.translation())
+            .norm();
+    if (moved > 0.01f) throw Failure{o.id + " does not stay at rest after settling"};
+  }
 }
 
 void Layout::check(GeneratedRoom& room) {
@@ -825,6 +844,35 @@ Expected<GeneratedRoom> Layout::run() {
   return room;
 }
 
+// Dynamic objects of a written-and-reloaded room stay within 1 cm for 1 s of
+// simulation: the settled poses are a rest state as a loader will see them.
+std::string rest_problem(const GeneratedRoom& room) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path dir = fs::temp_directory_path() / ("datnav-verify-" + std::to_string(getpid()) +
+                                                    "-" + std::to_string(counter++));
+  std::error_code ec;
+  std::string problem;
+  if (auto written = write_scene_folder(room.scene, dir.string()); !written) {
+    problem = written.error().message;
+  } else if (auto loaded = load_scene(dir.string()); !loaded) {
+    problem = loaded.error().message;
+  } else if (auto world = PhysicsWorld::build(*loaded, AgentBody{}); !world) {
+    problem = world.error().message;
+  } else {
+    world->simulate(1.0f);
+    for (std::size_t i = 0; i < loaded->objects.size() && problem.empty(); ++i) {
+      const SceneObject& o = loaded->objects[i];
+      if (o.is_static) continue;
+      const float moved =
+          (world->object_transform(static_cast<int>(i)).translation() - o.transform.translation())
+              .norm();
+      if (moved > 0.01f) problem = o.id + " does not stay at rest once written and loaded back";
+    }
+  }
+  fs::remove_all(dir, ec);
+  return problem;
+}
+
 }  // namespace
 
 std::string_view floorplan_split(int floorplan) {
@@ -853,8 +901,13 @@ Expected<GeneratedRoom> generate_room(AssetPack& pack, const GenerateConfig& con
       return make_error(name, e.message);  // an asset could not be read: not worth retrying
     }
     if (room) {
-      room->attempt = attempt;
-      return room;
+      const std::string problem = rest_problem(*room);
+      if (problem.empty()) {
+        room->attempt = attempt;
+        return room;
+      }
+      last = problem;
+      continue;
     }
     last = room.error().message;
   }

@@ -260,6 +260,17 @@ TEST(Generator, Sh3dPackRoomsAreValid) {
     auto reopened = open_world(*written);
     ASSERT_TRUE(reopened) << reopened.error().message;
     EXPECT_TRUE(summarize(**reopened).missing_targets.empty());
+    // As loaded back, the dropped objects are at rest.
+    World& w = **reopened;
+    w.physics.simulate(1.0f);
+    for (std::size_t i = 0; i < w.scene->objects.size(); ++i) {
+      const SceneObject& o = w.scene->objects[i];
+      if (o.is_static) continue;
+      const float moved = (w.physics.object_transform(static_cast<int>(i)).translation() -
+                           o.transform.translation())
+                              .norm();
+      EXPECT_LT(moved, 0.01f) << o.id;
+    }
   }
   fs::remove_all(dir);
 }
