@@ -97,7 +97,7 @@ Expected<std::set<std::string>> completed_episodes(const std::string& file) {
 
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--";
-  const int s = static_cast<int>(seconds + 0.5);
+  const int s = static_cast<int>(std::lround(seconds));
   char buffer[32];
   if (s >= 3600) {
     std::snprintf(buffer, sizeof buffer, "%dh%02dm", s / 3600, (s / 60) % 60);
