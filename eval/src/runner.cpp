@@ -276,6 +276,8 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       if (env->truth().detector_sees) r.seen_step_detector = 0;
       const int limit =
           config.max_steps > 0 ? config.max_steps : (e.room_type == "living_room" ? 200 : 100);
+      r.actions.reserve(limit);
+      r.poses.reserve(limit + 1);
       for (int step = 0; step < limit; ++step) {
         const Action a = agent->act(*obs);
         obs = &env->step(a);

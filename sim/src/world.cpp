@@ -31,6 +31,7 @@ Expected<std::unique_ptr<World>> make_world(Scene scene, const WorldOptions& opt
     // whatever its authors modelled (simple_room.glb's is 0.145 m above z = 0):
     // move the mesh down by the median floor height of the navigable region.
     std::vector<float> heights;
+    heights.reserve(graph->position_count());
     for (int p = 0; p < graph->position_count(); ++p) heights.push_back(graph->position(p).floor_y);
     std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
     const float floor = heights[heights.size() / 2];
