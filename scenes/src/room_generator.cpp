@@ -445,9 +445,7 @@ void Layout::shell() {
   {
     float x, z;
     wall_point(door_wall_, door_s_, 0.5f, x, z);
-    const bool along_x = door_wall_ % 2 == 0;
-    const Rect r = along_x ? Rect{x - 0.5f, z - 0.5f, x + 0.5f, z + 0.5f}
-                           : Rect{x - 0.5f, z - 0.5f, x + 0.5f, z + 0.5f};
+    const Rect r{x - 0.5f, z - 0.5f, x + 0.5f, z + 0.5f};
     blocks_.push_back({r, 0, 2.2f, Mode::Reserved});
     scene_.agent_start =
         Eigen::Vector2f(std::round(x / kGrid) * kGrid, std::round(z / kGrid) * kGrid);
@@ -556,13 +554,14 @@ void Layout::kitchen() {
   int chairs = 0;
   if (table >= 0) {
     tops.push_back(table);
+    scene_.compute_bounds();
     const Eigen::AlignedBox3f& tb = scene_.objects[table].world_bounds;
     const float cd = asset("Chair")->size().z();
     const V c = tb.center();
-    const float spots[4][3] = {{c.x(), tb.min().z() - cd / 2 - 0.02f, 0},
-                               {c.x(), tb.max().z() + cd / 2 + 0.02f, 180},
-                               {tb.min().x() - cd / 2 - 0.02f, c.z(), 90},
-                               {tb.max().x() + cd / 2 + 0.02f, c.z(), 270}};
+    const float spots[4][3] = {{c.x(), tb.min().z() - cd / 2 - 0.06f, 0},
+                               {c.x(), tb.max().z() + cd / 2 + 0.06f, 180},
+                               {tb.min().x() - cd / 2 - 0.06f, c.z(), 90},
+                               {tb.max().x() + cd / 2 + 0.06f, c.z(), 270}};
     for (const auto& spot : spots) {
       if (place_at("Chair", spot[0], spot[1], static_cast<int>(spot[2]), 0, Mode::Floor) >= 0)
         ++chairs;
