@@ -1,0 +1,120 @@
+// Configuration of the DAT model family: sizes, the paper's variants as flags,
+// and the `paper` / `cpu` presets. Plain data, no LibTorch.
+//
+// Every row of the paper's ablation table (rows 1-9), of its TAMSA table
+// (average pooling, transformer, TCN, A1-A5) and of its structures table
+// (partially / completely separated) is a DatConfig; see variant_config().
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datnav/sim/expected.h"
+
+namespace datnav::dat {
+
+inline constexpr int kNumCategories = 22;  // detector rows and targets
+inline constexpr int kNumActions = 6;      // MoveAhead ... Done
+inline constexpr int kNodeValues = 9;  // a TOMG node: box 4, confidence, x, z, rotation, horizon
+inline constexpr int kEgoValues = 11;  // an egocentric node (paper eq. 5)
+
+// How navigation thinking aggregates the L memory nodes (TAMSA table rows).
+enum class Aggregator {
+  AveragePool,  // mean of Y over the valid nodes
+  Transformer,  // one transformer encoder layer, then the mean over the valid nodes
+  Tcn,          // two temporal convolutions (dilation 1, 2; zero padding), then the mean
+  Dynamic,      // TAMSA: dynamic aggregation kernel H (L x implicit_nodes)
+};
+
+// Which nodes the TOMG keeps when more than L target-visible nodes were visited.
+enum class TomgKeep {
+  LatestInPath,    // the L nodes nearest the current one along the path (the most recent L)
+  NearestInSpace,  // the L nodes nearest the current position (Euclidean in x, z)
+};
+
+// The dual-thinking structure (paper appendix, structures table).
+enum class Structure {
+  Dual,                // DAT: search and navigation thinking fused at every step
+  PartiallySeparated,  // navigation thinking encodes the search-thinking inputs instead of the TOMG
+  CompletelySeparated,  // once the TOMG holds a node, search thinking is switched off
+};
+
+struct DatConfig {
+  // --- inputs ---
+  int image_channels = 512;     // image feature map channels (ResNet18: 512)
+  int image_grid = 7;           // image feature map is image_channels x grid x grid
+  int object_appearance = 256;  // appearance embedding per detector row (DETR: 256)
+  // An object row is appearance + box (4, normalised) + confidence (1) + target indicator (1).
+  int object_dim() const { return object_appearance + 6; }
+  int image_dim() const { return image_channels * image_grid * image_grid; }
+  // What turns RGB into the image features when the model drives an agent:
+  // "cell-colour" (image_features.h, training-free) is the only one so far.
+  std::string image_encoder = "cell-colour";
+
+  // --- search thinking ---
+  bool associate = true;  // DOA object-target association (ablation "Associate")
+  bool pretrain = true;   // imitation pretraining of search thinking (training only)
+  int object_embed = 49;  // per-row object embedding (authors: 262 -> 128 -> 49)
+  int object_hidden = 128;
+  int target_embed = 64;  // target one-hot -> 32 -> target_embed (query of the adaptive attention)
+  int association_hidden = 512;  // adaptive multi-head attention hidden size
+  int association_heads = 8;
+  float association_confidence = 0.6f;  // rows below this confidence are zeroed as keys
+  int semantic_embed = 64;              // object semantic embedding (query of the image attention)
+  int image_attention_hidden = 512;     // HD (paper eq. 3)
+  int image_attention_heads = 8;        // NH
+  int image_attention_out = 32;         // per-row output of W^O
+  int baseline_image_channels = 64;     // baseline: 1x1 conv of the image map, flattened
+  int action_embed = 10;                // previous-action embedding PA
+  float attention_dropout = 0.3f;
+
+  // --- navigation thinking ---
+  bool tomg = true;              // navigation thinking on the TOMG (ablation "TOMG")
+  bool egocentric = true;        // egocentric coordinate transform (ablation "Egocentric")
+  int tomg_length = 27;          // L
+  float tomg_confidence = 0.4f;  // cf: a node is added when the target confidence exceeds it
+  TomgKeep tomg_keep = TomgKeep::LatestInPath;
+  Aggregator aggregator = Aggregator::Dynamic;  // ablation "TAMSA" = Dynamic, off = AveragePool
+  bool target_aware = true;                     // TAMSA "TA"
+  bool multi_scale = true;     // TAMSA "MS": dilations 0, 1, 2 (off: dilation 1 only)
+  bool circle_padding = true;  // TAMSA "CP" (off: zero padding)
+  int implicit_nodes = 3;      // the paper's pound sign
+  int nav_hidden = 32;         // Y channels and NT size (11 -> 16 -> 32)
+  float nav_dropout = 0.3f;
+  Structure structure = Structure::Dual;
+
+  // --- fusion, memory, heads ---
+  bool adaptive_fusion = true;    // DT = (LN(concat(NT, ST))) W (ablation "AF")
+  bool fusion_layer_norm = true;  // the LN of eq. 10 (ablation "LN")
+  int fusion_out = 512;           // columns of W
+  int lstm_hidden = 512;
+  int lstm_layers = 2;
+  int critic_hidden = 64;
+
+  // Builders of the named presets and variants.
+  std::string preset = "paper";
+  std::string variant = "dat";
+};
+
+// "paper": the authors' sizes (512 x 7 x 7 image features, LSTM 512).
+// "cpu": small sizes that train in under an hour on 2 cores.
+Expected<DatConfig> preset_config(const std::string& preset);
+
+// Variant names: "dat" (= ablation-9), "ablation-1" ... "ablation-9" (rows of the
+// ablation table; ablation-1 is the baseline), "tamsa-avgpool", "tamsa-transformer",
+// "tamsa-tcn", "tamsa-a1" ... "tamsa-a5", "partially-separated",
+// "completely-separated". Applied on top of a preset.
+Expected<DatConfig> variant_config(const std::string& preset, const std::string& variant);
+std::vector<std::string> variant_names();
+
+// Text form (one "key=value" a line) for checkpoints; parse refuses unknown keys,
+// missing keys and bad values with a message naming the key.
+std::string config_to_text(const DatConfig& config);
+Expected<DatConfig> config_from_text(const std::string& text);
+
+// Programmer-facing check of sizes (positive, heads dividing hidden sizes...);
+// returns an error naming the first bad field.
+Expected<bool> validate_config(const DatConfig& config);
+
+}  // namespace datnav::dat

@@ -1,0 +1,52 @@
+// The DAT model as an Agent ("dat:CHECKPOINT"): keeps the episode's TOMG,
+// builds the model's inputs from each Observation and samples an action.
+// No LibTorch here (DatModel is a pimpl).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "datnav/agent/agent.h"
+#include "datnav/dat/model.h"
+#include "datnav/dat/tomg.h"
+
+namespace datnav::dat {
+
+struct DatAgentOptions {
+  // true: argmax of the policy; false: sample it with the keyed RNG of
+  // (episode seed, episode id, step), so runs are reproducible in any order.
+  bool greedy = false;
+};
+
+class DatAgent final : public Agent {
+ public:
+  DatAgent(DatModel model, std::string name, DatAgentOptions options = {});
+
+  void reset(const EpisodeSpec& episode) override;
+  Action act(const Observation& observation) override;
+  std::string name() const override { return name_; }
+  bool needs_images() const override { return true; }
+
+  // What the model saw at the last step (for tests and trajectory pictures).
+  const Tomg& memory() const { return tomg_; }
+  const StepInput& last_input() const { return input_; }
+  const StepOutput& last_output() const { return output_; }
+  // The model's input for `observation` (also records the TOMG node); act() uses it.
+  StepInput make_input(const Observation& observation);
+
+ private:
+  DatModel model_;
+  std::string name_;
+  DatAgentOptions options_;
+  Tomg tomg_;
+  EpisodeSpec episode_;
+  int previous_action_ = -1;
+  StepInput input_;
+  StepOutput output_;
+};
+
+// Loads CHECKPOINT (DatModel::save) and wraps it; the factory's "dat:CHECKPOINT".
+Expected<std::unique_ptr<Agent>> make_dat_agent(const std::string& checkpoint,
+                                                DatAgentOptions options = {});
+
+}  // namespace datnav::dat

@@ -1,0 +1,329 @@
+#include "datnav/dat/config.h"
+
+#include <charconv>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace datnav::dat {
+namespace {
+
+// One entry per serialised field: how to print it and how to parse it.
+struct Field {
+  std::function<std::string(const DatConfig&)> print;
+  std::function<bool(DatConfig&, const std::string&)> parse;
+};
+
+bool parse_int(const std::string& text, int& out) {
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, out);
+  return ec == std::errc() && ptr == end;
+}
+
+bool parse_float(const std::string& text, float& out) {
+  try {
+    std::size_t used = 0;
+    out = std::stof(text, &used);
+    return used == text.size();
+  } catch (...) {
+    return false;
+  }
+}
+
+template <class E>
+struct EnumNames {
+  std::vector<std::pair<E, std::string>> names;
+  std::string print(E value) const {
+    for (const auto& [e, name] : names) {
+      if (e == value) return name;
+    }
+    return "?";
+  }
+  bool parse(const std::string& text, E& out) const {
+    for (const auto& [e, name] : names) {
+      if (name == text) {
+        out = e;
+        return true;
+      }
+    }
+    return false;
+  }
+};
+
+const EnumNames<Aggregator> kAggregatorNames{{{Aggregator::AveragePool, "avgpool"},
+                                              {Aggregator::Transformer, "transformer"},
+                                              {Aggregator::Tcn, "tcn"},
+                                              {Aggregator::Dynamic, "dynamic"}}};
+const EnumNames<TomgKeep> kKeepNames{
+    {{TomgKeep::LatestInPath, "latest-in-path"}, {TomgKeep::NearestInSpace, "nearest-in-space"}}};
+const EnumNames<Structure> kStructureNames{
+    {{Structure::Dual, "dual"},
+     {Structure::PartiallySeparated, "partially-separated"},
+     {Structure::CompletelySeparated, "completely-separated"}}};
+
+#define DATNAV_INT(name)                                                          \
+  {                                                                               \
+#name, Field {                                                                \
+      [](const DatConfig& c) { return std::to_string(c.name); },                  \
+          [](DatConfig& c, const std::string& t) { return parse_int(t, c.name); } \
+    }                                                                             \
+  }
+#define DATNAV_FLOAT(name)                                                          \
+  {                                                                                 \
+#name, Field {                                                                  \
+      [](const DatConfig& c) {                                                      \
+        std::ostringstream out;                                                     \
+        out.precision(9);                                                           \
+        out << c.name;                                                              \
+        return out.str();                                                           \
+      },                                                                            \
+          [](DatConfig& c, const std::string& t) { return parse_float(t, c.name); } \
+    }                                                                               \
+  }
+#define DATNAV_BOOL(name)                                                        \
+  {                                                                              \
+#name, Field {                                                               \
+      [](const DatConfig& c) { return std::string(c.name ? "true" : "false"); }, \
+          [](DatConfig& c, const std::string& t) {                               \
+            if (t != "true" && t != "false") return false;                       \
+            c.name = t == "true";                                                \
+            return true;                                                         \
+          }                                                                      \
+    }                                                                            \
+  }
+#define DATNAV_ENUM(name, table)                                                    \
+  {                                                                                 \
+#name, Field {                                                                  \
+      [](const DatConfig& c) { return table.print(c.name); },                       \
+          [](DatConfig& c, const std::string& t) { return table.parse(t, c.name); } \
+    }                                                                               \
+  }
+#define DATNAV_STRING(name)                                                               \
+  {                                                                                       \
+#name, Field {                                                                        \
+      [](const DatConfig& c) { return c.name; }, [](DatConfig& c, const std::string& t) { \
+        c.name = t;                                                                       \
+        return true;                                                                      \
+      }                                                                                   \
+    }                                                                                     \
+  }
+
+const std::map<std::string, Field>& fields() {
+  static const std::map<std::string, Field> table = {
+      DATNAV_INT(image_channels),
+      DATNAV_INT(image_grid),
+      DATNAV_INT(object_appearance),
+      DATNAV_STRING(image_encoder),
+      DATNAV_BOOL(associate),
+      DATNAV_BOOL(pretrain),
+      DATNAV_INT(object_embed),
+      DATNAV_INT(object_hidden),
+      DATNAV_INT(target_embed),
+      DATNAV_INT(association_hidden),
+      DATNAV_INT(association_heads),
+      DATNAV_FLOAT(association_confidence),
+      DATNAV_INT(semantic_embed),
+      DATNAV_INT(image_attention_hidden),
+      DATNAV_INT(image_attention_heads),
+      DATNAV_INT(image_attention_out),
+      DATNAV_INT(baseline_image_channels),
+      DATNAV_INT(action_embed),
+      DATNAV_FLOAT(attention_dropout),
+      DATNAV_BOOL(tomg),
+      DATNAV_BOOL(egocentric),
+      DATNAV_INT(tomg_length),
+      DATNAV_FLOAT(tomg_confidence),
+      DATNAV_ENUM(tomg_keep, kKeepNames),
+      DATNAV_ENUM(aggregator, kAggregatorNames),
+      DATNAV_BOOL(target_aware),
+      DATNAV_BOOL(multi_scale),
+      DATNAV_BOOL(circle_padding),
+      DATNAV_INT(implicit_nodes),
+      DATNAV_INT(nav_hidden),
+      DATNAV_FLOAT(nav_dropout),
+      DATNAV_ENUM(structure, kStructureNames),
+      DATNAV_BOOL(adaptive_fusion),
+      DATNAV_BOOL(fusion_layer_norm),
+      DATNAV_INT(fusion_out),
+      DATNAV_INT(lstm_hidden),
+      DATNAV_INT(lstm_layers),
+      DATNAV_INT(critic_hidden),
+      DATNAV_STRING(preset),
+      DATNAV_STRING(variant),
+  };
+  return table;
+}
+
+#undef DATNAV_INT
+#undef DATNAV_FLOAT
+#undef DATNAV_BOOL
+#undef DATNAV_ENUM
+#undef DATNAV_STRING
+
+}  // namespace
+
+Expected<DatConfig> preset_config(const std::string& preset) {
+  DatConfig config;  // the defaults are the paper preset
+  if (preset == "paper") return config;
+  if (preset == "cpu") {
+    config.image_channels = 32;
+    config.object_appearance = 16;
+    config.object_embed = 8;
+    config.object_hidden = 32;
+    config.target_embed = 16;
+    config.association_hidden = 32;
+    config.association_heads = 4;
+    config.semantic_embed = 16;
+    config.image_attention_hidden = 32;
+    config.image_attention_heads = 4;
+    config.image_attention_out = 8;
+    config.baseline_image_channels = 8;
+    config.fusion_out = 128;
+    config.lstm_hidden = 128;
+    config.lstm_layers = 1;
+    config.critic_hidden = 32;
+    config.preset = "cpu";
+    return config;
+  }
+  return make_error("", "unknown DAT preset '" + preset + "' (expected paper or cpu)");
+}
+
+std::vector<std::string> variant_names() {
+  std::vector<std::string> names = {"dat"};
+  for (int row = 1; row <= 9; ++row) names.push_back("ablation-" + std::to_string(row));
+  for (const char* name :
+       {"tamsa-avgpool", "tamsa-transformer", "tamsa-tcn", "tamsa-a1", "tamsa-a2", "tamsa-a3",
+        "tamsa-a4", "tamsa-a5", "partially-separated", "completely-separated"}) {
+    names.emplace_back(name);
+  }
+  return names;
+}
+
+Expected<DatConfig> variant_config(const std::string& preset, const std::string& variant) {
+  auto base = preset_config(preset);
+  if (!base) return base.error();
+  DatConfig c = *base;
+  c.variant = variant;
+  auto tamsa = [&c](Aggregator aggregator, bool target_aware, bool multi_scale, bool circle) {
+    c.aggregator = aggregator;
+    c.target_aware = target_aware;
+    c.multi_scale = multi_scale;
+    c.circle_padding = circle;
+  };
+  if (variant == "dat" || variant == "ablation-9" || variant == "tamsa-a5") return c;
+  if (variant.rfind("ablation-", 0) == 0) {
+    int row = 0;
+    if (!parse_int(variant.substr(9), row) || row < 1 || row > 9) {
+      return make_error("", "unknown DAT variant '" + variant + "' (ablation rows are 1-9)");
+    }
+    // Table 1: Associate, Pretrain, TOMG, Egocentric, TAMSA, AF, LN.
+    c.associate = row >= 2;
+    c.pretrain = row >= 3;
+    c.tomg = row >= 4;
+    c.egocentric = row == 5 || row == 7 || row >= 8;
+    if (!(row == 6 || row >= 7)) tamsa(Aggregator::AveragePool, false, false, false);
+    c.adaptive_fusion = row >= 8;
+    c.fusion_layer_norm = row >= 9;
+    return c;
+  }
+  if (variant == "tamsa-avgpool")
+    tamsa(Aggregator::AveragePool, false, false, false);
+  else if (variant == "tamsa-transformer")
+    tamsa(Aggregator::Transformer, false, false, false);
+  else if (variant == "tamsa-tcn")
+    tamsa(Aggregator::Tcn, false, false, false);
+  else if (variant == "tamsa-a1")
+    tamsa(Aggregator::Dynamic, false, false, false);
+  else if (variant == "tamsa-a2")
+    tamsa(Aggregator::Dynamic, true, false, false);
+  else if (variant == "tamsa-a3")
+    tamsa(Aggregator::Dynamic, false, true, false);
+  else if (variant == "tamsa-a4")
+    tamsa(Aggregator::Dynamic, true, true, false);
+  else if (variant == "partially-separated")
+    c.structure = Structure::PartiallySeparated;
+  else if (variant == "completely-separated")
+    c.structure = Structure::CompletelySeparated;
+  else {
+    std::string known;
+    for (const auto& name : variant_names()) known += (known.empty() ? "" : ", ") + name;
+    return make_error("", "unknown DAT variant '" + variant + "' (expected one of " + known + ")");
+  }
+  return c;
+}
+
+std::string config_to_text(const DatConfig& config) {
+  std::string text;
+  for (const auto& [name, field] : fields()) text += name + "=" + field.print(config) + "\n";
+  return text;
+}
+
+Expected<DatConfig> config_from_text(const std::string& text) {
+  DatConfig config;
+  std::set<std::string> seen;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) return make_error("config", "line without '=': " + line);
+    const std::string key = line.substr(0, eq), value = line.substr(eq + 1);
+    const auto it = fields().find(key);
+    if (it == fields().end()) return make_error("config", "unknown key '" + key + "'");
+    if (!it->second.parse(config, value)) {
+      return make_error("config", "bad value '" + value + "' for '" + key + "'");
+    }
+    seen.insert(key);
+  }
+  for (const auto& [name, field] : fields()) {
+    if (!seen.count(name)) return make_error("config", "missing key '" + name + "'");
+  }
+  auto valid = validate_config(config);
+  if (!valid) return valid.error();
+  return config;
+}
+
+Expected<bool> validate_config(const DatConfig& c) {
+  const std::vector<std::pair<const char*, int>> positive = {
+      {"image_channels", c.image_channels},
+      {"image_grid", c.image_grid},
+      {"object_embed", c.object_embed},
+      {"object_hidden", c.object_hidden},
+      {"target_embed", c.target_embed},
+      {"association_hidden", c.association_hidden},
+      {"association_heads", c.association_heads},
+      {"semantic_embed", c.semantic_embed},
+      {"image_attention_hidden", c.image_attention_hidden},
+      {"image_attention_heads", c.image_attention_heads},
+      {"image_attention_out", c.image_attention_out},
+      {"baseline_image_channels", c.baseline_image_channels},
+      {"action_embed", c.action_embed},
+      {"tomg_length", c.tomg_length},
+      {"implicit_nodes", c.implicit_nodes},
+      {"nav_hidden", c.nav_hidden},
+      {"fusion_out", c.fusion_out},
+      {"lstm_hidden", c.lstm_hidden},
+      {"lstm_layers", c.lstm_layers},
+      {"critic_hidden", c.critic_hidden}};
+  for (const auto& [name, value] : positive) {
+    if (value <= 0) return make_error("config", std::string(name) + " must be positive");
+  }
+  if (c.image_encoder != "cell-colour") {
+    return make_error("config",
+                      "unknown image_encoder '" + c.image_encoder + "' (expected cell-colour)");
+  }
+  if (c.object_appearance < 0) return make_error("config", "object_appearance must be >= 0");
+  if (c.association_hidden % c.association_heads != 0) {
+    return make_error("config", "association_heads must divide association_hidden");
+  }
+  if (c.image_attention_hidden % c.image_attention_heads != 0) {
+    return make_error("config", "image_attention_heads must divide image_attention_hidden");
+  }
+  if (c.aggregator == Aggregator::Transformer && c.nav_hidden % 4 != 0) {
+    return make_error("config", "the transformer aggregator needs nav_hidden divisible by 4");
+  }
+  return true;
+}
+
+}  // namespace datnav::dat

@@ -1,0 +1,100 @@
+#include "datnav/dat/dat_agent.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "datnav/dat/image_features.h"
+
+namespace datnav::dat {
+
+DatAgent::DatAgent(DatModel model, std::string name, DatAgentOptions options)
+    : model_(std::move(model)),
+      name_(std::move(name)),
+      options_(options),
+      tomg_(model_.config().tomg_length, model_.config().tomg_confidence,
+            model_.config().tomg_keep) {
+  model_.set_training(false);
+  model_.reset(1);
+}
+
+void DatAgent::reset(const EpisodeSpec& episode) {
+  episode_ = episode;
+  tomg_.clear();
+  previous_action_ = -1;
+  model_.reset(1);
+}
+
+StepInput DatAgent::make_input(const Observation& obs) {
+  const DatConfig& c = model_.config();
+  StepInput in;
+  in.target = std::clamp(obs.target >= 0 ? obs.target : episode_.target, 0, kNumCategories - 1);
+  in.previous_action = previous_action_;
+  const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
+  in.image = cell_colour_features(rgb, obs.width, obs.height, c.image_channels, c.image_grid);
+
+  // Detector rows: appearance (zeros: the simulated detector gives none), box
+  // normalised by the image size, confidence, target indicator.
+  const float w = obs.width > 0 ? static_cast<float>(obs.width) : 1.0f;
+  const float h = obs.height > 0 ? static_cast<float>(obs.height) : 1.0f;
+  const int row = c.object_dim();
+  in.objects.assign(static_cast<std::size_t>(kNumCategories) * row, 0.0f);
+  for (int q = 0; q < kNumCategories; ++q) {
+    const auto& d = obs.detections[static_cast<std::size_t>(q)];
+    float* out = in.objects.data() + static_cast<std::size_t>(q) * row + c.object_appearance;
+    if (d.present) {
+      out[0] = d.box[0] / w;
+      out[1] = d.box[1] / h;
+      out[2] = d.box[2] / w;
+      out[3] = d.box[3] / h;
+      out[4] = d.confidence;
+    }
+    out[5] = q == in.target ? 1.0f : 0.0f;
+  }
+
+  // The TOMG: the target row and the pose relative to the start.
+  const TomgPose pose{obs.pose.x, obs.pose.z, static_cast<float>(obs.pose.rotation),
+                      static_cast<float>(obs.pose.horizon)};
+  const auto& t = obs.detections[static_cast<std::size_t>(in.target)];
+  if (t.present) {
+    TomgNode node;
+    node.box = {t.box[0] / w, t.box[1] / h, t.box[2] / w, t.box[3] / h};
+    node.confidence = t.confidence;
+    node.x = pose.x;
+    node.z = pose.z;
+    node.rotation = pose.rotation;
+    node.horizon = pose.horizon;
+    tomg_.observe(node);
+  }
+  in.tomg = tomg_.features(pose, c.egocentric, &in.tomg_valid);
+  return in;
+}
+
+Action DatAgent::act(const Observation& obs) {
+  input_ = make_input(obs);
+  output_ = model_.step({input_}).front();
+  const auto& logits = output_.logits;
+  int action = static_cast<int>(std::max_element(logits.begin(), logits.end()) - logits.begin());
+  if (!options_.greedy) {
+    const float top = logits[action];
+    double p[kNumActions], total = 0;
+    for (int a = 0; a < kNumActions; ++a) total += p[a] = std::exp(logits[a] - top);
+    const auto bits =
+        keyed_random(episode_.seed, episode_.episode_id, static_cast<std::uint64_t>(obs.step));
+    double u = static_cast<double>(bits >> 11) * 0x1.0p-53 * total;
+    for (action = 0; action < kNumActions - 1; ++action) {
+      if ((u -= p[action]) < 0) break;
+    }
+  }
+  previous_action_ = action;
+  return static_cast<Action>(action);
+}
+
+Expected<std::unique_ptr<Agent>> make_dat_agent(const std::string& checkpoint,
+                                                DatAgentOptions options) {
+  auto model = DatModel::load(checkpoint);
+  if (!model) return model.error();
+  return std::unique_ptr<Agent>(
+      std::make_unique<DatAgent>(std::move(model).value(), "dat:" + checkpoint, options));
+}
+
+}  // namespace datnav::dat

@@ -1,0 +1,237 @@
+#include "datnav/dat/model.h"
+
+#include <cassert>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include "modules.h"
+
+namespace datnav::dat {
+namespace {
+
+constexpr std::int64_t kFormatVersion = 1;
+
+std::string shape_text(const torch::Tensor& t) {
+  std::ostringstream out;
+  out << t.sizes();
+  return out.str();
+}
+
+torch::Tensor text_tensor(const std::string& text) {
+  auto t = torch::empty({static_cast<std::int64_t>(text.size())}, torch::kUInt8);
+  std::memcpy(t.data_ptr<std::uint8_t>(), text.data(), text.size());
+  return t;
+}
+
+std::string tensor_text(const torch::Tensor& t) {
+  const auto c = t.contiguous().to(torch::kUInt8);
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<std::uint8_t>()),
+                     static_cast<std::size_t>(c.numel()));
+}
+
+}  // namespace
+
+struct DatModel::Impl {
+  DatConfig config;
+  DatNet net{nullptr};
+  std::tuple<torch::Tensor, torch::Tensor> state;
+  int batch = 0;
+
+  explicit Impl(const DatConfig& c) : config(c), net(DatNet(c)) {
+    net->eval();
+    reset(1);
+  }
+
+  void reset(int b) {
+    batch = b;
+    state = net->zero_state(b);
+  }
+
+  StepBatch make_batch(const std::vector<StepInput>& inputs) const {
+    const auto b = static_cast<std::int64_t>(inputs.size());
+    const int grid = config.image_grid, length = config.tomg_length;
+    StepBatch out;
+    out.image = torch::empty({b, config.image_channels, grid, grid});
+    out.objects = torch::empty({b, kNumCategories, config.object_dim()});
+    out.target = torch::empty({b}, torch::kInt64);
+    out.previous_action = torch::zeros({b, kNumActions});
+    out.tomg = torch::empty({b, length, kEgoValues});
+    for (std::int64_t i = 0; i < b; ++i) {
+      const auto& in = inputs[static_cast<std::size_t>(i)];
+      assert(static_cast<int>(in.image.size()) == config.image_dim());
+      assert(static_cast<int>(in.objects.size()) == kNumCategories * config.object_dim());
+      assert(static_cast<int>(in.tomg.size()) == length * kEgoValues);
+      assert(in.target >= 0 && in.target < kNumCategories);
+      assert(in.tomg_valid >= 0 && in.tomg_valid <= length);
+      std::memcpy(out.image[i].data_ptr<float>(), in.image.data(), in.image.size() * sizeof(float));
+      std::memcpy(out.objects[i].data_ptr<float>(), in.objects.data(),
+                  in.objects.size() * sizeof(float));
+      std::memcpy(out.tomg[i].data_ptr<float>(), in.tomg.data(), in.tomg.size() * sizeof(float));
+      out.target[i] = in.target;
+      if (in.previous_action >= 0) out.previous_action[i][in.previous_action] = 1.0;
+      out.tomg_valid.push_back(in.tomg_valid);
+    }
+    return out;
+  }
+};
+
+DatModel::DatModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DatModel::DatModel(DatModel&&) noexcept = default;
+DatModel& DatModel::operator=(DatModel&&) noexcept = default;
+DatModel::~DatModel() = default;
+
+Expected<DatModel> DatModel::create(const DatConfig& config, std::uint64_t seed) {
+  auto valid = validate_config(config);
+  if (!valid) return valid.error();
+  torch::manual_seed(seed);
+  return DatModel(std::make_unique<Impl>(config));
+}
+
+const DatConfig& DatModel::config() const { return impl_->config; }
+
+ModelDims DatModel::dims() const {
+  ModelDims d;
+  d.search = impl_->net->search->output_dim();
+  d.navigation = impl_->net->navigation_dim();
+  d.fusion = impl_->net->fusion_dim();
+  d.lstm = impl_->config.lstm_hidden;
+  for (const auto& p : impl_->net->parameters()) d.parameters += p.numel();
+  return d;
+}
+
+std::vector<std::string> DatModel::parameter_names() const {
+  std::vector<std::string> names;
+  for (const auto& p : impl_->net->named_parameters()) names.push_back(p.key());
+  return names;
+}
+
+void DatModel::set_training(bool training) { impl_->net->train(training); }
+
+void DatModel::reset(int batch) { impl_->reset(batch); }
+
+void DatModel::reset_agent(int index) {
+  assert(index >= 0 && index < impl_->batch);
+  torch::NoGradGuard no_grad;
+  std::get<0>(impl_->state).select(1, index).zero_();
+  std::get<1>(impl_->state).select(1, index).zero_();
+}
+
+std::vector<StepOutput> DatModel::step(const std::vector<StepInput>& inputs) {
+  assert(static_cast<int>(inputs.size()) == impl_->batch);
+  torch::NoGradGuard no_grad;
+  const auto batch = impl_->make_batch(inputs);
+  const auto out = impl_->net->forward(batch, impl_->state);
+  impl_->state = out.state;
+  const auto logits = out.logits.contiguous();
+  std::vector<StepOutput> result(inputs.size());
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const auto row = logits[static_cast<std::int64_t>(i)];
+    for (int a = 0; a < kNumActions; ++a) result[i].logits[a] = row[a].item<float>();
+    result[i].value = out.value[static_cast<std::int64_t>(i)].item<float>();
+    if (out.navigation.defined()) {
+      const auto nt = out.navigation[static_cast<std::int64_t>(i)].contiguous();
+      result[i].navigation.assign(nt.data_ptr<float>(), nt.data_ptr<float>() + nt.numel());
+    }
+  }
+  return result;
+}
+
+std::vector<std::string> DatModel::parameters_without_gradient(
+    const std::vector<std::vector<StepInput>>& steps) {
+  assert(!steps.empty());
+  auto& net = impl_->net;
+  net->zero_grad();
+  auto state = net->zero_state(static_cast<int>(steps.front().size()));
+  torch::Tensor loss = torch::zeros({});
+  for (const auto& inputs : steps) {
+    const auto out = net->forward(impl_->make_batch(inputs), state);
+    state = out.state;
+    loss = loss + out.logits.sum() + out.value.sum();
+  }
+  loss.backward();
+  std::vector<std::string> missing;
+  for (const auto& p : net->named_parameters()) {
+    const auto& grad = p.value().grad();
+    if (!grad.defined() || grad.abs().sum().item<double>() == 0.0) missing.push_back(p.key());
+  }
+  net->zero_grad();
+  return missing;
+}
+
+Expected<bool> DatModel::save(const std::string& path) const {
+  const std::string tmp = path + ".tmp";
+  try {
+    torch::serialize::OutputArchive archive;
+    archive.write("datnav_dat_format", torch::tensor(kFormatVersion));
+    archive.write("datnav_dat_config", text_tensor(config_to_text(impl_->config)));
+    // Flat "a.b.c" keys (Module::save nests archives), so that load() can name
+    // a missing or mis-shaped parameter.
+    torch::serialize::OutputArchive weights;
+    for (const auto& p : impl_->net->named_parameters()) weights.write(p.key(), p.value());
+    for (const auto& b : impl_->net->named_buffers()) weights.write(b.key(), b.value(), true);
+    archive.write("weights", weights);
+    archive.save_to(tmp);
+    std::filesystem::rename(tmp, path);
+  } catch (const std::exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    return make_error(path, std::string("cannot write the DAT checkpoint: ") + e.what());
+  }
+  return true;
+}
+
+Expected<DatModel> DatModel::load(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const std::exception&) {
+    return make_error(path, "not a readable DAT checkpoint (missing, corrupt or truncated)");
+  }
+  torch::Tensor version, config_text;
+  if (!archive.try_read("datnav_dat_format", version) ||
+      !archive.try_read("datnav_dat_config", config_text)) {
+    return make_error(path, "not a DAT checkpoint (no datnav_dat_format / config record)");
+  }
+  if (version.item<std::int64_t>() != kFormatVersion) {
+    return make_error(path, "DAT checkpoint format " +
+                                std::to_string(version.item<std::int64_t>()) +
+                                ", this datnav reads format " + std::to_string(kFormatVersion));
+  }
+  auto config = config_from_text(tensor_text(config_text));
+  if (!config) return make_error(path, config.error().message);
+  auto model = DatModel(std::make_unique<Impl>(*config));
+  torch::serialize::InputArchive weights;
+  if (!archive.try_read("weights", weights)) {
+    return make_error(path, "DAT checkpoint has no weights record");
+  }
+  torch::NoGradGuard no_grad;
+  auto check = [&](const std::string& name, torch::Tensor& target) -> std::string {
+    torch::Tensor stored;
+    if (!weights.try_read(name, stored)) return "parameter '" + name + "' is missing";
+    if (stored.sizes() != target.sizes()) {
+      return "parameter '" + name + "' has shape " + shape_text(stored) +
+             " but the checkpoint's config needs " + shape_text(target);
+    }
+    target.copy_(stored);
+    return "";
+  };
+  std::size_t expected = 0;
+  for (auto& p : model.impl_->net->named_parameters()) {
+    const auto problem = check(p.key(), p.value());
+    if (!problem.empty()) return make_error(path, problem);
+    ++expected;
+  }
+  for (auto& b : model.impl_->net->named_buffers()) {
+    const auto problem = check(b.key(), b.value());
+    if (!problem.empty()) return make_error(path, problem);
+    ++expected;
+  }
+  if (weights.keys().size() != expected) {
+    return make_error(path, "DAT checkpoint holds " + std::to_string(weights.keys().size()) +
+                                " tensors but its config needs " + std::to_string(expected));
+  }
+  return model;
+}
+
+}  // namespace datnav::dat

@@ -1,0 +1,93 @@
+#include "datnav/dat/tomg.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+namespace datnav::dat {
+namespace {
+
+float radians(float degrees) { return degrees * std::numbers::pi_v<float> / 180.0f; }
+
+}  // namespace
+
+std::array<float, kNodeValues> TomgNode::values() const {
+  return {box[0], box[1], box[2], box[3], confidence, x, z, rotation, horizon};
+}
+
+Tomg::Tomg(int length, float confidence_threshold, TomgKeep keep)
+    : length_(length), threshold_(confidence_threshold), keep_(keep) {
+  assert(length > 0);
+}
+
+bool Tomg::observe(const TomgNode& node) {
+  if (!(node.confidence > threshold_)) return false;
+  nodes_.push_back(node);
+  // Latest-in-path never needs more than L nodes; nearest-in-space keeps them
+  // all, because a node far now may be the nearest later.
+  if (keep_ == TomgKeep::LatestInPath && static_cast<int>(nodes_.size()) > length_) {
+    nodes_.erase(nodes_.begin());
+  }
+  return true;
+}
+
+std::vector<TomgNode> Tomg::kept(const TomgPose& current) const {
+  const int n = static_cast<int>(nodes_.size());
+  if (n <= length_) return nodes_;
+  if (keep_ == TomgKeep::LatestInPath) return {nodes_.end() - length_, nodes_.end()};
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  auto distance2 = [&](int i) {
+    const float dx = nodes_[i].x - current.x, dz = nodes_[i].z - current.z;
+    return dx * dx + dz * dz;
+  };
+  // Nearest first; among equally near nodes the more recent one wins.
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    const float da = distance2(a), db = distance2(b);
+    return da != db ? da < db : a > b;
+  });
+  order.resize(length_);
+  std::sort(order.begin(), order.end());  // back to visit order
+  std::vector<TomgNode> out;
+  out.reserve(length_);
+  for (int i : order) out.push_back(nodes_[i]);
+  return out;
+}
+
+std::vector<float> Tomg::features(const TomgPose& current, bool egocentric, int* valid) const {
+  const auto nodes = kept(current);
+  std::vector<float> out(static_cast<std::size_t>(length_) * kEgoValues, 0.0f);
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const auto row =
+        egocentric ? egocentric_features(nodes[i], current) : start_frame_features(nodes[i]);
+    std::copy(row.begin(), row.end(), out.begin() + static_cast<std::ptrdiff_t>(i * kEgoValues));
+  }
+  if (valid) *valid = static_cast<int>(nodes.size());
+  return out;
+}
+
+std::array<float, kEgoValues> egocentric_features(const TomgNode& node, const TomgPose& current) {
+  const float rotation = radians(node.rotation - current.rotation);
+  const float horizon = radians(node.horizon - current.horizon);
+  return {node.box[0],        node.box[1],        node.box[2],        node.box[3],
+          node.confidence,    node.x - current.x, node.z - current.z, std::sin(rotation),
+          std::cos(rotation), std::sin(horizon),  std::cos(horizon)};
+}
+
+std::array<float, kEgoValues> start_frame_features(const TomgNode& node) {
+  const float rotation = radians(node.rotation), horizon = radians(node.horizon);
+  return {node.box[0],      node.box[1], node.box[2],        node.box[3],        node.confidence,
+          node.x,           node.z,      std::sin(rotation), std::cos(rotation), std::sin(horizon),
+          std::cos(horizon)};
+}
+
+int conv_source_node(int centre, int tap, int dilation, int valid, bool circle) {
+  if (centre < 0 || centre >= valid) return -1;
+  const int source = centre + tap * dilation;
+  if (circle) return ((source % valid) + valid) % valid;
+  return source >= 0 && source < valid ? source : -1;
+}
+
+}  // namespace datnav::dat

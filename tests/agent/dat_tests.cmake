@@ -1,0 +1,17 @@
+# DAT model family tests (issue 6); included from tests/CMakeLists.txt when
+# DATNAV_WITH_TORCH is on. Only test_dat_modules includes torch (it reaches the
+# library's internal modules); the others use the torch-free façade.
+datnav_add_test(test_dat_config agent/test_dat_config.cpp datnav_dat)
+datnav_add_test(test_dat_tomg agent/test_dat_tomg.cpp datnav_dat)
+datnav_add_test(test_dat_model agent/test_dat_model.cpp datnav_dat)
+datnav_add_test(test_dat_image_features agent/test_dat_image_features.cpp datnav_dat)
+datnav_add_test(test_dat_agent agent/test_dat_agent.cpp datnav_dat)
+datnav_add_test(test_dat_modules agent/test_dat_modules.cpp datnav_dat)
+find_package(Torch REQUIRED QUIET)  # its targets are scoped to agent/; find them here too
+target_include_directories(test_dat_modules PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
+target_link_libraries(test_dat_modules PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(test_dat_modules PRIVATE ${TORCH_CXX_FLAGS})
+
+# Forward time per step for both presets (not run by ctest): build/tests/bench_dat
+add_executable(bench_dat ${CMAKE_CURRENT_LIST_DIR}/../bench/bench_dat.cpp)
+target_link_libraries(bench_dat PRIVATE datnav_warnings datnav_dat benchmark::benchmark)

@@ -1,0 +1,117 @@
+#include "datnav/dat/config.h"
+
+#include <gtest/gtest.h>
+
+namespace datnav::dat {
+namespace {
+
+TEST(DatConfig, PresetsHaveThePaperAndCpuSizes) {
+  auto paper = preset_config("paper");
+  ASSERT_TRUE(paper.ok());
+  EXPECT_EQ(paper->image_channels, 512);
+  EXPECT_EQ(paper->image_grid, 7);
+  EXPECT_EQ(paper->lstm_hidden, 512);
+  EXPECT_EQ(paper->object_dim(), 262);  // 256 + 4 + 1 + 1, as the authors' code
+  EXPECT_EQ(paper->image_attention_heads, 8);
+  EXPECT_EQ(paper->image_attention_hidden, 512);
+  EXPECT_EQ(paper->tomg_length, 27);
+  EXPECT_FLOAT_EQ(paper->tomg_confidence, 0.4f);
+  EXPECT_FLOAT_EQ(paper->association_confidence, 0.6f);
+  EXPECT_FLOAT_EQ(paper->nav_dropout, 0.3f);
+  EXPECT_EQ(paper->implicit_nodes, 3);
+  auto cpu = preset_config("cpu");
+  ASSERT_TRUE(cpu.ok());
+  EXPECT_LT(cpu->lstm_hidden, paper->lstm_hidden);
+  EXPECT_LT(cpu->image_channels, paper->image_channels);
+  auto bad = preset_config("gpu");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("gpu"), std::string::npos);
+}
+
+TEST(DatConfig, AblationRowsFollowTheTable) {
+  // Columns: Associate, Pretrain, TOMG, Egocentric, TAMSA, AF, LN.
+  const bool table[9][7] = {{0, 0, 0, 0, 0, 0, 0}, {1, 0, 0, 0, 0, 0, 0}, {1, 1, 0, 0, 0, 0, 0},
+                            {1, 1, 1, 0, 0, 0, 0}, {1, 1, 1, 1, 0, 0, 0}, {1, 1, 1, 0, 1, 0, 0},
+                            {1, 1, 1, 1, 1, 0, 0}, {1, 1, 1, 1, 1, 1, 0}, {1, 1, 1, 1, 1, 1, 1}};
+  for (int row = 1; row <= 9; ++row) {
+    auto c = variant_config("cpu", "ablation-" + std::to_string(row));
+    ASSERT_TRUE(c.ok()) << row;
+    const bool* want = table[row - 1];
+    EXPECT_EQ(c->associate, want[0]) << row;
+    EXPECT_EQ(c->pretrain, want[1]) << row;
+    EXPECT_EQ(c->tomg, want[2]) << row;
+    if (c->tomg) {
+      EXPECT_EQ(c->egocentric, want[3]) << row;
+      EXPECT_EQ(c->aggregator == Aggregator::Dynamic, want[4]) << row;
+    }
+    EXPECT_EQ(c->adaptive_fusion, want[5]) << row;
+    EXPECT_EQ(c->adaptive_fusion && c->fusion_layer_norm, want[6]) << row;
+  }
+  EXPECT_FALSE(variant_config("cpu", "ablation-10").ok());
+  EXPECT_FALSE(variant_config("cpu", "ablation-x").ok());
+}
+
+TEST(DatConfig, TamsaAndStructureVariants) {
+  auto a1 = variant_config("cpu", "tamsa-a1");
+  ASSERT_TRUE(a1.ok());
+  EXPECT_EQ(a1->aggregator, Aggregator::Dynamic);
+  EXPECT_FALSE(a1->target_aware || a1->multi_scale || a1->circle_padding);
+  auto a4 = variant_config("cpu", "tamsa-a4");
+  EXPECT_TRUE(a4->target_aware && a4->multi_scale && !a4->circle_padding);
+  auto a5 = variant_config("cpu", "tamsa-a5");
+  EXPECT_TRUE(a5->target_aware && a5->multi_scale && a5->circle_padding);
+  EXPECT_EQ(variant_config("cpu", "tamsa-transformer")->aggregator, Aggregator::Transformer);
+  EXPECT_EQ(variant_config("cpu", "tamsa-tcn")->aggregator, Aggregator::Tcn);
+  EXPECT_EQ(variant_config("cpu", "tamsa-avgpool")->aggregator, Aggregator::AveragePool);
+  EXPECT_EQ(variant_config("cpu", "partially-separated")->structure, Structure::PartiallySeparated);
+  EXPECT_EQ(variant_config("cpu", "completely-separated")->structure,
+            Structure::CompletelySeparated);
+  auto bad = variant_config("cpu", "tamsa-a6");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("tamsa-a5"), std::string::npos);  // lists what is accepted
+  for (const auto& name : variant_names()) EXPECT_TRUE(variant_config("paper", name).ok()) << name;
+}
+
+TEST(DatConfig, TextRoundTripAndRefusals) {
+  auto c = variant_config("cpu", "tamsa-a3");
+  ASSERT_TRUE(c.ok());
+  c->tomg_confidence = 0.45f;
+  c->tomg_keep = TomgKeep::NearestInSpace;
+  const auto text = config_to_text(*c);
+  auto back = config_from_text(text);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(config_to_text(*back), text);
+  EXPECT_FLOAT_EQ(back->tomg_confidence, 0.45f);
+  EXPECT_EQ(back->tomg_keep, TomgKeep::NearestInSpace);
+  EXPECT_EQ(back->variant, "tamsa-a3");
+
+  auto unknown = config_from_text(text + "colour=blue\n");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("colour"), std::string::npos);
+  std::string missing = text;
+  missing.erase(missing.find("lstm_hidden="), missing.find('\n', missing.find("lstm_hidden=")) -
+                                                  missing.find("lstm_hidden=") + 1);
+  auto m = config_from_text(missing);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.error().message.find("lstm_hidden"), std::string::npos);
+  std::string bad = text;
+  bad.replace(bad.find("lstm_hidden=") + 12, 3, "abc");
+  auto b = config_from_text(bad);
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.error().message.find("lstm_hidden"), std::string::npos);
+}
+
+TEST(DatConfig, ValidationNamesTheField) {
+  DatConfig c;
+  c.image_attention_heads = 7;
+  auto v = validate_config(c);
+  ASSERT_FALSE(v.ok());
+  EXPECT_NE(v.error().message.find("image_attention_heads"), std::string::npos);
+  c = DatConfig{};
+  c.lstm_hidden = 0;
+  EXPECT_FALSE(validate_config(c).ok());
+  EXPECT_TRUE(validate_config(DatConfig{}).ok());
+}
+
+}  // namespace
+}  // namespace datnav::dat

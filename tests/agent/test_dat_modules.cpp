@@ -1,0 +1,162 @@
+// The LibTorch modules against values worked out by hand (this test, like the
+// library, includes torch; the others use the torch-free façade).
+#include "modules.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "datnav/dat/model.h"
+
+namespace datnav::dat {
+namespace {
+
+DatConfig small_config() {
+  auto c = preset_config("cpu");
+  EXPECT_TRUE(c.ok());
+  return *c;
+}
+
+// A one-channel, one-implicit-node, dilation-1 TAMSA with taps (1, 10, 100).
+Tamsa hand_tamsa(bool circle) {
+  DatConfig c = small_config();
+  c.nav_hidden = 1;
+  c.implicit_nodes = 1;
+  c.multi_scale = false;
+  c.target_aware = false;
+  c.circle_padding = circle;
+  Tamsa tamsa(c);
+  torch::NoGradGuard no_grad;
+  tamsa->conv_weights[0].copy_(torch::tensor({1.0f, 10.0f, 100.0f}).view({1, 1, 3}));
+  tamsa->conv_biases[0].zero_();
+  tamsa->scale_weights.fill_(1.0);
+  return tamsa;
+}
+
+TEST(DatModules, GatherIndexPointsAtTheZeroRowOutsideTheValidNodes) {
+  const auto index = conv_gather_index({3, 0}, 5, 1, true);
+  ASSERT_EQ(index.sizes(), (std::vector<std::int64_t>{2, 5, 3}));
+  EXPECT_EQ(index[0][0][0].item<std::int64_t>(), 2);   // wraps to node 2
+  EXPECT_EQ(index[0][3][1].item<std::int64_t>(), 5);   // invalid centre -> zero row
+  EXPECT_EQ(index[1][0][1].item<std::int64_t>(), 11);  // agent 1's zero row: 1 * 6 + 5
+}
+
+TEST(DatModules, CirclePaddingKernelByHand) {
+  // Y = (1, 2, 3, 0, 0), three valid nodes.
+  const auto y = torch::tensor({1.0f, 2.0f, 3.0f, 0.0f, 0.0f}).view({1, 5, 1});
+  auto circle = hand_tamsa(true);
+  auto h = circle->kernel(y, {3}).flatten();
+  // H(0) = Y(2) + 10 Y(0) + 100 Y(1) = 213; H(1) = 1 + 20 + 300; H(2) = 2 + 30 + 100.
+  EXPECT_TRUE(torch::equal(h, torch::tensor({213.0f, 321.0f, 132.0f, 0.0f, 0.0f}))) << h;
+  auto zero = hand_tamsa(false);
+  h = zero->kernel(y, {3}).flatten();
+  EXPECT_TRUE(torch::equal(h, torch::tensor({210.0f, 321.0f, 32.0f, 0.0f, 0.0f}))) << h;
+  // Y~ = H^T Y = 213 + 642 + 396.
+  const auto one_hot = torch::zeros({1, kNumCategories});
+  const auto aggregated = circle->kernel(y, {3}).transpose(1, 2).matmul(y);
+  EXPECT_FLOAT_EQ(aggregated.item<float>(), 1251.0f);
+  // NT = ReLU(w * 1251 + b) + 1251 (mean over one implicit node).
+  const double w = circle->out->weight.item<double>(), b = circle->out->bias.item<double>();
+  EXPECT_NEAR(circle->forward(y, {3}, one_hot).item<double>(), std::max(0.0, w * 1251 + b) + 1251,
+              1e-3);
+}
+
+TEST(DatModules, CirclePaddedTamsaIgnoresTheNumberOfEmptySlots) {
+  DatConfig c = small_config();
+  torch::manual_seed(3);
+  Tamsa tamsa(c);
+  const auto y = torch::randn({1, 27, c.nav_hidden});
+  const auto one_hot = torch::one_hot(torch::tensor({4}), kNumCategories).to(torch::kFloat);
+  auto long_out = tamsa->forward(y, {3}, one_hot);
+  auto short_out = tamsa->forward(y.narrow(1, 0, 5).contiguous(), {3}, one_hot);
+  EXPECT_TRUE(torch::allclose(long_out, short_out, 1e-5, 1e-6));
+  ASSERT_EQ(long_out.sizes(), (std::vector<std::int64_t>{1, c.nav_hidden}));
+  // The whole multi-scale kernel is L x P with zero rows past the valid nodes.
+  const auto h = tamsa->kernel(y, {3});
+  ASSERT_EQ(h.sizes(), (std::vector<std::int64_t>{1, 27, 3}));
+  EXPECT_EQ(h.narrow(1, 3, 24).abs().sum().item<float>(), 0.0f);
+  EXPECT_GT(h.narrow(1, 0, 3).abs().sum().item<float>(), 0.0f);
+}
+
+TEST(DatModules, NavigationIsExactlyZeroWhileTheTomgIsEmpty) {
+  for (auto aggregator :
+       {Aggregator::AveragePool, Aggregator::Transformer, Aggregator::Tcn, Aggregator::Dynamic}) {
+    DatConfig c = small_config();
+    c.aggregator = aggregator;
+    Navigation nav(c);
+    nav->train();  // dropout on: still exactly zero
+    StepBatch batch;
+    batch.tomg = torch::randn({2, c.tomg_length, kEgoValues});  // junk in the empty slots
+    batch.tomg_valid = {0, 4};
+    const auto one_hot = torch::one_hot(torch::tensor({1, 2}), kNumCategories).to(torch::kFloat);
+    const auto nt = nav->forward(batch, one_hot);
+    ASSERT_EQ(nt.sizes(), (std::vector<std::int64_t>{2, c.nav_hidden}));
+    EXPECT_EQ(nt[0].abs().sum().item<float>(), 0.0f) << static_cast<int>(aggregator);
+    EXPECT_GT(nt[1].abs().sum().item<float>(), 0.0f) << static_cast<int>(aggregator);
+    EXPECT_FALSE(nt.isnan().any().item<bool>());
+  }
+}
+
+TEST(DatModules, SearchAssociationIsADistributionOverTheRows) {
+  DatConfig c = small_config();
+  Search search(c);
+  search->eval();
+  StepBatch batch;
+  batch.image = torch::randn({2, c.image_channels, c.image_grid, c.image_grid});
+  batch.objects = torch::rand({2, kNumCategories, c.object_dim()});
+  batch.previous_action = torch::zeros({2, kNumActions});
+  const auto one_hot = torch::one_hot(torch::tensor({0, 7}), kNumCategories).to(torch::kFloat);
+  const auto g = search->association(batch, one_hot);
+  ASSERT_EQ(g.sizes(), (std::vector<std::int64_t>{2, kNumCategories}));
+  EXPECT_TRUE(torch::allclose(g.sum(1), torch::ones({2}), 1e-5, 1e-5));
+  // At initialisation the intrinsic attention is uniform (1/22 for every row).
+  const auto intrinsic = one_hot.matmul(torch::softmax(search->intrinsic, 0).t());
+  EXPECT_TRUE(torch::allclose(intrinsic, torch::full({2, kNumCategories}, 1.0 / 22), 1e-6));
+  const auto st = search->forward(batch, one_hot);
+  EXPECT_EQ(st.size(1), search->output_dim());
+}
+
+// A checkpoint whose weights do not fit its config can only be written by hand
+// (with torch), so DatModel::load's refusal is tested here rather than in test_dat_model.
+TEST(DatModules, CheckpointWhoseWeightsDoNotFitItsConfigIsRefused) {
+  const auto path =
+      (std::filesystem::temp_directory_path() / "datnav_test_dat_mismatch.pt").string();
+  auto write = [&](const DatConfig& stated, const DatConfig& actual) {
+    DatNet net(actual);
+    torch::serialize::OutputArchive archive, weights;
+    archive.write("datnav_dat_format", torch::tensor(std::int64_t{1}));
+    const auto text = config_to_text(stated);
+    auto bytes = torch::empty({static_cast<std::int64_t>(text.size())}, torch::kUInt8);
+    std::memcpy(bytes.data_ptr<std::uint8_t>(), text.data(), text.size());
+    archive.write("datnav_dat_config", bytes);
+    for (const auto& p : net->named_parameters()) weights.write(p.key(), p.value());
+    archive.write("weights", weights);
+    archive.save_to(path);
+  };
+  const DatConfig cpu = small_config();
+  write(cpu, cpu);
+  EXPECT_TRUE(DatModel::load(path).ok());
+  DatConfig wider = cpu;
+  wider.lstm_hidden = 64;
+  write(cpu, wider);
+  auto refused = DatModel::load(path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("lstm"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("shape"), std::string::npos);
+  auto baseline = variant_config("cpu", "ablation-1");
+  write(cpu, *baseline);  // the search-thinking parameters are missing
+  refused = DatModel::load(path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("missing"), std::string::npos) << refused.error().message;
+  DatConfig no_gate = cpu;
+  no_gate.target_aware = false;
+  write(no_gate, cpu);  // two more tensors (the target gate) than the config needs
+  refused = DatModel::load(path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("tensors"), std::string::npos) << refused.error().message;
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace datnav::dat

@@ -1,0 +1,58 @@
+// Forward time per step of the DAT model (batch of 1 and of 8 agents) for the
+// `paper` and `cpu` presets: build/tests/bench_dat. Not run by ctest.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "datnav/dat/model.h"
+
+namespace {
+
+using datnav::dat::DatModel;
+using datnav::dat::StepInput;
+
+std::vector<StepInput> inputs(const datnav::dat::DatConfig& c, int batch) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0, 1);
+  std::vector<StepInput> out(batch);
+  for (int i = 0; i < batch; ++i) {
+    auto& in = out[i];
+    in.image.resize(c.image_dim());
+    for (auto& v : in.image) v = u(rng);
+    in.objects.resize(datnav::dat::kNumCategories * c.object_dim());
+    for (auto& v : in.objects) v = u(rng);
+    in.target = i % 22;
+    in.previous_action = i % 6;
+    in.tomg.assign(c.tomg_length * datnav::dat::kEgoValues, 0.5f);
+    in.tomg_valid = (i * 7) % (c.tomg_length + 1);
+  }
+  return out;
+}
+
+void BM_DatStep(benchmark::State& state, const char* preset, const char* variant) {
+  const int batch = static_cast<int>(state.range(0));
+  auto config = datnav::dat::variant_config(preset, variant);
+  auto model = DatModel::create(*config, 1);
+  const auto in = inputs(*config, batch);
+  model->reset(batch);
+  for (auto _ : state) benchmark::DoNotOptimize(model->step(in));
+  state.counters["agent_steps/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * batch, benchmark::Counter::kIsRate);
+  state.counters["params"] = static_cast<double>(model->dims().parameters);
+}
+
+BENCHMARK_CAPTURE(BM_DatStep, paper_dat, "paper", "dat")
+    ->Arg(1)
+    ->Arg(8)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, cpu_dat, "cpu", "dat")->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, paper_baseline, "paper", "ablation-1")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, cpu_baseline, "cpu", "ablation-1")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
