@@ -188,6 +188,7 @@ Runner add_gen_scenes(CLI::App& app) {
         args->jobs > 0 ? args->jobs : static_cast<int>(std::thread::hardware_concurrency());
     threads = std::clamp(threads, 1, static_cast<int>(jobs.size()));
     std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(threads));
     for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
     for (auto& t : pool) t.join();
     if (!args->quiet) std::cerr << "\n";

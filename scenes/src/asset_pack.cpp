@@ -84,12 +84,13 @@ struct Shape {
     return static_cast<int>(m.materials.size()) - 1;
   }
   // Box of `size` whose bottom face is centred at `base`.
-  void box(Eigen::Vector3f size, Eigen::Vector3f base, int material) {
+  void box(const Eigen::Vector3f& size, const Eigen::Vector3f& base, int material) {
     Model b = make_box_model(size, base + Eigen::Vector3f(0, size.y() / 2, 0), material);
     m.model.parts.push_back(std::move(b.parts[0]));
   }
   // Frustum of radii r0 (bottom) and r1 (top) standing on `base`, capped.
-  void cyl(float r0, float r1, float h, Eigen::Vector3f base, int material, int segments = 12) {
+  void cyl(float r0, float r1, float h, const Eigen::Vector3f& base, int material,
+           int segments = 12) {
     MeshPart p;
     p.material = material;
     const float slope = (r0 - r1) / h;

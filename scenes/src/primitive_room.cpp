@@ -28,14 +28,14 @@ struct Builder {
     scene.models.push_back(std::move(model));
     return static_cast<int>(scene.models.size()) - 1;
   }
-  void architecture(int model, Eigen::Vector3f at) {
+  void architecture(int model, const Eigen::Vector3f& at) {
     ArchitecturePiece piece;
     piece.model = model;
     piece.transform = Eigen::Translation3f(at);
     scene.architecture.push_back(piece);
   }
-  int object(const std::string& id, const std::string& category, int model, Eigen::Vector3f at,
-             bool is_static = true, int parent = -1, float yaw_deg = 0) {
+  int object(const std::string& id, const std::string& category, int model,
+             const Eigen::Vector3f& at, bool is_static = true, int parent = -1, float yaw_deg = 0) {
     SceneObject o;
     o.id = id;
     o.category = category;

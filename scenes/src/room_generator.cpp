@@ -106,7 +106,7 @@ class Layout {
     return {cx - hx, cz - hz, cx + hx, cz + hz};
   }
   bool free_floor_connected(const std::vector<Block>& blocks) const;
-  int add_object(const Asset& a, V position, int yaw, bool is_static, int parent);
+  int add_object(const Asset& a, const V& position, int yaw, bool is_static, int parent);
   int place_at(const std::string& kind, float cx, float cz, int yaw, float y0, Mode mode,
                int variant = -1);
   // Against wall w (0: z = 0, 1: x = W, 2: z = D, 3: x = 0), centred at s along it.
@@ -220,7 +220,7 @@ bool Layout::free_floor_connected(const std::vector<Block>& blocks) const {
   return seen == total;
 }
 
-int Layout::add_object(const Asset& a, V position, int yaw, bool is_static, int parent) {
+int Layout::add_object(const Asset& a, const V& position, int yaw, bool is_static, int parent) {
   auto [it, inserted] = model_of_.emplace(&a, -1);
   if (inserted) {
     it->second = add_model(scene_, a.geometry.model, a.geometry.materials, a.geometry.textures);
@@ -421,7 +421,7 @@ void Layout::shell() {
   const int floor_mat = mat("floor", kFloors[rng_.below(std::size(kFloors))]);
   const int wall_mat = mat("wall", kWalls[rng_.below(std::size(kWalls))]);
   const int ceiling_mat = mat("ceiling", {0.95f, 0.95f, 0.93f});
-  auto piece = [&](const char* name, V size, V centre, int material) {
+  auto piece = [&](const char* name, const V& size, const V& centre, int material) {
     scene_.models.push_back(
         make_box_model(size, V::Zero(), material, std::string("shell_") + name));
     ArchitecturePiece a;
