@@ -5,6 +5,7 @@
 #include <random>
 
 #include "datnav/dat/model.h"
+#include "datnav/dat/trainer.h"
 
 namespace {
 
@@ -51,6 +52,53 @@ BENCHMARK_CAPTURE(BM_DatStep, paper_baseline, "paper", "ablation-1")
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatStep, cpu_baseline, "cpu", "ablation-1")
     ->Arg(1)
+    ->Unit(benchmark::kMillisecond);
+
+// One imitation update (forward + backward + Adam) on a batch of samples.
+void BM_DatImitationUpdate(benchmark::State& state, const char* preset) {
+  const int batch = static_cast<int>(state.range(0));
+  auto config = datnav::dat::variant_config(preset, "dat");
+  auto model = DatModel::create(*config, 1);
+  model->set_training(true);
+  datnav::dat::Trainer trainer(*model, {});
+  const auto in = inputs(*config, batch);
+  std::vector<int> expert(batch, 0);
+  for (auto _ : state) benchmark::DoNotOptimize(trainer.imitation_update(in, expert));
+  state.counters["samples/s"] = benchmark::Counter(static_cast<double>(state.iterations()) * batch,
+                                                   benchmark::Counter::kIsRate);
+}
+
+// One actor-critic update over a rollout of T steps of B agents (the model
+// steps are timed separately above): agent steps learned per second.
+void BM_DatActorCriticUpdate(benchmark::State& state, const char* preset) {
+  const int steps = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
+  auto config = datnav::dat::variant_config(preset, "dat");
+  auto model = DatModel::create(*config, 1);
+  model->set_training(true);
+  datnav::dat::Trainer trainer(*model, {});
+  datnav::dat::Rollout rollout;
+  for (int t = 0; t < steps; ++t) {
+    rollout.inputs.push_back(inputs(*config, batch));
+    rollout.actions.emplace_back(batch, t % 6);
+    rollout.rewards.emplace_back(batch, -0.01f);
+    rollout.done.emplace_back(batch, t == steps - 1);
+  }
+  rollout.bootstrap_value.assign(batch, 0.0f);
+  model->reset(batch);
+  trainer.begin_rollout();
+  for (auto _ : state) benchmark::DoNotOptimize(trainer.actor_critic_update(rollout));
+  state.counters["agent_steps/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * steps * batch, benchmark::Counter::kIsRate);
+}
+
+BENCHMARK_CAPTURE(BM_DatImitationUpdate, paper, "paper")->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatImitationUpdate, cpu, "cpu")->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatActorCriticUpdate, paper, "paper")
+    ->Args({10, 1})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatActorCriticUpdate, cpu, "cpu")
+    ->Args({10, 1})
+    ->Args({30, 8})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -1,0 +1,61 @@
+// Training updates of a DatModel (torch-free façade): imitation of the
+// shortest-path expert (the paper's step-by-step pretraining of search
+// thinking) and batched advantage actor-critic with GAE. Environments, expert
+// and rollout collection live with the caller (`datnav train`).
+#pragma once
+
+#include <vector>
+
+#include "datnav/dat/model.h"
+
+namespace datnav::dat {
+
+struct TrainerOptions {
+  float learning_rate = 1e-4f;  // Adam
+  float gamma = 0.99f;
+  float gae_lambda = 1.0f;  // the authors' tau
+  float entropy_weight = 0.01f;
+  float value_weight = 0.5f;
+  float max_grad_norm = 100.0f;  // the authors' clip
+};
+
+// T steps of B agents collected with DatModel::step from the state saved by
+// Trainer::begin_rollout().
+struct Rollout {
+  std::vector<std::vector<StepInput>> inputs;  // T x B
+  std::vector<std::vector<int>> actions;       // T x B, 0..5
+  std::vector<std::vector<float>> rewards;     // T x B
+  std::vector<std::vector<bool>> done;         // T x B: the episode ended with this step
+  std::vector<float> bootstrap_value;          // B: value of the state after step T (0 if done)
+};
+
+struct UpdateStats {
+  float loss = 0, policy_loss = 0, value_loss = 0, entropy = 0;
+};
+
+class Trainer {
+ public:
+  Trainer(DatModel& model, const TrainerOptions& options);
+  Trainer(Trainer&&) noexcept;
+  ~Trainer();
+
+  // Cross-entropy of the expert's actions for B independent (state, target)
+  // samples, each from a zero LSTM state and an empty TOMG history (the paper's
+  // step-by-step action prediction); one Adam step. Returns the loss before it.
+  float imitation_update(const std::vector<StepInput>& inputs, const std::vector<int>& expert);
+
+  // Saves the model's LSTM state as the start of the next rollout.
+  void begin_rollout();
+  // Recomputes the rollout with gradients from the saved state (zeroing an
+  // agent's state after its episode ends), then one Adam step on
+  // policy loss - entropy_weight * entropy + value_weight * value loss.
+  UpdateStats actor_critic_update(const Rollout& rollout);
+
+  struct Impl;
+
+ private:
+  DatModel* model_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace datnav::dat
