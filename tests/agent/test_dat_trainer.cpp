@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 namespace datnav::dat {
@@ -88,6 +89,45 @@ TEST(DatTrainer, ActorCriticLearnsARewardedAction) {
   model->reset(agents);
   const double after = probability(model->step(inputs)[0], 0);
   EXPECT_GT(after, before + 0.2) << before << " -> " << after;
+}
+
+TEST(DatTrainer, ResumeContinuesExactly) {
+  const auto dir = std::filesystem::temp_directory_path() / "datnav_test_dat_trainer";
+  std::filesystem::create_directories(dir);
+  const auto path = (dir / "train.pt").string();
+  auto config = variant_config("cpu", "dat");
+  const auto inputs = samples(*config, 6, 8);
+  const std::vector<int> expert = {0, 1, 2, 3, 4, 5};
+  auto model = DatModel::create(*config, 2);
+  model->set_training(true);  // dropout on: the RNG state matters
+  Trainer trainer(*model, {});
+  for (int i = 0; i < 3; ++i) trainer.imitation_update(inputs, expert);
+  ASSERT_TRUE(trainer.save(path).ok());
+  std::vector<float> straight;
+  for (int i = 0; i < 3; ++i) straight.push_back(trainer.imitation_update(inputs, expert));
+
+  auto resumed_model = DatModel::load(path);  // a training checkpoint is also a model one
+  ASSERT_TRUE(resumed_model.ok()) << resumed_model.error().message;
+  resumed_model->set_training(true);
+  Trainer resumed(*resumed_model, {});
+  auto ok = resumed.resume(path);
+  ASSERT_TRUE(ok.ok()) << ok.error().message;
+  EXPECT_EQ(resumed.updates(), 3);
+  std::vector<float> again;
+  for (int i = 0; i < 3; ++i) again.push_back(resumed.imitation_update(inputs, expert));
+  EXPECT_EQ(straight, again);
+
+  // Another model's trainer, and a plain model checkpoint, are refused.
+  auto other = DatModel::create(*variant_config("cpu", "tamsa-a4"), 2);
+  Trainer wrong(*other, {});
+  auto refused = wrong.resume(path);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("circle_padding"), std::string::npos)
+      << refused.error().message;
+  const auto plain = (dir / "plain.pt").string();
+  ASSERT_TRUE(model->save(plain).ok());
+  EXPECT_FALSE(resumed.resume(plain).ok());
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -115,18 +115,20 @@ std::vector<std::string> DatModel::parameters_without_gradient(
   return missing;
 }
 
-Expected<bool> DatModel::save(const std::string& path) const {
+void write_model(const DatModel::Impl& impl, torch::serialize::OutputArchive& archive) {
+  archive.write("datnav_dat_format", torch::tensor(kFormatVersion));
+  archive.write("datnav_dat_config", text_tensor(config_to_text(impl.config)));
+  // Flat "a.b.c" keys (Module::save nests archives), so that load() can name
+  // a missing or mis-shaped parameter.
+  torch::serialize::OutputArchive weights;
+  for (const auto& p : impl.net->named_parameters()) weights.write(p.key(), p.value());
+  for (const auto& b : impl.net->named_buffers()) weights.write(b.key(), b.value(), true);
+  archive.write("weights", weights);
+}
+
+Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
   const std::string tmp = path + ".tmp";
   try {
-    torch::serialize::OutputArchive archive;
-    archive.write("datnav_dat_format", torch::tensor(kFormatVersion));
-    archive.write("datnav_dat_config", text_tensor(config_to_text(impl_->config)));
-    // Flat "a.b.c" keys (Module::save nests archives), so that load() can name
-    // a missing or mis-shaped parameter.
-    torch::serialize::OutputArchive weights;
-    for (const auto& p : impl_->net->named_parameters()) weights.write(p.key(), p.value());
-    for (const auto& b : impl_->net->named_buffers()) weights.write(b.key(), b.value(), true);
-    archive.write("weights", weights);
     archive.save_to(tmp);
     std::filesystem::rename(tmp, path);
   } catch (const std::exception& e) {
@@ -137,13 +139,25 @@ Expected<bool> DatModel::save(const std::string& path) const {
   return true;
 }
 
-Expected<DatModel> DatModel::load(const std::string& path) {
-  torch::serialize::InputArchive archive;
+Expected<bool> DatModel::save(const std::string& path) const {
+  torch::serialize::OutputArchive archive;
+  write_model(*impl_, archive);
+  return save_archive(archive, path);
+}
+
+Expected<bool> open_archive(const std::string& path, torch::serialize::InputArchive& archive) {
   try {
     archive.load_from(path);
   } catch (const std::exception&) {
     return make_error(path, "not a readable DAT checkpoint (missing, corrupt or truncated)");
   }
+  return true;
+}
+
+Expected<DatModel> DatModel::load(const std::string& path) {
+  torch::serialize::InputArchive archive;
+  auto opened = open_archive(path, archive);
+  if (!opened) return opened.error();
   torch::Tensor version, config_text;
   if (!archive.try_read("datnav_dat_format", version) ||
       !archive.try_read("datnav_dat_config", config_text)) {

@@ -3,6 +3,7 @@
 
 #include <cassert>
 #include <cstring>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -54,5 +55,11 @@ struct DatModel::Impl {
     return out;
   }
 };
+
+// Checkpoint pieces shared with the trainer (model.cpp).
+void write_model(const DatModel::Impl& impl, torch::serialize::OutputArchive& archive);
+// Atomic: written to PATH.tmp, then renamed.
+Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path);
+Expected<bool> open_archive(const std::string& path, torch::serialize::InputArchive& archive);
 
 }  // namespace datnav::dat

@@ -1,6 +1,8 @@
 #include "datnav/dat/trainer.h"
 
 #include <cassert>
+#include <mutex>
+#include <sstream>
 
 #include "model_impl.h"
 
@@ -10,6 +12,7 @@ struct Trainer::Impl {
   TrainerOptions options;
   torch::optim::Adam optimizer;
   std::tuple<torch::Tensor, torch::Tensor> start_state;
+  std::int64_t updates = 0;
 
   Impl(DatNet& net, const TrainerOptions& o)
       : options(o), optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate)) {}
@@ -19,6 +22,7 @@ struct Trainer::Impl {
     loss.backward();
     torch::nn::utils::clip_grad_norm_(net->parameters(), options.max_grad_norm);
     optimizer.step();
+    ++updates;
   }
 };
 
@@ -100,6 +104,57 @@ UpdateStats Trainer::actor_critic_update(const Rollout& r) {
   stats.value_loss = value_loss.item<float>();
   stats.entropy = entropy.item<float>();
   return stats;
+}
+
+std::int64_t Trainer::updates() const { return impl_->updates; }
+
+Expected<bool> Trainer::save(const std::string& path) const {
+  torch::serialize::OutputArchive archive, optimizer;
+  write_model(model_->impl(), archive);
+  impl_->optimizer.save(optimizer);
+  archive.write("optimizer", optimizer);
+  archive.write("updates", torch::tensor(impl_->updates));
+  auto generator = at::detail::getDefaultCPUGenerator();
+  {
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    archive.write("cpu_rng", generator.get_state());
+  }
+  return save_archive(archive, path);
+}
+
+Expected<bool> Trainer::resume(const std::string& path) {
+  torch::serialize::InputArchive archive, optimizer;
+  auto opened = open_archive(path, archive);
+  if (!opened) return opened.error();
+  torch::Tensor config_text, updates, rng;
+  if (!archive.try_read("datnav_dat_config", config_text) ||
+      !archive.try_read("optimizer", optimizer) || !archive.try_read("updates", updates) ||
+      !archive.try_read("cpu_rng", rng)) {
+    return make_error(path, "not a DAT training checkpoint (no optimizer / updates / RNG record)");
+  }
+  const auto c = config_text.contiguous();
+  const std::string stored(reinterpret_cast<const char*>(c.data_ptr<std::uint8_t>()),
+                           static_cast<std::size_t>(c.numel()));
+  const std::string mine = config_to_text(model_->config());
+  if (stored != mine) {
+    // Name the first differing line.
+    std::istringstream a(stored), b(mine);
+    std::string la, lb;
+    while (std::getline(a, la) && std::getline(b, lb) && la == lb) {
+    }
+    return make_error(path, "training checkpoint is for another model (checkpoint '" + la +
+                                "', model '" + lb + "')");
+  }
+  try {
+    impl_->optimizer.load(optimizer);
+    auto generator = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    generator.set_state(rng);
+  } catch (const std::exception& e) {
+    return make_error(path, std::string("bad optimizer state: ") + e.what());
+  }
+  impl_->updates = updates.item<std::int64_t>();
+  return true;
 }
 
 }  // namespace datnav::dat

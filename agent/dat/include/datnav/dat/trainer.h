@@ -4,6 +4,8 @@
 // and rollout collection live with the caller (`datnav train`).
 #pragma once
 
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "datnav/dat/model.h"
@@ -33,6 +35,7 @@ struct UpdateStats {
   float loss = 0, policy_loss = 0, value_loss = 0, entropy = 0;
 };
 
+// Keeps a pointer to the model: the model must outlive the trainer and not move.
 class Trainer {
  public:
   Trainer(DatModel& model, const TrainerOptions& options);
@@ -50,6 +53,15 @@ class Trainer {
   // agent's state after its episode ends), then one Adam step on
   // policy loss - entropy_weight * entropy + value_weight * value loss.
   UpdateStats actor_critic_update(const Rollout& rollout);
+
+  // Training checkpoint: the model (DatModel::load reads it as a plain model
+  // checkpoint), the Adam state, the update counter and LibTorch's CPU RNG state.
+  Expected<bool> save(const std::string& path) const;
+  // Restores the optimizer, counter and RNG from a checkpoint written by save()
+  // whose model config equals this trainer's model (load the model itself with
+  // DatModel::load first); a mismatch or a plain model checkpoint is refused.
+  Expected<bool> resume(const std::string& path);
+  std::int64_t updates() const;
 
   struct Impl;
 
