@@ -31,6 +31,19 @@ bool parse_float(const std::string& text, float& out) {
   }
 }
 
+std::string print_float(float value) {
+  std::ostringstream out;
+  out.precision(9);
+  out << value;
+  return out.str();
+}
+
+bool parse_bool(const std::string& text, bool& out) {
+  if (text != "true" && text != "false") return false;
+  out = text == "true";
+  return true;
+}
+
 template <class E>
 struct EnumNames {
   std::vector<std::pair<E, std::string>> names;
@@ -62,52 +75,23 @@ const EnumNames<Structure> kStructureNames{
      {Structure::PartiallySeparated, "partially-separated"},
      {Structure::CompletelySeparated, "completely-separated"}}};
 
-#define DATNAV_INT(name)                                                          \
-  {                                                                               \
-#name, Field {                                                                \
-      [](const DatConfig& c) { return std::to_string(c.name); },                  \
-          [](DatConfig& c, const std::string& t) { return parse_int(t, c.name); } \
-    }                                                                             \
-  }
-#define DATNAV_FLOAT(name)                                                          \
-  {                                                                                 \
-#name, Field {                                                                  \
-      [](const DatConfig& c) {                                                      \
-        std::ostringstream out;                                                     \
-        out.precision(9);                                                           \
-        out << c.name;                                                              \
-        return out.str();                                                           \
-      },                                                                            \
-          [](DatConfig& c, const std::string& t) { return parse_float(t, c.name); } \
-    }                                                                               \
-  }
-#define DATNAV_BOOL(name)                                                        \
-  {                                                                              \
-#name, Field {                                                               \
-      [](const DatConfig& c) { return std::string(c.name ? "true" : "false"); }, \
-          [](DatConfig& c, const std::string& t) {                               \
-            if (t != "true" && t != "false") return false;                       \
-            c.name = t == "true";                                                \
-            return true;                                                         \
-          }                                                                      \
-    }                                                                            \
-  }
-#define DATNAV_ENUM(name, table)                                                    \
-  {                                                                                 \
-#name, Field {                                                                  \
-      [](const DatConfig& c) { return table.print(c.name); },                       \
-          [](DatConfig& c, const std::string& t) { return table.parse(t, c.name); } \
-    }                                                                               \
-  }
-#define DATNAV_STRING(name)                                                               \
-  {                                                                                       \
-#name, Field {                                                                        \
-      [](const DatConfig& c) { return c.name; }, [](DatConfig& c, const std::string& t) { \
-        c.name = t;                                                                       \
-        return true;                                                                      \
-      }                                                                                   \
-    }                                                                                     \
-  }
+// clang-format off
+#define DATNAV_INT(name) \
+  {#name, Field{[](const DatConfig& c) { return std::to_string(c.name); }, \
+                [](DatConfig& c, const std::string& t) { return parse_int(t, c.name); }}}
+#define DATNAV_FLOAT(name) \
+  {#name, Field{[](const DatConfig& c) { return print_float(c.name); }, \
+                [](DatConfig& c, const std::string& t) { return parse_float(t, c.name); }}}
+#define DATNAV_BOOL(name) \
+  {#name, Field{[](const DatConfig& c) { return std::string(c.name ? "true" : "false"); }, \
+                [](DatConfig& c, const std::string& t) { return parse_bool(t, c.name); }}}
+#define DATNAV_ENUM(name, table) \
+  {#name, Field{[](const DatConfig& c) { return (table).print(c.name); }, \
+                [](DatConfig& c, const std::string& t) { return (table).parse(t, c.name); }}}
+#define DATNAV_STRING(name) \
+  {#name, Field{[](const DatConfig& c) { return c.name; }, \
+                [](DatConfig& c, const std::string& t) { c.name = t; return true; }}}
+// clang-format on
 
 const std::map<std::string, Field>& fields() {
   static const std::map<std::string, Field> table = {
@@ -272,7 +256,12 @@ Expected<DatConfig> config_from_text(const std::string& text) {
     const auto it = fields().find(key);
     if (it == fields().end()) return make_error("config", "unknown key '" + key + "'");
     if (!it->second.parse(config, value)) {
-      return make_error("config", "bad value '" + value + "' for '" + key + "'");
+      std::string what = "bad value '";
+      what += value;
+      what += "' for '";
+      what += key;
+      what += "'";
+      return make_error("config", what);
     }
     seen.insert(key);
   }
