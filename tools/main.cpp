@@ -37,8 +37,14 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  for (auto& [command, runner] : runners) {
-    if (command->parsed()) return runner();
+  try {
+    for (auto& [command, runner] : runners) {
+      if (command->parsed()) return runner();
+    }
+  } catch (const std::exception& e) {
+    // Bad input never gets here (commands return messages); this is a bug.
+    std::cerr << "datnav: internal error: " << e.what() << "\n";
+    return 2;
   }
   return 1;
 }

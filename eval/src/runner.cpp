@@ -299,6 +299,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   };
 
   std::vector<std::thread> threads;
+  threads.reserve(config.workers);
   for (int w = 0; w < config.workers; ++w) threads.emplace_back(worker);
   // Progress on stderr: done, rate, ETA, running SR.
   const std::size_t todo = work.size();

@@ -32,7 +32,7 @@ struct Parser {
     return false;
   }
 
-  bool check_keys(const json& j, const std::string& where, std::set<std::string> allowed) {
+  bool check_keys(const json& j, const std::string& where, const std::set<std::string>& allowed) {
     if (!j.is_object()) return fail(where, "must be a JSON object");
     for (const auto& [key, value] : j.items()) {
       if (!allowed.count(key)) return fail(where, "unknown field \"" + key + "\"");

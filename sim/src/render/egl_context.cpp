@@ -233,6 +233,7 @@ std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_no
   std::vector<EglDeviceInfo> infos;
   const std::vector<EGLDeviceEXT> devices =
       api.GetPlatformDisplay ? query_devices() : std::vector<EGLDeviceEXT>{};
+  infos.reserve(devices.size());
   for (int i = 0; i < int(devices.size()); ++i) infos.push_back(describe(devices[i], i));
   auto device_display = [&](int i) {
     Candidate c;
@@ -343,6 +344,7 @@ Expected<std::vector<EglDeviceInfo>> list_egl_devices() {
   }
   std::vector<EglDeviceInfo> out;
   const auto devices = query_devices();
+  out.reserve(devices.size());
   for (int i = 0; i < int(devices.size()); ++i) out.push_back(describe(devices[i], i));
   return out;
 }

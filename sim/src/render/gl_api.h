@@ -78,8 +78,8 @@ struct Gl {
 
   // Resolves every entry point; returns the name of the first missing one, or "".
   std::string load(const EglContext& context) {
-#define DATNAV_GL_LOAD(type, member, name)                      \
-  member = reinterpret_cast<type>(context.proc_address(#name)); \
+#define DATNAV_GL_LOAD(type, member, name)                        \
+  (member) = reinterpret_cast<type>(context.proc_address(#name)); \
   if (!member) return #name;
     DATNAV_GL_FUNCTIONS(DATNAV_GL_LOAD)
 #undef DATNAV_GL_LOAD

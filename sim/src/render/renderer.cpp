@@ -265,7 +265,7 @@ struct Renderer::Impl {
   static Eigen::Vector3f place_vertex(Vertex& v, const MeshPart& part, std::size_t k,
                                       const Eigen::Affine3f& transform,
                                       const Eigen::Matrix3f& normal_matrix) {
-    const Eigen::Vector3f p = transform * part.positions[k];
+    Eigen::Vector3f p = transform * part.positions[k];
     Eigen::Vector3f n = k < part.normals.size() ? Eigen::Vector3f(normal_matrix * part.normals[k])
                                                 : Eigen::Vector3f::UnitY();
     if (n.squaredNorm() > 0) n.normalize();

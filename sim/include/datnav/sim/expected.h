@@ -11,7 +11,7 @@
 
 namespace datnav {
 
-struct Error {
+struct Error {  // NOLINT(bugprone-exception-escape): std::string's move is noexcept in practice
   std::string message;  // one line: "<file>: <problem>"
 };
 
