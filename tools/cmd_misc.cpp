@@ -4,6 +4,8 @@
 #include "commands.h"
 #include "datnav/scenes/primitive_room.h"
 #ifdef DATNAV_HAVE_TORCH
+#include "datnav/dat/config.h"
+#include "datnav/dat/model.h"
 #include "datnav/dat/torch_info.h"
 #endif
 
@@ -30,6 +32,37 @@ Runner add_make_scene(CLI::App& app) {
     return 0;
   };
 }
+
+#ifdef DATNAV_HAVE_TORCH
+Runner add_dat_init(CLI::App& app) {
+  auto* command = app.add_subcommand("dat-init",
+                                     "Write an untrained DAT checkpoint (a preset and a table "
+                                     "variant) for `eval --agent dat:FILE`; "
+                                     "training (`datnav train`) is not built yet");
+  auto preset = std::make_shared<std::string>("cpu");
+  auto variant = std::make_shared<std::string>();
+  auto seed = std::make_shared<std::uint64_t>(0);
+  auto out = std::make_shared<std::string>();
+  command->add_option("--preset", *preset, "paper | cpu")
+      ->check(CLI::IsMember({"paper", "cpu"}))
+      ->capture_default_str();
+  command->add_option("--variant", *variant,
+                      "A table row, e.g. ablation-1 .. ablation-9, tamsa-a5 (default: full DAT)");
+  command->add_option("--seed", *seed, "Initialisation seed")->capture_default_str();
+  command->add_option("--out", *out, "Checkpoint file")->required();
+  return [preset, variant, seed, out]() {
+    auto config =
+        variant->empty() ? dat::preset_config(*preset) : dat::variant_config(*preset, *variant);
+    if (!config) return fail(config.error().message);
+    auto model = dat::DatModel::create(*config, *seed);
+    if (!model) return fail(model.error().message);
+    auto saved = model->save(*out);
+    if (!saved) return fail(saved.error().message);
+    std::cout << "wrote " << *out << "\n";
+    return 0;
+  };
+}
+#endif
 
 Runner add_version(CLI::App& app) {
   app.add_subcommand("version", "Print the datnav version and the libraries it was built with");

@@ -3,12 +3,19 @@
 #include <map>
 
 #include "commands.h"
+#ifdef DATNAV_HAVE_TORCH
+#include "datnav/dat/dat_agent.h"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{
       "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
       "Run 'datnav COMMAND --help' for the options of a command."};
   app.require_subcommand(1);
+#ifdef DATNAV_HAVE_TORCH
+  datnav::register_agent_factory(
+      "dat", [](const std::string& checkpoint) { return datnav::dat::make_dat_agent(checkpoint); });
+#endif
   std::map<CLI::App*, datnav::cli::Runner> runners;
   auto add = [&](datnav::cli::Runner (*adder)(CLI::App&)) {
     const std::size_t before = app.get_subcommands({}).size();
@@ -23,6 +30,9 @@ int main(int argc, char** argv) {
   add(datnav::cli::add_metrics);
   add(datnav::cli::add_table);
   add(datnav::cli::add_version);
+#ifdef DATNAV_HAVE_TORCH
+  add(datnav::cli::add_dat_init);
+#endif
 #ifdef DATNAV_HAVE_RENDER_COMMANDS
   add(datnav::cli::add_render);
   add(datnav::cli::add_topdown);

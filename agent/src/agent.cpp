@@ -1,5 +1,8 @@
 #include "datnav/agent/agent.h"
 
+#include <map>
+#include <mutex>
+
 namespace datnav {
 namespace {
 
@@ -49,12 +52,39 @@ std::uint64_t keyed_random(std::uint64_t seed, const std::string& key, std::uint
   return splitmix(splitmix(seed ^ h) + counter);
 }
 
+namespace {
+std::mutex& factory_mutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, AgentFactory>& factories() {
+  static std::map<std::string, AgentFactory> f;
+  return f;
+}
+}  // namespace
+
+void register_agent_factory(const std::string& prefix, AgentFactory factory) {
+  std::lock_guard<std::mutex> lock(factory_mutex());
+  factories()[prefix] = factory;
+}
+
 Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec) {
   if (spec == "random") return std::unique_ptr<Agent>(new RandomAgent());
   if (spec == "oracle") return std::unique_ptr<Agent>(new OracleAgent());
-  if (spec.rfind("dat:", 0) == 0 || spec.rfind("torchscript:", 0) == 0) {
-    return make_error("agent \"" + spec + "\"",
-                      "DAT and TorchScript agents are not built into this version yet");
+  if (const auto colon = spec.find(':'); colon != std::string::npos) {
+    AgentFactory factory = nullptr;
+    {
+      std::lock_guard<std::mutex> lock(factory_mutex());
+      const auto it = factories().find(spec.substr(0, colon));
+      if (it != factories().end()) factory = it->second;
+    }
+    if (factory) return factory(spec.substr(colon + 1));
+    if (spec.rfind("dat:", 0) == 0 || spec.rfind("torchscript:", 0) == 0) {
+      return make_error(
+          "agent \"" + spec + "\"",
+          "this datnav was built without that agent (DAT needs DATNAV_WITH_TORCH=ON; TorchScript "
+          "agents are not implemented yet)");
+    }
   }
   return make_error("agent \"" + spec + "\"",
                     "unknown agent; expected random, oracle, dat:CHECKPOINT or torchscript:FILE");

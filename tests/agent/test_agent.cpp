@@ -64,5 +64,21 @@ TEST(Agent, OracleFollowsThePrivilegedView) {
   EXPECT_EQ(keyed_random(1, "a", 5), keyed_random(1, "a", 5));
 }
 
+Expected<std::unique_ptr<Agent>> make_test_agent(const std::string& argument) {
+  if (argument != "ok") return make_error("test agent", "bad argument " + argument);
+  return make_agent("random");
+}
+
+TEST(Agent, RegisteredFactoriesReceiveTheirArgument) {
+  EXPECT_FALSE(make_agent("test:ok").ok());  // not registered yet
+  register_agent_factory("test", make_test_agent);
+  auto ok = make_agent("test:ok");
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ((*ok)->name(), "random");
+  auto bad = make_agent("test:other");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("bad argument other"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace datnav

@@ -83,5 +83,18 @@ expect_fail "absent target" "no object of category" "$DATNAV" path "$work/room" 
 expect_fail "bad --up" "--up" "$DATNAV" scene-info "$work/room" --up x
 expect_fail "bad --start" "--start" "$DATNAV" scene-info "$work/room" --start abc
 
+# The DAT agent through the CLI (LibTorch builds only): an untrained checkpoint runs end to end.
+if "$DATNAV" version | grep -q LibTorch; then
+  "$DATNAV" dat-init --preset cpu --out "$work/dat.ckpt" >/dev/null && ok || bad "dat-init"
+  "$DATNAV" gen-episodes --scenes "$work/set" --split test --per-type 4 --seed 1 --out "$work/e.json.gz" >/dev/null 2>&1 ||
+    { mkdir -p "$work/set" && cp -r "$work/room" "$work/set/living_room_22" &&
+      "$DATNAV" gen-episodes --scenes "$work/set" --split test --per-type 4 --seed 1 --out "$work/e.json.gz" >/dev/null; }
+  "$DATNAV" eval --scenes "$work/set" --episodes "$work/e.json.gz" --agent "dat:$work/dat.ckpt" --size 64 --quiet \
+    --out "$work/dat.jsonl" 2>/dev/null && [ "$(wc -l <"$work/dat.jsonl")" -eq 4 ] && ok || bad "eval dat:"
+  printf 'garbage' >"$work/corrupt.ckpt"
+  expect_fail "corrupt checkpoint" "corrupt.ckpt" "$DATNAV" eval --scenes "$work/set" --episodes "$work/e.json.gz" \
+    --agent "dat:$work/corrupt.ckpt" --out "$work/dat2.jsonl"
+fi
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -49,10 +49,16 @@ class Agent {
   virtual bool needs_images() const { return false; }
 };
 
-// "random" (uniform over the 6 actions, the paper's Random row) or "oracle".
-// Later issues add "dat:CHECKPOINT" and "torchscript:FILE". Unknown specs fail
+// "random" (uniform over the 6 actions, the paper's Random row), "oracle", or
+// "PREFIX:ARGUMENT" for a registered factory (the CLI registers "dat:" when it
+// is built with LibTorch, so this library never links it). Unknown specs fail
 // with a message listing what is accepted.
 Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec);
+
+// A factory for specs "PREFIX:ARGUMENT"; it receives ARGUMENT.
+using AgentFactory = Expected<std::unique_ptr<Agent>> (*)(const std::string& argument);
+// Registers (or replaces) the factory of `prefix` (without the colon). Thread-safe.
+void register_agent_factory(const std::string& prefix, AgentFactory factory);
 
 // Counter-based RNG (SplitMix64) keyed by (seed, text, counter): the same
 // numbers whatever thread or order an episode runs in.
