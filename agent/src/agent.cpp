@@ -1,4 +1,5 @@
 #include "datnav/agent/agent.h"
+#include "datnav/sim/random.h"
 
 #include <map>
 #include <mutex>
@@ -6,12 +7,7 @@
 namespace datnav {
 namespace {
 
-std::uint64_t splitmix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+constexpr auto splitmix = splitmix64;  // datnav/sim/random.h
 
 class RandomAgent : public Agent {
  public:

@@ -1,4 +1,5 @@
 #include "datnav/scenes/room_generator.h"
+#include "datnav/sim/random.h"
 
 #include <unistd.h>
 #include <algorithm>
@@ -25,14 +26,7 @@ constexpr float kGrid = 0.25f;
 constexpr float kAgentRadius = 0.2f;
 constexpr float kGap = 0.02f;  // between pieces of furniture, m
 
-// Counter-based RNG (SplitMix64 of key + counter): the n-th draw depends only
-// on the key and n, never on a library's distribution implementation.
-std::uint64_t mix(std::uint64_t z) {
-  z += 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+constexpr auto mix = splitmix64;  // datnav/sim/random.h
 
 struct Rng {
   std::uint64_t key = 0;

@@ -1,4 +1,5 @@
 #include "datnav/sim/visibility.h"
+#include "datnav/sim/random.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,13 +10,7 @@ namespace {
 
 constexpr float kDegToRad = float(M_PI) / 180.0f;
 
-// SplitMix64: a small counter-based generator, identical on every platform.
-std::uint64_t splitmix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+constexpr auto splitmix = splitmix64;  // datnav/sim/random.h
 float unit_float(std::uint64_t key) { return float(splitmix(key) >> 40) / float(1 << 24); }
 
 // Area-weighted points on an object's surface, world frame, deterministic.

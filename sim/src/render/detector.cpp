@@ -1,4 +1,5 @@
 #include "datnav/sim/detector.h"
+#include "datnav/sim/random.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,12 +9,7 @@
 namespace datnav {
 namespace {
 
-std::uint64_t splitmix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
+constexpr auto splitmix = splitmix64;  // datnav/sim/random.h
 
 // Counter-based stream: draw k of the stream (seed, frame, category).
 struct Stream {
