@@ -7,7 +7,8 @@
 #include "datnav/dat/dat_agent.h"
 #endif
 
-int main(int argc, char** argv) {
+namespace {
+int run(int argc, char** argv) {
   CLI::App app{
       "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
       "Run 'datnav COMMAND --help' for the options of a command."};
@@ -47,14 +48,22 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  for (auto& [command, runner] : runners) {
+    if (command->parsed()) return runner();
+  }
+  return 1;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
   try {
-    for (auto& [command, runner] : runners) {
-      if (command->parsed()) return runner();
-    }
+    return run(argc, argv);
   } catch (const std::exception& e) {
     // Bad input never gets here (commands return messages); this is a bug.
     std::cerr << "datnav: internal error: " << e.what() << "\n";
     return 2;
+  } catch (...) {
+    std::cerr << "datnav: internal error\n";
+    return 2;
   }
-  return 1;
 }

@@ -80,7 +80,7 @@ struct Gl {
   std::string load(const EglContext& context) {
 #define DATNAV_GL_LOAD(type, member, name)                        \
   (member) = reinterpret_cast<type>(context.proc_address(#name)); \
-  if (!member) return #name;
+  if (!(member)) return #name;
     DATNAV_GL_FUNCTIONS(DATNAV_GL_LOAD)
 #undef DATNAV_GL_LOAD
     return "";

@@ -16,7 +16,7 @@ struct Error {  // NOLINT(bugprone-exception-escape): std::string's move is noex
 };
 
 template <class T>
-class [[nodiscard]] Expected {
+class [[nodiscard]] Expected {  // NOLINT(bugprone-exception-escape): moves only throw on bad_alloc
  public:
   Expected(T value) : state_(std::move(value)) {}      // NOLINT: implicit by design
   Expected(Error error) : state_(std::move(error)) {}  // NOLINT: implicit by design
