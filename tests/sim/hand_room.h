@@ -14,6 +14,7 @@
 #include <cmath>
 #include <vector>
 
+#include "datnav/sim/motion.h"
 #include "datnav/sim/scene.h"
 
 namespace datnav::testing {
@@ -26,6 +27,16 @@ struct Rect {
     return std::hypot(dx, dz);
   }
 };
+
+// A pose on the 0.25 m grid at (x, z) metres.
+inline AgentPose at(float x, float z, int rotation, int horizon = 0) {
+  AgentPose p;
+  p.ix = static_cast<int>(std::lround(x / 0.25f));
+  p.iz = static_cast<int>(std::lround(z / 0.25f));
+  p.rotation = rotation;
+  p.horizon = horizon;
+  return p;
+}
 
 inline const std::vector<Rect>& hand_room_footprints() {
   static const std::vector<Rect> rects = {{1.75f, 1.75f, 2.25f, 2.25f},

@@ -8,14 +8,7 @@
 namespace datnav {
 namespace {
 
-AgentPose at(float x, float z, int rotation, int horizon = 0) {
-  AgentPose p;
-  p.ix = static_cast<int>(std::lround(x / 0.25f));
-  p.iz = static_cast<int>(std::lround(z / 0.25f));
-  p.rotation = rotation;
-  p.horizon = horizon;
-  return p;
-}
+using testing::at;
 
 class Motion : public ::testing::Test {
  protected:
