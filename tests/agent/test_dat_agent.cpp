@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include "../sim/test_files.h"
 
 namespace datnav::dat {
 namespace {
@@ -10,8 +11,7 @@ namespace {
 class DatAgentTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / "datnav_test_dat_agent";
-    std::filesystem::create_directories(dir_);
+    dir_ = testing::temp_folder();
     checkpoint_ = (dir_ / "cpu.pt").string();
     auto config = variant_config("cpu", "dat");
     ASSERT_TRUE(config.ok());

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <random>
 
+#include "../sim/test_files.h"
 #include "datnav/dat/tomg.h"
 
 namespace datnav::dat {
@@ -142,8 +143,7 @@ TEST(DatModel, SameSeedSameOutputsAndLstmCarriesState) {
 }
 
 TEST(DatModel, SaveLoadGivesIdenticalOutputs) {
-  const auto dir = std::filesystem::temp_directory_path() / "datnav_test_dat_model";
-  std::filesystem::create_directories(dir);
+  const auto dir = testing::temp_folder();
   for (const auto& variant : {"dat", "ablation-1", "tamsa-transformer"}) {
     const auto c = cpu(variant);
     auto model = DatModel::create(c, 21);
@@ -169,8 +169,7 @@ TEST(DatModel, SaveLoadGivesIdenticalOutputs) {
 }
 
 TEST(DatModel, CorruptOrMissingCheckpointsAreRefused) {
-  const auto dir = std::filesystem::temp_directory_path() / "datnav_test_dat_corrupt";
-  std::filesystem::create_directories(dir);
+  const auto dir = testing::temp_folder();
   const auto missing = DatModel::load((dir / "nothing.pt").string());
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("nothing.pt"), std::string::npos);

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "../sim/test_files.h"
 #include "datnav/dat/model.h"
 
 namespace datnav::dat {
@@ -120,8 +121,7 @@ TEST(DatModules, SearchAssociationIsADistributionOverTheRows) {
 // A checkpoint whose weights do not fit its config can only be written by hand
 // (with torch), so DatModel::load's refusal is tested here rather than in test_dat_model.
 TEST(DatModules, CheckpointWhoseWeightsDoNotFitItsConfigIsRefused) {
-  const auto path =
-      (std::filesystem::temp_directory_path() / "datnav_test_dat_mismatch.pt").string();
+  const auto path = (testing::temp_folder() / "mismatch.pt").string();
   auto write = [&](const DatConfig& stated, const DatConfig& actual) {
     DatNet net(actual);
     torch::serialize::OutputArchive archive, weights;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include "../sim/test_files.h"
 
 namespace datnav::dat {
 namespace {
@@ -92,8 +93,7 @@ TEST(DatTrainer, ActorCriticLearnsARewardedAction) {
 }
 
 TEST(DatTrainer, ResumeContinuesExactly) {
-  const auto dir = std::filesystem::temp_directory_path() / "datnav_test_dat_trainer";
-  std::filesystem::create_directories(dir);
+  const auto dir = testing::temp_folder();
   const auto path = (dir / "train.pt").string();
   auto config = variant_config("cpu", "dat");
   const auto inputs = samples(*config, 6, 8);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "../sim/test_files.h"
 #include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/sim/categories.h"
 
@@ -117,8 +118,7 @@ TEST(Sh3dPack, MissingFolderFailsByName) {
 }
 
 TEST(Sh3dPack, CorruptArchiveFailsByName) {
-  const auto dir = std::filesystem::temp_directory_path() / "datnav_corrupt_sh3f";
-  std::filesystem::create_directories(dir);
+  const auto dir = testing::temp_folder();
   { std::ofstream(dir / "Broken.sh3f") << "this is not a zip"; }
   auto pack = make_sh3d_pack(dir.string());
   ASSERT_FALSE(pack);

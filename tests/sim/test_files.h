@@ -2,6 +2,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -9,11 +10,14 @@
 
 namespace datnav::testing {
 
-// A fresh empty folder under the system temp dir, unique per test.
+// A fresh empty folder under the system temp dir, unique per test and per
+// process (ctest runs tests of one binary as parallel processes, and two
+// checkouts may run their suites at the same time).
 inline std::filesystem::path temp_folder() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   const auto dir = std::filesystem::temp_directory_path() /
-                   (std::string("datnav_") + info->test_suite_name() + "_" + info->name());
+                   (std::string("datnav_") + info->test_suite_name() + "_" + info->name() + "_" +
+                    std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
