@@ -79,11 +79,25 @@ TEST_F(DatAgentTest, LoadsActsAndIsReproducible) {
   }
 }
 
+TEST_F(DatAgentTest, AnUnknownOrMisShapedImageEncoderIsRefused) {
+  auto unknown = make_dat_agent(checkpoint_, {.image_encoder = "resnet-from-nowhere"});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("resnet-from-nowhere"), std::string::npos);
+  EXPECT_NE(unknown.error().message.find("cpu.pt"), std::string::npos);
+  EXPECT_FALSE(make_image_encoder("cell-colour", 0, 7).ok());
+  auto encoder = make_image_encoder("cell-colour", 16, 3);
+  ASSERT_TRUE(encoder.ok());
+  EXPECT_EQ((*encoder)->encode(rgb_.data(), 60, 40).size(), 16u * 3 * 3);
+  EXPECT_EQ((*encoder)->spec(), "cell-colour");
+}
+
 TEST_F(DatAgentTest, BuildsInputsAndTheTomgFromObservations) {
   auto model = DatModel::load(checkpoint_);
   ASSERT_TRUE(model.ok());
   const DatConfig config = model->config();
-  DatAgent agent(std::move(model).value(), "dat", {.greedy = true});
+  auto encoder = make_image_encoder("cell-colour", config.image_channels, config.image_grid);
+  ASSERT_TRUE(encoder.ok());
+  DatAgent agent(std::move(model).value(), std::move(encoder).value(), "dat", {.greedy = true});
   agent.reset(episode());
   agent.act(observation(0, 0.3f, 0, 0));  // below cf: no node
   EXPECT_EQ(agent.memory().visited().size(), 0u);

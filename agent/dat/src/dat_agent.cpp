@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
-#include "datnav/dat/image_features.h"
-
 namespace datnav::dat {
 
-DatAgent::DatAgent(DatModel model, std::string name, DatAgentOptions options)
+DatAgent::DatAgent(DatModel model, std::unique_ptr<ImageEncoder> encoder, std::string name,
+                   DatAgentOptions options)
     : model_(std::move(model)),
+      encoder_(std::move(encoder)),
       name_(std::move(name)),
       options_(options),
       tomg_(model_.config().tomg_length, model_.config().tomg_confidence,
@@ -30,7 +30,7 @@ StepInput DatAgent::make_input(const Observation& obs) {
   in.target = std::clamp(obs.target >= 0 ? obs.target : episode_.target, 0, kNumCategories - 1);
   in.previous_action = previous_action_;
   const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
-  in.image = cell_colour_features(rgb, obs.width, obs.height, c.image_channels, c.image_grid);
+  in.image = encoder_->encode(rgb, obs.width, obs.height);
 
   // Detector rows: appearance (zeros: the simulated detector gives none), box
   // normalised by the image size, confidence, target indicator.
@@ -93,8 +93,12 @@ Expected<std::unique_ptr<Agent>> make_dat_agent(const std::string& checkpoint,
                                                 DatAgentOptions options) {
   auto model = DatModel::load(checkpoint);
   if (!model) return model.error();
-  return std::unique_ptr<Agent>(
-      std::make_unique<DatAgent>(std::move(model).value(), "dat:" + checkpoint, options));
+  const DatConfig& c = model->config();
+  const std::string spec = options.image_encoder.empty() ? c.image_encoder : options.image_encoder;
+  auto encoder = make_image_encoder(spec, c.image_channels, c.image_grid);
+  if (!encoder) return make_error(checkpoint, encoder.error().message);
+  return std::unique_ptr<Agent>(std::make_unique<DatAgent>(
+      std::move(model).value(), std::move(encoder).value(), "dat:" + checkpoint, options));
 }
 
 }  // namespace datnav::dat

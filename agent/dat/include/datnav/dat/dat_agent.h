@@ -7,6 +7,7 @@
 #include <string>
 
 #include "datnav/agent/agent.h"
+#include "datnav/dat/image_encoder.h"
 #include "datnav/dat/model.h"
 #include "datnav/dat/tomg.h"
 
@@ -16,11 +17,15 @@ struct DatAgentOptions {
   // true: argmax of the policy; false: sample it with the keyed RNG of
   // (episode seed, episode id, step), so runs are reproducible in any order.
   bool greedy = false;
+  // Image encoder spec (image_encoder.h); empty: the checkpoint's config.image_encoder.
+  std::string image_encoder;
 };
 
 class DatAgent final : public Agent {
  public:
-  DatAgent(DatModel model, std::string name, DatAgentOptions options = {});
+  // `encoder` must produce the model's image shape (make_dat_agent checks it).
+  DatAgent(DatModel model, std::unique_ptr<ImageEncoder> encoder, std::string name,
+           DatAgentOptions options = {});
 
   void reset(const EpisodeSpec& episode) override;
   Action act(const Observation& observation) override;
@@ -36,6 +41,7 @@ class DatAgent final : public Agent {
 
  private:
   DatModel model_;
+  std::unique_ptr<ImageEncoder> encoder_;
   std::string name_;
   DatAgentOptions options_;
   Tomg tomg_;
@@ -45,7 +51,8 @@ class DatAgent final : public Agent {
   StepOutput output_;
 };
 
-// Loads CHECKPOINT (DatModel::save) and wraps it; the factory's "dat:CHECKPOINT".
+// Loads CHECKPOINT (DatModel::save) and its image encoder and wraps them; the
+// factory's "dat:CHECKPOINT".
 Expected<std::unique_ptr<Agent>> make_dat_agent(const std::string& checkpoint,
                                                 DatAgentOptions options = {});
 
