@@ -11,7 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libhdf5-dev libmeshoptimizer-dev
   libtorch-dev
   sweethome3d-furniture
-  python3
+  python3 python3-numpy python3-h5py python3-torch
 )
 
 missing=()
