@@ -13,4 +13,9 @@ if(DATNAV_WITH_TORCH)
   target_link_libraries(datnav_dat PUBLIC datnav_agent PRIVATE datnav_warnings ${TORCH_LIBRARIES})
   # Torch's own flags stay private: nothing outside datnav_dat sees torch headers.
   target_compile_options(datnav_dat PRIVATE ${TORCH_CXX_FLAGS})
+  # Image encoders, their training and TorchScript agents (docs/image-encoder.md,
+  # docs/torchscript.md); builtin:NAME encoders are looked up in models/.
+  target_sources(datnav_dat PRIVATE dat/src/cnn_encoder.cpp dat/src/encoder_training.cpp
+                                    dat/src/torchscript_agent.cpp)
+  target_compile_definitions(datnav_dat PRIVATE DATNAV_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endif()

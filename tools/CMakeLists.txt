@@ -5,6 +5,7 @@ target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes da
 target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
 if(DATNAV_WITH_TORCH)
   target_link_libraries(datnav PRIVATE datnav_dat)
+  target_sources(datnav PRIVATE cmd_encoder.cpp)
   target_compile_definitions(datnav PRIVATE DATNAV_HAVE_TORCH=1)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.cpp)

@@ -5,6 +5,7 @@
 #include "commands.h"
 #ifdef DATNAV_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
+#include "datnav/dat/torchscript_agent.h"
 #endif
 
 namespace {
@@ -16,6 +17,9 @@ int run(int argc, char** argv) {
 #ifdef DATNAV_HAVE_TORCH
   datnav::register_agent_factory(
       "dat", [](const std::string& checkpoint) { return datnav::dat::make_dat_agent(checkpoint); });
+  datnav::register_agent_factory("torchscript", [](const std::string& file) {
+    return datnav::dat::make_torchscript_agent(file);
+  });
 #endif
   std::map<CLI::App*, datnav::cli::Runner> runners;
   auto add = [&](datnav::cli::Runner (*adder)(CLI::App&)) {
@@ -33,6 +37,7 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH
   add(datnav::cli::add_dat_init);
+  add(datnav::cli::add_train_encoder);
 #endif
 #ifdef DATNAV_HAVE_RENDER_COMMANDS
   add(datnav::cli::add_render);

@@ -8,6 +8,9 @@ datnav_add_test(test_dat_image_features agent/test_dat_image_features.cpp datnav
 datnav_add_test(test_dat_agent agent/test_dat_agent.cpp datnav_dat)
 datnav_add_test(test_dat_trainer agent/test_dat_trainer.cpp datnav_dat)
 datnav_add_test(test_dat_modules agent/test_dat_modules.cpp datnav_dat)
+datnav_add_test(test_dat_image_encoder agent/test_dat_image_encoder.cpp datnav_dat)
+datnav_add_test(test_dat_torchscript_agent agent/test_dat_torchscript_agent.cpp datnav_dat)
+datnav_add_test(test_dat_encoder_training agent/test_dat_encoder_training.cpp datnav_dat)
 find_package(Torch REQUIRED QUIET)  # its targets are scoped to agent/; find them here too
 target_include_directories(test_dat_modules PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
 target_link_libraries(test_dat_modules PRIVATE ${TORCH_LIBRARIES})

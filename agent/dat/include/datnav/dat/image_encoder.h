@@ -1,9 +1,26 @@
 // Image encoders: RGB -> the image feature map a DatModel reads
-// (channels x grid x grid floats, channel-major). Torch-free façade.
+// (channels x grid x grid floats, channel-major). Torch-free façade; see
+// docs/image-encoder.md.
 //
 // Specs (DatConfig::image_encoder, `--image-encoder`):
-//   "cell-colour"      the training-free colour-statistics encoder (image_features.h)
-// Later specs (trained and TorchScript encoders) are added by make_image_encoder.
+//   "cell-colour"       the training-free colour-statistics encoder (image_features.h)
+//   "cnn:FILE"          a CNN trained by `datnav train-encoder` (encoder_training.h):
+//                       the image is area-resampled to the file's input size (96 x 96
+//                       for the shipped one), 4 convolutions, a 1x1 convolution to
+//                       `channels`, ReLU, average pooling to grid x grid
+//   "builtin:NAME"      "cnn:" of NAME.pt found by find_model_file() (e.g.
+//                       builtin:encoder-cpu, the cpu preset's default)
+//   "torchscript:FILE"  any TorchScript module a user brings (e.g. a torchvision
+//                       ResNet18 without its pooling and fc layers). Contract:
+//                       forward(x) with x a float tensor [1, 3, 224, 224]: the RGB
+//                       image with values in [0, 1] resized to 224 x 224
+//                       (torch.nn.functional.interpolate, bilinear,
+//                       align_corners=False, no antialias) and normalised per
+//                       channel with the ImageNet mean (0.485, 0.456, 0.406) and
+//                       std (0.229, 0.224, 0.225); it returns a float tensor
+//                       [1, channels, grid, grid] (or [channels, grid, grid]).
+//                       The shape is checked once at load time on a black image.
+// Relative FILEs are relative to the working directory.
 #pragma once
 
 #include <cstdint>
@@ -32,5 +49,14 @@ class ImageEncoder {
 // message naming both shapes, an unknown spec or unreadable file by name.
 Expected<std::unique_ptr<ImageEncoder>> make_image_encoder(const std::string& spec, int channels,
                                                            int grid);
+
+// Side of the square image a "torchscript:" encoder receives, pixels.
+inline constexpr int kTorchScriptEncoderSize = 224;
+
+// Where "builtin:NAME" looks for NAME.pt, first hit wins: every folder of the
+// environment variable DATNAV_MODELS (':'-separated), then the source tree's
+// models/ (compiled in), then models/ and ../models/ under the working
+// directory. Fails naming every folder it tried.
+Expected<std::string> find_model_file(const std::string& name);
 
 }  // namespace datnav::dat

@@ -1,0 +1,222 @@
+#include "cnn_encoder.h"
+
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "cnn_encoder_net.h"
+
+namespace datnav::dat {
+namespace {
+
+constexpr std::int64_t kCnnFormat = 1;
+
+torch::Tensor text_tensor(const std::string& text) {
+  auto t = torch::empty({static_cast<std::int64_t>(text.size())}, torch::kUInt8);
+  if (!text.empty()) std::memcpy(t.data_ptr<std::uint8_t>(), text.data(), text.size());
+  return t;
+}
+
+std::string tensor_text(const torch::Tensor& t) {
+  const auto c = t.contiguous().to(torch::kUInt8);
+  return std::string(reinterpret_cast<const char*>(c.data_ptr<std::uint8_t>()),
+                     static_cast<std::size_t>(c.numel()));
+}
+
+std::string shape_text(const torch::Tensor& t) {
+  std::ostringstream out;
+  out << t.sizes();
+  return out.str();
+}
+
+std::string shape_record(const CnnShape& s) {
+  return "channels=" + std::to_string(s.channels) + "\ngrid=" + std::to_string(s.grid) +
+         "\nsize=" + std::to_string(s.size) + "\nwidth=" + std::to_string(s.width) + "\n";
+}
+
+// Parses shape_record(); every key must be present, positive and in range.
+bool parse_shape(const std::string& text, CnnShape& shape) {
+  std::map<std::string, int> values;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) return false;
+    try {
+      std::size_t used = 0;
+      const int v = std::stoi(line.substr(eq + 1), &used);
+      if (used != line.size() - eq - 1) return false;
+      values[line.substr(0, eq)] = v;
+    } catch (...) {
+      return false;
+    }
+  }
+  for (const char* key : {"channels", "grid", "size", "width"}) {
+    const auto it = values.find(key);
+    if (it == values.end() || it->second <= 0 || it->second > 4096) return false;
+  }
+  if (values.size() != 4) return false;
+  shape = {values["channels"], values["grid"], values["size"], values["width"]};
+  return shape.size >= 8;
+}
+
+class CnnImageEncoder final : public ImageEncoder {
+ public:
+  CnnImageEncoder(CnnBackbone net, std::string spec)
+      : net_(std::move(net)), spec_(std::move(spec)) {
+    net_->eval();
+  }
+  std::vector<float> encode(const std::uint8_t* rgb, int width, int height) override {
+    const CnnShape& s = net_->shape;
+    std::vector<float> out(static_cast<std::size_t>(s.channels) * s.grid * s.grid, 0.0f);
+    if (rgb == nullptr || width <= 0 || height <= 0) return out;
+    torch::NoGradGuard no_grad;
+    const auto features =
+        net_->forward(preprocess_rgb(rgb, width, height, s.size).unsqueeze(0)).contiguous();
+    std::memcpy(out.data(), features.data_ptr<float>(), out.size() * sizeof(float));
+    return out;
+  }
+  int channels() const override { return net_->shape.channels; }
+  int grid() const override { return net_->shape.grid; }
+  std::string spec() const override { return spec_; }
+
+ private:
+  CnnBackbone net_;
+  std::string spec_;
+};
+
+}  // namespace
+
+CnnBackboneImpl::CnnBackboneImpl(const CnnShape& s) : shape(s) {
+  namespace nn = torch::nn;
+  const int w = s.width;
+  conv1 = register_module("conv1", nn::Conv2d(nn::Conv2dOptions(3, w, 5).stride(2).padding(2)));
+  conv2 = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(w, 2 * w, 3).stride(2).padding(1)));
+  conv3 =
+      register_module("conv3", nn::Conv2d(nn::Conv2dOptions(2 * w, 4 * w, 3).stride(2).padding(1)));
+  conv4 =
+      register_module("conv4", nn::Conv2d(nn::Conv2dOptions(4 * w, 4 * w, 3).stride(1).padding(1)));
+  out = register_module("out", nn::Conv2d(nn::Conv2dOptions(4 * w, s.channels, 1)));
+}
+
+torch::Tensor CnnBackboneImpl::forward(const torch::Tensor& x) {
+  auto h = torch::relu(conv1->forward(x));
+  h = torch::relu(conv2->forward(h));
+  h = torch::relu(conv3->forward(h));
+  h = torch::relu(conv4->forward(h));
+  h = torch::relu(out->forward(h));
+  return torch::adaptive_avg_pool2d(h, {shape.grid, shape.grid});
+}
+
+torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int size) {
+  if (rgb == nullptr || width <= 0 || height <= 0) return torch::zeros({3, size, size});
+  const auto bytes = torch::from_blob(const_cast<std::uint8_t*>(rgb), {height, width, 3},
+                                      torch::kUInt8);  // read only: converted at once below
+  const auto image = bytes.permute({2, 0, 1}).to(torch::kFloat32).div(255.0f).unsqueeze(0);
+  return torch::adaptive_avg_pool2d(image, {size, size}).squeeze(0).contiguous();
+}
+
+torch::Tensor normalise_input(const torch::Tensor& resampled) {
+  return resampled.sub(0.5f).div(0.25f);
+}
+
+torch::Tensor preprocess_rgb(const std::uint8_t* rgb, int width, int height, int size) {
+  if (rgb == nullptr || width <= 0 || height <= 0) return torch::zeros({3, size, size});
+  return normalise_input(resample_rgb(rgb, width, height, size)).contiguous();
+}
+
+Expected<bool> save_cnn(const CnnBackbone& net, const std::string& info, const std::string& path) {
+  torch::serialize::OutputArchive archive;
+  archive.write("datnav_cnn_encoder_format", torch::tensor(kCnnFormat));
+  archive.write("datnav_cnn_encoder_shape", text_tensor(shape_record(net->shape)));
+  archive.write("datnav_cnn_encoder_info", text_tensor(info));
+  torch::serialize::OutputArchive weights;
+  for (const auto& p : net->named_parameters()) weights.write(p.key(), p.value());
+  archive.write("weights", weights);
+  const std::string tmp = path + ".tmp";
+  try {
+    archive.save_to(tmp);
+    std::filesystem::rename(tmp, path);
+  } catch (const std::exception& e) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    return make_error(path, std::string("cannot write the image encoder: ") + e.what());
+  }
+  return true;
+}
+
+Expected<LoadedCnn> load_cnn(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    return make_error(path, "image encoder file not found");
+  }
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path);
+  } catch (const std::exception&) {
+    return make_error(path, "not a readable datnav CNN image encoder (corrupt or truncated)");
+  }
+  torch::Tensor version, shape_t, info_t;
+  if (!archive.try_read("datnav_cnn_encoder_format", version) ||
+      !archive.try_read("datnav_cnn_encoder_shape", shape_t)) {
+    return make_error(path,
+                      "not a datnav CNN image encoder (no datnav_cnn_encoder_format / "
+                      "shape record; a TorchScript encoder is spec torchscript:FILE)");
+  }
+  if (version.numel() != 1 || version.item<std::int64_t>() != kCnnFormat) {
+    return make_error(path, "CNN image encoder format " + shape_text(version) +
+                                " is not the format " + std::to_string(kCnnFormat) +
+                                " this datnav reads");
+  }
+  CnnShape shape;
+  if (!parse_shape(tensor_text(shape_t), shape)) {
+    return make_error(path,
+                      "bad shape record in the CNN image encoder: '" + tensor_text(shape_t) + "'");
+  }
+  LoadedCnn loaded;
+  if (archive.try_read("datnav_cnn_encoder_info", info_t)) loaded.info = tensor_text(info_t);
+  loaded.net = CnnBackbone(shape);
+  torch::serialize::InputArchive weights;
+  if (!archive.try_read("weights", weights)) {
+    return make_error(path, "CNN image encoder has no weights record");
+  }
+  torch::NoGradGuard no_grad;
+  std::size_t expected = 0;
+  for (auto& p : loaded.net->named_parameters()) {
+    torch::Tensor stored;
+    if (!weights.try_read(p.key(), stored)) {
+      return make_error(path, "CNN image encoder parameter '" + p.key() + "' is missing");
+    }
+    if (stored.sizes() != p.value().sizes()) {
+      return make_error(path, "CNN image encoder parameter '" + p.key() + "' has shape " +
+                                  shape_text(stored) + " but its shape record needs " +
+                                  shape_text(p.value()));
+    }
+    p.value().copy_(stored);
+    ++expected;
+  }
+  if (weights.keys().size() != expected) {
+    return make_error(path, "CNN image encoder holds " + std::to_string(weights.keys().size()) +
+                                " tensors but its shape record needs " + std::to_string(expected));
+  }
+  loaded.net->eval();
+  return loaded;
+}
+
+Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder(const std::string& file,
+                                                         const std::string& spec, int channels,
+                                                         int grid) {
+  auto loaded = load_cnn(file);
+  if (!loaded) return loaded.error();
+  const CnnShape& s = loaded->net->shape;
+  if (s.channels != channels || s.grid != grid) {
+    return make_error(file, "image encoder '" + spec + "' gives " + std::to_string(s.channels) +
+                                " x " + std::to_string(s.grid) + " x " + std::to_string(s.grid) +
+                                " features but the model expects " + std::to_string(channels) +
+                                " x " + std::to_string(grid) + " x " + std::to_string(grid));
+  }
+  return std::unique_ptr<ImageEncoder>(
+      std::make_unique<CnnImageEncoder>(std::move(loaded->net), spec));
+}
+
+}  // namespace datnav::dat
