@@ -8,7 +8,7 @@ if(DATNAV_WITH_TORCH)
   find_package(Torch REQUIRED)
   add_library(datnav_dat dat/src/torch_info.cpp dat/src/config.cpp dat/src/tomg.cpp
                          dat/src/modules.cpp dat/src/model.cpp dat/src/image_features.cpp dat/src/image_encoder.cpp
-                         dat/src/dat_agent.cpp dat/src/trainer.cpp)
+                         dat/src/dat_agent.cpp dat/src/trainer.cpp dat/src/training.cpp)
   target_include_directories(datnav_dat PUBLIC dat/include)
   target_link_libraries(datnav_dat PUBLIC datnav_agent PRIVATE datnav_warnings ${TORCH_LIBRARIES})
   # Torch's own flags stay private: nothing outside datnav_dat sees torch headers.

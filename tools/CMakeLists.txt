@@ -1,11 +1,13 @@
 # The datnav CLI: thin commands that parse flags into config structs.
-add_executable(datnav main.cpp common.cpp cmd_scene.cpp cmd_misc.cpp cmd_eval.cpp)
+add_executable(datnav main.cpp common.cpp cmd_scene.cpp cmd_misc.cpp cmd_eval.cpp
+                      cmd_cache.cpp)
 target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes datnav_eval CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
 if(DATNAV_WITH_TORCH)
   target_link_libraries(datnav PRIVATE datnav_dat)
   target_sources(datnav PRIVATE cmd_encoder.cpp)
+  target_sources(datnav PRIVATE cmd_train.cpp)
   target_compile_definitions(datnav PRIVATE DATNAV_HAVE_TORCH=1)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_render.cpp)

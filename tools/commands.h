@@ -15,6 +15,7 @@ Runner add_make_scene(CLI::App& app);
 Runner add_version(CLI::App& app);
 Runner add_dat_init(CLI::App& app);  // with LibTorch only
 Runner add_train_encoder(CLI::App& app);  // with LibTorch only
+Runner add_train(CLI::App& app);     // with LibTorch only
 Runner add_render(CLI::App& app);
 Runner add_topdown(CLI::App& app);
 Runner add_egl_info(CLI::App& app);
@@ -24,6 +25,8 @@ Runner add_gen_episodes(CLI::App& app);
 Runner add_eval(CLI::App& app);
 Runner add_metrics(CLI::App& app);
 Runner add_table(CLI::App& app);
+Runner add_cache(CLI::App& app);
+Runner add_export_offline(CLI::App& app);
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

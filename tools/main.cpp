@@ -34,10 +34,13 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_eval);
   add(datnav::cli::add_metrics);
   add(datnav::cli::add_table);
+  add(datnav::cli::add_cache);
+  add(datnav::cli::add_export_offline);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH
   add(datnav::cli::add_dat_init);
   add(datnav::cli::add_train_encoder);
+  add(datnav::cli::add_train);
 #endif
 #ifdef DATNAV_HAVE_RENDER_COMMANDS
   add(datnav::cli::add_render);

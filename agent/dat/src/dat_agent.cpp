@@ -5,29 +5,21 @@
 
 namespace datnav::dat {
 
-DatAgent::DatAgent(DatModel model, std::unique_ptr<ImageEncoder> encoder, std::string name,
-                   DatAgentOptions options)
-    : model_(std::move(model)),
-      encoder_(std::move(encoder)),
-      name_(std::move(name)),
-      options_(options),
-      tomg_(model_.config().tomg_length, model_.config().tomg_confidence,
-            model_.config().tomg_keep) {
-  model_.set_training(false);
-  model_.reset(1);
-}
+InputBuilder::InputBuilder(const DatConfig& config, ImageEncoder* encoder)
+    : config_(&config),
+      encoder_(encoder),
+      tomg_(config.tomg_length, config.tomg_confidence, config.tomg_keep) {}
 
-void DatAgent::reset(const EpisodeSpec& episode) {
-  episode_ = episode;
+void InputBuilder::reset(int target) {
+  target_ = std::clamp(target, 0, kNumCategories - 1);
   tomg_.clear();
   previous_action_ = -1;
-  model_.reset(1);
 }
 
-StepInput DatAgent::make_input(const Observation& obs) {
-  const DatConfig& c = model_.config();
+StepInput InputBuilder::build(const Observation& obs) {
+  const DatConfig& c = *config_;
   StepInput in;
-  in.target = std::clamp(obs.target >= 0 ? obs.target : episode_.target, 0, kNumCategories - 1);
+  in.target = std::clamp(obs.target >= 0 ? obs.target : target_, 0, kNumCategories - 1);
   in.previous_action = previous_action_;
   const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
   in.image = encoder_->encode(rgb, obs.width, obs.height);
@@ -69,23 +61,51 @@ StepInput DatAgent::make_input(const Observation& obs) {
   return in;
 }
 
+int greedy_action(const std::array<float, kNumActions>& logits) {
+  return static_cast<int>(std::max_element(logits.begin(), logits.end()) - logits.begin());
+}
+
+int sample_action(const std::array<float, kNumActions>& logits, double u) {
+  const float top = logits[static_cast<std::size_t>(greedy_action(logits))];
+  double p[kNumActions], total = 0;
+  for (int a = 0; a < kNumActions; ++a) total += p[a] = std::exp(logits[a] - top);
+  u *= total;
+  int action = 0;
+  for (; action < kNumActions - 1; ++action) {
+    if ((u -= p[action]) < 0) break;
+  }
+  return action;
+}
+
+DatAgent::DatAgent(DatModel model, std::unique_ptr<ImageEncoder> encoder, std::string name,
+                   DatAgentOptions options)
+    : model_(std::move(model)),
+      encoder_(std::move(encoder)),
+      name_(std::move(name)),
+      options_(std::move(options)),
+      inputs_(model_.config(), encoder_.get()) {
+  model_.set_training(false);
+  model_.reset(1);
+}
+
+void DatAgent::reset(const EpisodeSpec& episode) {
+  episode_ = episode;
+  inputs_.reset(episode.target);
+  model_.reset(1);
+}
+
+StepInput DatAgent::make_input(const Observation& obs) { return inputs_.build(obs); }
+
 Action DatAgent::act(const Observation& obs) {
-  input_ = make_input(obs);
+  input_ = inputs_.build(obs);
   output_ = model_.step({input_}).front();
-  const auto& logits = output_.logits;
-  int action = static_cast<int>(std::max_element(logits.begin(), logits.end()) - logits.begin());
+  int action = greedy_action(output_.logits);
   if (!options_.greedy) {
-    const float top = logits[action];
-    double p[kNumActions], total = 0;
-    for (int a = 0; a < kNumActions; ++a) total += p[a] = std::exp(logits[a] - top);
     const auto bits =
         keyed_random(episode_.seed, episode_.episode_id, static_cast<std::uint64_t>(obs.step));
-    double u = static_cast<double>(bits >> 11) * 0x1.0p-53 * total;
-    for (action = 0; action < kNumActions - 1; ++action) {
-      if ((u -= p[action]) < 0) break;
-    }
+    action = sample_action(output_.logits, static_cast<double>(bits >> 11) * 0x1.0p-53);
   }
-  previous_action_ = action;
+  inputs_.record_action(action);
   return static_cast<Action>(action);
 }
 

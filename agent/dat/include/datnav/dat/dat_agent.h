@@ -13,6 +13,34 @@
 
 namespace datnav::dat {
 
+// Turns an episode's observations into DatModel inputs: the image through the
+// encoder, the detector rows, the previous action and the TOMG (which it keeps).
+// Shared by DatAgent and the trainer, so both see exactly the same inputs.
+class InputBuilder {
+ public:
+  // `encoder` is borrowed and must produce the config's image shape.
+  InputBuilder(const DatConfig& config, ImageEncoder* encoder);
+  // A new episode towards `target` (category index 0..21).
+  void reset(int target);
+  // The input for `observation` (also records the TOMG node when the target
+  // confidence exceeds cf).
+  StepInput build(const Observation& observation);
+  // The action taken after the last build() (the next input's previous action).
+  void record_action(int action) { previous_action_ = action; }
+  const Tomg& memory() const { return tomg_; }
+
+ private:
+  const DatConfig* config_;
+  ImageEncoder* encoder_;
+  Tomg tomg_;
+  int target_ = 0;
+  int previous_action_ = -1;
+};
+
+// Samples an action from `logits` with a uniform number u in [0, 1).
+int sample_action(const std::array<float, kNumActions>& logits, double u);
+int greedy_action(const std::array<float, kNumActions>& logits);
+
 struct DatAgentOptions {
   // true: argmax of the policy; false: sample it with the keyed RNG of
   // (episode seed, episode id, step), so runs are reproducible in any order.
@@ -33,7 +61,7 @@ class DatAgent final : public Agent {
   bool needs_images() const override { return true; }
 
   // What the model saw at the last step (for tests and trajectory pictures).
-  const Tomg& memory() const { return tomg_; }
+  const Tomg& memory() const { return inputs_.memory(); }
   const StepInput& last_input() const { return input_; }
   const StepOutput& last_output() const { return output_; }
   // The model's input for `observation` (also records the TOMG node); act() uses it.
@@ -44,9 +72,8 @@ class DatAgent final : public Agent {
   std::unique_ptr<ImageEncoder> encoder_;
   std::string name_;
   DatAgentOptions options_;
-  Tomg tomg_;
+  InputBuilder inputs_;
   EpisodeSpec episode_;
-  int previous_action_ = -1;
   StepInput input_;
   StepOutput output_;
 };

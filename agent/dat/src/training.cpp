@@ -1,0 +1,499 @@
+#include "datnav/dat/training.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "datnav/agent/agent.h"
+#include "datnav/dat/dat_agent.h"
+#include "datnav/dat/image_encoder.h"
+#include "datnav/sim/categories.h"
+
+namespace datnav::dat {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A uniform number in [0, 1) keyed by (seed, what, counter).
+double uniform(std::uint64_t seed, const std::string& what, std::uint64_t counter) {
+  return static_cast<double>(keyed_random(seed, what, counter) >> 11) * 0x1.0p-53;
+}
+std::size_t pick(std::uint64_t seed, const std::string& what, std::uint64_t counter,
+                 std::size_t n) {
+  return std::min(n - 1,
+                  static_cast<std::size_t>(uniform(seed, what, counter) * static_cast<double>(n)));
+}
+
+// One environment slot of the batch: its scene, the targets reachable there
+// and their distance fields.
+struct Slot {
+  std::string scene;
+  std::unique_ptr<Environment> env;
+  std::vector<int> targets;                // category indices with a reachable goal
+  std::vector<std::vector<int>> distance;  // per entry of `targets`
+  std::unique_ptr<InputBuilder> inputs;
+  // The running episode.
+  int target = 0;  // index into `targets`
+  int steps = 0;
+  float episode_return = 0;
+  const Observation* observation = nullptr;
+  std::uint64_t episodes = 0;  // started in this update (keys the next start)
+};
+
+Expected<bool> load_scene(Slot& slot, const std::string& scene, const EnvironmentOpener& open) {
+  if (slot.scene == scene && slot.env) return true;
+  slot.env.reset();
+  auto env = open(scene);
+  if (!env) return env.error();
+  slot.env = std::move(env).value();
+  slot.scene = scene;
+  slot.targets.clear();
+  slot.distance.clear();
+  const auto& world = slot.env->world();
+  std::vector<std::string_view> names;
+  const auto type =
+      world.scene->room_type ? parse_room_type(*world.scene->room_type) : std::optional<RoomType>{};
+  if (type) {
+    for (auto name : targets_of(*type)) names.push_back(name);
+  } else {
+    for (auto name : target_categories()) names.push_back(name);
+  }
+  for (auto name : names) {
+    const auto& goal = slot.env->goal_states(std::string(name));
+    if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
+    slot.targets.push_back(*target_category_index(name));
+    slot.distance.push_back(distances_to_goal(world.graph, goal));
+  }
+  if (slot.targets.empty()) {
+    return make_error(scene, "no target category is visible from any reachable state");
+  }
+  return true;
+}
+
+// A start state towards `target` (index into slot.targets) at distance >= min_distance.
+int draw_state(const Slot& slot, int target, int min_distance, std::uint64_t seed,
+               const std::string& what, std::uint64_t counter) {
+  const auto& d = slot.distance[static_cast<std::size_t>(target)];
+  const auto n = d.size();
+  for (std::uint64_t attempt = 0; attempt < 64; ++attempt) {
+    const auto s = pick(seed, what, counter * 64 + attempt, n);
+    if (d[s] >= min_distance) return static_cast<int>(s);
+  }
+  // Rare (a goal covering nearly all states): the first admissible state after a random one.
+  const auto first = pick(seed, what + "/scan", counter, n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto s = (first + i) % n;
+    if (d[s] >= min_distance) return static_cast<int>(s);
+  }
+  return -1;
+}
+
+std::string key_of(std::int64_t update, int slot) {
+  return std::to_string(update) + "/" + std::to_string(slot);
+}
+
+// Text of the fields that fix a run's trajectory (checked on resume).
+std::string trajectory_fields(const TrainConfig& c, const std::vector<std::string>& scenes) {
+  std::ostringstream o;
+  o << "preset=" << c.preset << "\nvariant=" << c.variant << "\nimage_encoder=" << c.image_encoder
+    << "\nseed=" << c.seed << "\nenvs=" << c.envs << "\nrollout_steps=" << c.rollout_steps
+    << "\nepisode_steps=" << c.episode_steps << "\nscene_switch_updates=" << c.scene_switch_updates
+    << "\nimitation_updates=" << c.imitation_updates << "\nimitation_batch=" << c.imitation_batch
+    << "\nreward_success=" << c.reward_success << "\nreward_step=" << c.reward_step
+    << "\nreward_move=" << c.reward_move << "\nlearning_rate=" << c.optimiser.learning_rate
+    << "\ngamma=" << c.optimiser.gamma << "\ngae_lambda=" << c.optimiser.gae_lambda
+    << "\nentropy_weight=" << c.optimiser.entropy_weight
+    << "\nvalue_weight=" << c.optimiser.value_weight
+    << "\nmax_grad_norm=" << c.optimiser.max_grad_norm
+    << "\nimage_size=" << c.environment.render_config.width << "x"
+    << c.environment.render_config.height << "\ndetector_seed=" << c.environment.detector.seed
+    << "\nscenes=" << scenes.size() << "\n";
+  for (const auto& s : scenes) o << "scene=" << fs::path(s).filename().string() << "\n";
+  return o.str();
+}
+
+const char* kLogHeader =
+    "update,phase,loss,policy_loss,value_loss,entropy,imitation_accuracy,episodes,"
+    "episode_return,episode_success,validation_sr,env_steps,steps_per_second,elapsed_s\n";
+
+std::string log_row(const TrainProgress& p) {
+  char buffer[512];
+  std::snprintf(
+      buffer, sizeof buffer, "%lld,%s,%.6f,%.6f,%.6f,%.6f,%.4f,%d,%.4f,%.4f,%.4f,%lld,%.1f,%.1f\n",
+      static_cast<long long>(p.update), p.phase.c_str(), p.loss, p.policy_loss, p.value_loss,
+      p.entropy, p.imitation_accuracy, p.episodes, p.episode_reward, p.episode_success,
+      p.validation_sr, static_cast<long long>(p.env_steps), p.steps_per_second, p.elapsed_s);
+  return buffer;
+}
+
+// Keeps the header and the rows of updates <= `updates` (a resumed run
+// rewrites what came after its checkpoint).
+Expected<bool> truncate_log(const fs::path& file, std::int64_t updates) {
+  std::ifstream in(file);
+  if (!in) return make_error(file.string(), "cannot read the training log");
+  std::string line, kept;
+  std::getline(in, line);
+  if (line + "\n" != kLogHeader) return make_error(file.string(), "not a datnav training log");
+  kept = line + "\n";
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto comma = line.find(',');
+    long long u = -1;
+    try {
+      u = std::stoll(line.substr(0, comma));
+    } catch (const std::exception&) {
+      break;  // a torn last line
+    }
+    if (u > updates) break;
+    kept += line + "\n";
+  }
+  std::ofstream out(file, std::ios::trunc);
+  out << kept;
+  if (!out) return make_error(file.string(), "cannot rewrite the training log");
+  return true;
+}
+
+Expected<std::string> read_text(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return make_error(file.string(), "cannot read");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+int expert_action(const NavGraph& graph, const std::vector<int>& distance, int state) {
+  const int d = distance[static_cast<std::size_t>(state)];
+  if (d < 0) return -1;
+  if (d == 0) return static_cast<int>(Action::Done);
+  for (const Action a : kAllActions) {
+    if (a == Action::Done) continue;
+    const int next = graph.next(state, a);
+    if (next != state && distance[static_cast<std::size_t>(next)] == d - 1) {
+      return static_cast<int>(a);
+    }
+  }
+  return -1;  // not reached: a finite distance has a successor one closer
+}
+
+std::string train_config_to_text(const TrainConfig& config) {
+  std::ostringstream o;
+  o << "actor_critic_updates=" << config.actor_critic_updates
+    << "\ncheckpoint_every=" << config.checkpoint_every
+    << "\nvalidate_every=" << config.validate_every << "\nlog_every=" << config.log_every << "\n";
+  return o.str();
+}
+
+Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::string& out_dir,
+                            const TrainConfig& config, bool resume, const EnvironmentOpener& open,
+                            const Validator& validate, const std::atomic<bool>* stop,
+                            const std::function<void(const TrainProgress&)>& progress) {
+  using Clock = std::chrono::steady_clock;
+  const auto started = Clock::now();
+  if (scenes.empty()) return make_error("--scenes", "no training scenes");
+  if (config.envs < 1) return make_error("--envs", "must be at least 1");
+  if (config.rollout_steps < 1) return make_error("--rollout", "must be at least 1");
+  if (config.episode_steps < 1) return make_error("--episode-steps", "must be at least 1");
+  if (config.imitation_batch < 1) return make_error("--imitation-batch", "must be at least 1");
+  if (config.scene_switch_updates < 1) return make_error("--scene-switch", "must be at least 1");
+  if (config.checkpoint_every < 1) return make_error("--checkpoint-every", "must be at least 1");
+  if (config.log_every < 1) return make_error("--log-every", "must be at least 1");
+  if (config.imitation_updates < 0 || config.actor_critic_updates < 0) {
+    return make_error("--imitation-updates / --updates", "must not be negative");
+  }
+  if (!config.environment.render) {
+    return make_error("train", "the DAT agent needs rendered observations (render is off)");
+  }
+
+  auto dat_config = variant_config(config.preset, config.variant);
+  if (!dat_config) return dat_config.error();
+  if (!config.image_encoder.empty()) dat_config->image_encoder = config.image_encoder;
+  const std::int64_t imitation = dat_config->pretrain ? config.imitation_updates : 0;
+  const std::int64_t total = imitation + config.actor_critic_updates;
+
+  const fs::path dir(out_dir);
+  const fs::path checkpoint = dir / "checkpoint.pt", best = dir / "best.pt",
+                 log_file = dir / "log.csv", run_file = dir / "train.txt",
+                 best_file = dir / "best.txt";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return make_error(out_dir, "cannot create the output folder: " + ec.message());
+  const std::string run_text = trajectory_fields(config, scenes);
+
+  // The model and the trainer: fresh, or from the checkpoint.
+  Expected<DatModel> model = Error{""};
+  float best_sr = -1;
+  if (resume) {
+    if (!fs::exists(checkpoint)) {
+      return make_error(checkpoint.string(), "no checkpoint to resume from");
+    }
+    auto stored = read_text(run_file);
+    if (!stored) return stored.error();
+    if (*stored != run_text) {
+      std::istringstream a(*stored), b(run_text);
+      std::string la, lb;
+      while (std::getline(a, la) && std::getline(b, lb) && la == lb) {
+      }
+      return make_error(run_file.string(), "this run was made with '" + la +
+                                               "' but the command asks for '" + lb +
+                                               "' (start a new --out or repeat its options)");
+    }
+    model = DatModel::load(checkpoint.string());
+    if (!model) return model.error();
+    if (config_to_text(model->config()) != config_to_text(*dat_config)) {
+      return make_error(checkpoint.string(), "the checkpoint's model config differs from " +
+                                                 config.preset + "/" + config.variant);
+    }
+    if (auto b = read_text(best_file)) {
+      try {
+        best_sr = std::stof(*b);
+      } catch (const std::exception&) {
+        return make_error(best_file.string(), "not a number: '" + *b + "'");
+      }
+    }
+  } else {
+    if (fs::exists(checkpoint)) {
+      return make_error(checkpoint.string(),
+                        "exists: pass --resume to continue that run, or another --out");
+    }
+    model = DatModel::create(*dat_config, config.seed);
+    if (!model) return model.error();
+    std::ofstream(run_file) << run_text;
+    std::ofstream(log_file) << kLogHeader;
+  }
+  model->set_training(true);
+  Trainer trainer(*model, config.optimiser);
+  if (resume) {
+    auto resumed = trainer.resume(checkpoint.string());
+    if (!resumed) return resumed.error();
+    auto cut = truncate_log(log_file, trainer.updates());
+    if (!cut) return cut.error();
+  }
+  std::ofstream log(log_file, std::ios::app);
+  std::ofstream(dir / "config.txt") << config_to_text(*dat_config) << train_config_to_text(config);
+
+  auto encoder = make_image_encoder(dat_config->image_encoder, dat_config->image_channels,
+                                    dat_config->image_grid);
+  if (!encoder) return encoder.error();
+  const DatConfig& c = model->config();
+
+  std::vector<Slot> slots(static_cast<std::size_t>(config.envs));
+  for (auto& slot : slots) slot.inputs = std::make_unique<InputBuilder>(c, encoder->get());
+  auto place_scenes = [&](std::int64_t update) -> Expected<bool> {
+    const auto epoch = static_cast<std::uint64_t>(update / config.scene_switch_updates);
+    for (std::size_t b = 0; b < slots.size(); ++b) {
+      const auto index = pick(config.seed, "scene/" + std::to_string(b), epoch, scenes.size());
+      auto loaded = load_scene(slots[b], scenes[index], open);
+      if (!loaded) return loaded.error();
+    }
+    return true;
+  };
+
+  TrainResult result;
+  result.checkpoint = checkpoint.string();
+  std::int64_t env_steps = 0;
+  int row_episodes = 0, row_successes = 0;
+  double row_return = 0;
+  auto save = [&]() -> Expected<bool> {
+    auto saved = trainer.save(checkpoint.string());
+    if (!saved) return saved.error();
+    log.flush();
+    return true;
+  };
+  auto run_validation = [&](std::int64_t update) -> Expected<float> {
+    auto saved = save();
+    if (!saved) return saved.error();
+    auto sr = validate(checkpoint.string(), update);
+    if (!sr) return sr.error();
+    if (*sr > best_sr) {
+      best_sr = *sr;
+      fs::copy_file(checkpoint, best, fs::copy_options::overwrite_existing, ec);
+      if (ec) return make_error(best.string(), "cannot write: " + ec.message());
+      std::ofstream(best_file) << best_sr;
+    }
+    return *sr;
+  };
+
+  while (trainer.updates() < total) {
+    const std::int64_t u = trainer.updates();
+    auto placed = place_scenes(u);
+    if (!placed) return placed.error();
+    const bool imitating = u < imitation;
+    TrainProgress p;
+    p.update = u + 1;
+    p.total_updates = total;
+    p.phase = imitating ? "imitation" : "actor-critic";
+    const bool log_now = (u + 1) % config.log_every == 0 || u + 1 == total;
+
+    if (imitating) {
+      // Independent (state, target) samples, each from a zero memory: the
+      // expert's next action is the label.
+      std::vector<StepInput> inputs;
+      std::vector<int> expert;
+      for (int k = 0; k < config.imitation_batch; ++k) {
+        Slot& slot = slots[static_cast<std::size_t>(k) % slots.size()];
+        const std::string key = key_of(u, k);
+        const int target =
+            static_cast<int>(pick(config.seed, "imitation-target/" + key, 0, slot.targets.size()));
+        const int state = draw_state(slot, target, 0, config.seed, "imitation-state/" + key, 0);
+        const int category = slot.targets[static_cast<std::size_t>(target)];
+        const auto& obs = slot.env->reset(slot.env->world().graph.pose(state), category,
+                                          keyed_random(config.seed, "imitation-frame/" + key, 0));
+        ++env_steps;
+        slot.inputs->reset(category);
+        StepInput in = slot.inputs->build(obs);
+        std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
+        in.tomg_valid = 0;
+        inputs.push_back(std::move(in));
+        expert.push_back(expert_action(slot.env->world().graph,
+                                       slot.distance[static_cast<std::size_t>(target)], state));
+      }
+      if (log_now) {
+        model->set_training(false);
+        model->reset(static_cast<int>(inputs.size()));
+        const auto out = model->step(inputs);
+        int right = 0;
+        for (std::size_t k = 0; k < out.size(); ++k)
+          right += greedy_action(out[k].logits) == expert[k];
+        p.imitation_accuracy = static_cast<float>(right) / static_cast<float>(out.size());
+        model->set_training(true);
+      }
+      p.loss = trainer.imitation_update(inputs, expert);
+    } else {
+      // A rollout of rollout_steps in every slot from fresh episodes.
+      const auto batch = static_cast<int>(slots.size());
+      auto start_episode = [&](int b) {
+        Slot& slot = slots[static_cast<std::size_t>(b)];
+        const std::string key = key_of(u, b) + "/" + std::to_string(slot.episodes++);
+        slot.target = static_cast<int>(pick(config.seed, "target/" + key, 0, slot.targets.size()));
+        const int state = draw_state(slot, slot.target, 1, config.seed, "start/" + key, 0);
+        const int category = slot.targets[static_cast<std::size_t>(slot.target)];
+        slot.observation = &slot.env->reset(slot.env->world().graph.pose(state), category,
+                                            keyed_random(config.seed, "frame/" + key, 0));
+        slot.inputs->reset(category);
+        slot.steps = 0;
+        slot.episode_return = 0;
+        model->reset_agent(b);
+      };
+      model->reset(batch);
+      for (int b = 0; b < batch; ++b) {
+        slots[static_cast<std::size_t>(b)].episodes = 0;
+        start_episode(b);
+      }
+      trainer.begin_rollout();
+      Rollout r;
+      for (int t = 0; t < config.rollout_steps; ++t) {
+        std::vector<StepInput> inputs(static_cast<std::size_t>(batch));
+        for (int b = 0; b < batch; ++b) {
+          Slot& slot = slots[static_cast<std::size_t>(b)];
+          inputs[static_cast<std::size_t>(b)] = slot.inputs->build(*slot.observation);
+        }
+        const auto out = model->step(inputs);
+        std::vector<int> actions(static_cast<std::size_t>(batch));
+        std::vector<float> rewards(static_cast<std::size_t>(batch));
+        std::vector<bool> done(static_cast<std::size_t>(batch));
+        for (int b = 0; b < batch; ++b) {
+          Slot& slot = slots[static_cast<std::size_t>(b)];
+          const int a = sample_action(out[static_cast<std::size_t>(b)].logits,
+                                      uniform(config.seed, "action/" + key_of(u, b), t));
+          slot.inputs->record_action(a);
+          slot.observation = &slot.env->step(static_cast<Action>(a));
+          ++env_steps;
+          ++slot.steps;
+          const StepTruth& truth = slot.env->truth();
+          float reward = config.reward_step;
+          if (a == static_cast<int>(Action::MoveAhead) && truth.success_action) {
+            reward += config.reward_move;
+          }
+          const bool success = truth.done && truth.target_visible;
+          if (success) reward += config.reward_success;
+          slot.episode_return += reward;
+          const bool ended = truth.done || slot.steps >= config.episode_steps;
+          actions[static_cast<std::size_t>(b)] = a;
+          rewards[static_cast<std::size_t>(b)] = reward;
+          done[static_cast<std::size_t>(b)] = ended;
+          if (ended) {
+            ++row_episodes;
+            row_successes += success;
+            row_return += slot.episode_return;
+            start_episode(b);
+          }
+        }
+        r.inputs.push_back(std::move(inputs));
+        r.actions.push_back(std::move(actions));
+        r.rewards.push_back(std::move(rewards));
+        r.done.push_back(std::move(done));
+      }
+      // Bootstrap the episodes still running with the critic's value.
+      std::vector<StepInput> last(static_cast<std::size_t>(batch));
+      for (int b = 0; b < batch; ++b) {
+        // A throwaway builder copy: the next update starts fresh episodes anyway.
+        InputBuilder copy = *slots[static_cast<std::size_t>(b)].inputs;
+        last[static_cast<std::size_t>(b)] =
+            copy.build(*slots[static_cast<std::size_t>(b)].observation);
+      }
+      const auto values = model->step(last);
+      r.bootstrap_value.resize(static_cast<std::size_t>(batch));
+      for (int b = 0; b < batch; ++b) {
+        r.bootstrap_value[static_cast<std::size_t>(b)] =
+            r.done.back()[static_cast<std::size_t>(b)] ? 0.0f
+                                                       : values[static_cast<std::size_t>(b)].value;
+      }
+      const auto stats = trainer.actor_critic_update(r);
+      p.loss = stats.loss;
+      p.policy_loss = stats.policy_loss;
+      p.value_loss = stats.value_loss;
+      p.entropy = stats.entropy;
+    }
+
+    const std::int64_t done_updates = trainer.updates();
+    if (done_updates % config.checkpoint_every == 0 || done_updates == total) {
+      auto saved = save();
+      if (!saved) return saved.error();
+    }
+    if (validate && ((config.validate_every > 0 && done_updates % config.validate_every == 0) ||
+                     done_updates == total)) {
+      auto sr = run_validation(done_updates);
+      if (!sr) return sr.error();
+      p.validation_sr = *sr;
+      result.last_validation_sr = *sr;
+    }
+    if (log_now || p.validation_sr >= 0) {
+      p.episodes = row_episodes;
+      p.episode_reward = row_episodes ? static_cast<float>(row_return / row_episodes) : 0.0f;
+      p.episode_success =
+          row_episodes ? static_cast<float>(row_successes) / static_cast<float>(row_episodes) : -1;
+      row_episodes = row_successes = 0;
+      row_return = 0;
+      // Steps of the whole run (a resumed one included): fixed by the update count.
+      p.env_steps = std::min(done_updates, imitation) * config.imitation_batch +
+                    std::max<std::int64_t>(0, done_updates - imitation) * config.envs *
+                        config.rollout_steps;
+      p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
+      p.steps_per_second = p.elapsed_s > 0 ? static_cast<double>(env_steps) / p.elapsed_s : 0;
+      log << log_row(p);
+      log.flush();
+      if (progress) progress(p);
+    }
+    if (stop && stop->load() && done_updates < total) {
+      auto saved = save();
+      if (!saved) return saved.error();
+      result.stopped = true;
+      break;
+    }
+  }
+  if (trainer.updates() >= total && !fs::exists(checkpoint)) {
+    auto saved = save();  // a resume of a finished run: nothing to do but keep the file
+    if (!saved) return saved.error();
+  }
+  result.updates = trainer.updates();
+  if (best_sr >= 0) result.best = best.string();
+  return result;
+}
+
+}  // namespace datnav::dat

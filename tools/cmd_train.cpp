@@ -1,0 +1,226 @@
+// train: imitation pretraining then actor-critic of a DAT variant (LibTorch builds only).
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "datnav/dat/training.h"
+#include "datnav/eval/episodes.h"
+#include "datnav/eval/runner.h"
+#include "datnav/sim/world.h"
+
+namespace datnav::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_train_interrupt(int) { g_stop = true; }
+
+struct TrainArgs {
+  std::string scenes;
+  std::string out;
+  std::string cache;
+  bool resume = false;
+  bool quiet = false;
+  int val_per_type = 5;
+  int val_workers = 1;
+  int size = 128;
+  std::string device = "auto";
+  dat::TrainConfig config;
+};
+
+void print_progress(const dat::TrainProgress& p) {
+  std::cerr << "[" << p.phase << " " << p.update << "/" << p.total_updates << "] loss " << p.loss;
+  if (p.imitation_accuracy >= 0) std::cerr << ", expert agreement " << p.imitation_accuracy;
+  if (p.phase != "imitation") {
+    std::cerr << ", entropy " << p.entropy << ", " << p.episodes << " episodes";
+    if (p.episode_success >= 0) {
+      std::cerr << " (return " << p.episode_reward << ", success " << p.episode_success << ")";
+    }
+  }
+  if (p.validation_sr >= 0) std::cerr << ", validation SR " << 100 * p.validation_sr << "%";
+  std::cerr << ", " << static_cast<long>(p.steps_per_second) << " env steps/s, "
+            << static_cast<long>(p.elapsed_s) << " s\n";
+}
+
+}  // namespace
+
+Runner add_train(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "train",
+      "Train a DAT variant on the training split of a scene library: imitation pretraining of "
+      "search thinking on the shortest-path expert, then advantage actor-critic (A2C over "
+      "--envs environments stepped together). Writes OUT/checkpoint.pt (use with --agent "
+      "dat:OUT/checkpoint.pt), OUT/best.pt (best validation SR), OUT/log.csv; Ctrl-C saves a "
+      "checkpoint, --resume continues exactly");
+  auto args = std::make_shared<TrainArgs>();
+  auto& c = args->config;
+  command->add_option("--scenes", args->scenes, "Scene library (gen-scenes output)")->required();
+  command->add_option("--out", args->out, "Run folder (created)")->required();
+  command->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint");
+  command->add_option("--preset", c.preset, "Model sizes: cpu | paper")->capture_default_str();
+  command
+      ->add_option("--variant", c.variant, "dat, ablation-1..9, tamsa-..., ... (dat-init --help)")
+      ->capture_default_str();
+  command->add_option("--image-encoder", c.image_encoder,
+                      "Image encoder spec (default: the preset's)");
+  command->add_option("--seed", c.seed, "Seed of every random draw")->capture_default_str();
+  command->add_option("--envs", c.envs, "Environments stepped together (the A2C batch)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--rollout", c.rollout_steps, "Steps per environment per update")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  command->add_option("--episode-steps", c.episode_steps, "Training episode limit")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  command
+      ->add_option("--imitation-updates", c.imitation_updates,
+                   "Imitation (pretraining) updates; 0 for none")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
+  command->add_option("--imitation-batch", c.imitation_batch, "Samples per imitation update")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  command->add_option("--updates", c.actor_critic_updates, "Actor-critic updates")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
+  command
+      ->add_option("--scene-switch", c.scene_switch_updates,
+                   "Updates an environment keeps its scene")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  command->add_option("--lr", c.optimiser.learning_rate, "Adam learning rate")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
+      ->capture_default_str();
+  command->add_option("--size", args->size, "Rendered image width and height, pixels")
+      ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
+  command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
+      ->capture_default_str();
+  command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  command
+      ->add_option("--val-every", c.validate_every,
+                   "Updates between validation runs (0: only at the end)")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
+  command
+      ->add_option("--val-per-type", args->val_per_type,
+                   "Validation episodes per room type (val split; 0: no validation)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  command->add_option("--val-workers", args->val_workers, "Worker threads of validation runs")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--log-every", c.log_every, "Updates between log rows")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  command->add_flag("--quiet", args->quiet, "No progress lines");
+
+  return [args]() {
+    auto& config = args->config;
+    config.environment.render = true;
+    config.environment.render_config.width = args->size;
+    config.environment.render_config.height = args->size;
+    config.environment.render_config.egl.device = args->device;
+    config.environment.detector.seed = config.seed;
+
+    auto library = discover_scenes(args->scenes);
+    if (!library) return fail(library.error().message);
+    std::vector<std::string> train_scenes;
+    std::vector<SceneEntry> val_scenes;
+    for (const auto& s : *library) {
+      if (s.split == "train") train_scenes.push_back(s.path);
+      if (s.split == "val") val_scenes.push_back(s);
+    }
+    if (train_scenes.empty()) {
+      return fail(args->scenes + ": no scene of the train split (floorplans 1-20)");
+    }
+
+    const auto env_config = config.environment;
+    dat::EnvironmentOpener open =
+        [env_config](const std::string& scene) -> Expected<std::unique_ptr<Environment>> {
+      auto world = open_world(scene);
+      if (!world) return world.error();
+      auto env = Environment::create(std::move(world).value(), env_config);
+      if (!env) return env.error();
+      return std::make_unique<Environment>(std::move(env).value());
+    };
+
+    // The validation slice: val-split episodes, drawn once and kept in the run folder.
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(args->out, ec);
+    const std::string val_file = (fs::path(args->out) / "val_episodes.json.gz").string();
+    dat::Validator validate;
+    if (args->val_per_type > 0 && !val_scenes.empty()) {
+      if (!fs::exists(val_file)) {
+        EpisodeGenConfig gen;
+        gen.split = "val";
+        gen.per_type = args->val_per_type;
+        gen.seed = config.seed;
+        auto episodes = generate_episodes(val_scenes, gen);
+        if (!episodes) return fail(episodes.error().message);
+        auto written = write_episodes(*episodes, val_file, gen);
+        if (!written) return fail(written.error().message);
+      }
+      const std::string scenes_dir = args->scenes, out = args->out;
+      const int workers = args->val_workers;
+      validate = [scenes_dir, out, val_file, env_config, workers, seed = config.seed](
+                     const std::string& checkpoint, std::int64_t update) -> Expected<float> {
+        RunConfig run;
+        run.scenes_dir = scenes_dir;
+        run.episodes_file = val_file;
+        run.agent = "dat:" + checkpoint;
+        fs::create_directories(fs::path(out) / "val");
+        char name[64];
+        std::snprintf(name, sizeof name, "update_%08lld.jsonl", static_cast<long long>(update));
+        run.out = (fs::path(out) / "val" / name).string();
+        fs::remove(run.out);
+        run.workers = workers;
+        run.seed = seed;
+        run.environment = env_config;
+        run.progress = false;
+        auto summary = run_evaluation(run, nullptr);
+        if (!summary) return summary.error();
+        return summary->finished
+                   ? static_cast<float>(summary->successes) / static_cast<float>(summary->finished)
+                   : 0.0f;
+      };
+    } else if (!args->quiet) {
+      std::cerr << "datnav: no validation (no val-split scene in " << args->scenes
+                << " or --val-per-type 0)\n";
+    }
+
+    std::signal(SIGINT, on_train_interrupt);
+    std::signal(SIGTERM, on_train_interrupt);
+    std::function<void(const dat::TrainProgress&)> progress;
+    if (!args->quiet) progress = print_progress;
+    if (!args->quiet) {
+      std::cerr << "training " << config.preset << "/" << config.variant << " on "
+                << train_scenes.size() << " scenes with " << config.envs << " environments -> "
+                << args->out << "\n";
+    }
+    auto result = dat::train(train_scenes, args->out, config, args->resume, open, validate, &g_stop,
+                             progress);
+    if (!result) return fail(result.error().message);
+    std::cerr << (result->stopped ? "stopped" : "finished") << " after " << result->updates
+              << " updates; checkpoint " << result->checkpoint;
+    if (!result->best.empty()) std::cerr << ", best " << result->best;
+    if (result->last_validation_sr >= 0) {
+      std::cerr << ", last validation SR " << 100 * result->last_validation_sr << "%";
+    }
+    std::cerr << "\n";
+    if (result->stopped) {
+      std::cerr << "datnav: interrupted; continue with the same command and --resume\n";
+      return 130;
+    }
+    return 0;
+  };
+}
+
+}  // namespace datnav::cli
