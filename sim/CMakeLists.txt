@@ -23,3 +23,8 @@ target_link_libraries(datnav_sim
   PRIVATE datnav_warnings PkgConfig::BULLET assimp::assimp PkgConfig::MINIZIP
           nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
 include(render.cmake OPTIONAL)
+# State caches and the cached environment (issue 7): HDF5's C API stays private.
+target_sources(datnav_sim PRIVATE src/hdf5_file.cpp src/state_cache.cpp src/cached_environment.cpp
+                                  src/offline_export.cpp)
+target_link_libraries(datnav_sim PRIVATE PkgConfig::HDF5)
+target_compile_definitions(datnav_sim PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")

@@ -43,8 +43,11 @@ add_test(NAME cli_end_to_end
 include(sim/render_tests.cmake OPTIONAL)
 include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
+include(sim/cache_tests.cmake)
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)
 include(bench/render_bench.cmake OPTIONAL)
+add_executable(bench_cache bench/bench_cache.cpp)
+target_link_libraries(bench_cache PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)

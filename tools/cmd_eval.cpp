@@ -59,7 +59,13 @@ Runner add_eval(CLI::App& app) {
   auto shard = std::make_shared<std::string>("0/1");
   auto no_render = std::make_shared<bool>(false);
   auto quiet = std::make_shared<bool>(false);
-  command->add_option("--scenes", config->scenes_dir, "Folder of scene folders")->required();
+  auto* scenes_option =
+      command->add_option("--scenes", config->scenes_dir, "Folder of scene folders");
+  command
+      ->add_option("--cache", config->cache_dir,
+                   "State cache (datnav cache) to run on instead of --scenes: same records, "
+                   "no physics or rendering; --size must be the cache's")
+      ->excludes(scenes_option);
   command->add_option("--episodes", config->episodes_file, "Episode file from gen-episodes")
       ->required();
   command
@@ -97,6 +103,8 @@ Runner add_eval(CLI::App& app) {
                     "Do not render (blind agents; the detector-based 'seen' is then -1)");
   command->add_flag("--quiet", *quiet, "No progress bar");
   return [config, shard, no_render, quiet]() {
+    if (config->scenes_dir.empty() && config->cache_dir.empty())
+      return fail("eval: give --scenes DIR (live) or --cache DIR (a state cache)");
     auto parsed = parse_shard(*shard);
     if (!parsed) return fail(parsed.error().message);
     config->shard_index = parsed->first;

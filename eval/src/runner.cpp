@@ -14,6 +14,8 @@
 #include <thread>
 
 #include "datnav/agent/agent.h"
+#include "datnav/eval/offline.h"
+#include "datnav/sim/cached_environment.h"
 #include "datnav/sim/categories.h"
 
 namespace datnav {
@@ -26,21 +28,21 @@ using Clock = std::chrono::steady_clock;
 // Ground-truth planner handed to privileged agents (the oracle).
 class Planner : public PrivilegedView {
  public:
-  Planner(const Environment& env, const std::vector<int>& distance)
+  Planner(const EnvironmentInterface& env, const std::vector<int>& distance)
       : env_(env), distance_(distance) {}
   Action best_action() const override {
     const int s = env_.state();
     if (s < 0 || distance_[s] <= 0) return Action::Done;
     for (Action a : kAllActions) {
       if (a == Action::Done) continue;
-      const int t = env_.world().graph.next(s, a);
+      const int t = env_.next_state(s, a);
       if (distance_[t] == distance_[s] - 1) return a;
     }
     return Action::Done;
   }
 
  private:
-  const Environment& env_;
+  const EnvironmentInterface& env_;
   const std::vector<int>& distance_;
 };
 
@@ -172,12 +174,23 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
   auto agent_check = make_agent(config.agent);
   if (!agent_check) return agent_check.error();
-  auto scenes = discover_scenes(config.scenes_dir);
-  if (!scenes) return scenes.error();
+  const bool cached = !config.cache_dir.empty();
+  std::map<std::string, std::string> scene_path;  // scene id -> scene folder or cache folder
   auto episodes = read_episodes(config.episodes_file);
   if (!episodes) return episodes.error();
-  auto valid = validate_against(*episodes, *scenes, config.protocol, config.episodes_file);
-  if (!valid) return valid.error();
+  if (cached) {
+    auto cache = discover_cache(config.cache_dir);
+    if (!cache) return cache.error();
+    auto valid = validate_against_cache(*episodes, *cache, config.protocol, config.episodes_file);
+    if (!valid) return valid.error();
+    for (const auto& c : *cache) scene_path[c.scene_id] = c.dir;
+  } else {
+    auto scenes = discover_scenes(config.scenes_dir);
+    if (!scenes) return scenes.error();
+    auto valid = validate_against(*episodes, *scenes, config.protocol, config.episodes_file);
+    if (!valid) return valid.error();
+    for (const auto& s : *scenes) scene_path[s.scene_id] = s.path;
+  }
 
   RunSummary summary;
   std::vector<const Episode*> work;
@@ -202,8 +215,6 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   // Scene-major order so that each worker keeps one scene loaded for a run of episodes.
   std::stable_sort(work.begin(), work.end(),
                    [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
-  std::map<std::string, const SceneEntry*> scene_by_id;
-  for (const auto& s : *scenes) scene_by_id[s.scene_id] = &s;
 
   Output output;
   if (const auto parent = fs::path(config.out).parent_path(); !parent.empty())
@@ -220,7 +231,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     auto agent_or = make_agent(config.agent);
     std::unique_ptr<Agent> agent = std::move(agent_or).value();
     std::string loaded_scene;
-    std::optional<Environment> env;
+    std::unique_ptr<EnvironmentInterface> env;
     std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
     EnvironmentConfig env_config = config.environment;
     env_config.render = config.render;
@@ -235,26 +246,20 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       if (e.scene_id != loaded_scene) {
         env.reset();
         distances.clear();
-        auto world = open_world(scene_by_id.at(e.scene_id)->path, world_options);
-        if (!world) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          failure = world.error();
-          failed = true;
-          return;
-        }
-        auto created = Environment::create(std::move(world).value(), env_config);
+        const std::string& path = scene_path.at(e.scene_id);
+        auto created = cached ? open_cached_environment(path, env_config)
+                              : open_live_environment(path, world_options, env_config);
         if (!created) {
           std::lock_guard<std::mutex> lock(error_mutex);
           failure = created.error();
           failed = true;
           return;
         }
-        env.emplace(std::move(created).value());
+        env = std::move(created).value();
         loaded_scene = e.scene_id;
       }
       auto& distance = distances[e.object_category];
-      if (distance.empty())
-        distance = distances_to_goal(env->world().graph, env->goal_states(e.object_category));
+      if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
       Planner planner(*env, distance);
       if (agent->privileged()) agent->attach(&planner);
       EpisodeSpec spec{e.episode_id,      e.scene_id,

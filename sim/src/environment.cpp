@@ -1,6 +1,7 @@
 #include "datnav/sim/environment.h"
 
 #include <cmath>
+#include <deque>
 
 namespace datnav {
 
@@ -96,6 +97,57 @@ const Observation& Environment::step(Action action) {
   ++observation_.step;
   observe();
   return observation_;
+}
+
+std::vector<int> distances_to_goal(const EnvironmentInterface& env,
+                                   const std::vector<std::uint8_t>& goal) {
+  // Predecessor lists (an action's successor may be the state itself; skipped).
+  const int n = env.state_count();
+  std::vector<int> start(n + 1, 0), edges;
+  std::vector<std::pair<int, int>> pairs;  // (successor, state)
+  pairs.reserve(std::size_t(n) * (kNumActions - 1));
+  for (int s = 0; s < n; ++s) {
+    for (Action a : kAllActions) {
+      if (a == Action::Done) continue;
+      const int t = env.next_state(s, a);
+      if (t != s) pairs.emplace_back(t, s);
+    }
+  }
+  for (const auto& [t, s] : pairs) ++start[t + 1];
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  edges.resize(pairs.size());
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (const auto& [t, s] : pairs) edges[fill[t]++] = s;
+  std::vector<int> distance(n, -1);
+  std::deque<int> queue;
+  for (int s = 0; s < n && s < static_cast<int>(goal.size()); ++s) {
+    if (goal[s]) {
+      distance[s] = 0;
+      queue.push_back(s);
+    }
+  }
+  while (!queue.empty()) {
+    const int t = queue.front();
+    queue.pop_front();
+    for (int k = start[t]; k < start[t + 1]; ++k) {
+      const int s = edges[k];
+      if (distance[s] < 0) {
+        distance[s] = distance[t] + 1;
+        queue.push_back(s);
+      }
+    }
+  }
+  return distance;
+}
+
+Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
+    const std::string& scene_path, const WorldOptions& world_options,
+    const EnvironmentConfig& config) {
+  auto world = open_world(scene_path, world_options);
+  if (!world) return world.error();
+  auto env = Environment::create(std::move(world).value(), config);
+  if (!env) return env.error();
+  return std::unique_ptr<EnvironmentInterface>(new Environment(std::move(env).value()));
 }
 
 }  // namespace datnav

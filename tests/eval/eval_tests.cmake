@@ -7,3 +7,9 @@ datnav_add_test(test_metrics eval/test_metrics.cpp datnav_eval)
 add_test(NAME metrics_independent_python
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/eval/check_metrics.sh ${CMAKE_CURRENT_SOURCE_DIR}/eval)
+datnav_add_test(test_offline eval/test_offline.cpp datnav_eval)
+# Offline export read back by Python (json, gzip, h5py), checked against the cache.
+add_test(NAME offline_export_python
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 bash ${CMAKE_CURRENT_SOURCE_DIR}/eval/check_offline_export.sh ${CMAKE_CURRENT_SOURCE_DIR}/eval)
+set_tests_properties(offline_export_python PROPERTIES TIMEOUT 600)

@@ -47,40 +47,53 @@ Detections Detector::detect(const Frame& frame, std::uint64_t frame_key) const {
     d.pixels = counts[o].pixels;
     d.box = {float(counts[o].x0), float(counts[o].y0), float(counts[o].x1), float(counts[o].y1)};
   }
-  const float image = float(std::max(frame.width * frame.height, 1));
-  const std::uint64_t base = splitmix(config_.seed ^ splitmix(frame_key));
+  for (int c = 0; c < kNumTargetCategories; ++c) {
+    if (out[c].present)
+      out[c].confidence =
+          clean_detection_confidence(out[c].pixels, frame.width, frame.height, config_);
+  }
+  return apply_detection_noise(out, frame.width, frame.height, frame_key, config_);
+}
+
+float clean_detection_confidence(int pixels, int width, int height, const DetectorConfig& config) {
+  const float image = float(std::max(width * height, 1));
+  return 1.0f - std::exp(-(pixels / image) / config.area_scale);
+}
+
+Detections apply_detection_noise(Detections out, int width, int height, std::uint64_t frame_key,
+                                 const DetectorConfig& config) {
+  const std::uint64_t base = splitmix(config.seed ^ splitmix(frame_key));
   for (int c = 0; c < kNumTargetCategories; ++c) {
     Detection& d = out[c];
     Stream rng{splitmix(base + std::uint64_t(c))};
     if (d.present) {
-      d.confidence = 1.0f - std::exp(-(d.pixels / image) / config_.area_scale);
-      if (config_.miss_rate > 0 && rng.uniform() < config_.miss_rate) {
+      if (config.miss_rate > 0 && rng.uniform() < config.miss_rate) {
         d = Detection{};
         continue;
       }
-      if (config_.box_jitter > 0) {
+      if (config.box_jitter > 0) {
         const float w = d.box[2] - d.box[0], h = d.box[3] - d.box[1];
-        for (int k = 0; k < 4; ++k) d.box[k] += rng.normal() * config_.box_jitter * (k % 2 ? h : w);
-        d.box[0] = std::clamp(d.box[0], 0.0f, float(frame.width));
-        d.box[2] = std::clamp(d.box[2], 0.0f, float(frame.width));
-        d.box[1] = std::clamp(d.box[1], 0.0f, float(frame.height));
-        d.box[3] = std::clamp(d.box[3], 0.0f, float(frame.height));
+        for (int k = 0; k < 4; ++k) d.box[k] += rng.normal() * config.box_jitter * (k % 2 ? h : w);
+        d.box[0] = std::clamp(d.box[0], 0.0f, float(width));
+        d.box[2] = std::clamp(d.box[2], 0.0f, float(width));
+        d.box[1] = std::clamp(d.box[1], 0.0f, float(height));
+        d.box[3] = std::clamp(d.box[3], 0.0f, float(height));
         if (d.box[2] < d.box[0]) std::swap(d.box[0], d.box[2]);
         if (d.box[3] < d.box[1]) std::swap(d.box[1], d.box[3]);
       }
-      if (config_.confidence_noise > 0)
+      if (config.confidence_noise > 0)
         d.confidence =
-            std::clamp(d.confidence + rng.normal() * config_.confidence_noise, 0.0f, 1.0f);
-    } else if (config_.false_positive_rate > 0 && rng.uniform() < config_.false_positive_rate) {
+            std::clamp(d.confidence + rng.normal() * config.confidence_noise, 0.0f, 1.0f);
+    } else if (config.false_positive_rate > 0 && rng.uniform() < config.false_positive_rate) {
       // A box of 5-30 % of the image side at a uniform place.
-      const float w = frame.width * (0.05f + 0.25f * rng.uniform());
-      const float h = frame.height * (0.05f + 0.25f * rng.uniform());
-      const float x = (frame.width - w) * rng.uniform();
-      const float y = (frame.height - h) * rng.uniform();
+      const float w = width * (0.05f + 0.25f * rng.uniform());
+      const float h = height * (0.05f + 0.25f * rng.uniform());
+      const float x = (width - w) * rng.uniform();
+      const float y = (height - h) * rng.uniform();
       d.present = true;
       d.object = -1;
       d.box = {x, y, x + w, y + h};
-      d.confidence = config_.false_positive_max_confidence * rng.uniform();
+      d.confidence = config.false_positive_max_confidence * rng.uniform();
     }
   }
   return out;

@@ -17,6 +17,9 @@ namespace datnav {
 
 struct RunConfig {
   std::string scenes_dir;
+  // A state cache (`datnav cache`, offline.h): when set, episodes run on the
+  // cached environment (cached_environment.h) and scenes_dir is not read.
+  std::string cache_dir;
   std::string episodes_file;
   std::string agent = "random";
   std::string out;  // results.jsonl

@@ -41,6 +41,16 @@ struct Detection {
 
 using Detections = std::array<Detection, kNumTargetCategories>;
 
+// The two stages of Detector::detect(), exposed so that a state cache can store
+// the noise-free rows once and re-apply the seeded noise at run time
+// (cached_environment.h) with exactly the live arithmetic.
+// Clean confidence of an instance covering `pixels` of a width x height image.
+float clean_detection_confidence(int pixels, int width, int height, const DetectorConfig& config);
+// The noise of `config` applied to noise-free rows of a width x height frame,
+// keyed by `frame_key` (the same key Detector::detect() takes).
+Detections apply_detection_noise(Detections clean, int width, int height, std::uint64_t frame_key,
+                                 const DetectorConfig& config);
+
 class Detector {
  public:
   Detector(const Scene& scene, const DetectorConfig& config = {});

@@ -61,7 +61,44 @@ struct StepTruth {
   bool done = false;
 };
 
-class Environment {
+// What an episode runner or trainer drives, whatever is behind it: the live
+// simulator (Environment, below) or a state cache looked up
+// (cached_environment.h, open_cached_environment()). Both give identical
+// observations and truth for the same episode. Not thread-safe: one per thread.
+class EnvironmentInterface {
+ public:
+  virtual ~EnvironmentInterface() = default;
+  // Starts an episode at `start` (a reachable grid state) towards `target` (a
+  // target category index, categories.h); `frame_key` seeds the detector's
+  // noise. Returns the first observation, valid until the next call.
+  virtual const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key) = 0;
+  // One action; never throws. The observation is valid until the next call.
+  virtual const Observation& step(Action action) = 0;
+  virtual const StepTruth& truth() const = 0;
+  virtual const AgentPose& pose() const = 0;
+  // State index of the current pose (0 .. state_count() - 1).
+  virtual int state() const = 0;
+  // Goal mask of a category (1 where an instance is visible), computed once.
+  virtual const std::vector<std::uint8_t>& goal_states(const std::string& category) = 0;
+
+  // The grid-state graph (NavGraph's state numbering).
+  virtual int state_count() const = 0;
+  virtual AgentPose state_pose(int state) const = 0;
+  // State index of a pose, or -1 when it is not a reachable state.
+  virtual int state_index(const AgentPose& pose) const = 0;
+  // Successor of `state` under `action` (a failed action returns `state`).
+  virtual int next_state(int state, Action action) const = 0;
+  virtual const ProtocolConfig& protocol() const = 0;
+  virtual const std::string& scene_name() const = 0;
+  virtual const std::string& room_type() const = 0;  // "" when unknown
+};
+
+// Fewest actions (Done excluded) from every state of `env` to the goal set, by
+// reverse BFS over next_state(); -1 where the goal cannot be reached.
+std::vector<int> distances_to_goal(const EnvironmentInterface& env,
+                                   const std::vector<std::uint8_t>& goal);
+
+class Environment : public EnvironmentInterface {
  public:
   // Takes a world (owned) and, when rendering, creates its renderer.
   static Expected<Environment> create(std::unique_ptr<World> world,
@@ -73,13 +110,26 @@ class Environment {
   const World& world() const { return *world_; }
   // Starts an episode at `start` towards `target` (a target category index);
   // `frame_key` seeds the detector's noise. Returns the first observation.
-  const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key);
-  const Observation& step(Action action);
-  const StepTruth& truth() const { return truth_; }
-  const AgentPose& pose() const { return pose_; }
-  int state() const { return world_->graph.state_of(pose_); }
+  const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key) override;
+  const Observation& step(Action action) override;
+  const StepTruth& truth() const override { return truth_; }
+  const AgentPose& pose() const override { return pose_; }
+  int state() const override { return world_->graph.state_of(pose_); }
   // Goal mask of a category (states where it is visible), computed once and cached.
-  const std::vector<std::uint8_t>& goal_states(const std::string& category);
+  const std::vector<std::uint8_t>& goal_states(const std::string& category) override;
+
+  int state_count() const override { return world_->graph.state_count(); }
+  AgentPose state_pose(int state) const override { return world_->graph.pose(state); }
+  int state_index(const AgentPose& pose) const override { return world_->graph.state_of(pose); }
+  int next_state(int state, Action action) const override {
+    return world_->graph.next(state, action);
+  }
+  const ProtocolConfig& protocol() const override { return world_->protocol; }
+  const std::string& scene_name() const override { return world_->scene->name; }
+  const std::string& room_type() const override {
+    static const std::string kNone;
+    return world_->scene->room_type ? *world_->scene->room_type : kNone;
+  }
 
  private:
   Environment() = default;
@@ -99,5 +149,12 @@ class Environment {
 
 RelativePose relative_pose(const AgentPose& start, const AgentPose& pose,
                            const ProtocolConfig& config);
+
+// The live environment of a scene folder (or scene.json / bare mesh) behind the
+// interface; every error names the scene file. See open_cached_environment()
+// (cached_environment.h) for the cached one.
+Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
+    const std::string& scene_path, const WorldOptions& world_options,
+    const EnvironmentConfig& config);
 
 }  // namespace datnav

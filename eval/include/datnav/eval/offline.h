@@ -1,0 +1,86 @@
+// State caches of a whole scene library (`datnav cache`), their discovery and
+// episode validation for `datnav eval --cache`, and the export in the original
+// offline AI2-THOR layout (`datnav export-offline`). docs/offline.md.
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+#include "datnav/eval/episodes.h"
+#include "datnav/sim/expected.h"
+#include "datnav/sim/state_cache.h"
+
+namespace datnav {
+
+struct CacheBuildConfig {
+  std::string scenes_dir;              // scene library (folders with a scene.json)
+  std::string out_dir;                 // cache: one folder per scene
+  std::vector<std::string> scene_ids;  // only these (empty: every scene)
+  StateCacheConfig cache;
+  ProtocolConfig protocol;
+  int jobs = 1;  // scenes cached in parallel, each with its own renderer
+  bool progress = true;
+  StateFeatureFunction features;  // optional; called from the worker threads one at a time
+  std::string features_spec;
+};
+
+struct CacheBuildSummary {
+  int scenes = 0;   // selected
+  int built = 0;    // cached now
+  int skipped = 0;  // already complete with the same settings (restart)
+  long states = 0;  // of the scenes built now
+  double seconds = 0;
+  bool interrupted = false;
+};
+
+// Caches every selected scene; a scene already complete in `out_dir` with the
+// same sizes and format is skipped, a half-written one (.partial) is redone.
+// `stop` (may be null) is polled between scenes.
+Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
+                                        const std::atomic<bool>* stop = nullptr);
+
+struct CacheEntry {
+  std::string scene_id;
+  std::string dir;  // CACHE_DIR/scene_id
+  std::string room_type;
+  std::string split;
+  int floorplan = 0;
+  int states = 0;
+  int render_size = 0;
+  int image_size = 0;
+};
+
+// Every complete scene cache under `cache_dir` (reads cache.json files only),
+// sorted by scene_id. Fails when the folder is missing, holds no cache, or a
+// cache.json is malformed or of another format.
+Expected<std::vector<CacheEntry>> discover_cache(const std::string& cache_dir);
+
+// Every episode's scene is in the cache and its start is a cached state; the
+// cache's protocol equals `protocol`. Fills Episode::start.floor_y.
+Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
+                                      const std::vector<CacheEntry>& cache,
+                                      const ProtocolConfig& protocol, const std::string& file);
+
+struct ExportConfig {
+  std::string cache_dir;
+  std::string out_dir;
+  std::vector<std::string> episode_files;  // val / test episodes -> test_val_split/
+  bool progress = true;
+};
+
+struct ExportSummary {
+  int scenes = 0;
+  long states = 0;
+  int episodes = 0;
+  std::uintmax_t bytes = 0;
+  std::vector<std::string> split_files;  // test_val_split/*.json written
+};
+
+// Writes OUT/FloorPlanN/ per cached scene (offline_export.h), OUT/scenes.json
+// (datnav scene id <-> folder) and OUT/test_val_split/{room_type}_{split}.json
+// with the episodes of `episode_files`, in the structure of the original
+// test_val_split pickles (a list of {scene, goal_object_type, task_data, state}).
+Expected<ExportSummary> export_offline(const ExportConfig& config);
+
+}  // namespace datnav

@@ -1,0 +1,343 @@
+#include "datnav/eval/offline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "datnav/sim/categories.h"
+#include "datnav/sim/offline_export.h"
+#include "datnav/sim/world.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string eta_text(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--";
+  const int s = static_cast<int>(std::lround(seconds));
+  char buffer[32];
+  if (s >= 3600)
+    std::snprintf(buffer, sizeof buffer, "%dh%02dm", s / 3600, (s / 60) % 60);
+  else
+    std::snprintf(buffer, sizeof buffer, "%dm%02ds", s / 60, s % 60);
+  return buffer;
+}
+
+Expected<json> read_json_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(path, "cannot be read");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    return make_error(path, std::string("malformed JSON: ") + e.what());
+  }
+}
+
+// A complete cache of `scene_id` with the settings of `config` is already there.
+bool already_cached(const fs::path& dir, const StateCacheConfig& config, bool features) {
+  const fs::path meta = dir / "cache.json";
+  if (!fs::exists(meta)) return false;
+  auto j = read_json_file(meta.string());
+  if (!j) return false;
+  const int image_size = config.image_size < 0 ? config.render_size : config.image_size;
+  return j->value("format", "") == kStateCacheFormat &&
+         j->value("render_size", -1) == config.render_size &&
+         j->value("image_size", -1) == image_size && (j->value("feature_size", 0) > 0) == features;
+}
+
+bool same_protocol(const ProtocolConfig& a, const ProtocolConfig& b) {
+  return a.grid_size == b.grid_size && a.rotate_step_deg == b.rotate_step_deg &&
+         a.look_step_deg == b.look_step_deg && a.horizon_min_deg == b.horizon_min_deg &&
+         a.horizon_max_deg == b.horizon_max_deg && a.vertical_fov_deg == b.vertical_fov_deg &&
+         a.visibility_distance == b.visibility_distance &&
+         a.body.camera_height == b.body.camera_height && a.body.radius == b.body.radius;
+}
+
+}  // namespace
+
+Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
+                                        const std::atomic<bool>* stop) {
+  if (config.jobs < 1 || config.jobs > 64) return make_error("--jobs", "must be in 1..64");
+  auto scenes = discover_scenes(config.scenes_dir);
+  if (!scenes) return scenes.error();
+  std::vector<SceneEntry> selected;
+  for (const std::string& id : config.scene_ids) {
+    if (std::none_of(scenes->begin(), scenes->end(),
+                     [&](const SceneEntry& s) { return s.scene_id == id; }))
+      return make_error(config.scenes_dir, "holds no scene \"" + id + "\" (--only)");
+  }
+  for (const SceneEntry& s : *scenes) {
+    if (config.scene_ids.empty() || std::find(config.scene_ids.begin(), config.scene_ids.end(),
+                                              s.scene_id) != config.scene_ids.end())
+      selected.push_back(s);
+  }
+  std::error_code ec;
+  fs::create_directories(config.out_dir, ec);
+  if (ec) return make_error(config.out_dir, "cannot be created: " + ec.message());
+
+  CacheBuildSummary summary;
+  summary.scenes = static_cast<int>(selected.size());
+  std::vector<const SceneEntry*> work;
+  for (const SceneEntry& s : selected) {
+    if (already_cached(fs::path(config.out_dir) / s.scene_id, config.cache,
+                       static_cast<bool>(config.features)))
+      ++summary.skipped;
+    else
+      work.push_back(&s);
+  }
+
+  std::atomic<std::size_t> next{0};
+  std::atomic<long> states_done{0};
+  std::atomic<int> scenes_done{0};
+  std::mutex error_mutex, feature_mutex;
+  std::optional<Error> failure;
+  std::atomic<bool> failed{false};
+  const auto start = Clock::now();
+  StateFeatureFunction features;
+  if (config.features) {
+    features = [&](const std::uint8_t* rgb, int w, int h) {
+      std::lock_guard<std::mutex> lock(feature_mutex);
+      return config.features(rgb, w, h);
+    };
+  }
+  auto worker = [&]() {
+    WorldOptions options;
+    options.protocol = config.protocol;
+    while (!failed && !(stop && stop->load())) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= work.size()) return;
+      const SceneEntry& s = *work[i];
+      auto fail = [&](const Error& e) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!failure) failure = e;
+        failed = true;
+      };
+      auto world = open_world(s.path, options);
+      if (!world) return fail(world.error());
+      const CacheSceneInfo info{s.scene_id, s.room_type, s.split, s.floorplan};
+      int last = 0;
+      auto progress = [&](int done, int /*total*/) {
+        states_done += done - last;
+        last = done;
+      };
+      auto written =
+          write_state_cache(**world, (fs::path(config.out_dir) / s.scene_id).string(), info,
+                            config.cache, progress, features, config.features_spec);
+      if (!written) return fail(written.error());
+      ++scenes_done;
+    }
+  };
+  std::vector<std::thread> threads;
+  const int jobs = std::min<int>(config.jobs, std::max<int>(1, static_cast<int>(work.size())));
+  for (int j = 0; j < jobs && !work.empty(); ++j) threads.emplace_back(worker);
+  const std::size_t todo = work.size();
+  while (!work.empty()) {
+    const int done = scenes_done.load();
+    if (config.progress) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      const double per_scene = done > 0 ? elapsed / done : NAN;
+      const int width = 30;
+      const int filled = static_cast<int>(width * double(done) / todo);
+      std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
+                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
+                   todo, states_done.load(), elapsed > 0 ? states_done.load() / elapsed : 0.0,
+                   eta_text(per_scene * double(todo - done) / jobs).c_str());
+      std::fflush(stderr);
+    }
+    if (static_cast<std::size_t>(done) >= todo || failed || (stop && stop->load())) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+  }
+  for (auto& t : threads) t.join();
+  if (config.progress && !work.empty()) std::fprintf(stderr, "\n");
+  summary.built = scenes_done.load();
+  summary.states = states_done.load();
+  summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  summary.interrupted = stop && stop->load() && summary.built < static_cast<int>(todo);
+  if (failure) return *failure;
+  return summary;
+}
+
+Expected<std::vector<CacheEntry>> discover_cache(const std::string& cache_dir) {
+  if (!fs::is_directory(cache_dir)) return make_error(cache_dir, "cache folder not found");
+  std::vector<CacheEntry> out;
+  int partial = 0;
+  for (const auto& entry : fs::directory_iterator(cache_dir)) {
+    if (!entry.is_directory()) continue;
+    const fs::path meta = entry.path() / "cache.json";
+    if (!fs::exists(meta)) {
+      partial += entry.path().extension() == ".partial";
+      continue;
+    }
+    auto j = read_json_file(meta.string());
+    if (!j) return j.error();
+    try {
+      const std::string format = j->at("format").get<std::string>();
+      if (format != kStateCacheFormat)
+        return make_error(meta.string(), "format \"" + format + "\", this datnav reads \"" +
+                                             kStateCacheFormat + "\"; rebuild with datnav cache");
+      CacheEntry e;
+      e.scene_id = entry.path().filename().string();
+      e.dir = entry.path().string();
+      e.room_type = j->at("room_type").get<std::string>();
+      e.split = j->at("split").get<std::string>();
+      e.floorplan = j->at("floorplan").get<int>();
+      e.states = j->at("states").get<int>();
+      e.render_size = j->at("render_size").get<int>();
+      e.image_size = j->at("image_size").get<int>();
+      out.push_back(std::move(e));
+    } catch (const json::exception& e) {
+      return make_error(meta.string(), std::string("malformed: ") + e.what());
+    }
+  }
+  if (out.empty())
+    return make_error(cache_dir, partial ? "holds only interrupted scene caches (.partial); rerun "
+                                           "datnav cache"
+                                         : "holds no scene cache (run datnav cache first)");
+  std::sort(out.begin(), out.end(),
+            [](const CacheEntry& a, const CacheEntry& b) { return a.scene_id < b.scene_id; });
+  return out;
+}
+
+Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
+                                      const std::vector<CacheEntry>& cache,
+                                      const ProtocolConfig& protocol, const std::string& file) {
+  std::map<std::string, const CacheEntry*> by_id;
+  for (const auto& c : cache) by_id[c.scene_id] = &c;
+  std::map<std::string, StateCache> loaded;
+  for (Episode& e : episodes) {
+    const auto it = by_id.find(e.scene_id);
+    if (it == by_id.end())
+      return make_error(file, "episode " + e.episode_id + ": scene \"" + e.scene_id +
+                                  "\" is not in the cache (cache it with datnav cache --only " +
+                                  e.scene_id + ")");
+    auto found = loaded.find(e.scene_id);
+    if (found == loaded.end()) {
+      auto c = read_state_cache(it->second->dir);
+      if (!c) return c.error();
+      if (!same_protocol(c->protocol, protocol))
+        return make_error(it->second->dir + "/cache.json",
+                          "cached with another protocol (grid, angles, field of view or body) "
+                          "than this run");
+      found = loaded.emplace(e.scene_id, std::move(c).value()).first;
+    }
+    e.start.ix = static_cast<int>(std::lround(e.start_x / protocol.grid_size));
+    e.start.iz = static_cast<int>(std::lround(e.start_z / protocol.grid_size));
+    const int s = found->second.state_index(e.start);
+    if (s < 0)
+      return make_error(file, "episode " + e.episode_id + ": start " +
+                                  state_key(e.start, protocol) +
+                                  " is not a state of the cache of " + e.scene_id);
+    e.start.floor_y = found->second.poses[s].floor_y;
+  }
+  return true;
+}
+
+Expected<ExportSummary> export_offline(const ExportConfig& config) {
+  auto entries = discover_cache(config.cache_dir);
+  if (!entries) return entries.error();
+  std::vector<Episode> episodes;
+  for (const std::string& f : config.episode_files) {
+    auto read = read_episodes(f);
+    if (!read) return read.error();
+    // Against the protocol the cache was built with (that of its first scene).
+    auto first = read_state_cache(entries->front().dir);
+    if (!first) return first.error();
+    auto valid = validate_against_cache(*read, *entries, first->protocol, f);
+    if (!valid) return valid.error();
+    episodes.insert(episodes.end(), read->begin(), read->end());
+  }
+  std::error_code ec;
+  fs::create_directories(config.out_dir, ec);
+  if (ec) return make_error(config.out_dir, "cannot be created: " + ec.message());
+  ExportSummary summary;
+  json scenes = json::array();
+  std::map<std::string, std::string> folder_of;
+  std::map<std::string, std::vector<std::string>> object_ids;  // scene -> thor ids (cache order)
+  std::map<std::string, StateCache> caches;
+  std::set<std::string> folders;
+  const auto start = Clock::now();
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    const CacheEntry& e = (*entries)[i];
+    auto cache = read_state_cache(e.dir);
+    if (!cache) return cache.error();
+    std::string folder = thor_scene_name(e.room_type, e.floorplan);
+    if (folder.empty() || folders.count(folder)) folder = e.scene_id;
+    folders.insert(folder);
+    auto exported = export_offline_scene(*cache, (fs::path(config.out_dir) / folder).string());
+    if (!exported) return exported.error();
+    summary.bytes += exported->bytes;
+    summary.states += exported->states;
+    ++summary.scenes;
+    folder_of[e.scene_id] = folder;
+    object_ids[e.scene_id] = exported->object_ids;
+    scenes.push_back({{"scene_id", e.scene_id},
+                      {"folder", folder},
+                      {"room_type", e.room_type},
+                      {"split", e.split},
+                      {"floorplan", e.floorplan},
+                      {"states", e.states},
+                      {"files", exported->files}});
+    if (config.progress) {
+      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      const int width = 30;
+      const int filled = static_cast<int>(width * double(i + 1) / entries->size());
+      std::fprintf(stderr, "\r[%s%s] %zu/%zu scenes  %.1f MB  ETA %s   ",
+                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(),
+                   i + 1, entries->size(), summary.bytes / 1e6,
+                   eta_text(elapsed / (i + 1) * (entries->size() - i - 1)).c_str());
+      std::fflush(stderr);
+    }
+    caches.emplace(e.scene_id, std::move(cache).value());
+  }
+  if (config.progress) std::fprintf(stderr, "\n");
+  {
+    std::ofstream out(fs::path(config.out_dir) / "scenes.json", std::ios::binary);
+    out << scenes.dump(1);
+    if (!out) return make_error(config.out_dir + "/scenes.json", "cannot be written");
+  }
+  // test_val_split/{room_type}_{split}.json
+  std::map<std::string, json> splits;
+  std::map<std::string, std::string> split_of;
+  for (const auto& e : *entries) split_of[e.scene_id] = e.split;
+  for (const Episode& e : episodes) {
+    const StateCache& cache = caches.at(e.scene_id);
+    json task = json::array();
+    const auto& ids = object_ids.at(e.scene_id);
+    for (std::size_t o = 0; o < cache.objects.size(); ++o) {
+      if (cache.objects[o].category == e.object_category) task.push_back(ids[o]);
+    }
+    const std::string split = split_of[e.scene_id].empty() ? "test" : split_of[e.scene_id];
+    splits[e.room_type + "_" + split].push_back({{"scene", folder_of.at(e.scene_id)},
+                                                 {"goal_object_type", e.object_category},
+                                                 {"task_data", task},
+                                                 {"state", thor_state_key(e.start, cache.protocol)},
+                                                 {"episode_id", e.episode_id},
+                                                 {"optimal_actions", e.optimal_actions}});
+    ++summary.episodes;
+  }
+  if (!splits.empty()) {
+    const fs::path dir = fs::path(config.out_dir) / "test_val_split";
+    fs::create_directories(dir, ec);
+    for (const auto& [name, list] : splits) {
+      std::ofstream out(dir / (name + ".json"), std::ios::binary);
+      out << list.dump();
+      if (!out) return make_error((dir / (name + ".json")).string(), "cannot be written");
+      summary.split_files.push_back("test_val_split/" + name + ".json");
+    }
+  }
+  return summary;
+}
+
+}  // namespace datnav

@@ -1,0 +1,163 @@
+#include "datnav/sim/cached_environment.h"
+
+#include <optional>
+
+#include "datnav/sim/categories.h"
+
+namespace datnav {
+namespace {
+
+constexpr int kCategories = kNumTargetCategories;
+
+class CachedEnvironment final : public EnvironmentInterface {
+ public:
+  CachedEnvironment(StateCache cache, const EnvironmentConfig& config,
+                    std::optional<StateImageReader> images)
+      : cache_(std::move(cache)), config_(config), images_(std::move(images)) {}
+
+  const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key) override {
+    state_ = cache_.state_index(start);
+    assert(state_ >= 0 && "reset() needs a reachable state (validate episodes first)");
+    if (state_ < 0) state_ = 0;
+    start_ = cache_.poses[state_];
+    pose_ = start_;
+    frame_key_ = frame_key;
+    observation_ = Observation{};
+    observation_.target = target;
+    observation_.target_name = std::string(target_categories()[target]);
+    truth_ = StepTruth{};
+    observe();
+    return observation_;
+  }
+
+  const Observation& step(Action action) override {
+    const int next = cache_.next(state_, action);
+    const bool success = action == Action::Done || next != state_;
+    truth_.collided = action == Action::MoveAhead && next == state_;
+    truth_.success_action = success;
+    truth_.done = action == Action::Done;
+    observation_.last_action_success = success;
+    state_ = next;
+    pose_ = cache_.poses[next];
+    ++observation_.step;
+    observe();
+    return observation_;
+  }
+
+  const StepTruth& truth() const override { return truth_; }
+  const AgentPose& pose() const override { return pose_; }
+  int state() const override { return state_; }
+
+  const std::vector<std::uint8_t>& goal_states(const std::string& category) override {
+    for (const auto& [name, goal] : goals_) {
+      if (name == category) return goal;
+    }
+    std::vector<std::uint8_t> goal(cache_.state_count(), 0);
+    for (int s = 0; s < cache_.state_count(); ++s) {
+      for (int k = cache_.ray_offsets[s]; k < cache_.ray_offsets[s + 1]; ++k) {
+        if (cache_.objects[cache_.ray_objects[k]].category == category) {
+          goal[s] = 1;
+          break;
+        }
+      }
+    }
+    goals_.emplace_back(category, std::move(goal));
+    return goals_.back().second;
+  }
+
+  int state_count() const override { return cache_.state_count(); }
+  AgentPose state_pose(int state) const override { return cache_.poses[state]; }
+  int state_index(const AgentPose& pose) const override { return cache_.state_index(pose); }
+  int next_state(int state, Action action) const override { return cache_.next(state, action); }
+  const ProtocolConfig& protocol() const override { return cache_.protocol; }
+  const std::string& scene_name() const override { return cache_.scene_name; }
+  const std::string& room_type() const override { return cache_.info.room_type; }
+
+ private:
+  // The live Environment::observe() by lookup.
+  void observe() {
+    Observation& o = observation_;
+    o.pose = relative_pose(start_, pose_, cache_.protocol);
+    truth_.target_visible = (cache_.ray_targets[state_] >> o.target) & 1u;
+    truth_.detector_sees = false;
+    if (!config_.render) return;
+    const int size = cache_.render_size;
+    o.width = o.height = size;
+    if (images_) {
+      if (images_->read(state_, rgb_)) {
+        o.width = o.height = images_->size();
+        o.rgb = &rgb_;
+      } else {
+        o.rgb = nullptr;  // unreadable chunk: no image rather than a throw in the step loop
+      }
+    }
+    Detections clean{};
+    const std::size_t row = std::size_t(state_) * kCategories;
+    const int min_pixels = std::max(config_.detector.min_pixels, 1);
+    for (int c = 0; c < kCategories; ++c) {
+      const int pixels = cache_.det_pixels[row + c];
+      if (cache_.det_object[row + c] < 0 || pixels < min_pixels) continue;
+      Detection& d = clean[c];
+      d.present = true;
+      d.object = cache_.det_object[row + c];
+      d.pixels = pixels;
+      for (int k = 0; k < 4; ++k) d.box[k] = float(cache_.det_box[(row + c) * 4 + k]);
+      d.confidence = clean_detection_confidence(pixels, size, size, config_.detector);
+    }
+    o.detections = apply_detection_noise(clean, size, size,
+                                         frame_key_ * 4096 + static_cast<std::uint64_t>(o.step),
+                                         config_.detector);
+    truth_.detector_sees = o.detections[o.target].confidence > config_.detector_seen_confidence;
+  }
+
+  StateCache cache_;
+  EnvironmentConfig config_;
+  std::optional<StateImageReader> images_;
+  std::vector<std::uint8_t> rgb_;
+  AgentPose start_, pose_;
+  int state_ = 0;
+  std::uint64_t frame_key_ = 0;
+  Observation observation_;
+  StepTruth truth_;
+  std::vector<std::pair<std::string, std::vector<std::uint8_t>>> goals_;
+};
+
+}  // namespace
+
+Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
+    const StateCache& cache, const EnvironmentConfig& config) {
+  const std::string where = cache.dir + "/cache.json";
+  if (config.depth)
+    return make_error(where, "a state cache holds no depth images; run without depth");
+  if (config.instance_to_agent)
+    return make_error(where, "a state cache holds no instance masks; run without them");
+  std::optional<StateImageReader> images;
+  if (config.render) {
+    if (cache.render_size == 0)
+      return make_error(where,
+                        "built without rendering (--size 0): no detections; run with "
+                        "rendering off (--no-render) or rebuild the cache");
+    const RenderConfig& rc = config.render_config;
+    if (rc.width != cache.render_size || rc.height != cache.render_size)
+      return make_error(where, "detections were cached at " + std::to_string(cache.render_size) +
+                                   " x " + std::to_string(cache.render_size) +
+                                   " pixels, the run asks for " + std::to_string(rc.width) + " x " +
+                                   std::to_string(rc.height) + " (--size)");
+    if (cache.image_size > 0) {
+      auto reader = StateImageReader::open(cache);
+      if (!reader) return reader.error();
+      images.emplace(std::move(reader).value());
+    }
+  }
+  return std::unique_ptr<EnvironmentInterface>(
+      new CachedEnvironment(cache, config, std::move(images)));
+}
+
+Expected<std::unique_ptr<EnvironmentInterface>> open_cached_environment(
+    const std::string& cache_scene_dir, const EnvironmentConfig& config) {
+  auto cache = read_state_cache(cache_scene_dir);
+  if (!cache) return cache.error();
+  return make_cached_environment(*cache, config);
+}
+
+}  // namespace datnav

@@ -1,0 +1,573 @@
+#include "datnav/sim/state_cache.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+
+#include "datnav/sim/detector.h"
+#include "datnav/sim/pixel_visibility.h"
+#include "datnav/sim/renderer.h"
+#include "datnav/sim/world.h"
+#include "hdf5_file.h"
+
+#ifndef DATNAV_VERSION
+#define DATNAV_VERSION "unknown"
+#endif
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using hdf5::File;
+using nlohmann::json;
+
+constexpr int kCategories = kNumTargetCategories;
+
+json protocol_json(const ProtocolConfig& p) {
+  return {{"grid_size", p.grid_size},
+          {"rotate_step_deg", p.rotate_step_deg},
+          {"look_step_deg", p.look_step_deg},
+          {"horizon_min_deg", p.horizon_min_deg},
+          {"horizon_max_deg", p.horizon_max_deg},
+          {"max_floor_slope_deg", p.max_floor_slope_deg},
+          {"vertical_fov_deg", p.vertical_fov_deg},
+          {"aspect", p.aspect},
+          {"visibility_distance", p.visibility_distance},
+          {"body",
+           {{"radius", p.body.radius},
+            {"height", p.body.height},
+            {"step_height", p.body.step_height},
+            {"camera_height", p.body.camera_height}}}};
+}
+
+ProtocolConfig protocol_from_json(const json& j) {
+  ProtocolConfig p;
+  p.grid_size = j.at("grid_size").get<float>();
+  p.rotate_step_deg = j.at("rotate_step_deg").get<int>();
+  p.look_step_deg = j.at("look_step_deg").get<int>();
+  p.horizon_min_deg = j.at("horizon_min_deg").get<int>();
+  p.horizon_max_deg = j.at("horizon_max_deg").get<int>();
+  p.max_floor_slope_deg = j.at("max_floor_slope_deg").get<float>();
+  p.vertical_fov_deg = j.at("vertical_fov_deg").get<float>();
+  p.aspect = j.at("aspect").get<float>();
+  p.visibility_distance = j.at("visibility_distance").get<float>();
+  const json& b = j.at("body");
+  p.body.radius = b.at("radius").get<float>();
+  p.body.height = b.at("height").get<float>();
+  p.body.step_height = b.at("step_height").get<float>();
+  p.body.camera_height = b.at("camera_height").get<float>();
+  return p;
+}
+
+// Derived per-action flags must match what motion.h's step() reported while
+// caching; a cached environment recomputes them from the transition alone.
+bool flags_derivable(Action a, int state, int next, const StepResult& r) {
+  const bool success = a == Action::Done || next != state;
+  const bool collided = a == Action::MoveAhead && next == state;
+  return r.success == success && r.collided == collided && r.done == (a == Action::Done);
+}
+
+Expected<bool> write_json(const fs::path& path, const json& j) {
+  std::ofstream out(path, std::ios::binary);
+  out << j.dump() << "\n";
+  out.close();
+  if (!out) return make_error(path.string(), "cannot be written (disk full?)");
+  return true;
+}
+
+}  // namespace
+
+int StateCache::state_index(const AgentPose& pose) const {
+  const int cx = pose.ix - min_ix, cz = pose.iz - min_iz;
+  if (cx < 0 || cz < 0 || cx >= span_x || cz >= span_z) return -1;
+  const int first = position_lookup[std::size_t(cx) * span_z + cz];
+  if (first < 0) return -1;
+  const ProtocolConfig& c = protocol;
+  if (pose.rotation < 0 || pose.rotation >= 360 || pose.rotation % c.rotate_step_deg) return -1;
+  const int dh = pose.horizon - c.horizon_min_deg;
+  if (dh < 0 || dh % c.look_step_deg || dh / c.look_step_deg >= c.horizon_count()) return -1;
+  return first + (pose.rotation / c.rotate_step_deg) * c.horizon_count() + dh / c.look_step_deg;
+}
+
+Expected<bool> write_state_cache(const World& world, const std::string& dir,
+                                 const CacheSceneInfo& info, const StateCacheConfig& config,
+                                 const std::function<void(int, int)>& progress,
+                                 const StateFeatureFunction& features,
+                                 const std::string& features_spec) {
+  if (config.render_size < 0 || config.render_size > 4096)
+    return make_error("--size", "must be in 0..4096");
+  const int image_size = config.image_size < 0 ? config.render_size : config.image_size;
+  if (image_size > 0 && config.render_size == 0)
+    return make_error("--image-size", "images need rendering (--size > 0)");
+  if (image_size > 4096) return make_error("--image-size", "must be in 0..4096");
+  if (features && config.render_size == 0)
+    return make_error("--features", "features need rendering (--size > 0)");
+  const Scene& scene = *world.scene;
+  const NavGraph& graph = world.graph;
+  const ProtocolConfig& protocol = world.protocol;
+  const int n = graph.state_count();
+  const int objects = static_cast<int>(scene.objects.size());
+
+  const fs::path final_dir(dir);
+  const fs::path partial = fs::path(dir + ".partial");
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  fs::create_directories(partial, ec);
+  if (ec) return make_error(partial.string(), "cannot be created: " + ec.message());
+
+  std::optional<Renderer> renderer;
+  if (config.render_size > 0) {
+    RenderConfig rc;
+    rc.width = rc.height = config.render_size;
+    rc.egl = config.egl;
+    auto created = Renderer::create(scene, rc);
+    if (!created) return created.error();
+    renderer.emplace(std::move(created).value());
+  }
+  const Detector detector(scene, DetectorConfig{});  // noise-free, min_pixels 1
+  std::vector<int> target_of(objects, -1);
+  for (int o = 0; o < objects; ++o) {
+    if (auto t = target_category_index(scene.objects[o].category)) target_of[o] = *t;
+  }
+
+  std::optional<File> images;
+  const std::string images_path = (partial / "images.h5").string();
+  if (image_size > 0) {
+    auto created = File::create(images_path);
+    if (!created) return created.error();
+    images.emplace(std::move(created).value());
+    const hsize_t s = hsize_t(image_size);
+    auto made = images->create_dataset<std::uint8_t>("images", {hsize_t(n), s, s, 3}, {1, s, s, 3},
+                                                     std::clamp(config.compression, 0, 9));
+    if (!made) return made.error();
+  }
+
+  std::vector<std::int32_t> transitions(std::size_t(n) * kNumActions);
+  std::vector<std::int32_t> ray_offsets{0}, ray_objects, pixel_offsets, pixel_objects;
+  if (renderer) pixel_offsets.push_back(0);
+  std::vector<std::uint32_t> ray_targets(n, 0);
+  std::vector<std::int16_t> det_object(std::size_t(n) * kCategories, -1);
+  std::vector<std::int32_t> det_pixels(std::size_t(n) * kCategories, 0);
+  std::vector<std::int16_t> det_box(std::size_t(n) * kCategories * 4, 0);
+  std::vector<float> det_confidence(std::size_t(n) * kCategories, 0.0f);
+  std::vector<float> feature_rows;
+  int feature_size = 0;
+  std::vector<std::int32_t> ix(n), iz(n), rotation(n), horizon(n);
+  std::vector<float> floor_y(n);
+  cv::Mat resized;
+  PixelVisibilityConfig pixel_config;
+  pixel_config.min_pixels = config.pixel_min_pixels;
+  pixel_config.max_distance_m = protocol.visibility_distance;
+
+  for (int s = 0; s < n; ++s) {
+    const AgentPose pose = graph.pose(s);
+    ix[s] = pose.ix;
+    iz[s] = pose.iz;
+    rotation[s] = pose.rotation;
+    horizon[s] = pose.horizon;
+    floor_y[s] = pose.floor_y;
+    for (Action a : kAllActions) {
+      AgentPose p = pose;
+      const StepResult r = step(world.physics, protocol, p, a);
+      const int t = graph.state_of(p);
+      if (t < 0 || !flags_derivable(a, s, t, r))
+        return make_error(scene.source, "state " + state_key(pose, protocol) + ": " +
+                                            std::string(action_name(a)) +
+                                            " leaves the navigation grid (internal error)");
+      transitions[std::size_t(s) * kNumActions + static_cast<int>(a)] = t;
+    }
+    for (int o : world.visibility.visible_objects(world.physics, pose)) {
+      ray_objects.push_back(o);
+      if (target_of[o] >= 0) ray_targets[s] |= 1u << target_of[o];
+    }
+    ray_offsets.push_back(static_cast<std::int32_t>(ray_objects.size()));
+    if (renderer) {
+      const Frame& frame = renderer->render(pose, protocol, kSensorAll);
+      for (int o : pixel_visible_objects(frame, objects, pixel_config)) pixel_objects.push_back(o);
+      pixel_offsets.push_back(static_cast<std::int32_t>(pixel_objects.size()));
+      const Detections d = detector.detect(frame, 0);
+      for (int c = 0; c < kCategories; ++c) {
+        if (!d[c].present) continue;
+        const std::size_t k = std::size_t(s) * kCategories + c;
+        det_object[k] = static_cast<std::int16_t>(d[c].object);
+        det_pixels[k] = d[c].pixels;
+        det_confidence[k] = d[c].confidence;
+        for (int j = 0; j < 4; ++j) det_box[k * 4 + j] = static_cast<std::int16_t>(d[c].box[j]);
+      }
+      if (images) {
+        const std::uint8_t* rgb = frame.rgb.data();
+        if (image_size != frame.width || image_size != frame.height) {
+          const cv::Mat source(frame.height, frame.width, CV_8UC3,
+                               const_cast<std::uint8_t*>(frame.rgb.data()));
+          cv::resize(source, resized, cv::Size(image_size, image_size), 0, 0, cv::INTER_AREA);
+          rgb = resized.data;
+        }
+        auto written = images->write_rows<std::uint8_t>("images", hsize_t(s), 1, rgb);
+        if (!written) return written.error();
+      }
+      if (features) {
+        auto f = features(frame.rgb.data(), frame.width, frame.height);
+        if (!f) return f.error();
+        if (s == 0) feature_size = static_cast<int>(f->size());
+        if (static_cast<int>(f->size()) != feature_size || feature_size == 0)
+          return make_error("--features", "the encoder returned " + std::to_string(f->size()) +
+                                              " values for state " + std::to_string(s) + ", not " +
+                                              std::to_string(feature_size));
+        if (s == 0) feature_rows.reserve(std::size_t(n) * feature_size);
+        feature_rows.insert(feature_rows.end(), f->begin(), f->end());
+      }
+    }
+    if (progress) progress(s + 1, n);
+  }
+
+  // Optimal actions towards every target category (the runner's oracle rule).
+  std::vector<std::int8_t> optimal(std::size_t(n) * kCategories, -1);
+  std::vector<std::int16_t> distance(std::size_t(n) * kCategories, -1);
+  for (int c = 0; c < kCategories; ++c) {
+    std::vector<std::uint8_t> goal(n, 0);
+    bool any = false;
+    for (int s = 0; s < n; ++s) {
+      goal[s] = (ray_targets[s] >> c) & 1u;
+      any = any || goal[s];
+    }
+    if (!any) continue;
+    const std::vector<int> d = distances_to_goal(graph, goal);
+    for (int s = 0; s < n; ++s) {
+      const std::size_t k = std::size_t(s) * kCategories + c;
+      if (d[s] < 0) continue;
+      distance[k] = static_cast<std::int16_t>(std::min(d[s], 32767));
+      if (d[s] == 0) {
+        optimal[k] = static_cast<std::int8_t>(Action::Done);
+        continue;
+      }
+      for (Action a : kAllActions) {
+        if (a == Action::Done) continue;
+        const int t = graph.next(s, a);
+        if (d[t] == d[s] - 1) {
+          optimal[k] = static_cast<std::int8_t>(a);
+          break;
+        }
+      }
+    }
+  }
+
+  // states.h5
+  {
+    auto file = File::create((partial / "states.h5").string());
+    if (!file) return file.error();
+    const hsize_t N = hsize_t(n), C = kCategories;
+    std::vector<Expected<bool>> results;
+    results.push_back(file->set_attribute("format", kStateCacheFormat));
+    results.push_back(file->write("ix", {N}, ix.data()));
+    results.push_back(file->write("iz", {N}, iz.data()));
+    results.push_back(file->write("rotation", {N}, rotation.data()));
+    results.push_back(file->write("horizon", {N}, horizon.data()));
+    results.push_back(file->write("floor_y", {N}, floor_y.data()));
+    results.push_back(file->write("transitions", {N, hsize_t(kNumActions)}, transitions.data()));
+    results.push_back(file->write("visible_ray_offsets", {N + 1}, ray_offsets.data()));
+    results.push_back(
+        file->write("visible_ray_objects", {hsize_t(ray_objects.size())}, ray_objects.data()));
+    results.push_back(file->write("visible_ray_targets", {N}, ray_targets.data()));
+    if (renderer) {
+      results.push_back(file->write("visible_pixel_offsets", {N + 1}, pixel_offsets.data()));
+      results.push_back(file->write("visible_pixel_objects", {hsize_t(pixel_objects.size())},
+                                    pixel_objects.data()));
+      results.push_back(file->write("detection_object", {N, C}, det_object.data()));
+      results.push_back(file->write("detection_pixels", {N, C}, det_pixels.data()));
+      results.push_back(file->write("detection_box", {N, C, 4}, det_box.data()));
+      results.push_back(file->write("detection_confidence", {N, C}, det_confidence.data()));
+    }
+    results.push_back(file->write("optimal_action", {N, C}, optimal.data()));
+    results.push_back(file->write("distance", {N, C}, distance.data()));
+    results.push_back(file->close());
+    for (const auto& r : results) {
+      if (!r) return r.error();
+    }
+  }
+  if (images) {
+    auto closed = images->close();
+    if (!closed) return closed.error();
+  }
+  if (features) {
+    auto file = File::create((partial / "features.h5").string());
+    if (!file) return file.error();
+    auto w = file->write("features", {hsize_t(n), hsize_t(feature_size)}, feature_rows.data(),
+                         {std::min<hsize_t>(hsize_t(n), 64), hsize_t(feature_size)}, 0);
+    if (!w) return w.error();
+    auto closed = file->close();
+    if (!closed) return closed.error();
+  }
+
+  // graph.json: the state graph (keys and successors by action).
+  {
+    json states = json::array(), next = json::array();
+    for (int s = 0; s < n; ++s) {
+      states.push_back(state_key(graph.pose(s), protocol));
+      json row = json::array();
+      for (int a = 0; a < kNumActions; ++a)
+        row.push_back(transitions[std::size_t(s) * kNumActions + a]);
+      next.push_back(std::move(row));
+    }
+    json actions = json::array();
+    for (Action a : kAllActions) actions.push_back(std::string(action_name(a)));
+    auto w = write_json(
+        partial / "graph.json",
+        {{"format", kStateCacheFormat}, {"actions", actions}, {"states", states}, {"next", next}});
+    if (!w) return w.error();
+  }
+  // cache.json: metadata, written last in the partial folder.
+  {
+    json objs = json::array();
+    for (const SceneObject& o : scene.objects) {
+      const Eigen::Vector3f c = o.world_bounds.center();
+      objs.push_back({{"id", o.id}, {"category", o.category}, {"centre", {c.x(), c.y(), c.z()}}});
+    }
+    json meta = {
+        {"format", kStateCacheFormat},
+        {"datnav_version", DATNAV_VERSION},
+        {"scene_id", info.scene_id},
+        {"scene_name", scene.name},
+        {"room_type", info.room_type},
+        {"split", info.split},
+        {"floorplan", info.floorplan},
+        {"source", scene.source},
+        {"states", n},
+        {"positions", graph.position_count()},
+        {"render_size", config.render_size},
+        {"image_size", images ? image_size : 0},
+        {"image_compression", images ? std::clamp(config.compression, 0, 9) : 0},
+        {"pixel_min_pixels", config.pixel_min_pixels},
+        {"feature_size", feature_size},
+        {"features_spec", features ? features_spec : ""},
+        {"protocol", protocol_json(protocol)},
+        {"objects", objs},
+        {"state_order", "NavGraph order: position-major, then rotation index, then horizon index"}};
+    auto w = write_json(partial / "cache.json", meta);
+    if (!w) return w.error();
+  }
+  fs::remove_all(final_dir, ec);
+  fs::rename(partial, final_dir, ec);
+  if (ec)
+    return make_error(final_dir.string(), "cannot rename the finished cache: " + ec.message());
+  return true;
+}
+
+Expected<StateCache> read_state_cache(const std::string& dir) {
+  StateCache c;
+  c.dir = dir;
+  const fs::path root(dir);
+  const std::string meta_path = (root / "cache.json").string();
+  if (!fs::is_directory(root)) return make_error(dir, "no such cache folder");
+  if (!fs::exists(meta_path)) {
+    if (fs::exists(dir + ".partial"))
+      return make_error(meta_path,
+                        "missing: the cache of this scene was interrupted; rerun "
+                        "datnav cache to finish it");
+    return make_error(meta_path, "missing (not a datnav state cache folder)");
+  }
+  json meta;
+  try {
+    std::ifstream in(meta_path, std::ios::binary);
+    meta = json::parse(in);
+    const std::string format = meta.at("format").get<std::string>();
+    if (format != kStateCacheFormat)
+      return make_error(meta_path, "format \"" + format + "\", this datnav reads \"" +
+                                       kStateCacheFormat + "\"; rebuild it with datnav cache");
+    c.info.scene_id = meta.at("scene_id").get<std::string>();
+    c.info.room_type = meta.at("room_type").get<std::string>();
+    c.info.split = meta.at("split").get<std::string>();
+    c.info.floorplan = meta.at("floorplan").get<int>();
+    c.scene_name = meta.at("scene_name").get<std::string>();
+    c.datnav_version = meta.at("datnav_version").get<std::string>();
+    c.protocol = protocol_from_json(meta.at("protocol"));
+    c.render_size = meta.at("render_size").get<int>();
+    c.image_size = meta.at("image_size").get<int>();
+    c.feature_size = meta.at("feature_size").get<int>();
+    c.features_spec = meta.at("features_spec").get<std::string>();
+    for (const json& o : meta.at("objects")) {
+      CachedObject obj;
+      obj.id = o.at("id").get<std::string>();
+      obj.category = o.at("category").get<std::string>();
+      const auto t = target_category_index(obj.category);
+      obj.target = t ? *t : -1;
+      const auto centre = o.at("centre").get<std::vector<float>>();
+      if (centre.size() != 3) return make_error(meta_path, "object centre needs 3 numbers");
+      obj.centre = {centre[0], centre[1], centre[2]};
+      c.objects.push_back(std::move(obj));
+    }
+  } catch (const json::exception& e) {
+    return make_error(meta_path, std::string("malformed: ") + e.what());
+  }
+  if (const std::string bad = c.protocol.validate(); !bad.empty())
+    return make_error(meta_path, "protocol: " + bad);
+  const int n = meta.value("states", -1);
+  if (n <= 0) return make_error(meta_path, "no states");
+
+  const std::string states_path = (root / "states.h5").string();
+  auto file = File::open(states_path);
+  if (!file) return file.error();
+  auto format = file->attribute("format");
+  if (!format) return format.error();
+  if (*format != kStateCacheFormat)
+    return make_error(states_path,
+                      "format \"" + *format + "\", expected \"" + kStateCacheFormat + "\"");
+  const hsize_t N = hsize_t(n), C = kCategories;
+  auto ix = file->read<std::int32_t>("ix", {N});
+  auto iz = file->read<std::int32_t>("iz", {N});
+  auto rotation = file->read<std::int32_t>("rotation", {N});
+  auto horizon = file->read<std::int32_t>("horizon", {N});
+  auto floor_y = file->read<float>("floor_y", {N});
+  auto transitions = file->read<std::int32_t>("transitions", {N, hsize_t(kNumActions)});
+  auto ray_offsets = file->read<std::int32_t>("visible_ray_offsets", {N + 1});
+  auto ray_objects = file->read<std::int32_t>("visible_ray_objects");
+  auto ray_targets = file->read<std::uint32_t>("visible_ray_targets", {N});
+  auto optimal = file->read<std::int8_t>("optimal_action", {N, C});
+  auto distance = file->read<std::int16_t>("distance", {N, C});
+  for (const Error* e :
+       {ix ? nullptr : &ix.error(), iz ? nullptr : &iz.error(),
+        rotation ? nullptr : &rotation.error(), horizon ? nullptr : &horizon.error(),
+        floor_y ? nullptr : &floor_y.error(), transitions ? nullptr : &transitions.error(),
+        ray_offsets ? nullptr : &ray_offsets.error(), ray_objects ? nullptr : &ray_objects.error(),
+        ray_targets ? nullptr : &ray_targets.error(), optimal ? nullptr : &optimal.error(),
+        distance ? nullptr : &distance.error()}) {
+    if (e) return *e;
+  }
+  c.transitions = std::move(transitions).value();
+  c.ray_offsets = std::move(ray_offsets).value();
+  c.ray_objects = std::move(ray_objects).value();
+  c.ray_targets = std::move(ray_targets).value();
+  c.optimal_action = std::move(optimal).value();
+  c.distance = std::move(distance).value();
+  if (c.render_size > 0) {
+    auto po = file->read<std::int32_t>("visible_pixel_offsets", {N + 1});
+    auto pv = file->read<std::int32_t>("visible_pixel_objects");
+    auto dobj = file->read<std::int16_t>("detection_object", {N, C});
+    auto dpix = file->read<std::int32_t>("detection_pixels", {N, C});
+    auto dbox = file->read<std::int16_t>("detection_box", {N, C, 4});
+    auto dconf = file->read<float>("detection_confidence", {N, C});
+    for (const Error* e : {po ? nullptr : &po.error(), pv ? nullptr : &pv.error(),
+                           dobj ? nullptr : &dobj.error(), dpix ? nullptr : &dpix.error(),
+                           dbox ? nullptr : &dbox.error(), dconf ? nullptr : &dconf.error()}) {
+      if (e) return *e;
+    }
+    c.pixel_offsets = std::move(po).value();
+    c.pixel_objects = std::move(pv).value();
+    c.det_object = std::move(dobj).value();
+    c.det_pixels = std::move(dpix).value();
+    c.det_box = std::move(dbox).value();
+    c.det_confidence = std::move(dconf).value();
+  }
+
+  // Consistency: indices in range, CSR monotone, states in NavGraph order.
+  const int objects = static_cast<int>(c.objects.size());
+  auto bad = [&](const std::string& what) { return make_error(states_path, what); };
+  for (std::int32_t t : c.transitions) {
+    if (t < 0 || t >= n) return bad("transitions: state index out of range");
+  }
+  auto check_csr = [&](const std::vector<std::int32_t>& offsets,
+                       const std::vector<std::int32_t>& values, const char* name) -> bool {
+    if (offsets.empty() || offsets.front() != 0 ||
+        offsets.back() != static_cast<std::int32_t>(values.size()))
+      return false;
+    for (std::size_t i = 1; i < offsets.size(); ++i) {
+      if (offsets[i] < offsets[i - 1]) return false;
+    }
+    for (std::int32_t o : values) {
+      if (o < 0 || o >= objects) return false;
+    }
+    (void)name;
+    return true;
+  };
+  if (!check_csr(c.ray_offsets, c.ray_objects, "ray"))
+    return bad("visible_ray_offsets/objects: inconsistent");
+  if (c.render_size > 0 && !check_csr(c.pixel_offsets, c.pixel_objects, "pixel"))
+    return bad("visible_pixel_offsets/objects: inconsistent");
+  for (std::int16_t o : c.det_object) {
+    if (o < -1 || o >= objects) return bad("detection_object: object index out of range");
+  }
+  const int per_position = c.protocol.rotation_count() * c.protocol.horizon_count();
+  if (n % per_position) return bad("state count is not a multiple of the states per position");
+  c.poses.resize(n);
+  int min_x = 1 << 30, min_z = 1 << 30, max_x = -(1 << 30), max_z = -(1 << 30);
+  for (int s = 0; s < n; ++s) {
+    AgentPose& p = c.poses[s];
+    p.ix = (*ix)[s];
+    p.iz = (*iz)[s];
+    p.rotation = (*rotation)[s];
+    p.horizon = (*horizon)[s];
+    p.floor_y = (*floor_y)[s];
+    const int k = s % per_position;
+    const int base = s - k;
+    if (p.rotation != (k / c.protocol.horizon_count()) * c.protocol.rotate_step_deg ||
+        p.horizon != c.protocol.horizon_min_deg +
+                         (k % c.protocol.horizon_count()) * c.protocol.look_step_deg ||
+        (*ix)[s] != (*ix)[base] || (*iz)[s] != (*iz)[base])
+      return bad("states are not in NavGraph order (corrupt cache)");
+    min_x = std::min(min_x, p.ix), max_x = std::max(max_x, p.ix);
+    min_z = std::min(min_z, p.iz), max_z = std::max(max_z, p.iz);
+  }
+  c.min_ix = min_x;
+  c.min_iz = min_z;
+  c.span_x = max_x - min_x + 1;
+  c.span_z = max_z - min_z + 1;
+  c.position_lookup.assign(std::size_t(c.span_x) * c.span_z, -1);
+  for (int s = 0; s < n; s += per_position) {
+    auto& cell =
+        c.position_lookup[std::size_t(c.poses[s].ix - min_x) * c.span_z + (c.poses[s].iz - min_z)];
+    if (cell >= 0) return bad("a grid position appears twice (corrupt cache)");
+    cell = s;
+  }
+  if (!fs::exists(root / "graph.json"))
+    return make_error((root / "graph.json").string(), "missing");
+  return c;
+}
+
+struct StateImageReader::Impl {
+  File file;
+  int size = 0;
+  int states = 0;
+};
+
+StateImageReader::StateImageReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+StateImageReader::StateImageReader(StateImageReader&&) noexcept = default;
+StateImageReader& StateImageReader::operator=(StateImageReader&&) noexcept = default;
+StateImageReader::~StateImageReader() = default;
+int StateImageReader::size() const { return impl_->size; }
+
+Expected<StateImageReader> StateImageReader::open(const StateCache& cache) {
+  const std::string path = (fs::path(cache.dir) / "images.h5").string();
+  if (cache.image_size <= 0)
+    return make_error(cache.dir, "this cache holds no images (built with --image-size 0)");
+  auto file = File::open(path);
+  if (!file) return file.error();
+  const hsize_t s = hsize_t(cache.image_size);
+  auto shape = file->shape("images");
+  if (!shape) return shape.error();
+  if (*shape != std::vector<hsize_t>{hsize_t(cache.state_count()), s, s, 3})
+    return make_error(path, "images: shape does not match cache.json (states " +
+                                std::to_string(cache.state_count()) + ", size " +
+                                std::to_string(cache.image_size) + ")");
+  auto impl =
+      std::make_unique<Impl>(Impl{std::move(file).value(), cache.image_size, cache.state_count()});
+  return StateImageReader(std::move(impl));
+}
+
+Expected<bool> StateImageReader::read(int state, std::vector<std::uint8_t>& rgb) const {
+  if (state < 0 || state >= impl_->states)
+    return make_error(impl_->file.path(), "state " + std::to_string(state) + " out of range");
+  rgb.resize(std::size_t(impl_->size) * impl_->size * 3);
+  return impl_->file.read_rows<std::uint8_t>("images", hsize_t(state), 1, rgb.data());
+}
+
+Expected<std::vector<float>> read_state_features(const StateCache& cache) {
+  const std::string path = (fs::path(cache.dir) / "features.h5").string();
+  if (cache.feature_size <= 0) return make_error(cache.dir, "this cache holds no features");
+  auto file = File::open(path);
+  if (!file) return file.error();
+  return file->read<float>("features", {hsize_t(cache.state_count()), hsize_t(cache.feature_size)});
+}
+
+}  // namespace datnav

@@ -1,0 +1,118 @@
+// Cached-environment benchmarks: steps per second of the table-lookup
+// environment (no images: the training / blind-evaluation case; with the
+// detector's rows and noise re-applied), against the live environment's step,
+// on the furnished 6 x 6 m default room. Figures go into docs/offline.md.
+#include <benchmark/benchmark.h>
+
+#include <unistd.h>
+#include <filesystem>
+
+#include "datnav/scenes/primitive_room.h"
+#include "datnav/sim/cached_environment.h"
+#include "datnav/sim/random.h"
+#include "datnav/sim/world.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The default room's cache, written once per process (rendered at 64 px so the
+// detector rows exist; no images unless asked for).
+const std::string& cache_dir(bool images) {
+  static std::string dirs[2];
+  std::string& dir = dirs[images];
+  if (dir.empty()) {
+    dir = (fs::temp_directory_path() /
+           ("datnav_bench_cache_" + std::to_string(getpid()) + (images ? "_images" : "")))
+              .string();
+    auto world = make_world(scenes::make_primitive_room());
+    if (!world) std::abort();
+    StateCacheConfig config;
+    config.render_size = 64;
+    config.image_size = images ? 64 : 0;
+    config.egl.device = "cpu";
+    if (!write_state_cache(**world, dir, {"default", "living_room", "test", 22}, config))
+      std::abort();
+  }
+  return dir;
+}
+
+struct Cleanup {
+  ~Cleanup() {
+    for (bool images : {false, true}) {
+      std::error_code ec;
+      fs::remove_all(fs::temp_directory_path() / ("datnav_bench_cache_" + std::to_string(getpid()) +
+                                                  (images ? "_images" : "")),
+                     ec);
+    }
+  }
+} cleanup;
+
+// Episodes of 100 random actions (Done excluded), reset between them.
+void run_steps(benchmark::State& state, EnvironmentInterface& env) {
+  const int target = *target_category_index("Television");
+  std::uint64_t k = 0;
+  int steps = 0;
+  env.reset(env.state_pose(0), target, 0);
+  for (auto _ : state) {
+    const Action a = static_cast<Action>(splitmix64(++k) % 5);
+    benchmark::DoNotOptimize(env.step(a));
+    benchmark::DoNotOptimize(env.truth().target_visible);
+    if (++steps == 100) {
+      steps = 0;
+      env.reset(env.state_pose(int(splitmix64(k) % env.state_count())), target, k);
+    }
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["steps/s"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_CachedStepBlind(benchmark::State& state) {
+  EnvironmentConfig config;
+  config.render = false;
+  auto env = open_cached_environment(cache_dir(false), config);
+  if (!env) std::abort();
+  run_steps(state, **env);
+}
+BENCHMARK(BM_CachedStepBlind);
+
+void BM_CachedStepDetectionsNoisy(benchmark::State& state) {
+  EnvironmentConfig config;
+  config.render_config.width = config.render_config.height = 64;
+  config.detector.box_jitter = 0.05f;
+  config.detector.confidence_noise = 0.05f;
+  config.detector.miss_rate = 0.1f;
+  config.detector.false_positive_rate = 0.05f;
+  auto env = open_cached_environment(cache_dir(false), config);
+  if (!env) std::abort();
+  run_steps(state, **env);
+}
+BENCHMARK(BM_CachedStepDetectionsNoisy);
+
+void BM_CachedStepWithImages(benchmark::State& state) {
+  EnvironmentConfig config;
+  config.render_config.width = config.render_config.height = 64;
+  auto env = open_cached_environment(cache_dir(true), config);
+  if (!env) std::abort();
+  run_steps(state, **env);
+}
+BENCHMARK(BM_CachedStepWithImages);
+
+void BM_LiveStepBlind(benchmark::State& state) {
+  EnvironmentConfig config;
+  config.render = false;
+  WorldOptions options;
+  auto world = make_world(scenes::make_primitive_room());
+  if (!world) std::abort();
+  auto env = Environment::create(std::move(world).value(), config);
+  if (!env) std::abort();
+  run_steps(state, *env);
+}
+BENCHMARK(BM_LiveStepBlind);
+
+}  // namespace
+}  // namespace datnav
+
+BENCHMARK_MAIN();

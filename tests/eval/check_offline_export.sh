@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# datnav cache + export-offline on two small rooms, read back by the system
+# Python (json, gzip, h5py: Debian's python3-h5py) and checked against the
+# cache; then eval --cache against the live eval, and the bad-input exits.
+set -euo pipefail
+here=$1
+: "${DATNAV:?}"
+PY=/usr/bin/python3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+"$DATNAV" make-scene --out "$work/scenes/living_room_22" >/dev/null
+"$DATNAV" make-scene --out "$work/scenes/living_room_24" --width 5 --depth 7 >/dev/null
+"$DATNAV" gen-episodes --scenes "$work/scenes" --split test --per-type 20 --seed 4 --out "$work/e.json.gz" >/dev/null
+"$DATNAV" cache --scenes "$work/scenes" --out "$work/cache" --size 48 --device cpu --jobs 2 --quiet
+"$DATNAV" export-offline --cache "$work/cache" --out "$work/export" --episodes "$work/e.json.gz" --quiet
+"$PY" "$here/offline_check.py" "$work/cache" "$work/export" "$work/e.json.gz"
+
+# eval --cache gives the live records (random agent with rendering, so detections matter).
+"$DATNAV" eval --scenes "$work/scenes" --episodes "$work/e.json.gz" --agent random --size 48 \
+  --device cpu --workers 2 --seed 3 --quiet --out "$work/live.jsonl" 2>/dev/null
+"$DATNAV" eval --cache "$work/cache" --episodes "$work/e.json.gz" --agent random --size 48 \
+  --workers 2 --seed 3 --quiet --out "$work/cached.jsonl" 2>/dev/null
+cmp <(sort "$work/live.jsonl") <(sort "$work/cached.jsonl")
+
+# Bad input: one message naming the file, non-zero exit.
+expect_fail() {  # expect_fail PATTERN command...
+  local pattern=$1
+  shift
+  if out=$("$@" 2>&1); then
+    echo "expected a failure: $*"
+    exit 1
+  fi
+  echo "$out" | grep -q -- "$pattern" || { echo "message lacks '$pattern': $out"; exit 1; }
+}
+expect_fail "cache folder not found" "$DATNAV" eval --cache "$work/none" --episodes "$work/e.json.gz" --out "$work/x.jsonl"
+expect_fail "48 x 48" "$DATNAV" eval --cache "$work/cache" --episodes "$work/e.json.gz" --size 64 --out "$work/y.jsonl"
+sed -i 's/datnav-state-cache\/1/datnav-state-cache\/0/' "$work/cache/living_room_22/cache.json"
+expect_fail "living_room_22/cache.json" "$DATNAV" export-offline --cache "$work/cache" --out "$work/export2"
+rm -rf "$work/cache/living_room_22"
+expect_fail "living_room_22" "$DATNAV" eval --cache "$work/cache" --episodes "$work/e.json.gz" --out "$work/z.jsonl"
+expect_fail "give --scenes" "$DATNAV" eval --episodes "$work/e.json.gz" --out "$work/w.jsonl"
+echo "offline export checks passed"

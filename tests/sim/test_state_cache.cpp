@@ -1,0 +1,210 @@
+#include "datnav/sim/state_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "datnav/sim/detector.h"
+#include "datnav/sim/pixel_visibility.h"
+#include "datnav/sim/renderer.h"
+#include "datnav/sim/world.h"
+#include "hand_room.h"
+#include "test_files.h"
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kSize = 48;  // small renders keep the test fast
+
+// One cache of the hand room shared by the read-back tests of this process.
+class StateCacheTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    auto world = make_world(testing::make_hand_room());
+    ASSERT_TRUE(world.ok()) << world.error().message;
+    world_ = std::move(world).value().release();
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("datnav_StateCacheTest_" + std::to_string(getpid())));
+    fs::remove_all(*dir_);
+    StateCacheConfig config;
+    config.render_size = kSize;
+    config.egl.device = "cpu";
+    int calls = 0, last_total = 0;
+    auto written =
+        write_state_cache(*world_, (*dir_ / "hand_room").string(),
+                          {"hand_room", "bedroom", "test", 22}, config, [&](int done, int total) {
+                            ++calls;
+                            last_total = total;
+                            EXPECT_EQ(done, calls);
+                          });
+    ASSERT_TRUE(written.ok()) << written.error().message;
+    EXPECT_EQ(last_total, world_->graph.state_count());
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+    delete world_;
+  }
+  static StateCache read() {
+    auto cache = read_state_cache((*dir_ / "hand_room").string());
+    EXPECT_TRUE(cache.ok()) << cache.error().message;
+    return std::move(cache).value();
+  }
+  static World* world_;
+  static fs::path* dir_;
+};
+World* StateCacheTest::world_ = nullptr;
+fs::path* StateCacheTest::dir_ = nullptr;
+
+TEST_F(StateCacheTest, StatesAndTransitionsFollowTheNavGraph) {
+  const StateCache c = read();
+  // 213 reachable positions worked out by hand (hand_room.h), 8 x 2 states each.
+  ASSERT_EQ(c.state_count(), 213 * 16);
+  EXPECT_EQ(c.info.room_type, "bedroom");
+  EXPECT_EQ(c.info.floorplan, 22);
+  EXPECT_EQ(c.render_size, kSize);
+  EXPECT_EQ(c.image_size, kSize);
+  ASSERT_EQ(c.objects.size(), 3u);
+  EXPECT_EQ(c.objects[1].id, "Bowl_0");
+  EXPECT_EQ(c.objects[1].target, *target_category_index("Bowl"));
+  EXPECT_NEAR(c.objects[1].centre.y(), 1.05f, 1e-3f);
+  const NavGraph& g = world_->graph;
+  for (int s = 0; s < c.state_count(); ++s) {
+    ASSERT_EQ(c.poses[s], g.pose(s));
+    ASSERT_EQ(c.state_index(c.poses[s]), s);
+    // The cache was filled with motion.h's step(); NavGraph::next is the independent reference.
+    for (Action a : kAllActions) ASSERT_EQ(c.next(s, a), g.next(s, a)) << s;
+  }
+  AgentPose off = testing::at(2.0f, 2.0f, 0);  // under the shelf
+  EXPECT_EQ(c.state_index(off), -1);
+  off = testing::at(1.0f, 1.0f, 10);  // off the rotation set
+  EXPECT_EQ(c.state_index(off), -1);
+}
+
+TEST_F(StateCacheTest, VisibilityMatchesTheOracleAndTheRenderer) {
+  const StateCache c = read();
+  auto renderer = Renderer::create(*world_->scene, [] {
+    RenderConfig rc;
+    rc.width = rc.height = kSize;
+    rc.egl.device = "cpu";
+    return rc;
+  }());
+  ASSERT_TRUE(renderer.ok()) << renderer.error().message;
+  const Detector detector(*world_->scene);
+  StateImageReader images = std::move(StateImageReader::open(c)).value();
+  std::vector<std::uint8_t> rgb;
+  int seen = 0;
+  for (int s = 0; s < c.state_count(); s += 37) {
+    const AgentPose pose = c.poses[s];
+    const auto ray = world_->visibility.visible_objects(world_->physics, pose);
+    EXPECT_EQ(std::vector<int>(c.ray_objects.begin() + c.ray_offsets[s],
+                               c.ray_objects.begin() + c.ray_offsets[s + 1]),
+              ray);
+    std::uint32_t bits = 0;
+    for (int o : ray) {
+      if (c.objects[o].target >= 0) bits |= 1u << c.objects[o].target;
+    }
+    EXPECT_EQ(c.ray_targets[s], bits);
+    seen += !ray.empty();
+    const Frame& frame = renderer->render(pose, world_->protocol, kSensorAll);
+    EXPECT_EQ(std::vector<int>(c.pixel_objects.begin() + c.pixel_offsets[s],
+                               c.pixel_objects.begin() + c.pixel_offsets[s + 1]),
+              pixel_visible_objects(frame, 3));
+    const Detections d = detector.detect(frame, 0);
+    for (int k = 0; k < kNumTargetCategories; ++k) {
+      const std::size_t i = std::size_t(s) * kNumTargetCategories + k;
+      EXPECT_EQ(c.det_object[i], d[k].present ? d[k].object : -1);
+      EXPECT_EQ(c.det_pixels[i], d[k].pixels);
+      EXPECT_EQ(c.det_confidence[i], d[k].confidence);
+      for (int j = 0; j < 4; ++j) EXPECT_EQ(float(c.det_box[i * 4 + j]), d[k].box[j]);
+    }
+    ASSERT_TRUE(images.read(s, rgb).ok());
+    EXPECT_EQ(rgb, frame.rgb) << "state " << s;
+  }
+  EXPECT_GT(seen, 5);  // the sample really covers states that see something
+}
+
+TEST_F(StateCacheTest, OptimalActionsAreShortestPathsFirstSteps) {
+  const StateCache c = read();
+  const NavGraph& g = world_->graph;
+  for (const char* category : {"Bowl", "GarbageCan"}) {
+    const int k = *target_category_index(category);
+    const auto goal = world_->visibility.states_seeing(world_->physics, g, category);
+    for (int s = 0; s < c.state_count(); s += 53) {
+      const PathResult path = shortest_path(g, s, goal);  // independent forward BFS
+      const std::size_t i = std::size_t(s) * kNumTargetCategories + k;
+      ASSERT_TRUE(path.found);
+      EXPECT_EQ(c.distance[i], path.optimal_actions - 1) << category << " " << s;
+      // The first action of a shortest path: stepping it lowers the distance by one.
+      const Action a = static_cast<Action>(c.optimal_action[i]);
+      if (path.optimal_actions == 1) {
+        EXPECT_EQ(a, Action::Done);
+      } else {
+        const int t = g.next(s, a);
+        EXPECT_EQ(c.distance[std::size_t(t) * kNumTargetCategories + k], c.distance[i] - 1);
+      }
+    }
+  }
+  // A category absent from the room: -1 everywhere.
+  const int toaster = *target_category_index("Toaster");
+  EXPECT_EQ(c.optimal_action[toaster], -1);
+  EXPECT_EQ(c.distance[toaster], -1);
+}
+
+TEST_F(StateCacheTest, BadCachesAreRefusedNamingTheFile) {
+  const fs::path dir = testing::temp_folder();
+  fs::copy(*dir_ / "hand_room", dir / "copy", fs::copy_options::recursive);
+  // Another format.
+  {
+    std::ifstream in(dir / "copy" / "cache.json");
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const auto at = text.find(kStateCacheFormat);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, std::string(kStateCacheFormat).size(), "datnav-state-cache/0");
+    testing::write_file(dir / "other" / "cache.json", text);
+    fs::copy(dir / "copy" / "states.h5", dir / "other" / "states.h5");
+  }
+  auto other = read_state_cache((dir / "other").string());
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.error().message.find("cache.json"), std::string::npos);
+  EXPECT_NE(other.error().message.find("datnav-state-cache/0"), std::string::npos);
+  // Corrupt HDF5.
+  fs::resize_file(dir / "copy" / "states.h5", 1000);
+  auto corrupt = read_state_cache((dir / "copy").string());
+  ASSERT_FALSE(corrupt.ok());
+  EXPECT_NE(corrupt.error().message.find("states.h5"), std::string::npos)
+      << corrupt.error().message;
+  // Interrupted: only the .partial folder exists.
+  fs::create_directories(dir / "cut.partial");
+  fs::create_directories(dir / "cut");
+  auto cut = read_state_cache((dir / "cut").string());
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.error().message.find("interrupted"), std::string::npos) << cut.error().message;
+  auto missing = read_state_cache((dir / "nothing").string());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("nothing"), std::string::npos);
+}
+
+TEST_F(StateCacheTest, WithoutRenderingOnlyTablesAreWritten) {
+  const fs::path dir = testing::temp_folder();
+  StateCacheConfig config;
+  config.render_size = 0;
+  ASSERT_TRUE(
+      write_state_cache(*world_, (dir / "blind").string(), {"blind", "", "", 0}, config).ok());
+  EXPECT_FALSE(fs::exists(dir / "blind.partial"));
+  EXPECT_FALSE(fs::exists(dir / "blind" / "images.h5"));
+  const StateCache c = std::move(read_state_cache((dir / "blind").string())).value();
+  EXPECT_EQ(c.render_size, 0);
+  EXPECT_TRUE(c.det_object.empty());
+  EXPECT_EQ(c.ray_targets, read().ray_targets);
+  EXPECT_FALSE(StateImageReader::open(c).ok());
+  // Images need rendering.
+  config.image_size = 32;
+  EXPECT_FALSE(write_state_cache(*world_, (dir / "x").string(), {}, config).ok());
+}
+
+}  // namespace
+}  // namespace datnav

@@ -1,0 +1,141 @@
+// cache and export-offline: offline state datasets (docs/offline.md).
+#include <atomic>
+#include <csignal>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "commands.h"
+#include "datnav/eval/offline.h"
+#ifdef DATNAV_HAVE_TORCH
+#include "datnav/dat/image_encoder.h"
+#endif
+
+namespace datnav::cli {
+namespace {
+
+std::atomic<bool> g_cache_interrupted{false};
+extern "C" void on_cache_interrupt(int) { g_cache_interrupted = true; }
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+Runner add_cache(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "cache",
+      "Cache every reachable grid state of every scene: transitions, visible objects (ray and "
+      "pixel tests), detector rows, images and/or encoder features, optimal actions towards "
+      "every target (HDF5 + JSON, docs/offline.md). Restartable: complete scenes are skipped, "
+      "a scene is renamed into place only when finished");
+  auto config = std::make_shared<CacheBuildConfig>();
+  auto only = std::make_shared<std::string>();
+  auto features = std::make_shared<std::string>();
+  auto feature_shape = std::make_shared<std::string>("512,7");
+  auto quiet = std::make_shared<bool>(false);
+  command->add_option("--scenes", config->scenes_dir, "Folder of scene folders (gen-scenes)")
+      ->required();
+  command->add_option("--out", config->out_dir, "Cache folder (one sub-folder per scene)")
+      ->required();
+  command
+      ->add_option("--size", config->cache.render_size,
+                   "Render side in pixels for detections and pixel visibility (0: no rendering, "
+                   "no detections, no images); eval --cache must use the same --size")
+      ->check(CLI::Range(0, 4096))
+      ->capture_default_str();
+  command
+      ->add_option("--image-size", config->cache.image_size,
+                   "Side of the stored RGB images, pixels (-1: --size, 0: no images)")
+      ->check(CLI::Range(-1, 4096))
+      ->capture_default_str();
+  command->add_option("--compression", config->cache.compression, "gzip level of images.h5 (0-9)")
+      ->check(CLI::Range(0, 9))
+      ->capture_default_str();
+  command
+      ->add_option("--features", *features,
+                   "Image encoder spec (cell-colour, cnn:FILE, builtin:NAME, torchscript:FILE; "
+                   "LibTorch builds) whose features are cached per state in features.h5")
+      ->capture_default_str();
+  command
+      ->add_option("--feature-shape", *feature_shape,
+                   "CHANNELS,GRID of the encoder's feature map (--features)")
+      ->capture_default_str();
+  command->add_option("--only", *only, "Only these scene ids, comma separated");
+  command->add_option("--jobs", config->jobs, "Scenes cached in parallel (one renderer each)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  command->add_option("--device", config->cache.egl.device, "EGL device: auto, cpu, N or cuda:N")
+      ->capture_default_str();
+  command->add_flag("--quiet", *quiet, "No progress bar");
+  return [config, only, features, feature_shape, quiet]() {
+    config->scene_ids = split_commas(*only);
+    config->progress = !*quiet;
+    if (!features->empty()) {
+#ifdef DATNAV_HAVE_TORCH
+      int channels = 0, grid = 0;
+      char tail = 0;
+      if (std::sscanf(feature_shape->c_str(), "%d,%d%c", &channels, &grid, &tail) != 2)
+        return fail("--feature-shape \"" + *feature_shape + "\": expected CHANNELS,GRID");
+      auto encoder = dat::make_image_encoder(*features, channels, grid);
+      if (!encoder) return fail(encoder.error().message);
+      std::shared_ptr<dat::ImageEncoder> shared(std::move(encoder).value());
+      config->features = [shared](const std::uint8_t* rgb, int w, int h) {
+        return Expected<std::vector<float>>(shared->encode(rgb, w, h));
+      };
+      config->features_spec = *features;
+#else
+      return fail("--features needs a LibTorch build (DATNAV_WITH_TORCH=ON)");
+#endif
+    }
+    std::signal(SIGINT, on_cache_interrupt);
+    std::signal(SIGTERM, on_cache_interrupt);
+    auto summary = build_cache(*config, &g_cache_interrupted);
+    if (!summary) return fail(summary.error().message);
+    std::cerr << "cached " << summary->built << " scenes (" << summary->skipped
+              << " already complete), " << summary->states << " states in " << summary->seconds
+              << " s -> " << config->out_dir << "\n";
+    if (summary->interrupted) {
+      std::cerr << "datnav: interrupted; finished scenes are kept, rerun the same command\n";
+      return 130;
+    }
+    return 0;
+  };
+}
+
+Runner add_export_offline(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "export-offline",
+      "Write a state cache in the original offline AI2-THOR layout read by the DAT, DOA, HOZ, "
+      "SAVN and VTNet codes: per scene graph.json, grid.json, visible_object_map_1.5.json, "
+      "optimal_action.json, images.hdf5, detr_features_22cls.hdf5, plus test_val_split/ "
+      "episode lists (docs/offline.md; tools/offline/ computes ResNet18 / DETR features)");
+  auto config = std::make_shared<ExportConfig>();
+  auto quiet = std::make_shared<bool>(false);
+  command->add_option("--cache", config->cache_dir, "Cache folder (datnav cache)")->required();
+  command->add_option("--out", config->out_dir, "Output folder (one FloorPlanN folder per scene)")
+      ->required();
+  command
+      ->add_option("--episodes", config->episode_files,
+                   "Episode files (gen-episodes, val and/or test) for test_val_split/")
+      ->expected(1, -1);
+  command->add_flag("--quiet", *quiet, "No progress bar");
+  return [config, quiet]() {
+    config->progress = !*quiet;
+    auto summary = export_offline(*config);
+    if (!summary) return fail(summary.error().message);
+    std::cout << "exported " << summary->scenes << " scenes, " << summary->states << " states, "
+              << summary->episodes << " episodes, " << summary->bytes / 1e6 << " MB -> "
+              << config->out_dir << "\n";
+    return 0;
+  };
+}
+
+}  // namespace datnav::cli
