@@ -77,6 +77,15 @@ TEST(ImageEncoder, UnknownSpecsAreRefused) {
   EXPECT_NE(error_of("cell-colour", 0, 7).find("not positive"), std::string::npos);
 }
 
+TEST(ImageEncoder, SpecFormsAreRecognisedWithoutOpeningFiles) {
+  for (const char* spec : {"cell-colour", "cnn:a.pt", "builtin:encoder-cpu", "torchscript:/x.pt"}) {
+    EXPECT_TRUE(is_image_encoder_spec(spec)) << spec;
+  }
+  for (const char* spec : {"", "cell", "cnn:", "builtin:", "torchscript:", "resnet:x.pt"}) {
+    EXPECT_FALSE(is_image_encoder_spec(spec)) << spec;
+  }
+}
+
 TEST(ImageEncoder, TorchScriptMatchesPythonOnTheSameImage) {
   const auto dir = testing::temp_folder();
   make_fixtures("encoder", dir);

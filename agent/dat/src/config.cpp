@@ -6,6 +6,8 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/dat/image_encoder.h"
+
 namespace datnav::dat {
 namespace {
 
@@ -167,6 +169,7 @@ Expected<DatConfig> preset_config(const std::string& preset) {
     config.lstm_hidden = 128;
     config.lstm_layers = 1;
     config.critic_hidden = 32;
+    config.image_encoder = "builtin:encoder-cpu";  // models/encoder-cpu.pt, docs/image-encoder.md
     config.preset = "cpu";
     return config;
   }
@@ -298,9 +301,10 @@ Expected<bool> validate_config(const DatConfig& c) {
   for (const auto& [name, value] : positive) {
     if (value <= 0) return make_error("config", std::string(name) + " must be positive");
   }
-  if (c.image_encoder != "cell-colour") {
-    return make_error("config",
-                      "unknown image_encoder '" + c.image_encoder + "' (expected cell-colour)");
+  if (!is_image_encoder_spec(c.image_encoder)) {  // files are checked when the encoder is made
+    return make_error("config", "unknown image_encoder '" + c.image_encoder +
+                                    "' (expected cell-colour, cnn:FILE, builtin:NAME or "
+                                    "torchscript:FILE)");
   }
   if (c.object_appearance < 0) return make_error("config", "object_appearance must be >= 0");
   if (c.association_hidden % c.association_heads != 0) {

@@ -50,6 +50,10 @@ class ImageEncoder {
 Expected<std::unique_ptr<ImageEncoder>> make_image_encoder(const std::string& spec, int channels,
                                                            int grid);
 
+// Whether `spec` has the form of a spec above (cell-colour, or cnn: / builtin: /
+// torchscript: with a non-empty argument); files are not opened.
+bool is_image_encoder_spec(const std::string& spec);
+
 // Side of the square image a "torchscript:" encoder receives, pixels.
 inline constexpr int kTorchScriptEncoderSize = 224;
 
