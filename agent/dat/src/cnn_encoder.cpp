@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "cnn_encoder_net.h"
 
@@ -111,10 +113,48 @@ torch::Tensor CnnBackboneImpl::forward(const torch::Tensor& x) {
 
 torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int size) {
   if (rgb == nullptr || width <= 0 || height <= 0) return torch::zeros({3, size, size});
-  const auto bytes = torch::from_blob(const_cast<std::uint8_t*>(rgb), {height, width, 3},
-                                      torch::kUInt8);  // read only: converted at once below
-  const auto image = bytes.permute({2, 0, 1}).to(torch::kFloat32).div(255.0f).unsqueeze(0);
-  return torch::adaptive_avg_pool2d(image, {size, size}).squeeze(0).contiguous();
+  // Adaptive average pooling (output cell i covers [floor(i n / s), ceil((i + 1) n / s))),
+  // done separably by hand: torch's adaptive_avg_pool2d takes ~14 ms for 300 -> 96.
+  auto window = [size](int n, int i) {
+    const auto lo = static_cast<int>((static_cast<long>(i) * n) / size);
+    const auto hi = static_cast<int>((static_cast<long>(i + 1) * n + size - 1) / size);
+    return std::pair<int, int>{lo, hi};
+  };
+  std::vector<float> columns(static_cast<std::size_t>(height) * size * 3);  // [y][j][c]
+  for (int j = 0; j < size; ++j) {
+    const auto [x0, x1] = window(width, j);
+    const float scale = 1.0f / (255.0f * static_cast<float>(x1 - x0));
+    for (int y = 0; y < height; ++y) {
+      float sum[3] = {0, 0, 0};
+      const std::uint8_t* row = rgb + (static_cast<std::size_t>(y) * width + x0) * 3;
+      for (int x = x0; x < x1; ++x, row += 3) {
+        sum[0] += row[0];
+        sum[1] += row[1];
+        sum[2] += row[2];
+      }
+      float* out = columns.data() + (static_cast<std::size_t>(y) * size + j) * 3;
+      for (int c = 0; c < 3; ++c) out[c] = sum[c] * scale;
+    }
+  }
+  auto image = torch::empty({3, size, size});
+  float* out = image.data_ptr<float>();
+  const std::size_t plane = static_cast<std::size_t>(size) * size;
+  for (int i = 0; i < size; ++i) {
+    const auto [y0, y1] = window(height, i);
+    const float scale = 1.0f / static_cast<float>(y1 - y0);
+    for (int j = 0; j < size; ++j) {
+      float sum[3] = {0, 0, 0};
+      for (int y = y0; y < y1; ++y) {
+        const float* in = columns.data() + (static_cast<std::size_t>(y) * size + j) * 3;
+        sum[0] += in[0];
+        sum[1] += in[1];
+        sum[2] += in[2];
+      }
+      for (int c = 0; c < 3; ++c)
+        out[c * plane + static_cast<std::size_t>(i) * size + j] = sum[c] * scale;
+    }
+  }
+  return image;
 }
 
 torch::Tensor normalise_input(const torch::Tensor& resampled) {
