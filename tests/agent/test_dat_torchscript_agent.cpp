@@ -9,6 +9,9 @@
 #include <filesystem>
 
 #include "../sim/test_files.h"
+#include "datnav/scenes/primitive_room.h"
+#include "datnav/sim/environment.h"
+#include "datnav/sim/world.h"
 
 namespace datnav::dat {
 namespace {
@@ -122,6 +125,40 @@ TEST(TorchScriptAgent, BadFilesAreRefusedWithOneMessage) {
             std::string::npos)
       << message;
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+}
+
+TEST(TorchScriptAgent, RunsAnEpisodeOnRenderedObservations) {
+  const auto dir = agent_fixtures();
+  auto world = make_world(scenes::make_primitive_room());
+  ASSERT_TRUE(world) << world.error().message;
+  const AgentPose start = (*world)->graph.pose(0);
+  auto env = Environment::create(std::move(world).value(), EnvironmentConfig{});
+  ASSERT_TRUE(env) << env.error().message;
+  for (const char* file : {"two_steps.pt", "probe.pt"}) {
+    auto agent = load(dir / file);
+    ASSERT_TRUE(agent);
+    agent->reset(episode(3));
+    const Observation* obs = &env->reset(start, 3, 0);
+    ASSERT_EQ(obs->width, 300);
+    std::vector<Action> actions;
+    while (actions.size() < 10) {
+      actions.push_back(agent->act(*obs));
+      if (actions.back() == Action::Done) break;
+      obs = &env->step(actions.back());
+    }
+    EXPECT_EQ(agent->last_error(), "") << file;
+    if (std::string(file) == "two_steps.pt") {
+      EXPECT_EQ(actions, (std::vector<Action>{Action::MoveAhead, Action::MoveAhead, Action::Done}));
+    } else {
+      // Its logit 5 is the largest, so it calls Done at once; the inputs were a
+      // 300 x 300 image, absent detector rows all zero, target 3, no previous action.
+      ASSERT_EQ(actions, std::vector<Action>{Action::Done});
+      ASSERT_EQ(agent->last_logits().size(), 6u);
+      EXPECT_FLOAT_EQ(agent->last_logits()[5], 1 + 10 * 300 + 10000 * 300);
+      EXPECT_FLOAT_EQ(agent->last_logits()[4], -1 + 100 * 3);
+      EXPECT_FLOAT_EQ(agent->last_logits()[2], 0.0f);  // pose x + 100 z at the start
+    }
+  }
 }
 
 TEST(TorchScriptAgent, TheFactoryOfTheCliBuildsIt) {

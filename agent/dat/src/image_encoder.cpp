@@ -2,6 +2,7 @@
 
 #include <torch/script.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -82,15 +83,14 @@ class TorchScriptEncoder final : public ImageEncoder {
 
  private:
   void report(const std::string& problem) {
-    if (reported_) return;
-    reported_ = true;
+    if (reported_.exchange(true)) return;  // once; encode() may run on several threads
     std::cerr << "datnav: image encoder '" << spec_
               << "' failed (features set to zero): " << problem << "\n";
   }
   torch::jit::Module module_;
   std::string spec_;
   int channels_, grid_;
-  bool reported_ = false;
+  std::atomic<bool> reported_{false};
 };
 
 Expected<std::unique_ptr<ImageEncoder>> make_torchscript_encoder(const std::string& file,
