@@ -260,6 +260,7 @@ Expected<bool> File::close() {
   return true;
 }
 
+// NOLINTBEGIN(bugprone-macro-parentheses): T is a type
 #define DATNAV_HDF5_INSTANTIATE(T)                                                                 \
   template Expected<bool> File::write<T>(const std::string&, const std::vector<hsize_t>&,          \
                                          const T*, const std::vector<hsize_t>&, int);              \
@@ -276,5 +277,6 @@ DATNAV_HDF5_INSTANTIATE(std::int32_t)
 DATNAV_HDF5_INSTANTIATE(std::uint32_t)
 DATNAV_HDF5_INSTANTIATE(float)
 #undef DATNAV_HDF5_INSTANTIATE
+// NOLINTEND(bugprone-macro-parentheses)
 
 }  // namespace datnav::hdf5

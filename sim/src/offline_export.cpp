@@ -144,7 +144,9 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
     for (int s = 0; s < n; ++s) {
       json row = json::object();
       for (int c = 0; c < kNumTargetCategories; ++c) {
-        const int a = cache.optimal_action[std::size_t(s) * kNumTargetCategories + c];
+        const std::size_t k = std::size_t(s) * kNumTargetCategories + c;
+        // An action index 0..5 or -1: a small signed number, not a character.
+        const int a = cache.optimal_action[k];  // NOLINT(bugprone-signed-char-misuse)
         if (a >= 0) row[std::string(categories[c])] = a;
       }
       map[keys[s]] = std::move(row);
@@ -171,7 +173,9 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
         for (int j = 0; j < 4; ++j) rows[at + 260 + j] = float(cache.det_box[k * 4 + j]);
       }
       const hsize_t count = rows.size() / kDetectionFeatureColumns;
-      auto w = file->write(keys[s], {count, hsize_t(kDetectionFeatureColumns)}, rows.data());
+      // Mostly-zero rows (no DETR features): gzip keeps the file small.
+      auto w = file->write(keys[s], {count, hsize_t(kDetectionFeatureColumns)}, rows.data(),
+                           {count, hsize_t(kDetectionFeatureColumns)}, 4);
       if (!w) return w.error();
     }
     auto closed = file->close();

@@ -39,4 +39,28 @@ expect_fail "living_room_22/cache.json" "$DATNAV" export-offline --cache "$work/
 rm -rf "$work/cache/living_room_22"
 expect_fail "living_room_22" "$DATNAV" eval --cache "$work/cache" --episodes "$work/e.json.gz" --out "$work/z.jsonl"
 expect_fail "give --scenes" "$DATNAV" eval --episodes "$work/e.json.gz" --out "$work/w.jsonl"
+# tools/offline/compute_features.py on one room (32 px) with fixture weights (python3-torch).
+tools=$here/../../tools/offline
+mkdir -p "$work/tiny" && cp -r "$work/scenes/living_room_22" "$work/tiny/"
+"$DATNAV" cache --scenes "$work/tiny" --out "$work/tiny_cache" --size 32 --device cpu --quiet
+"$DATNAV" export-offline --cache "$work/tiny_cache" --out "$work/tiny_export" --quiet
+"$PY" "$here/offline_feature_fixtures.py" "$tools" "$work/w.pth" "$work/box.pt"
+"$PY" "$tools/compute_features.py" resnet18 "$work/tiny_export" --weights "$work/w.pth" --max-states 40 >/dev/null
+"$PY" "$tools/compute_features.py" detr "$work/tiny_export" --model "$work/box.pt" >/dev/null
+"$PY" - "$work/tiny_export/FloorPlan222" <<'PYEOF'
+import os, sys, h5py, numpy as np
+d = sys.argv[1]
+images = h5py.File(os.path.join(d, "images.hdf5"), "r")
+resnet = h5py.File(os.path.join(d, "resnet18_featuremap.hdf5"), "r")
+assert set(resnet.keys()) == set(sorted(images.keys())[:40]), len(resnet.keys())
+key = sorted(images.keys())[0]
+assert resnet[key].shape == (512, 7, 7) and resnet[key].dtype == np.float32, resnet[key].shape
+det = h5py.File(os.path.join(d, "detr_features_22cls.hdf5"), "r")
+rows = [det[k][()] for k in det.keys() if det[k].shape[0] > 0]
+assert rows, "no detections in the room"
+for r in rows:
+    expected = r[:, 260:264].sum(1, keepdims=True) + np.arange(256)[None, :]
+    assert np.allclose(r[:, :256], expected, atol=1e-3), "box features not written"
+print("compute_features.py OK:", len(rows), "states with detections")
+PYEOF
 echo "offline export checks passed"

@@ -105,7 +105,7 @@ class Environment : public EnvironmentInterface {
                                       const EnvironmentConfig& config);
   Environment(Environment&&) noexcept;
   Environment& operator=(Environment&&) noexcept;
-  ~Environment();
+  ~Environment() override;
 
   const World& world() const { return *world_; }
   // Starts an episode at `start` towards `target` (a target category index);
