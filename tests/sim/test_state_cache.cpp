@@ -206,5 +206,49 @@ TEST_F(StateCacheTest, WithoutRenderingOnlyTablesAreWritten) {
   EXPECT_FALSE(write_state_cache(*world_, (dir / "x").string(), {}, config).ok());
 }
 
+TEST_F(StateCacheTest, FeaturesAreStoredPerStateInOrder) {
+  const fs::path dir = testing::temp_folder();
+  StateCacheConfig config;
+  config.render_size = 16;
+  config.image_size = 0;
+  config.egl.device = "cpu";
+  // Two features: the image's byte sum and the call number (checks the state order).
+  int calls = 0;
+  auto features = [&](const std::uint8_t* rgb, int w, int h) -> Expected<std::vector<float>> {
+    double sum = 0;
+    for (int i = 0; i < w * h * 3; ++i) sum += rgb[i];
+    return std::vector<float>{float(sum), float(calls++)};
+  };
+  ASSERT_TRUE(write_state_cache(*world_, (dir / "f").string(), {"f", "", "", 0}, config, {},
+                                features, "test:sum")
+                  .ok());
+  const StateCache c = std::move(read_state_cache((dir / "f").string())).value();
+  EXPECT_EQ(c.feature_size, 2);
+  EXPECT_EQ(c.features_spec, "test:sum");
+  auto rows = read_state_features(c);
+  ASSERT_TRUE(rows.ok()) << rows.error().message;
+  ASSERT_EQ(rows->size(), std::size_t(c.state_count()) * 2);
+  RenderConfig rc;
+  rc.width = rc.height = 16;
+  rc.egl.device = "cpu";
+  auto renderer = Renderer::create(*world_->scene, rc);
+  ASSERT_TRUE(renderer.ok());
+  for (int s = 0; s < c.state_count(); s += 101) {
+    const Frame& frame = renderer->render(c.poses[s], world_->protocol, kSensorRgb);
+    double sum = 0;
+    for (std::uint8_t v : frame.rgb) sum += v;
+    EXPECT_EQ((*rows)[s * 2], float(sum)) << s;
+    EXPECT_EQ((*rows)[s * 2 + 1], float(s));
+  }
+  // An encoder whose length changes is an error naming the flag.
+  auto ragged = [&](const std::uint8_t*, int, int) -> Expected<std::vector<float>> {
+    return std::vector<float>(calls++ % 2 ? 3 : 2, 0.0f);
+  };
+  auto bad = write_state_cache(*world_, (dir / "g").string(), {}, config, {}, ragged);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("--features"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "g"));
+}
+
 }  // namespace
 }  // namespace datnav
