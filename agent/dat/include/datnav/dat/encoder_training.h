@@ -26,9 +26,10 @@ struct EncoderTrainingConfig {
   int size = 96;          // network input side, pixels (renders are area-resampled to it)
   int width = 16;         // first convolution's channels (then 2x, 4x, 4x)
   int render_size = 300;  // renders are render_size x render_size (the eval default)
-  int samples = 3000;     // training renders in all, spread evenly over the training scenes
-  int val_samples = 600;  // validation renders in all, over the validation scenes
-  int epochs = 12;
+  // The defaults are those of the shipped models/encoder-cpu.pt.
+  int samples = 6000;      // training renders in all, spread evenly over the training scenes
+  int val_samples = 1000;  // validation renders in all, over the validation scenes
+  int epochs = 15;
   int batch = 32;
   float learning_rate = 2e-3f;           // Adam
   float min_category_fraction = 0.005f;  // of the image's pixels: a category is in view
