@@ -8,6 +8,7 @@
 #include "datnav/dat/training.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
+#include "datnav/sim/cached_environment.h"
 #include "datnav/sim/world.h"
 
 namespace datnav::cli {
@@ -58,6 +59,9 @@ Runner add_train(CLI::App& app) {
   command->add_option("--scenes", args->scenes, "Scene library (gen-scenes output)")->required();
   command->add_option("--out", args->out, "Run folder (created)")->required();
   command->add_flag("--resume", args->resume, "Continue the run in --out from its checkpoint");
+  command->add_option("--cache", args->cache,
+                      "State cache (datnav cache) of the --scenes library: environments by "
+                      "table lookup instead of physics and rendering (--size must be the cache's)");
   command->add_option("--preset", c.preset, "Model sizes: cpu | paper")->capture_default_str();
   command
       ->add_option("--variant", c.variant, "dat, ablation-1..9, tamsa-..., ... (dat-init --help)")
@@ -82,6 +86,16 @@ Runner add_train(CLI::App& app) {
   command->add_option("--imitation-batch", c.imitation_batch, "Samples per imitation update")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
+  command
+      ->add_option("--imitation-lr", c.imitation_learning_rate,
+                   "Adam learning rate of the imitation phase")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--imitation-goal-share", c.imitation_goal_share,
+                   "Share of imitation samples drawn at goal states (expert: Done)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   command->add_option("--updates", c.actor_critic_updates, "Actor-critic updates")
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
@@ -90,7 +104,9 @@ Runner add_train(CLI::App& app) {
                    "Updates an environment keeps its scene")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
-  command->add_option("--lr", c.optimiser.learning_rate, "Adam learning rate")
+  command
+      ->add_option("--lr", c.optimiser.learning_rate,
+                   "Adam learning rate of the actor-critic phase")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
@@ -142,13 +158,15 @@ Runner add_train(CLI::App& app) {
     }
 
     const auto env_config = config.environment;
+    const std::string cache = args->cache;
     dat::EnvironmentOpener open =
-        [env_config](const std::string& scene) -> Expected<std::unique_ptr<Environment>> {
-      auto world = open_world(scene);
-      if (!world) return world.error();
-      auto env = Environment::create(std::move(world).value(), env_config);
-      if (!env) return env.error();
-      return std::make_unique<Environment>(std::move(env).value());
+        [env_config,
+         cache](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
+      if (!cache.empty()) {
+        const auto id = std::filesystem::path(scene).filename().string();
+        return open_cached_environment((std::filesystem::path(cache) / id).string(), env_config);
+      }
+      return open_live_environment(scene, WorldOptions{}, env_config);
     };
 
     // The validation slice: val-split episodes, drawn once and kept in the run folder.
@@ -170,12 +188,13 @@ Runner add_train(CLI::App& app) {
       }
       const std::string scenes_dir = args->scenes, out = args->out;
       const int workers = args->val_workers;
-      validate = [scenes_dir, out, val_file, env_config, workers, seed = config.seed](
+      validate = [scenes_dir, out, val_file, env_config, workers, cache, seed = config.seed](
                      const std::string& checkpoint, std::int64_t update) -> Expected<float> {
         RunConfig run;
         run.scenes_dir = scenes_dir;
         run.episodes_file = val_file;
         run.agent = "dat:" + checkpoint;
+        run.cache_dir = cache;
         fs::create_directories(fs::path(out) / "val");
         char name[64];
         std::snprintf(name, sizeof name, "update_%08lld.jsonl", static_cast<long long>(update));

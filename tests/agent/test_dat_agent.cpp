@@ -97,7 +97,8 @@ TEST_F(DatAgentTest, BuildsInputsAndTheTomgFromObservations) {
   const DatConfig config = model->config();
   auto encoder = make_image_encoder("cell-colour", config.image_channels, config.image_grid);
   ASSERT_TRUE(encoder.ok());
-  DatAgent agent(std::move(model).value(), std::move(encoder).value(), "dat", {.greedy = true});
+  DatAgent agent(std::move(model).value(), std::move(encoder).value(), "dat",
+                 {.greedy = true, .image_encoder = ""});
   agent.reset(episode());
   agent.act(observation(0, 0.3f, 0, 0));  // below cf: no node
   EXPECT_EQ(agent.memory().visited().size(), 0u);

@@ -27,13 +27,14 @@ EnvironmentConfig hand_env_config() {
 
 // Every scene name opens the hand room (bedroom: its one target is the GarbageCan).
 EnvironmentOpener hand_room_opener(int* opened = nullptr) {
-  return [opened](const std::string&) -> Expected<std::unique_ptr<Environment>> {
+  return [opened](const std::string&) -> Expected<std::unique_ptr<EnvironmentInterface>> {
     if (opened) ++*opened;
     auto world = make_world(testing::make_hand_room());
     if (!world) return world.error();
     auto env = Environment::create(std::move(world).value(), hand_env_config());
     if (!env) return env.error();
-    return std::make_unique<Environment>(std::move(env).value());
+    return std::unique_ptr<EnvironmentInterface>(
+        std::make_unique<Environment>(std::move(env).value()));
   };
 }
 
@@ -106,7 +107,7 @@ TEST(DatTraining, ExpertActionFollowsAShortestPath) {
     ASSERT_EQ(path.optimal_actions - 1, distance[static_cast<std::size_t>(s)]) << s;
     int state = s, moves = 0;
     while (true) {
-      const int a = expert_action(graph, distance, state);
+      const int a = expert_action(*env, distance, state);
       ASSERT_GE(a, 0);
       if (a == static_cast<int>(Action::Done)) break;
       const int next = graph.next(state, static_cast<Action>(a));
@@ -121,7 +122,7 @@ TEST(DatTraining, ExpertActionFollowsAShortestPath) {
   EXPECT_GT(checked, 80);
   // A state from which the goal is unreachable has no expert action.
   std::vector<int> unreachable(distance.size(), -1);
-  EXPECT_EQ(expert_action(graph, unreachable, 0), -1);
+  EXPECT_EQ(expert_action(*env, unreachable, 0), -1);
 }
 
 TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
@@ -132,19 +133,20 @@ TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
     EXPECT_TRUE(fs::exists(checkpoint));
     ++validations;
     validated_at.push_back(update);
-    return update == 8 ? 0.5f : 0.25f;  // the best is the one at update 8
+    return update == 50 ? 0.5f : 0.25f;  // the best is the one at update 50
   };
   TrainConfig config = small_config();
-  config.imitation_updates = 30;
+  config.imitation_updates = 100;
   config.actor_critic_updates = 2;
+  config.validate_every = 25;
   auto result =
       train({"a", "b"}, dir.string(), config, false, hand_room_opener(), validate, nullptr, {});
   ASSERT_TRUE(result.ok()) << result.error().message;
-  EXPECT_EQ(result->updates, 32);
+  EXPECT_EQ(result->updates, 102);
   EXPECT_FALSE(result->stopped);
   EXPECT_TRUE(fs::exists(dir / "checkpoint.pt"));
   EXPECT_TRUE(fs::exists(dir / "best.pt"));
-  EXPECT_EQ(validated_at, (std::vector<std::int64_t>{8, 16, 24, 32}));
+  EXPECT_EQ(validated_at, (std::vector<std::int64_t>{25, 50, 75, 100, 102}));
   EXPECT_FLOAT_EQ(result->last_validation_sr, 0.25f);
   EXPECT_EQ(slurp(dir / "best.txt"), "0.5");
   // The checkpoint is a model checkpoint too (what `--agent dat:` loads).
@@ -153,13 +155,13 @@ TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
   EXPECT_EQ(model->config().preset, "cpu");
 
   const auto rows = read_log(dir / "log.csv");
-  ASSERT_EQ(rows.size(), 32u);
+  ASSERT_EQ(rows.size(), 102u);
   double first = 0, last = 0;
-  for (int i = 0; i < 5; ++i) first += rows[static_cast<std::size_t>(i)].loss / 5;
-  for (int i = 25; i < 30; ++i) last += rows[static_cast<std::size_t>(i)].loss / 5;
+  for (int i = 0; i < 10; ++i) first += rows[static_cast<std::size_t>(i)].loss / 10;
+  for (int i = 90; i < 100; ++i) last += rows[static_cast<std::size_t>(i)].loss / 10;
   EXPECT_LT(last, 0.8 * first) << first << " -> " << last;
-  EXPECT_EQ(rows[29].phase, "imitation");
-  EXPECT_EQ(rows[30].phase, "actor-critic");
+  EXPECT_EQ(rows[99].phase, "imitation");
+  EXPECT_EQ(rows[100].phase, "actor-critic");
 }
 
 TEST(DatTraining, StopAndResumeContinueExactly) {
@@ -274,7 +276,7 @@ TEST(DatTraining, BadRunsAreRefusedWithAReason) {
       train({}, (dir / "empty").string(), config, false, hand_room_opener(), {}, nullptr, {}).ok());
   // A scene that cannot be opened is named.
   EnvironmentOpener broken =
-      [](const std::string& scene) -> Expected<std::unique_ptr<Environment>> {
+      [](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
     return make_error(scene, "cannot open");
   };
   auto failed =

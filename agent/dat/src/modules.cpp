@@ -260,7 +260,8 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
     return torch::cat({image, objects.flatten(1), previous}, 1);
   }
   const auto g = association(batch, target_one_hot);   // [B, 22]
-  const auto objects_hat = objects * g.unsqueeze(-1);  // S^ = S G (eq. 1)
+  // S^ = S G (eq. 1), G scaled by 22 so that a uniform association leaves S as it is.
+  const auto objects_hat = objects * (g * kNumCategories).unsqueeze(-1);
   // Image attention (eq. 2-4): query D = G-weighted semantics, key/value = image cells.
   const int heads = config.image_attention_heads, hidden = config.image_attention_hidden;
   const int head_dim = hidden / heads;
@@ -338,7 +339,10 @@ NetOutput DatNetImpl::forward(const StepBatch& batch,
   }
   if (config.adaptive_fusion) {
     if (config.fusion_layer_norm) x = fusion_norm(x);
-    x = fusion(x);  // DT (eq. 10)
+    // DT (eq. 10), then a ReLU (a departure, docs/dat.md: without it the
+    // LSTM input drifts to a std of about 6 within a few hundred imitation
+    // updates and the policy stops depending on its inputs).
+    x = torch::relu(fusion(x));
   }
   auto [sequence, next] = lstm(x.unsqueeze(0), state);
   const auto hidden = sequence.squeeze(0);

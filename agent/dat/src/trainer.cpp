@@ -108,6 +108,12 @@ UpdateStats Trainer::actor_critic_update(const Rollout& r) {
 
 std::int64_t Trainer::updates() const { return impl_->updates; }
 
+void Trainer::set_learning_rate(float learning_rate) {
+  for (auto& group : impl_->optimizer.param_groups()) {
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate);
+  }
+}
+
 Expected<bool> Trainer::save(const std::string& path) const {
   torch::serialize::OutputArchive archive, optimizer;
   write_model(model_->impl(), archive);

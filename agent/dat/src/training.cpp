@@ -32,7 +32,7 @@ std::size_t pick(std::uint64_t seed, const std::string& what, std::uint64_t coun
 // and their distance fields.
 struct Slot {
   std::string scene;
-  std::unique_ptr<Environment> env;
+  std::unique_ptr<EnvironmentInterface> env;
   std::vector<int> targets;                // category indices with a reachable goal
   std::vector<std::vector<int>> distance;  // per entry of `targets`
   std::unique_ptr<InputBuilder> inputs;
@@ -53,10 +53,8 @@ Expected<bool> load_scene(Slot& slot, const std::string& scene, const Environmen
   slot.scene = scene;
   slot.targets.clear();
   slot.distance.clear();
-  const auto& world = slot.env->world();
   std::vector<std::string_view> names;
-  const auto type =
-      world.scene->room_type ? parse_room_type(*world.scene->room_type) : std::optional<RoomType>{};
+  const auto type = parse_room_type(slot.env->room_type());
   if (type) {
     for (auto name : targets_of(*type)) names.push_back(name);
   } else {
@@ -66,7 +64,7 @@ Expected<bool> load_scene(Slot& slot, const std::string& scene, const Environmen
     const auto& goal = slot.env->goal_states(std::string(name));
     if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
     slot.targets.push_back(*target_category_index(name));
-    slot.distance.push_back(distances_to_goal(world.graph, goal));
+    slot.distance.push_back(distances_to_goal(*slot.env, goal));
   }
   if (slot.targets.empty()) {
     return make_error(scene, "no target category is visible from any reachable state");
@@ -92,6 +90,16 @@ int draw_state(const Slot& slot, int target, int min_distance, std::uint64_t see
   return -1;
 }
 
+// A goal state of `target` (distance 0), uniform over the goal set.
+int draw_goal_state(const Slot& slot, int target, std::uint64_t seed, const std::string& what) {
+  const auto& d = slot.distance[static_cast<std::size_t>(target)];
+  std::vector<int> goals;
+  for (std::size_t s = 0; s < d.size(); ++s) {
+    if (d[s] == 0) goals.push_back(static_cast<int>(s));
+  }
+  return goals[pick(seed, what + "/goal", 0, goals.size())];
+}
+
 std::string key_of(std::int64_t update, int slot) {
   return std::to_string(update) + "/" + std::to_string(slot);
 }
@@ -103,6 +111,8 @@ std::string trajectory_fields(const TrainConfig& c, const std::vector<std::strin
     << "\nseed=" << c.seed << "\nenvs=" << c.envs << "\nrollout_steps=" << c.rollout_steps
     << "\nepisode_steps=" << c.episode_steps << "\nscene_switch_updates=" << c.scene_switch_updates
     << "\nimitation_updates=" << c.imitation_updates << "\nimitation_batch=" << c.imitation_batch
+    << "\nimitation_goal_share=" << c.imitation_goal_share
+    << "\nimitation_learning_rate=" << c.imitation_learning_rate
     << "\nreward_success=" << c.reward_success << "\nreward_step=" << c.reward_step
     << "\nreward_move=" << c.reward_move << "\nlearning_rate=" << c.optimiser.learning_rate
     << "\ngamma=" << c.optimiser.gamma << "\ngae_lambda=" << c.optimiser.gae_lambda
@@ -167,13 +177,13 @@ Expected<std::string> read_text(const fs::path& file) {
 
 }  // namespace
 
-int expert_action(const NavGraph& graph, const std::vector<int>& distance, int state) {
+int expert_action(const EnvironmentInterface& env, const std::vector<int>& distance, int state) {
   const int d = distance[static_cast<std::size_t>(state)];
   if (d < 0) return -1;
   if (d == 0) return static_cast<int>(Action::Done);
   for (const Action a : kAllActions) {
     if (a == Action::Done) continue;
-    const int next = graph.next(state, a);
+    const int next = env.next_state(state, a);
     if (next != state && distance[static_cast<std::size_t>(next)] == d - 1) {
       return static_cast<int>(a);
     }
@@ -224,6 +234,13 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   fs::create_directories(dir, ec);
   if (ec) return make_error(out_dir, "cannot create the output folder: " + ec.message());
   const std::string run_text = trajectory_fields(config, scenes);
+
+  // The encoder first: making one may draw from LibTorch's RNG (module
+  // initialisation before its weights are loaded), which must not shift the
+  // RNG state that a resumed run restores.
+  auto encoder = make_image_encoder(dat_config->image_encoder, dat_config->image_channels,
+                                    dat_config->image_grid);
+  if (!encoder) return encoder.error();
 
   // The model and the trainer: fresh, or from the checkpoint.
   Expected<DatModel> model = Error{""};
@@ -277,9 +294,6 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   std::ofstream log(log_file, std::ios::app);
   std::ofstream(dir / "config.txt") << config_to_text(*dat_config) << train_config_to_text(config);
 
-  auto encoder = make_image_encoder(dat_config->image_encoder, dat_config->image_channels,
-                                    dat_config->image_grid);
-  if (!encoder) return encoder.error();
   const DatConfig& c = model->config();
 
   std::vector<Slot> slots(static_cast<std::size_t>(config.envs));
@@ -324,6 +338,8 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     auto placed = place_scenes(u);
     if (!placed) return placed.error();
     const bool imitating = u < imitation;
+    trainer.set_learning_rate(imitating ? config.imitation_learning_rate
+                                        : config.optimiser.learning_rate);
     TrainProgress p;
     p.update = u + 1;
     p.total_updates = total;
@@ -340,9 +356,15 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
         const std::string key = key_of(u, k);
         const int target =
             static_cast<int>(pick(config.seed, "imitation-target/" + key, 0, slot.targets.size()));
-        const int state = draw_state(slot, target, 0, config.seed, "imitation-state/" + key, 0);
+        // A share of goal states (the expert says Done there), the rest uniform
+        // over the other states: uniform sampling alone almost never shows Done.
+        const bool at_goal =
+            uniform(config.seed, "imitation-goal/" + key, 0) < config.imitation_goal_share;
+        const int state =
+            at_goal ? draw_goal_state(slot, target, config.seed, "imitation-state/" + key)
+                    : draw_state(slot, target, 1, config.seed, "imitation-state/" + key, 0);
         const int category = slot.targets[static_cast<std::size_t>(target)];
-        const auto& obs = slot.env->reset(slot.env->world().graph.pose(state), category,
+        const auto& obs = slot.env->reset(slot.env->state_pose(state), category,
                                           keyed_random(config.seed, "imitation-frame/" + key, 0));
         ++env_steps;
         slot.inputs->reset(category);
@@ -350,8 +372,8 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
         std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
         in.tomg_valid = 0;
         inputs.push_back(std::move(in));
-        expert.push_back(expert_action(slot.env->world().graph,
-                                       slot.distance[static_cast<std::size_t>(target)], state));
+        expert.push_back(
+            expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
       }
       if (log_now) {
         model->set_training(false);
@@ -373,7 +395,7 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
         slot.target = static_cast<int>(pick(config.seed, "target/" + key, 0, slot.targets.size()));
         const int state = draw_state(slot, slot.target, 1, config.seed, "start/" + key, 0);
         const int category = slot.targets[static_cast<std::size_t>(slot.target)];
-        slot.observation = &slot.env->reset(slot.env->world().graph.pose(state), category,
+        slot.observation = &slot.env->reset(slot.env->state_pose(state), category,
                                             keyed_random(config.seed, "frame/" + key, 0));
         slot.inputs->reset(category);
         slot.steps = 0;
@@ -471,9 +493,9 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       row_episodes = row_successes = 0;
       row_return = 0;
       // Steps of the whole run (a resumed one included): fixed by the update count.
-      p.env_steps = std::min(done_updates, imitation) * config.imitation_batch +
-                    std::max<std::int64_t>(0, done_updates - imitation) * config.envs *
-                        config.rollout_steps;
+      p.env_steps =
+          std::min(done_updates, imitation) * config.imitation_batch +
+          std::max<std::int64_t>(0, done_updates - imitation) * config.envs * config.rollout_steps;
       p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
       p.steps_per_second = p.elapsed_s > 0 ? static_cast<double>(env_steps) / p.elapsed_s : 0;
       log << log_row(p);

@@ -62,6 +62,8 @@ class Trainer {
   // DatModel::load first); a mismatch or a plain model checkpoint is refused.
   Expected<bool> resume(const std::string& path);
   std::int64_t updates() const;
+  // Sets Adam's learning rate for the next updates (e.g. per training phase).
+  void set_learning_rate(float learning_rate);
 
   struct Impl;
 

@@ -30,12 +30,14 @@ struct TrainConfig {
   std::string image_encoder;    // encoder spec; empty: the preset's
   std::uint64_t seed = 1;
 
-  int envs = 8;                          // environments stepped together (the A2C batch)
-  int rollout_steps = 50;                // steps per environment per actor-critic update
-  int episode_steps = 30;                // training episode limit
-  int scene_switch_updates = 10;         // an environment keeps its scene this many updates
-  std::int64_t imitation_updates = 300;  // 0 or a variant with pretrain=false: none
-  int imitation_batch = 32;              // (state, target) samples per imitation update
+  int envs = 8;                           // environments stepped together (the A2C batch)
+  int rollout_steps = 50;                 // steps per environment per actor-critic update
+  int episode_steps = 30;                 // training episode limit
+  int scene_switch_updates = 10;          // an environment keeps its scene this many updates
+  std::int64_t imitation_updates = 300;   // 0 or a variant with pretrain=false: none
+  int imitation_batch = 32;               // (state, target) samples per imitation update
+  float imitation_learning_rate = 1e-3f;  // Adam's rate in the imitation phase
+  float imitation_goal_share = 0.2f;      // share of samples drawn at goal states (expert: Done)
   std::int64_t actor_critic_updates = 300;
 
   float reward_success = 5.0f;  // Done while the target is visible
@@ -73,7 +75,7 @@ struct TrainResult {
 };
 
 using EnvironmentOpener =
-    std::function<Expected<std::unique_ptr<Environment>>(const std::string& scene)>;
+    std::function<Expected<std::unique_ptr<EnvironmentInterface>>(const std::string& scene)>;
 // Success rate (0..1) of the model in `checkpoint` on the caller's validation
 // episodes; `update` names the run (the CLI runs eval's runner on a val slice).
 using Validator =
@@ -91,10 +93,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
                             const Validator& validate, const std::atomic<bool>* stop,
                             const std::function<void(const TrainProgress&)>& progress);
 
-// The shortest-path expert's action from `state` given the distances to the
-// goal set (distances_to_goal): Done at a goal state, else the first action of
+// The shortest-path expert's action from `state` of `env` given the distances
+// to the goal set (distances_to_goal): Done at a goal state, else the first action of
 // kAllActions order whose successor is one step closer; -1 when unreachable.
-int expert_action(const NavGraph& graph, const std::vector<int>& distance, int state);
+int expert_action(const EnvironmentInterface& env, const std::vector<int>& distance, int state);
 
 // The text form of a TrainConfig (key=value lines), for train.txt.
 std::string train_config_to_text(const TrainConfig& config);
