@@ -20,3 +20,9 @@ target_compile_options(test_dat_modules PRIVATE ${TORCH_CXX_FLAGS})
 # Forward time per step for both presets (not run by ctest): build/tests/bench_dat
 add_executable(bench_dat ${CMAKE_CURRENT_LIST_DIR}/../bench/bench_dat.cpp)
 target_link_libraries(bench_dat PRIVATE datnav_warnings datnav_dat benchmark::benchmark)
+
+# datnav train end to end: loss falls, the trained agent beats random, Ctrl-C / resume.
+add_test(NAME train_cli_end_to_end
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 bash ${CMAKE_CURRENT_LIST_DIR}/test_train_cli.sh)
+set_tests_properties(train_cli_end_to_end PROPERTIES TIMEOUT 900)
