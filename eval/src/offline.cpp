@@ -215,31 +215,32 @@ Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
                                       const ProtocolConfig& protocol, const std::string& file) {
   std::map<std::string, const CacheEntry*> by_id;
   for (const auto& c : cache) by_id[c.scene_id] = &c;
-  std::map<std::string, StateCache> loaded;
+  // One scene's tables in memory at a time.
+  std::map<std::string, std::vector<Episode*>> by_scene;
   for (Episode& e : episodes) {
-    const auto it = by_id.find(e.scene_id);
-    if (it == by_id.end())
+    if (!by_id.count(e.scene_id))
       return make_error(file, "episode " + e.episode_id + ": scene \"" + e.scene_id +
                                   "\" is not in the cache (cache it with datnav cache --only " +
                                   e.scene_id + ")");
-    auto found = loaded.find(e.scene_id);
-    if (found == loaded.end()) {
-      auto c = read_state_cache(it->second->dir);
-      if (!c) return c.error();
-      if (!same_protocol(c->protocol, protocol))
-        return make_error(it->second->dir + "/cache.json",
-                          "cached with another protocol (grid, angles, field of view or body) "
-                          "than this run");
-      found = loaded.emplace(e.scene_id, std::move(c).value()).first;
+    by_scene[e.scene_id].push_back(&e);
+  }
+  for (const auto& [scene, list] : by_scene) {
+    auto c = read_state_cache(by_id.at(scene)->dir);
+    if (!c) return c.error();
+    if (!same_protocol(c->protocol, protocol))
+      return make_error(by_id.at(scene)->dir + "/cache.json",
+                        "cached with another protocol (grid, angles, field of view or body) "
+                        "than this run");
+    for (Episode* e : list) {
+      e->start.ix = static_cast<int>(std::lround(e->start_x / protocol.grid_size));
+      e->start.iz = static_cast<int>(std::lround(e->start_z / protocol.grid_size));
+      const int s = c->state_index(e->start);
+      if (s < 0)
+        return make_error(file, "episode " + e->episode_id + ": start " +
+                                    state_key(e->start, protocol) +
+                                    " is not a state of the cache of " + scene);
+      e->start.floor_y = c->poses[s].floor_y;
     }
-    e.start.ix = static_cast<int>(std::lround(e.start_x / protocol.grid_size));
-    e.start.iz = static_cast<int>(std::lround(e.start_z / protocol.grid_size));
-    const int s = found->second.state_index(e.start);
-    if (s < 0)
-      return make_error(file, "episode " + e.episode_id + ": start " +
-                                  state_key(e.start, protocol) +
-                                  " is not a state of the cache of " + e.scene_id);
-    e.start.floor_y = found->second.poses[s].floor_y;
   }
   return true;
 }
@@ -265,7 +266,9 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
   json scenes = json::array();
   std::map<std::string, std::string> folder_of;
   std::map<std::string, std::vector<std::string>> object_ids;  // scene -> thor ids (cache order)
-  std::map<std::string, StateCache> caches;
+  // Per scene what the episode lists need (not the whole tables: one scene in memory at a time).
+  std::map<std::string, std::vector<CachedObject>> objects_of;
+  std::map<std::string, ProtocolConfig> protocol_of;
   std::set<std::string> folders;
   const auto start = Clock::now();
   for (std::size_t i = 0; i < entries->size(); ++i) {
@@ -299,7 +302,8 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
                    eta_text(elapsed / (i + 1) * (entries->size() - i - 1)).c_str());
       std::fflush(stderr);
     }
-    caches.emplace(e.scene_id, std::move(cache).value());
+    objects_of[e.scene_id] = cache->objects;
+    protocol_of[e.scene_id] = cache->protocol;
   }
   if (config.progress) std::fprintf(stderr, "\n");
   {
@@ -312,19 +316,20 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
   std::map<std::string, std::string> split_of;
   for (const auto& e : *entries) split_of[e.scene_id] = e.split;
   for (const Episode& e : episodes) {
-    const StateCache& cache = caches.at(e.scene_id);
+    const std::vector<CachedObject>& objects = objects_of.at(e.scene_id);
     json task = json::array();
     const auto& ids = object_ids.at(e.scene_id);
-    for (std::size_t o = 0; o < cache.objects.size(); ++o) {
-      if (cache.objects[o].category == e.object_category) task.push_back(ids[o]);
+    for (std::size_t o = 0; o < objects.size(); ++o) {
+      if (objects[o].category == e.object_category) task.push_back(ids[o]);
     }
     const std::string split = split_of[e.scene_id].empty() ? "test" : split_of[e.scene_id];
-    splits[e.room_type + "_" + split].push_back({{"scene", folder_of.at(e.scene_id)},
-                                                 {"goal_object_type", e.object_category},
-                                                 {"task_data", task},
-                                                 {"state", thor_state_key(e.start, cache.protocol)},
-                                                 {"episode_id", e.episode_id},
-                                                 {"optimal_actions", e.optimal_actions}});
+    splits[e.room_type + "_" + split].push_back(
+        {{"scene", folder_of.at(e.scene_id)},
+         {"goal_object_type", e.object_category},
+         {"task_data", task},
+         {"state", thor_state_key(e.start, protocol_of.at(e.scene_id))},
+         {"episode_id", e.episode_id},
+         {"optimal_actions", e.optimal_actions}});
     ++summary.episodes;
   }
   if (!splits.empty()) {

@@ -159,16 +159,23 @@ bool select_rows(hid_t set, hsize_t first, hsize_t count, Handle& file_space, Ha
 }
 }  // namespace
 
+hid_t File::rows_dataset(const std::string& name) const {
+  if (!rows_set_.valid() || rows_name_ != name) {
+    rows_set_ = Handle(H5Dopen2(file_.get(), name.c_str(), H5P_DEFAULT), Handle::Kind::Dataset);
+    rows_name_ = name;
+  }
+  return rows_set_.get();
+}
+
 template <class T>
 Expected<bool> File::write_rows(const std::string& name, hsize_t first, hsize_t count,
                                 const T* data) {
-  Handle set(H5Dopen2(file_.get(), name.c_str(), H5P_DEFAULT), Handle::Kind::Dataset);
-  if (!set.valid()) return fail(name + ": no such dataset");
+  const hid_t set = rows_dataset(name);
+  if (set < 0) return fail(name + ": no such dataset");
   Handle file_space, mem_space;
-  if (!select_rows(set.get(), first, count, file_space, mem_space))
+  if (!select_rows(set, first, count, file_space, mem_space))
     return fail(name + ": rows out of range");
-  if (H5Dwrite(set.get(), native_type<T>(), mem_space.get(), file_space.get(), H5P_DEFAULT, data) <
-      0)
+  if (H5Dwrite(set, native_type<T>(), mem_space.get(), file_space.get(), H5P_DEFAULT, data) < 0)
     return fail(name + ": write failed (disk full?)");
   return true;
 }
@@ -176,13 +183,12 @@ Expected<bool> File::write_rows(const std::string& name, hsize_t first, hsize_t 
 template <class T>
 Expected<bool> File::read_rows(const std::string& name, hsize_t first, hsize_t count,
                                T* data) const {
-  Handle set(H5Dopen2(file_.get(), name.c_str(), H5P_DEFAULT), Handle::Kind::Dataset);
-  if (!set.valid()) return fail("no dataset \"" + name + "\"");
+  const hid_t set = rows_dataset(name);
+  if (set < 0) return fail("no dataset \"" + name + "\"");
   Handle file_space, mem_space;
-  if (!select_rows(set.get(), first, count, file_space, mem_space))
+  if (!select_rows(set, first, count, file_space, mem_space))
     return fail(name + ": rows out of range");
-  if (H5Dread(set.get(), native_type<T>(), mem_space.get(), file_space.get(), H5P_DEFAULT, data) <
-      0)
+  if (H5Dread(set, native_type<T>(), mem_space.get(), file_space.get(), H5P_DEFAULT, data) < 0)
     return fail(name + ": read failed (corrupt file?)");
   return true;
 }
@@ -254,6 +260,8 @@ Expected<std::string> File::attribute(const std::string& name) const {
 
 Expected<bool> File::close() {
   if (!file_.valid()) return true;
+  rows_set_.close();
+  rows_name_.clear();
   const hid_t id = file_.get();
   if (H5Fflush(id, H5F_SCOPE_LOCAL) < 0) return fail("flush failed (disk full?)");
   file_.close();

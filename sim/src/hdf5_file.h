@@ -77,6 +77,11 @@ class File {
  private:
   Handle file_;
   std::string path_;
+  // The dataset read_rows() / write_rows() used last, kept open (declared
+  // after file_, so it is closed first).
+  mutable Handle rows_set_;
+  mutable std::string rows_name_;
+  hid_t rows_dataset(const std::string& name) const;
   Error fail(const std::string& what) const;
 };
 
