@@ -13,9 +13,9 @@ Runner add_scene_info(CLI::App& app);
 Runner add_path(CLI::App& app);
 Runner add_make_scene(CLI::App& app);
 Runner add_version(CLI::App& app);
-Runner add_dat_init(CLI::App& app);  // with LibTorch only
+Runner add_dat_init(CLI::App& app);       // with LibTorch only
 Runner add_train_encoder(CLI::App& app);  // with LibTorch only
-Runner add_train(CLI::App& app);     // with LibTorch only
+Runner add_train(CLI::App& app);          // with LibTorch only
 Runner add_render(CLI::App& app);
 Runner add_topdown(CLI::App& app);
 Runner add_egl_info(CLI::App& app);

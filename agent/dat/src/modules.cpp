@@ -259,7 +259,7 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
     const auto image = torch::relu(baseline_image(batch.image)).flatten(1);
     return torch::cat({image, objects.flatten(1), previous}, 1);
   }
-  const auto g = association(batch, target_one_hot);   // [B, 22]
+  const auto g = association(batch, target_one_hot);  // [B, 22]
   // S^ = S G (eq. 1), G scaled by 22 so that a uniform association leaves S as it is.
   const auto objects_hat = objects * (g * kNumCategories).unsqueeze(-1);
   // Image attention (eq. 2-4): query D = G-weighted semantics, key/value = image cells.
