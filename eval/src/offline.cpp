@@ -147,13 +147,14 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
     const int done = scenes_done.load();
     if (config.progress) {
       const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+      // Wall time per finished scene (the jobs run in parallel, so no / jobs).
       const double per_scene = done > 0 ? elapsed / done : NAN;
       const int width = 30;
       const int filled = static_cast<int>(width * double(done) / todo);
       std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
                    std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
                    todo, states_done.load(), elapsed > 0 ? states_done.load() / elapsed : 0.0,
-                   eta_text(per_scene * double(todo - done) / jobs).c_str());
+                   eta_text(per_scene * double(todo - done)).c_str());
       std::fflush(stderr);
     }
     if (static_cast<std::size_t>(done) >= todo || failed || (stop && stop->load())) break;
