@@ -242,5 +242,26 @@ TEST(ImageEncoder, TheShippedCpuEncoderIsTheCpuPresetDefault) {
   EXPECT_TRUE(fs::exists(*file));
 }
 
+TEST(ImageEncoder, BatchedEncodingEqualsOneByOne) {
+  const auto a = random_image(64, 64, 1), b = random_image(64, 64, 2);
+  for (const char* spec : {"cell-colour", "builtin:encoder-cpu"}) {
+    auto encoder = make_image_encoder(spec, 32, 7);
+    ASSERT_TRUE(encoder) << encoder.error().message;
+    const auto batch = (*encoder)->encode_batch({a.data(), nullptr, b.data()}, 64, 64);
+    ASSERT_EQ(batch.size(), 3u);
+    const auto one_a = (*encoder)->encode(a.data(), 64, 64);
+    const auto one_b = (*encoder)->encode(b.data(), 64, 64);
+    ASSERT_EQ(batch[0].size(), one_a.size());
+    double differ = 0;
+    for (std::size_t i = 0; i < one_a.size(); ++i) {
+      EXPECT_NEAR(batch[0][i], one_a[i], 1e-5) << spec << " " << i;
+      EXPECT_NEAR(batch[2][i], one_b[i], 1e-5) << spec << " " << i;
+      EXPECT_EQ(batch[1][i], 0.0f) << "no image gives zeros";
+      differ += std::abs(one_a[i] - one_b[i]);
+    }
+    EXPECT_GT(differ, 1e-3) << spec << ": two images, two feature maps";
+  }
+}
+
 }  // namespace
 }  // namespace datnav::dat

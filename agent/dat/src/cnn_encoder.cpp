@@ -79,6 +79,27 @@ class CnnImageEncoder final : public ImageEncoder {
     std::memcpy(out.data(), features.data_ptr<float>(), out.size() * sizeof(float));
     return out;
   }
+  std::vector<std::vector<float>> encode_batch(const std::vector<const std::uint8_t*>& rgb,
+                                               int width, int height) override {
+    const CnnShape& s = net_->shape;
+    const auto size = static_cast<std::size_t>(s.channels) * s.grid * s.grid;
+    std::vector<std::vector<float>> out(rgb.size(), std::vector<float>(size, 0.0f));
+    std::vector<torch::Tensor> images;
+    std::vector<std::size_t> index;
+    for (std::size_t i = 0; i < rgb.size(); ++i) {
+      if (rgb[i] == nullptr || width <= 0 || height <= 0) continue;
+      images.push_back(preprocess_rgb(rgb[i], width, height, s.size));
+      index.push_back(i);
+    }
+    if (images.empty()) return out;
+    torch::NoGradGuard no_grad;
+    const auto features = net_->forward(torch::stack(images)).contiguous();
+    for (std::size_t k = 0; k < index.size(); ++k) {
+      std::memcpy(out[index[k]].data(), features[static_cast<std::int64_t>(k)].data_ptr<float>(),
+                  size * sizeof(float));
+    }
+    return out;
+  }
   int channels() const override { return net_->shape.channels; }
   int grid() const override { return net_->shape.grid; }
   std::string spec() const override { return spec_; }

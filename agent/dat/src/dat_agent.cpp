@@ -17,12 +17,16 @@ void InputBuilder::reset(int target) {
 }
 
 StepInput InputBuilder::build(const Observation& obs) {
+  const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
+  return build(obs, encoder_->encode(rgb, obs.width, obs.height));
+}
+
+StepInput InputBuilder::build(const Observation& obs, std::vector<float> image) {
   const DatConfig& c = *config_;
   StepInput in;
   in.target = std::clamp(obs.target >= 0 ? obs.target : target_, 0, kNumCategories - 1);
   in.previous_action = previous_action_;
-  const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
-  in.image = encoder_->encode(rgb, obs.width, obs.height);
+  in.image = std::move(image);
 
   // Detector rows: appearance (zeros: the simulated detector gives none), box
   // normalised by the image size, confidence, target indicator.

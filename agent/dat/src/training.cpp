@@ -351,6 +351,8 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       // expert's next action is the label.
       std::vector<StepInput> inputs;
       std::vector<int> expert;
+      std::vector<std::vector<std::uint8_t>> images;  // copies: a slot renders several samples
+      int width = 0, height = 0;
       for (int k = 0; k < config.imitation_batch; ++k) {
         Slot& slot = slots[static_cast<std::size_t>(k) % slots.size()];
         const std::string key = key_of(u, k);
@@ -368,13 +370,20 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
                                           keyed_random(config.seed, "imitation-frame/" + key, 0));
         ++env_steps;
         slot.inputs->reset(category);
-        StepInput in = slot.inputs->build(obs);
+        StepInput in = slot.inputs->build(obs, {});  // image features: batched below
+        images.push_back(obs.rgb ? *obs.rgb : std::vector<std::uint8_t>{});
+        width = obs.width;
+        height = obs.height;
         std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
         in.tomg_valid = 0;
         inputs.push_back(std::move(in));
         expert.push_back(
             expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
       }
+      std::vector<const std::uint8_t*> pointers;
+      for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
+      auto features = (*encoder)->encode_batch(pointers, width, height);
+      for (std::size_t k = 0; k < inputs.size(); ++k) inputs[k].image = std::move(features[k]);
       if (log_now) {
         model->set_training(false);
         model->reset(static_cast<int>(inputs.size()));
@@ -411,9 +420,18 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       Rollout r;
       for (int t = 0; t < config.rollout_steps; ++t) {
         std::vector<StepInput> inputs(static_cast<std::size_t>(batch));
+        std::vector<const std::uint8_t*> pointers(static_cast<std::size_t>(batch));
+        for (int b = 0; b < batch; ++b) {
+          const Observation& o = *slots[static_cast<std::size_t>(b)].observation;
+          pointers[static_cast<std::size_t>(b)] =
+              o.rgb && !o.rgb->empty() ? o.rgb->data() : nullptr;
+        }
+        const Observation& first = *slots.front().observation;
+        auto features = (*encoder)->encode_batch(pointers, first.width, first.height);
         for (int b = 0; b < batch; ++b) {
           Slot& slot = slots[static_cast<std::size_t>(b)];
-          inputs[static_cast<std::size_t>(b)] = slot.inputs->build(*slot.observation);
+          inputs[static_cast<std::size_t>(b)] = slot.inputs->build(
+              *slot.observation, std::move(features[static_cast<std::size_t>(b)]));
         }
         const auto out = model->step(inputs);
         std::vector<int> actions(static_cast<std::size_t>(batch));

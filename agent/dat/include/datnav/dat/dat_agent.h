@@ -25,6 +25,8 @@ class InputBuilder {
   // The input for `observation` (also records the TOMG node when the target
   // confidence exceeds cf).
   StepInput build(const Observation& observation);
+  // The same with the image features already computed (ImageEncoder::encode_batch).
+  StepInput build(const Observation& observation, std::vector<float> image);
   // The action taken after the last build() (the next input's previous action).
   void record_action(int action) { previous_action_ = action; }
   const Tomg& memory() const { return tomg_; }

@@ -38,6 +38,16 @@ class ImageEncoder {
   // `rgb`: width * height * 3 bytes, row-major; null (no image) gives all zeros.
   // Returns channels() * grid() * grid() values.
   virtual std::vector<float> encode(const std::uint8_t* rgb, int width, int height) = 0;
+  // The same for several images of one size at once (null entries give zeros);
+  // encoders with a network run one batched forward (equal to encode() up to
+  // float rounding). The default calls encode() for each.
+  virtual std::vector<std::vector<float>> encode_batch(const std::vector<const std::uint8_t*>& rgb,
+                                                       int width, int height) {
+    std::vector<std::vector<float>> out;
+    out.reserve(rgb.size());
+    for (const auto* image : rgb) out.push_back(encode(image, width, height));
+    return out;
+  }
   virtual int channels() const = 0;
   virtual int grid() const = 0;
   // The spec this encoder was made from (recorded in checkpoints).
