@@ -49,7 +49,9 @@ struct DatConfig {
   int object_dim() const { return object_appearance + 6; }
   int image_dim() const { return image_channels * image_grid * image_grid; }
   // What turns RGB into the image features when the model drives an agent:
-  // "cell-colour" (image_features.h, training-free) is the only one so far.
+  // a spec of image_encoder.h: "cell-colour" (training-free; the paper preset's
+  // default), "builtin:encoder-cpu" (the cpu preset's trained CNN), "cnn:FILE",
+  // "torchscript:FILE".
   std::string image_encoder = "cell-colour";
 
   // --- search thinking ---
