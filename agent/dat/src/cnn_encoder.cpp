@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cnn_encoder_net.h"
+#include "model_impl.h"
 
 namespace datnav::dat {
 namespace {
@@ -195,16 +196,7 @@ Expected<bool> save_cnn(const CnnBackbone& net, const std::string& info, const s
   torch::serialize::OutputArchive weights;
   for (const auto& p : net->named_parameters()) weights.write(p.key(), p.value());
   archive.write("weights", weights);
-  const std::string tmp = path + ".tmp";
-  try {
-    archive.save_to(tmp);
-    std::filesystem::rename(tmp, path);
-  } catch (const std::exception& e) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    return make_error(path, std::string("cannot write the image encoder: ") + e.what());
-  }
-  return true;
+  return save_archive(archive, path, "image encoder");
 }
 
 Expected<LoadedCnn> load_cnn(const std::string& path) {

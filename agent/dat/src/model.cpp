@@ -126,7 +126,8 @@ void write_model(const DatModel::Impl& impl, torch::serialize::OutputArchive& ar
   archive.write("weights", weights);
 }
 
-Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path) {
+Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path,
+                            const std::string& what) {
   const std::string tmp = path + ".tmp";
   try {
     archive.save_to(tmp);
@@ -134,7 +135,7 @@ Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std:
   } catch (const std::exception& e) {
     std::error_code ignored;
     std::filesystem::remove(tmp, ignored);
-    return make_error(path, std::string("cannot write the DAT checkpoint: ") + e.what());
+    return make_error(path, "cannot write the " + what + ": " + e.what());
   }
   return true;
 }

@@ -59,7 +59,10 @@ struct DatModel::Impl {
 // Checkpoint pieces shared with the trainer (model.cpp).
 void write_model(const DatModel::Impl& impl, torch::serialize::OutputArchive& archive);
 // Atomic: written to PATH.tmp, then renamed.
-Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path);
+// Writes `archive` to PATH.tmp, then renames it to `path` (atomic); `what`
+// names the file's kind in the error message.
+Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path,
+                            const std::string& what = "DAT checkpoint");
 Expected<bool> open_archive(const std::string& path, torch::serialize::InputArchive& archive);
 
 }  // namespace datnav::dat
