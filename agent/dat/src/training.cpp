@@ -35,6 +35,7 @@ struct Slot {
   std::unique_ptr<EnvironmentInterface> env;
   std::vector<int> targets;                // category indices with a reachable goal
   std::vector<std::vector<int>> distance;  // per entry of `targets`
+  std::vector<std::vector<int>> goals;     // per entry of `targets`: states at distance 0
   std::unique_ptr<InputBuilder> inputs;
   // The running episode.
   int target = 0;  // index into `targets`
@@ -53,6 +54,7 @@ Expected<bool> load_scene(Slot& slot, const std::string& scene, const Environmen
   slot.scene = scene;
   slot.targets.clear();
   slot.distance.clear();
+  slot.goals.clear();
   std::vector<std::string_view> names;
   const auto type = parse_room_type(slot.env->room_type());
   if (type) {
@@ -65,6 +67,10 @@ Expected<bool> load_scene(Slot& slot, const std::string& scene, const Environmen
     if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
     slot.targets.push_back(*target_category_index(name));
     slot.distance.push_back(distances_to_goal(*slot.env, goal));
+    auto& goals = slot.goals.emplace_back();
+    for (std::size_t s = 0; s < goal.size(); ++s) {
+      if (goal[s]) goals.push_back(static_cast<int>(s));
+    }
   }
   if (slot.targets.empty()) {
     return make_error(scene, "no target category is visible from any reachable state");
@@ -92,11 +98,7 @@ int draw_state(const Slot& slot, int target, int min_distance, std::uint64_t see
 
 // A goal state of `target` (distance 0), uniform over the goal set.
 int draw_goal_state(const Slot& slot, int target, std::uint64_t seed, const std::string& what) {
-  const auto& d = slot.distance[static_cast<std::size_t>(target)];
-  std::vector<int> goals;
-  for (std::size_t s = 0; s < d.size(); ++s) {
-    if (d[s] == 0) goals.push_back(static_cast<int>(s));
-  }
+  const auto& goals = slot.goals[static_cast<std::size_t>(target)];
   return goals[pick(seed, what + "/goal", 0, goals.size())];
 }
 
