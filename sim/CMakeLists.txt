@@ -3,6 +3,8 @@
 
 add_library(datnav_sim
   src/categories.cpp
+  src/file_io.cpp
+  src/json_checked.cpp
   src/scene.cpp
   src/protocol.cpp
   src/zip_io.cpp
@@ -16,12 +18,12 @@ add_library(datnav_sim
   src/environment.cpp
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
-# Eigen appears in public headers (geometry types); Bullet, assimp, OpenCV and
-# JSON are implementation details.
+# Eigen (geometry types) and nlohmann-json (json_checked.h) appear in public
+# headers; Bullet, assimp and OpenCV are implementation details.
 target_link_libraries(datnav_sim
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE datnav_warnings PkgConfig::BULLET assimp::assimp PkgConfig::MINIZIP
-          nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
+          opencv_core opencv_imgproc opencv_imgcodecs)
 include(render.cmake OPTIONAL)
 # State caches and the cached environment (issue 7): HDF5's C API stays private.
 target_sources(datnav_sim PRIVATE src/hdf5_file.cpp src/state_cache.cpp src/cached_environment.cpp

@@ -44,6 +44,7 @@ include(sim/render_tests.cmake OPTIONAL)
 include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
 include(sim/cache_tests.cmake)
+include(sim/io_tests.cmake)
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)
