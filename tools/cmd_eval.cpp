@@ -138,10 +138,14 @@ Runner add_metrics(CLI::App& app) {
                                      "result files (shards are merged)");
   auto files = std::make_shared<std::vector<std::string>>();
   auto json = std::make_shared<bool>(false);
+  auto merge_runs = std::make_shared<bool>(false);
   command->add_option("RESULTS", *files, "results.jsonl files")->required();
   command->add_flag("--json", *json, "Print JSON");
-  return [files, json]() {
-    auto records = read_results(*files);
+  command->add_flag("--merge-runs", *merge_runs,
+                    "Score records of different runs (agents, seeds, episode files or settings) "
+                    "together; without it they are refused (shards of one run always combine)");
+  return [files, json, merge_runs]() {
+    auto records = read_results(*files, *merge_runs);
     if (!records) return fail(records.error().message);
     const Metrics m = compute_metrics(*records);
     std::cout << (*json ? metrics_json(m) + "\n" : metrics_text(m));

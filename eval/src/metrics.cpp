@@ -1,15 +1,21 @@
 #include "datnav/eval/metrics.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
+
+#include "datnav/sim/file_io.h"
 
 namespace datnav {
 namespace {
 
+namespace fs = std::filesystem;
 using nlohmann::json;
 
 bool is_rotation(const std::string& a) { return a == "RotateLeft" || a == "RotateRight"; }
@@ -111,12 +117,25 @@ Metrics compute_metrics(const std::vector<EpisodeRecord>& records) {
   return m;
 }
 
-Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files) {
+Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files,
+                                                  bool merge_runs) {
   std::vector<EpisodeRecord> out;
   std::map<std::string, std::pair<std::string, std::string>> seen;  // id -> (line, where)
+  // The first record's run (id, agent + seed) and where it is, to compare the others with.
+  std::optional<std::pair<EpisodeRecord, std::string>> first_run;
+  auto run_text = [](const EpisodeRecord& r) {
+    return "agent " + r.agent + ", seed " + std::to_string(r.seed) +
+           (r.run.empty() ? "" : ", run " + r.run);
+  };
   for (const auto& file : files) {
+    std::error_code ec;
+    if (fs::is_directory(file, ec)) return make_error(file, "is a folder, not a result file");
     std::ifstream in(file, std::ios::binary);
-    if (!in) return make_error(file, "no such result file");
+    if (!in) {
+      const int err = errno;
+      return make_error(
+          file, err == ENOENT ? "no such result file" : "cannot be read: " + describe_errno(err));
+    }
     std::string line;
     int number = 0;
     while (std::getline(in, line)) {
@@ -125,6 +144,17 @@ Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>
       const std::string where = file + ":" + std::to_string(number);
       auto record = record_from_json_line(line, where);
       if (!record) return record.error();
+      if (!first_run) {
+        first_run.emplace(*record, where);
+      } else if (!merge_runs) {
+        const EpisodeRecord& a = first_run->first;
+        const bool same_run = a.agent == record->agent && a.seed == record->seed &&
+                              (a.run.empty() || record->run.empty() || a.run == record->run);
+        if (!same_run)
+          return make_error(where, "belongs to another run (" + run_text(*record) + ") than " +
+                                       first_run->second + " (" + run_text(a) +
+                                       "); pass --merge-runs to score different runs together");
+      }
       const auto it = seen.find(record->episode_id);
       if (it != seen.end()) {
         if (it->second.first != line) {
@@ -136,6 +166,7 @@ Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>
       seen[record->episode_id] = {line, where};
       out.push_back(std::move(record).value());
     }
+    if (in.bad()) return make_error(file, "read failed: " + describe_errno(errno));
   }
   if (out.empty()) return make_error(files.empty() ? "metrics" : files.front(), "holds no results");
   return out;

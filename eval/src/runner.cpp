@@ -17,6 +17,8 @@
 #include "datnav/eval/offline.h"
 #include "datnav/sim/cached_environment.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
+#include "datnav/sim/json_checked.h"
 
 namespace datnav {
 namespace {
@@ -52,49 +54,82 @@ std::uint64_t episode_key(std::uint64_t seed, const std::string& id) {
 
 struct Output {
   std::mutex mutex;
-  std::FILE* file = nullptr;
+  AppendFile file;
   int finished = 0, successes = 0;
   long steps = 0;
-  void write(const EpisodeRecord& r) {
+  // Appends one record; a failed write (disk full) leaves the file ending
+  // after the last complete record.
+  Expected<bool> write(const EpisodeRecord& r) {
     const std::string line = record_to_json_line(r) + "\n";
     std::lock_guard<std::mutex> lock(mutex);
-    std::fwrite(line.data(), 1, line.size(), file);
-    std::fflush(file);  // a crash loses at most the episodes in flight
+    auto written = file.append(line);  // one write(2): a crash loses at most the episodes in flight
+    if (!written) return written;
     ++finished;
     successes += r.success;
     steps += r.length;
+    return true;
   }
 };
 
-// Reads the records already in `file`; drops a torn last line (from a crash) by
-// truncating the file after the last complete record.
-Expected<std::set<std::string>> completed_episodes(const std::string& file) {
+// What a record says about the run that made it, for messages.
+std::string describe_run(const EpisodeRecord& r) {
+  return "agent " + r.agent + ", seed " + std::to_string(r.seed) +
+         (r.run.empty() ? "" : ", run " + r.run);
+}
+
+// Reads the records already in `file`. Only an unterminated last line is a
+// torn write (a crash or a full disk): it is cut off. Every other bad line,
+// and records of another run, are errors; a file that cannot be read is never
+// touched.
+Expected<std::set<std::string>> completed_episodes(const std::string& file,
+                                                   const EpisodeRecord& expected) {
   std::set<std::string> done;
-  if (!fs::exists(file)) return done;
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return done;
+  if (!fs::is_regular_file(file, ec)) return make_error(file, "is not a regular file");
   std::ifstream in(file, std::ios::binary);
-  std::string line;
-  std::uintmax_t good_bytes = 0, offset = 0;
-  int number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const bool complete = !in.eof();  // getline hit a newline
-    offset += line.size() + (complete ? 1 : 0);
-    if (line.empty()) {
-      good_bytes = offset;
-      continue;
-    }
-    auto record = record_from_json_line(line, file + ":" + std::to_string(number));
-    if (!record || !complete) {
-      if (in.peek() == EOF) break;  // a torn last line: dropped below
-      return record ? make_error(file + ":" + std::to_string(number), "incomplete line")
-                    : record.error();
-    }
-    done.insert(record->episode_id);
-    good_bytes = offset;
-  }
+  if (!in) return make_error(file, "cannot be read: " + describe_errno(errno));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) return make_error(file, "cannot be read: " + describe_errno(errno));
   in.close();
-  if (good_bytes < fs::file_size(file)) fs::resize_file(file, good_bytes);
+  std::size_t begin = 0;
+  int number = 0;
+  while (begin < text.size()) {
+    const std::size_t newline = text.find('\n', begin);
+    ++number;
+    const std::string where = file + ":" + std::to_string(number);
+    if (newline == std::string::npos) {  // torn last line: drop it
+      fs::resize_file(file, begin, ec);
+      if (ec) return make_error(file, "cannot cut off the torn last line: " + ec.message());
+      std::fprintf(stderr, "datnav: %s: dropped an incomplete last line (%zu bytes)\n",
+                   where.c_str(), text.size() - begin);
+      break;
+    }
+    const std::string line = text.substr(begin, newline - begin);
+    begin = newline + 1;
+    if (line.empty()) continue;
+    auto record = record_from_json_line(line, where);
+    if (!record) return record.error();
+    const bool same = record->run.empty()
+                          ? record->agent == expected.agent && record->seed == expected.seed
+                          : record->run == expected.run;
+    if (!same)
+      return make_error(where, "was written by another run (" + describe_run(*record) +
+                                   ") than this one (" + describe_run(expected) +
+                                   "): --resume only continues the same agent, seed, episode "
+                                   "file and settings; choose another --out");
+    done.insert(record->episode_id);
+  }
   return done;
+}
+
+std::uint64_t fnv1a(std::string_view text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
 }
 
 std::string format_duration(double seconds) {
@@ -127,25 +162,43 @@ std::string record_to_json_line(const EpisodeRecord& r) {
             {"called_done", r.called_done},
             {"actions", r.actions},
             {"poses", r.poses}};
+  if (!r.run.empty()) j["run"] = r.run;
   return j.dump();
 }
 
 Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std::string& where) {
+  auto parsed = parse_json_checked(line, where);
+  if (!parsed) return parsed.error();
+  const json& j = *parsed;
+  if (!j.is_object()) return make_error(where, "malformed result line: not a JSON object");
   try {
-    const json j = json::parse(line);
     EpisodeRecord r;
     r.episode_id = j.at("episode_id").get<std::string>();
     r.scene_id = j.value("scene_id", "");
     r.room_type = j.value("room_type", "");
     r.object_category = j.value("object_category", "");
     r.agent = j.value("agent", "");
-    r.seed = j.value("seed", std::uint64_t(0));
+    r.run = j.value("run", "");
+    if (j.contains("seed")) {
+      auto seed = json_uint64(j["seed"], where, "seed");
+      if (!seed) return seed.error();
+      r.seed = *seed;
+    }
     r.success = j.at("success").get<bool>();
-    r.length = j.at("L").get<int>();
-    r.optimal = j.at("L_star").get<int>();
-    r.seen_step_gt = j.value("seen_step_gt", -1);
-    r.seen_step_detector = j.value("seen_step_detector", -1);
-    r.collisions = j.value("collisions", 0);
+    for (auto [name, out, fallback] :
+         {std::tuple{"L", &r.length, -2}, std::tuple{"L_star", &r.optimal, -2},
+          std::tuple{"seen_step_gt", &r.seen_step_gt, -1},
+          std::tuple{"seen_step_detector", &r.seen_step_detector, -1},
+          std::tuple{"collisions", &r.collisions, 0}}) {
+      if (!j.contains(name)) {
+        if (fallback == -2) return make_error(where, std::string("missing field \"") + name + "\"");
+        *out = fallback;
+        continue;
+      }
+      auto v = json_int(j[name], where, name);
+      if (!v) return v.error();
+      *out = *v;
+    }
     r.called_done = j.value("called_done", false);
     r.actions = j.value("actions", std::vector<std::string>{});
     r.poses = j.value("poses", std::vector<std::string>{});
@@ -157,6 +210,28 @@ Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std
   } catch (const json::exception& e) {
     return make_error(where, std::string("malformed result line: ") + e.what());
   }
+}
+
+std::string run_id(const RunConfig& c, const std::string& episodes_text) {
+  const ProtocolConfig& p = c.protocol;
+  char episodes[17];
+  std::snprintf(episodes, sizeof episodes, "%016llx",
+                static_cast<unsigned long long>(fnv1a(episodes_text)));
+  const json identity = {
+      {"format", "datnav-run/1"},
+      {"agent", c.agent},
+      {"seed", c.seed},
+      {"episodes", episodes},
+      {"max_steps", c.max_steps},
+      {"render", c.render},
+      {"size", {c.environment.render_config.width, c.environment.render_config.height}},
+      {"protocol",
+       {p.grid_size, p.rotate_step_deg, p.look_step_deg, p.horizon_min_deg, p.horizon_max_deg,
+        p.max_floor_slope_deg, p.vertical_fov_deg, p.aspect, p.visibility_distance, p.body.radius,
+        p.body.height, p.body.step_height, p.body.camera_height}}};
+  char id[17];
+  std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(fnv1a(identity.dump())));
+  return id;
 }
 
 Expected<std::pair<int, int>> parse_shard(const std::string& text) {
@@ -199,12 +274,31 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       work.push_back(&(*episodes)[i]);
   }
   summary.total = static_cast<int>(work.size());
-  if (!config.resume && fs::exists(config.out) && fs::file_size(config.out) > 0) {
+  std::error_code ec;
+  if (fs::is_directory(config.out, ec))
+    return make_error(config.out, "is a folder; --out names the results file (.jsonl)");
+  if (!config.resume && fs::exists(config.out, ec) && fs::file_size(config.out, ec) > 0) {
     return make_error(
         config.out, "already holds results; pass --resume to continue it or choose another --out");
   }
+  auto episodes_text = read_maybe_gzip(config.episodes_file);
+  if (!episodes_text) return episodes_text.error();
+  EpisodeRecord identity;  // what every record of this run says about it
+  identity.agent = (*agent_check)->name();
+  identity.seed = config.seed;
+  identity.run = run_id(config, *episodes_text);
+
+  Output output;
+  if (const auto parent = fs::path(config.out).parent_path(); !parent.empty()) {
+    fs::create_directories(parent, ec);
+    if (ec) return make_error(parent.string(), "cannot be created: " + ec.message());
+  }
+  // Locked before it is read, so that two processes on one --out cannot both resume it.
+  auto opened = AppendFile::open(config.out);
+  if (!opened) return opened.error();
+  output.file = std::move(opened).value();
   if (config.resume) {
-    auto done = completed_episodes(config.out);
+    auto done = completed_episodes(config.out, identity);
     if (!done) return done.error();
     const std::size_t before = work.size();
     work.erase(std::remove_if(work.begin(), work.end(),
@@ -215,12 +309,6 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   // Scene-major order so that each worker keeps one scene loaded for a run of episodes.
   std::stable_sort(work.begin(), work.end(),
                    [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
-
-  Output output;
-  if (const auto parent = fs::path(config.out).parent_path(); !parent.empty())
-    fs::create_directories(parent);
-  output.file = std::fopen(config.out.c_str(), "ab");
-  if (!output.file) return make_error(config.out, "cannot be opened for writing");
 
   std::atomic<std::size_t> next{0};
   std::mutex error_mutex;
@@ -275,6 +363,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       r.object_category = e.object_category;
       r.agent = agent->name();
       r.seed = config.seed;
+      r.run = identity.run;
       r.optimal = e.optimal_actions;
       r.poses.push_back(state_key(env->pose(), config.protocol));
       if (env->truth().target_visible) r.seen_step_gt = 0;
@@ -299,7 +388,15 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
         }
       }
       r.length = static_cast<int>(r.actions.size());
-      output.write(r);
+      if (auto written = output.write(r); !written) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!failure)
+          failure = Error{written.error().message +
+                          "; every complete record is kept: free some space and rerun with "
+                          "--resume"};
+        failed = true;
+        return;
+      }
     }
   };
 
@@ -341,7 +438,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   }
   for (auto& t : threads) t.join();
   if (config.progress && todo > 0) std::fprintf(stderr, "\n");
-  std::fclose(output.file);
+  if (auto closed = output.file.close(); !closed && !failure) failure = closed.error();
   summary.finished = output.finished;
   summary.successes = output.successes;
   summary.steps = output.steps;

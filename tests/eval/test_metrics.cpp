@@ -90,5 +90,55 @@ TEST(Metrics, MergingShardsAndBadLines) {
   EXPECT_FALSE(read_results({(dir / "missing.jsonl").string()}).ok());
 }
 
+TEST(Metrics, RecordsOfDifferentRunsAreRefusedUnlessMerged) {
+  const auto dir = testing::temp_folder();
+  const std::string line =
+      R"("success": true, "L": 2, "L_star": 2, "actions": ["MoveAhead", "Done"])";
+  auto record = [&](const std::string& id, const std::string& agent, int seed,
+                    const std::string& run) {
+    return "{\"episode_id\": \"" + id + "\", \"agent\": \"" + agent +
+           "\", \"seed\": " + std::to_string(seed) +
+           (run.empty() ? "" : ", \"run\": \"" + run + "\"") + ", " + line + "}\n";
+  };
+  const auto a = (dir / "a.jsonl").string(), b = (dir / "b.jsonl").string(),
+             c = (dir / "c.jsonl").string(), d = (dir / "d.jsonl").string();
+  testing::write_file(a, record("e1", "random", 1, "r1") + record("e2", "random", 1, "r1"));
+  testing::write_file(b, record("e3", "random", 1, "r1"));  // another shard of run r1
+  testing::write_file(c, record("e3", "random", 1, "r2"));  // same agent and seed, other run
+  testing::write_file(d, record("e3", "oracle", 1, ""));    // an old file: no run id
+  auto shards = read_results({a, b});
+  ASSERT_TRUE(shards.ok()) << shards.error().message;
+  EXPECT_EQ(shards->size(), 3u);
+  for (const auto& other : {c, d}) {
+    auto mixed = read_results({a, other});
+    ASSERT_FALSE(mixed.ok());
+    EXPECT_NE(mixed.error().message.find(other + ":1"), std::string::npos) << mixed.error().message;
+    EXPECT_NE(mixed.error().message.find("--merge-runs"), std::string::npos);
+    EXPECT_TRUE(read_results({a, other}, /*merge_runs=*/true).ok());
+  }
+  // One file holding two runs is refused as well.
+  testing::write_file(d, record("e1", "random", 1, "") + record("e2", "random", 2, ""));
+  EXPECT_FALSE(read_results({d}).ok());
+}
+
+TEST(Metrics, NumbersOutOfRangeAndUnreadableFilesAreNamed) {
+  const auto dir = testing::temp_folder();
+  const auto file = (dir / "big.jsonl").string();
+  testing::write_file(file, R"({"episode_id": "x", "success": true, "L": 1e999, "L_star": 2})"
+                            "\n");
+  auto big = read_results({file});
+  ASSERT_FALSE(big.ok());
+  EXPECT_EQ(big.error().message, file + ":1: L: number 1e999 is out of range");
+  testing::write_file(file, R"({"episode_id": "x", "success": true, "L": 3000000000, "L_star": 2})"
+                            "\n");
+  big = read_results({file});
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.error().message.find("L: number 3000000000 is out of range"), std::string::npos)
+      << big.error().message;
+  auto folder = read_results({dir.string()});
+  ASSERT_FALSE(folder.ok());
+  EXPECT_NE(folder.error().message.find("is a folder"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace datnav

@@ -9,6 +9,7 @@
 
 #include "../sim/test_files.h"
 #include "datnav/eval/metrics.h"
+#include "datnav/sim/file_io.h"
 #include "eval_fixture.h"
 
 namespace datnav {
@@ -147,6 +148,139 @@ TEST_F(Runner, StopFlagEndsCleanly) {
   ASSERT_TRUE(s.ok());
   EXPECT_TRUE(s->interrupted);
   EXPECT_EQ(s->finished, 0);
+}
+
+TEST_F(Runner, FullDiskStopsWithAClearErrorKeepsCompleteRecordsAndResumes) {
+  auto full = config("random", "disk_full_reference.jsonl", 1);
+  ASSERT_TRUE(run_evaluation(full).ok());
+  const auto expected = sorted_lines(full.out);
+  auto c = config("random", "disk_full.jsonl", 2);
+  // The file may not grow past 3000 bytes: a few records fit, then writes fail (EFBIG).
+  const auto child = testing::run_with_file_size_limit(3000, [&](std::string& out) {
+    auto s = run_evaluation(c);
+    if (s) {
+      out = "finished " + std::to_string(s->finished);
+      return 0;
+    }
+    out = s.error().message;
+    return 1;
+  });
+  ASSERT_EQ(child.exit_code, 1) << child.output;
+  EXPECT_NE(child.output.find(c.out), std::string::npos) << child.output;
+  EXPECT_NE(child.output.find("disk full"), std::string::npos) << child.output;
+  EXPECT_NE(child.output.find("--resume"), std::string::npos) << child.output;
+  // Every line in the file is a complete record; none is torn.
+  const std::string text = testing::file_text(c.out);
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n');
+  EXPECT_LE(text.size(), 3000u);
+  auto kept = read_results({c.out});
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  EXPECT_GT(kept->size(), 0u);
+  EXPECT_LT(kept->size(), 24u);
+  // Space freed: --resume finishes the run, identical to an uninterrupted one.
+  c.resume = true;
+  auto resumed = run_evaluation(c);
+  ASSERT_TRUE(resumed.ok()) << resumed.error().message;
+  EXPECT_EQ(resumed->skipped, static_cast<int>(kept->size()));
+  EXPECT_EQ(sorted_lines(c.out), expected);
+}
+
+TEST_F(Runner, ResumeRefusesRecordsOfAnotherRun) {
+  auto first = config("random", "other_run.jsonl", 1);
+  first.shard_index = 0;
+  first.shard_count = 2;
+  ASSERT_TRUE(run_evaluation(first).ok());
+  const std::string before = testing::file_text(first.out);
+  // Another seed, another agent, another step limit: refused, file untouched.
+  for (int variant = 0; variant < 3; ++variant) {
+    auto c = first;
+    c.shard_index = 1;
+    c.resume = true;
+    if (variant == 0) c.seed = 6;
+    if (variant == 1) c.agent = "oracle";
+    if (variant == 2) c.max_steps = 50;
+    auto refused = run_evaluation(c);
+    ASSERT_FALSE(refused.ok()) << variant;
+    EXPECT_NE(refused.error().message.find("another run"), std::string::npos)
+        << refused.error().message;
+    EXPECT_EQ(testing::file_text(first.out), before) << variant;
+  }
+  // The same run (its other shard into the same file) is accepted.
+  auto same = first;
+  same.shard_index = 1;
+  same.resume = true;
+  auto accepted = run_evaluation(same);
+  ASSERT_TRUE(accepted.ok()) << accepted.error().message;
+  EXPECT_EQ(accepted->finished, 12);
+}
+
+TEST_F(Runner, ResumeOnlyDropsAnUnterminatedLastLine) {
+  auto full = config("random", "terminated_reference.jsonl", 1);
+  ASSERT_TRUE(run_evaluation(full).ok());
+  const std::string text = testing::file_text(full.out);
+  // A complete, newline-terminated but invalid last line is an error, not a torn write.
+  auto c = config("random", "terminated_bad.jsonl", 1);
+  testing::write_file(c.out, text + "{\"episode_id\": \"x\"}\n");
+  c.resume = true;
+  auto refused = run_evaluation(c);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find(":25"), std::string::npos) << refused.error().message;
+  EXPECT_EQ(testing::file_text(c.out), text + "{\"episode_id\": \"x\"}\n");
+  // An unterminated one is dropped.
+  testing::write_file(c.out, text + "{\"episode_id\": \"x\"");
+  auto resumed = run_evaluation(c);
+  ASSERT_TRUE(resumed.ok()) << resumed.error().message;
+  EXPECT_EQ(resumed->skipped, 24);
+  EXPECT_EQ(testing::file_text(c.out), text);
+}
+
+TEST_F(Runner, AnUnreadableResultFileIsNeverTruncated) {
+  if (geteuid() == 0) GTEST_SKIP() << "root reads every file";
+  auto full = config("random", "unreadable.jsonl", 1);
+  ASSERT_TRUE(run_evaluation(full).ok());
+  const auto size = std::filesystem::file_size(full.out);
+  std::filesystem::permissions(full.out, std::filesystem::perms::owner_write);
+  full.resume = true;
+  auto refused = run_evaluation(full);
+  std::filesystem::permissions(full.out, std::filesystem::perms::owner_all);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("Permission denied"), std::string::npos)
+      << refused.error().message;
+  EXPECT_EQ(std::filesystem::file_size(full.out), size);
+}
+
+TEST_F(Runner, OutputIsLockedAndMustBeAFile) {
+  auto c = config("random", "locked.jsonl", 1);
+  auto holder = AppendFile::open(c.out);  // another process writing it
+  ASSERT_TRUE(holder.ok());
+  auto refused = run_evaluation(c);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("another process"), std::string::npos)
+      << refused.error().message;
+  c.out = (*dir_).string();
+  auto folder = run_evaluation(c);
+  ASSERT_FALSE(folder.ok());
+  EXPECT_NE(folder.error().message.find("is a folder"), std::string::npos)
+      << folder.error().message;
+}
+
+TEST_F(Runner, RecordsOfARunCarryItsIdentity) {
+  auto c = config("random", "identity.jsonl", 1);
+  ASSERT_TRUE(run_evaluation(c).ok());
+  auto records = read_results({c.out});
+  ASSERT_TRUE(records.ok());
+  const std::string text = *read_maybe_gzip(c.episodes_file);
+  for (const auto& r : *records) EXPECT_EQ(r.run, run_id(c, text));
+  auto shard = c;
+  shard.shard_index = 1;
+  shard.shard_count = 4;
+  shard.workers = 3;
+  EXPECT_EQ(run_id(shard, text), run_id(c, text));  // shards and workers: one run
+  auto other = c;
+  other.seed = 9;
+  EXPECT_NE(run_id(other, text), run_id(c, text));
+  EXPECT_NE(run_id(c, text + " "), run_id(c, text));  // another episode file
 }
 
 TEST_F(Runner, BadInput) {

@@ -42,7 +42,11 @@ Metrics compute_metrics(const std::vector<EpisodeRecord>& records);
 
 // Reads and merges result files (shards): identical duplicates are merged, a
 // conflicting duplicate or a malformed line is an error naming file and line.
-Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files);
+// Records of different runs (another run id, or for records without one
+// another agent or seed) are refused unless `merge_runs`: shards of one run
+// combine, a mix of runs is never scored as one by accident.
+Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>& files,
+                                                  bool merge_runs = false);
 
 std::string metrics_json(const Metrics& m);
 std::string metrics_text(const Metrics& m);

@@ -49,11 +49,21 @@ struct EpisodeRecord {
   bool called_done = false;
   std::vector<std::string> actions;
   std::vector<std::string> poses;  // state keys: the start, then after each action
+  // What identifies the run that made this record (run_id()); empty in files
+  // written before datnav stored it.
+  std::string run;
 };
 
 std::string record_to_json_line(const EpisodeRecord& record);
-// Fails naming `where` on a malformed line.
+// Fails naming `where` and the field on a malformed line or a number out of range.
 Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std::string& where);
+
+// The identity of a run, stored in each of its records: a digest of the agent
+// spec, the seed, the episode file's contents, the step limit, rendering and
+// image size, and the protocol. Shards and worker counts of one run share it;
+// `eval --resume` refuses to append to records of another run and `metrics`
+// refuses to score records of different runs together (unless told to merge).
+std::string run_id(const RunConfig& config, const std::string& episodes_text);
 
 struct RunSummary {
   int total = 0;      // episodes of this shard
