@@ -3,6 +3,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,9 +12,12 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "datnav/agent/agent.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
+#include "datnav/sim/json_checked.h"
 #include "datnav/sim/world.h"
 
 namespace datnav {
@@ -60,13 +64,13 @@ Expected<std::vector<SceneEntry>> discover_scenes(const std::string& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) {
     const fs::path json_path = entry.path() / "scene.json";
     if (!entry.is_directory() || !fs::exists(json_path)) continue;
-    std::ifstream in(json_path);
-    json j;
-    try {
-      j = json::parse(in);
-    } catch (const json::exception& e) {
-      return make_error(json_path.string(), std::string("malformed JSON: ") + e.what());
-    }
+    std::ifstream in(json_path, std::ios::binary);
+    if (!in) return make_error(json_path.string(), "cannot be read: " + describe_errno(errno));
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto parsed = parse_json_checked(text, json_path.string());
+    if (!parsed) return parsed.error();
+    const json& j = *parsed;
+    if (!j.is_object()) return make_error(json_path.string(), "must be a JSON object");
     SceneEntry s;
     s.scene_id = entry.path().filename().string();
     s.path = entry.path().string();
@@ -199,9 +203,11 @@ Expected<std::string> write_episodes(const std::vector<Episode>& episodes, const
   if (!out) return make_error(file, "cannot be written");
   const std::string text = root.dump() + "\n";
   const int written = gzwrite(out, text.data(), static_cast<unsigned>(text.size()));
-  if (gzclose(out) != Z_OK || written != static_cast<int>(text.size())) {
+  const int closed = gzclose(out);
+  const int err = errno;
+  if (closed != Z_OK || written != static_cast<int>(text.size())) {
     std::remove(tmp.c_str());
-    return make_error(file, "write failed");
+    return make_error(file, "write failed: " + describe_errno(err));
   }
   std::error_code ec;
   fs::rename(tmp, file, ec);
@@ -212,12 +218,9 @@ Expected<std::string> write_episodes(const std::vector<Episode>& episodes, const
 Expected<std::vector<Episode>> read_episodes(const std::string& file) {
   auto text = read_maybe_gzip(file);
   if (!text) return text.error();
-  json root;
-  try {
-    root = json::parse(*text);
-  } catch (const json::exception& e) {
-    return make_error(file, std::string("malformed JSON: ") + e.what());
-  }
+  auto parsed = parse_json_checked(*text, file);
+  if (!parsed) return parsed.error();
+  json& root = *parsed;
   if (!root.is_object() || !root.contains("episodes") || !root["episodes"].is_array()) {
     return make_error(file, "expected an object with an \"episodes\" array");
   }
@@ -234,13 +237,39 @@ Expected<std::vector<Episode>> read_episodes(const std::string& file) {
       e.room_type = j.value("room_type", "");
       e.object_category = j.at("object_category").get<std::string>();
       const json& pose = j.at("start_pose");
-      e.start_x = pose.at("x").get<float>();
-      e.start_z = pose.at("z").get<float>();
-      e.start.rotation = pose.at("rotation").get<int>();
-      e.start.horizon = pose.at("horizon").get<int>();
-      if (j.contains("start_position")) e.start_y = j["start_position"].at(1).get<float>();
-      e.optimal_actions = j.at("info").at("optimal_actions").get<int>();
-      e.geodesic_distance = j.at("info").value("geodesic_distance", 0.0);
+      const std::string field = "episodes[" + std::to_string(i) + "]";
+      // Every number range-checked, naming the episode and the field.
+      auto number = [&](const json& v, const std::string& name, auto& out) -> Expected<bool> {
+        using T = std::decay_t<decltype(out)>;
+        const std::string f = field + "." + name + " (" + where + ")";
+        if constexpr (std::is_same_v<T, int>) {
+          auto got = json_int(v, file, f);
+          if (!got) return got.error();
+          out = *got;
+        } else {
+          auto got = json_float(v, file, f);
+          if (!got) return got.error();
+          out = static_cast<T>(*got);
+        }
+        return true;
+      };
+      for (auto checked : {number(pose.at("x"), "start_pose.x", e.start_x),
+                           number(pose.at("z"), "start_pose.z", e.start_z),
+                           number(pose.at("rotation"), "start_pose.rotation", e.start.rotation),
+                           number(pose.at("horizon"), "start_pose.horizon", e.start.horizon),
+                           number(j.at("info").at("optimal_actions"), "info.optimal_actions",
+                                  e.optimal_actions)}) {
+        if (!checked) return checked.error();
+      }
+      if (j.contains("start_position")) {
+        auto y = number(j["start_position"].at(1), "start_position[1]", e.start_y);
+        if (!y) return y.error();
+      }
+      if (j["info"].contains("geodesic_distance")) {
+        auto g =
+            number(j["info"]["geodesic_distance"], "info.geodesic_distance", e.geodesic_distance);
+        if (!g) return g.error();
+      }
       if (!target_category_index(e.object_category)) {
         return make_error(file, where + ": unknown target category \"" + e.object_category + "\"");
       }
@@ -278,6 +307,12 @@ Expected<bool> validate_against(std::vector<Episode>& episodes,
       if (!opened) return opened.error();
       world = std::move(opened).value();
     }
+    // Beyond a million grid cells no scene reaches (and lround would overflow an int).
+    if (!(std::abs(e.start_x / protocol.grid_size) < 1e6f) ||
+        !(std::abs(e.start_z / protocol.grid_size) < 1e6f))
+      return make_error(file, "episode \"" + e.episode_id + "\": start " +
+                                  std::to_string(e.start_x) + ", " + std::to_string(e.start_z) +
+                                  " is outside scene \"" + e.scene_id + "\"");
     e.start.ix = static_cast<int>(std::lround(e.start_x / protocol.grid_size));
     e.start.iz = static_cast<int>(std::lround(e.start_z / protocol.grid_size));
     const int state = world->graph.state_of(e.start);

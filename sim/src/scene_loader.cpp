@@ -1,8 +1,10 @@
 #include "datnav/sim/scene_loader.h"
 
+#include <cerrno>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -10,6 +12,8 @@
 #include <tuple>
 
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
+#include "datnav/sim/json_checked.h"
 
 namespace datnav {
 namespace {
@@ -42,8 +46,11 @@ struct Parser {
 
   bool read_number(const json& j, const std::string& where, float& out) {
     if (!j.is_number()) return fail(where, "must be a number");
-    out = j.get<float>();
-    if (!std::isfinite(out)) return fail(where, "must be finite");
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) return fail(where, "must be finite");
+    if (std::abs(v) > std::numeric_limits<float>::max())
+      return fail(where, "number " + j.dump() + " is out of range");
+    out = static_cast<float>(v);
     return true;
   }
 
@@ -279,12 +286,9 @@ bool is_scene_description(const std::string& path) {
 
 Expected<Scene> parse_scene_json(const std::string& json_text, const std::string& file_name,
                                  const std::string& base_dir) {
-  json root;
-  try {
-    root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
-    return make_error(file_name, std::string("malformed JSON: ") + e.what());
-  }
+  auto parsed = parse_json_checked(json_text, file_name);
+  if (!parsed) return parsed.error();
+  const json& root = *parsed;
   Parser parser;
   parser.file = file_name;
   parser.base_dir = base_dir;
@@ -306,7 +310,7 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
     const fs::path file = fs::is_directory(path) ? fs::path(path) / "scene.json" : fs::path(path);
     if (!fs::exists(file)) return make_error(file.string(), "no scene.json in this folder");
     std::ifstream in(file, std::ios::binary);
-    if (!in) return make_error(file.string(), "cannot be read");
+    if (!in) return make_error(file.string(), "cannot be read: " + describe_errno(errno));
     std::stringstream text;
     text << in.rdbuf();
     return parse_scene_json(text.str(), file.string(), file.parent_path().string());

@@ -122,6 +122,18 @@ TEST_F(Episodes, BadFilesNameTheEpisode) {
       {"duplicate", "{\"episodes\": [" + good_episode + "," + good_episode + "]}",
        "duplicate episode_id"},
       {"empty", R"({"episodes": []})", "holds no episodes"},
+      {"number overflow",
+       R"({"episodes": [{"episode_id": "e1", "scene_id": "living_room_22", "object_category": "Tv",
+          "start_pose": {"x": 1e999, "z": 1.5, "rotation": 0, "horizon": 0}, "info": {"optimal_actions": 5}}]})",
+       "episodes[0].start_pose.x: number 1e999 is out of range"},
+      {"too big for a float",
+       R"({"episodes": [{"episode_id": "e1", "scene_id": "living_room_22", "object_category": "Sink",
+          "start_pose": {"x": 1e39, "z": 1.5, "rotation": 0, "horizon": 0}, "info": {"optimal_actions": 5}}]})",
+       "episodes[0].start_pose.x (episode \"e1\"): number 1e+39 is out of range"},
+      {"int overflow",
+       R"({"episodes": [{"episode_id": "e1", "scene_id": "living_room_22", "object_category": "Sink",
+          "start_pose": {"x": 1, "z": 1.5, "rotation": 4294967296, "horizon": 0}, "info": {"optimal_actions": 5}}]})",
+       "start_pose.rotation (episode \"e1\"): number 4294967296 is out of range"},
   };
   for (const auto& c : cases) {
     auto r = read_episodes(gz(std::string(c.name) + ".json.gz", c.text));
@@ -151,6 +163,18 @@ TEST_F(Episodes, BadFilesNameTheEpisode) {
   EXPECT_NE(v2.error().message.find("episode \"e9\": start 0.50|3.00|0|0 is not a reachable state"),
             std::string::npos)
       << v2.error().message;
+  // A start far outside every scene is reported as written, not wrapped round an int.
+  auto far =
+      read_episodes(gz("far.json.gz", "{\"episodes\": [" + std::string(R"({"episode_id": "e7",
+      "scene_id": "living_room_22", "object_category": "Television", "start_pose": {"x": 1e9, "z": 3.0,
+      "rotation": 0, "horizon": 0}, "info": {"optimal_actions": 3}})") +
+                                          "]}"));
+  ASSERT_TRUE(far.ok());
+  auto v3 = validate_against(*far, entries_, ProtocolConfig{}, "far.json.gz");
+  ASSERT_FALSE(v3.ok());
+  EXPECT_NE(v3.error().message.find("start 1000000000.000000, 3.000000 is outside"),
+            std::string::npos)
+      << v3.error().message;
   // Corrupt gzip.
   testing::write_file(dir_ / "corrupt.json.gz",
                       std::string("\x1f\x8b\x08\x00garbage-garbage-garbage", 27));

@@ -108,6 +108,12 @@ TEST_F(SceneLoader, BadInputNamesTheFileAndTheProblem) {
       {"negative scale", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
                                        "transform": {"scale": -1}})"),
        "must be positive"},
+      {"number overflow", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
+                                        "transform": {"position": [0, 1e999, 0]}})"),
+       "objects[0].transform.position[1]: number 1e999 is out of range"},
+      {"too big for a float", scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj",
+                                            "transform": {"yaw_deg": 1e39}})"),
+       "transform.yaw_deg: number 1e+39 is out of range"},
   };
   for (const auto& c : cases) {
     auto scene = load(c.json);
