@@ -6,9 +6,17 @@ namespace datnav::hdf5 {
 namespace {
 
 // HDF5's automatic error stack printing would dump pages for one bad file.
+// H5dont_atexit (before anything initialises the library): a file whose
+// close failed (disk full) stays in HDF5's ID table, and the library's
+// exit-time clean-up then crashes in H5F__close_cb (seen with 1.10.8: exit
+// 139 after the clear message). Every file datnav writes is closed, and its
+// close checked, before the process ends, so that clean-up has nothing to do.
 void quiet_library() {
   static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  std::call_once(once, [] {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
 }
 
 }  // namespace
@@ -21,6 +29,21 @@ Handle& Handle::operator=(Handle&& o) noexcept {
     o.id_ = -1;
   }
   return *this;
+}
+
+herr_t Handle::release_and_close() {
+  if (id_ < 0) return 0;
+  herr_t result = 0;
+  switch (kind_) {
+    case Kind::File:
+      result = H5Fclose(id_);
+      break;
+    default:
+      close();
+      return 0;
+  }
+  id_ = -1;
+  return result;
 }
 
 void Handle::close() {
@@ -263,8 +286,10 @@ Expected<bool> File::close() {
   rows_set_.close();
   rows_name_.clear();
   const hid_t id = file_.get();
-  if (H5Fflush(id, H5F_SCOPE_LOCAL) < 0) return fail("flush failed (disk full?)");
-  file_.close();
+  const bool flushed = H5Fflush(id, H5F_SCOPE_LOCAL) >= 0;
+  // Close once whatever happened: a second try would fail the same way.
+  const bool closed = file_.release_and_close() >= 0;
+  if (!flushed || !closed) return fail("write failed while closing the file (disk full?)");
   return true;
 }
 

@@ -28,6 +28,9 @@ class Handle {
   hid_t get() const { return id_; }
   bool valid() const { return id_ >= 0; }
   void close();
+  // Closes (files: H5Fclose) and returns the close's status; the handle is
+  // empty afterwards even when the close failed.
+  herr_t release_and_close();
 
  private:
   hid_t id_ = -1;

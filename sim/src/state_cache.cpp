@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "datnav/sim/detector.h"
+#include "datnav/sim/file_io.h"
 #include "datnav/sim/pixel_visibility.h"
 #include "datnav/sim/renderer.h"
 #include "datnav/sim/world.h"
@@ -71,11 +72,7 @@ bool flags_derivable(Action a, int state, int next, const StepResult& r) {
 }
 
 Expected<bool> write_json(const fs::path& path, const json& j) {
-  std::ofstream out(path, std::ios::binary);
-  out << j.dump() << "\n";
-  out.close();
-  if (!out) return make_error(path.string(), "cannot be written (disk full?)");
-  return true;
+  return write_file_atomic(path.string(), j.dump() + "\n");
 }
 
 }  // namespace
@@ -92,11 +89,13 @@ int StateCache::state_index(const AgentPose& pose) const {
   return first + (pose.rotation / c.rotate_step_deg) * c.horizon_count() + dh / c.look_step_deg;
 }
 
-Expected<bool> write_state_cache(const World& world, const std::string& dir,
-                                 const CacheSceneInfo& info, const StateCacheConfig& config,
-                                 const std::function<void(int, int)>& progress,
-                                 const StateFeatureFunction& features,
-                                 const std::string& features_spec) {
+namespace {
+
+Expected<bool> write_state_cache_files(const World& world, const std::string& dir,
+                                       const CacheSceneInfo& info, const StateCacheConfig& config,
+                                       const std::function<void(int, int)>& progress,
+                                       const StateFeatureFunction& features,
+                                       const std::string& features_spec) {
   if (config.render_size < 0 || config.render_size > 4096)
     return make_error("--size", "must be in 0..4096");
   const int image_size = config.image_size < 0 ? config.render_size : config.image_size;
@@ -353,6 +352,24 @@ Expected<bool> write_state_cache(const World& world, const std::string& dir,
   if (ec)
     return make_error(final_dir.string(), "cannot rename the finished cache: " + ec.message());
   return true;
+}
+
+}  // namespace
+
+Expected<bool> write_state_cache(const World& world, const std::string& dir,
+                                 const CacheSceneInfo& info, const StateCacheConfig& config,
+                                 const std::function<void(int, int)>& progress,
+                                 const StateFeatureFunction& features,
+                                 const std::string& features_spec) {
+  auto written =
+      write_state_cache_files(world, dir, info, config, progress, features, features_spec);
+  // A failed scene (disk full, a renderer error) leaves nothing behind: its
+  // partial folder is removed, which also gives the space back.
+  if (!written) {
+    std::error_code ec;
+    fs::remove_all(dir + ".partial", ec);
+  }
+  return written;
 }
 
 Expected<StateCache> read_state_cache(const std::string& dir) {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -53,9 +54,12 @@ struct ChildResult {
 // Runs `body` in a forked child whose files may not grow beyond
 // `file_size_limit` bytes (RLIMIT_FSIZE, SIGXFSZ ignored): writes past it fail
 // with EFBIG, as on a full disk, without needing root or a small filesystem.
-// `body` returns the child's exit code and may append a report to `out`.
+// `body` returns the child's exit code and may append a report to `out`. With
+// `run_exit_handlers` the child ends through exit() (atexit handlers, such as
+// HDF5's clean-up, run and may crash it), else through _exit().
 inline ChildResult run_with_file_size_limit(long file_size_limit,
-                                            const std::function<int(std::string& out)>& body) {
+                                            const std::function<int(std::string& out)>& body,
+                                            bool run_exit_handlers = false) {
   int fds[2];
   if (pipe(fds) != 0) return {};
   const pid_t pid = fork();
@@ -72,6 +76,7 @@ inline ChildResult run_with_file_size_limit(long file_size_limit,
       done += static_cast<std::size_t>(n);
     }
     close(fds[1]);
+    if (run_exit_handlers) std::exit(code);
     _exit(code);
   }
   close(fds[1]);

@@ -188,6 +188,35 @@ TEST_F(StateCacheTest, BadCachesAreRefusedNamingTheFile) {
   EXPECT_NE(missing.error().message.find("nothing"), std::string::npos);
 }
 
+TEST_F(StateCacheTest, AFullDiskIsAnErrorNamingTheFileNotACrash) {
+  const fs::path dir = testing::temp_folder();
+  // Small limits fill images.h5 (rows written while rendering), larger ones states.h5.
+  for (long limit : {20000L, 300000L}) {
+    const fs::path out = dir / ("full" + std::to_string(limit));
+    const auto child = testing::run_with_file_size_limit(
+        limit,
+        [&](std::string& message) {
+          StateCacheConfig config;
+          config.render_size = kSize;
+          config.compression = 0;
+          config.egl.device = "cpu";
+          auto written = write_state_cache(*world_, out.string(), {"full", "", "", 0}, config);
+          if (written) return 0;
+          message = written.error().message;
+          return 1;
+        },
+        /*run_exit_handlers=*/true);
+    EXPECT_EQ(child.signal, 0) << "limit " << limit << ": killed by signal " << child.signal;
+    EXPECT_EQ(child.exit_code, 1) << "limit " << limit << ": " << child.output;
+    EXPECT_NE(child.output.find(".h5"), std::string::npos) << child.output;
+    EXPECT_NE(child.output.find("disk full"), std::string::npos) << child.output;
+    // Nothing half-written is left where a later run would trust it.
+    EXPECT_FALSE(fs::exists(out)) << limit;
+    EXPECT_FALSE(fs::exists(out.string() + ".partial")) << limit;
+    EXPECT_FALSE(read_state_cache(out.string()).ok());
+  }
+}
+
 TEST_F(StateCacheTest, WithoutRenderingOnlyTablesAreWritten) {
   const fs::path dir = testing::temp_folder();
   StateCacheConfig config;
