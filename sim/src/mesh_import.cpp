@@ -5,13 +5,26 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <assimp/Importer.hpp>
+#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
 
 #include "zip_io.h"
 
@@ -185,7 +198,197 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
   return nullptr;
 }
 
+constexpr unsigned kReadFlags = aiProcess_Triangulate | aiProcess_SortByPType;
+constexpr unsigned kPostFlags = aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
+
+void configure(Assimp::Importer& importer) {
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+}
+
+// Reads `path` with assimp in a forked child, as import_mesh() will: an
+// assimp hang or crash on a malformed file ends the child, not this process.
+// The child runs nothing but assimp and exits with _exit(). Results are kept
+// per (path, size, modification time) for the life of the process.
+std::optional<Error> probe_in_child(const std::string& path, double time_limit_s) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  const auto mtime = fs::last_write_time(path, ec).time_since_epoch().count();
+  const std::string key = path + "\n" + std::to_string(size) + "\n" + std::to_string(mtime);
+  static std::mutex mutex;
+  static std::map<std::string, std::optional<Error>> done;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = done.find(key); it != done.end()) return it->second;
+  }
+  auto result = [&]() -> std::optional<Error> {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0)
+      return make_error(path,
+                        std::string("cannot start the import check: ") + std::strerror(errno));
+    const pid_t pid = fork();
+    if (pid < 0) {
+      close(fds[0]);
+      close(fds[1]);
+      return make_error(path,
+                        std::string("cannot start the import check: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      close(fds[0]);
+      Assimp::Importer importer;
+      configure(importer);
+      std::string message;
+      int code = 0;
+      if (!importer.ReadFile(path, kReadFlags) || !importer.GetScene()->mRootNode) {
+        message = std::string("assimp could not read it: ") + importer.GetErrorString();
+        code = 1;
+      } else if (!importer.ApplyPostProcessing(kPostFlags)) {
+        message = std::string("assimp post-processing failed: ") + importer.GetErrorString();
+        code = 1;
+      }
+      for (std::size_t sent = 0; sent < message.size();) {
+        const ssize_t n = write(fds[1], message.data() + sent, message.size() - sent);
+        if (n <= 0) break;
+        sent += static_cast<std::size_t>(n);
+      }
+      _exit(code);
+    }
+    close(fds[1]);
+    std::string message;
+    bool timed_out = false;
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(time_limit_s);
+    while (true) {
+      const double left =
+          std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
+      if (left <= 0) {
+        timed_out = true;
+        break;
+      }
+      pollfd p{fds[0], POLLIN, 0};
+      const int ready = poll(&p, 1, static_cast<int>(std::min(left * 1000.0 + 1, 1e9)));
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready <= 0) continue;
+      char buffer[4096];
+      const ssize_t n = read(fds[0], buffer, sizeof buffer);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;  // the child is gone
+      message.append(buffer, static_cast<std::size_t>(n));
+    }
+    close(fds[0]);
+    if (timed_out) kill(pid, SIGKILL);
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    if (timed_out) {
+      char limit[32];
+      std::snprintf(limit, sizeof limit, "%g", time_limit_s);
+      return make_error(path, std::string("assimp did not finish reading it within ") + limit +
+                                  " s (a malformed file?); stopped");
+    }
+    if (WIFSIGNALED(status))
+      return make_error(path, std::string("assimp crashed reading it (") +
+                                  strsignal(WTERMSIG(status)) + "): a malformed file?");
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+      return make_error(path, message.empty() ? "assimp could not read it" : message);
+    return std::nullopt;
+  }();
+  std::lock_guard<std::mutex> lock(mutex);
+  done[key] = result;
+  return result;
+}
+
 }  // namespace
+
+Expected<bool> check_ply_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(path, std::string("cannot be read: ") + std::strerror(errno));
+  std::string head(1 << 16, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  std::string extension = fs::path(path).extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const bool magic =
+      head.rfind("ply", 0) == 0 && head.size() > 3 && (head[3] == '\n' || head[3] == '\r');
+  if (!magic) {
+    if (extension == ".ply") return make_error(path, "not a PLY file (no \"ply\" first line)");
+    return true;
+  }
+  static const std::map<std::string, int> kTypes = {
+      {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
+      {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
+      {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+  struct Element {
+    std::string name;
+    unsigned long long count = 0;
+    int min_bytes = 0;  // per entry: binary sizes, or 2 characters a value in ASCII
+  };
+  std::vector<Element> elements;
+  std::string format;
+  std::size_t pos = head.find('\n') + 1, header_end = 0;
+  int number = 1;
+  auto bad = [&](const std::string& what) {
+    return make_error(path, "PLY header line " + std::to_string(number) + ": " + what);
+  };
+  while (header_end == 0) {
+    const std::size_t newline = head.find('\n', pos);
+    ++number;
+    if (newline == std::string::npos)
+      return make_error(path, "PLY header has no end_header line (misspelt or missing?)");
+    std::string line = head.substr(pos, newline - pos);
+    pos = newline + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream tokens(line);
+    std::vector<std::string> t;
+    for (std::string word; tokens >> word;) t.push_back(word);
+    if (t.empty()) return bad("empty line");
+    const bool ascii = format == "ascii";
+    if (t[0] == "format") {
+      if (t.size() != 3 ||
+          (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian"))
+        return bad("expected \"format ascii|binary_little_endian|binary_big_endian 1.0\"");
+      format = t[1];
+    } else if (t[0] == "comment" || t[0] == "obj_info") {
+      continue;
+    } else if (t[0] == "element") {
+      if (t.size() != 3 || t[2].find_first_not_of("0123456789") != std::string::npos ||
+          t[2].size() > 15)
+        return bad("expected \"element NAME COUNT\"");
+      elements.push_back({t[1], std::stoull(t[2]), 0});
+    } else if (t[0] == "property") {
+      if (elements.empty()) return bad("property before any element");
+      if (t.size() == 5 && t[1] == "list") {
+        if (!kTypes.count(t[2]) || !kTypes.count(t[3])) return bad("unknown property type");
+        elements.back().min_bytes += ascii ? 2 : kTypes.at(t[2]);
+      } else if (t.size() == 3 && kTypes.count(t[1])) {
+        elements.back().min_bytes += ascii ? 2 : kTypes.at(t[1]);
+      } else {
+        return bad("expected \"property TYPE NAME\" or \"property list TYPE TYPE NAME\"");
+      }
+    } else if (t[0] == "end_header") {
+      header_end = pos;
+    } else {
+      return bad("unknown keyword \"" + t[0] +
+                 "\" (expected format, element, property, comment or end_header)");
+    }
+  }
+  if (format.empty()) return make_error(path, "PLY header has no format line");
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  const unsigned long long body = size > header_end ? size - header_end : 0;
+  unsigned long long needed = 0;
+  for (const Element& e : elements) {
+    const unsigned long long min = static_cast<unsigned long long>(std::max(e.min_bytes, 1));
+    if (e.count > body / min || needed + e.count * min > body)
+      return make_error(path, "PLY element \"" + e.name + "\" declares " + std::to_string(e.count) +
+                                  " entries, more than the " + std::to_string(body) +
+                                  " bytes after the header can hold");
+    needed += e.count * min;
+  }
+  return true;
+}
+
+namespace {}  // namespace
 
 bool split_archive_path(const std::string& path, std::string& archive, std::string& inner) {
   const auto bang = path.find('!');
@@ -217,11 +420,15 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
     if (!fs::exists(path)) return make_error(path, "mesh file not found");
     if (!fs::is_regular_file(path)) return make_error(path, "not a regular file");
     ctx.directory = fs::path(path).parent_path().string();
+    auto header = check_ply_header(path);
+    if (!header) return header.error();
+    if (options.isolate) {
+      if (auto failed = probe_in_child(path, options.time_limit_s)) return *failed;
+    }
   }
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
-                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  configure(importer);
   // Vertices are checked before JoinIdenticalVertices, which silently merges NaNs away.
-  ctx.ai = importer.ReadFile(file_to_read, aiProcess_Triangulate | aiProcess_SortByPType);
+  ctx.ai = importer.ReadFile(file_to_read, kReadFlags);
   if (!ctx.ai || !ctx.ai->mRootNode) {
     return make_error(path, std::string("assimp could not read it: ") + importer.GetErrorString());
   }
@@ -234,9 +441,18 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
                                     std::to_string(v) + " is not finite (NaN or infinity)");
       }
     }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      for (unsigned i = 0; i < face.mNumIndices; ++i) {
+        if (face.mIndices[i] >= mesh.mNumVertices)
+          return make_error(path, "mesh '" + std::string(mesh.mName.C_Str()) + "' face " +
+                                      std::to_string(f) + " refers to vertex " +
+                                      std::to_string(face.mIndices[i]) + " of " +
+                                      std::to_string(mesh.mNumVertices));
+      }
+    }
   }
-  ctx.ai =
-      importer.ApplyPostProcessing(aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals);
+  ctx.ai = importer.ApplyPostProcessing(kPostFlags);
   if (!ctx.ai)
     return make_error(path,
                       std::string("assimp post-processing failed: ") + importer.GetErrorString());

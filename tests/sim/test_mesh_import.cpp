@@ -118,6 +118,65 @@ TEST(MeshImport, PlyLoads) {
   EXPECT_NEAR(tri->model.bounds.sizes().x(), 2.0f, 1e-6f);
 }
 
+// ASCII PLY files with a 4-vertex header and the given header end and faces.
+std::string ply(const std::string& end_header, const std::string& faces, int vertices = 4,
+                int face_count = 1) {
+  return "ply\nformat ascii 1.0\nelement vertex " + std::to_string(vertices) +
+         "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+         std::to_string(face_count) + "\nproperty list uchar int vertex_indices\n" + end_header +
+         "\n0 0 0\n1 0 0\n0 0 1\n1 0 1\n" + faces;
+}
+
+TEST(MeshImport, MalformedPlyFilesNeverHangOrKillTheProcess) {
+  const auto dir = testing::temp_folder();
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* expected;
+  };
+  const std::vector<Case> cases = {
+      // Hangs assimp 5.2 (it searches for end_header forever).
+      {"misspelt_end", ply("end_heade", "3 0 1 2\n"), "unknown keyword \"end_heade\""},
+      {"no_end", "ply\nformat ascii 1.0\nelement vertex 3\n", "no end_header"},
+      {"bad_format", "ply\nformat text 1.0\nend_header\n", "line 2"},
+      {"too_many", ply("end_header", "3 0 1 2\n", 900), "declares 900 entries"},
+      // Aborts in TriangulateProcess (ai_assert) inside assimp.
+      {"empty_face", ply("end_header", "0\n"), "assimp crashed reading it"},
+      // Crashes assimp (segmentation fault) with a negative index.
+      {"negative_index", ply("end_header", "4 0 1 2 -5\n"), "assimp crashed reading it"},
+      {"index_out_of_range", ply("end_header", "4 0 1 2 9\n"), "refers to vertex 9 of 4"},
+  };
+  for (const auto& c : cases) {
+    const std::string path = (dir / (std::string(c.name) + ".ply")).string();
+    testing::write_file(path, c.text);
+    auto imported = import_mesh(path, {});
+    ASSERT_FALSE(imported.ok()) << c.name;
+    EXPECT_EQ(imported.error().message.rfind(path + ": ", 0), 0u)
+        << c.name << ": " << imported.error().message;
+    EXPECT_NE(imported.error().message.find(c.expected), std::string::npos)
+        << c.name << ": " << imported.error().message;
+  }
+  // The checks pass good files, and a second import of a checked file is cached.
+  const std::string good = (dir / "good.ply").string();
+  testing::write_file(good, ply("end_header", "3 0 1 2\n"));
+  EXPECT_TRUE(check_ply_header(good).ok());
+  EXPECT_TRUE(import_mesh(good, {}).ok());
+  EXPECT_TRUE(import_mesh(good, {}).ok());
+}
+
+TEST(MeshImport, AnImportPastTheTimeLimitIsStopped) {
+  const auto dir = testing::temp_folder();
+  testing::write_cube_obj(dir);
+  ImportOptions options;
+  options.time_limit_s = 1e-9;  // the child cannot finish in time
+  auto slow = import_mesh((dir / "cube.obj").string(), options);
+  ASSERT_FALSE(slow.ok());
+  EXPECT_NE(slow.error().message.find("did not finish reading it within"), std::string::npos)
+      << slow.error().message;
+  options.isolate = false;
+  EXPECT_TRUE(import_mesh((dir / "cube.obj").string(), options).ok());
+}
+
 TEST(MeshImport, BadFilesGiveMessagesNamingTheFile) {
   const auto dir = testing::temp_folder();
   auto missing = import_mesh((dir / "nope.glb").string(), {});

@@ -24,7 +24,19 @@ struct ImportOptions {
   // exactly this size (x, y, z in m), as Sweet Home 3D resizes every model to
   // its catalogue's width, height and depth. Applied after unit_scale.
   std::optional<Eigen::Vector3f> fit_size;
+  // A user's malformed file can hang assimp or abort the process inside it
+  // (seen with PLY files). Unless this is off, a file on disk (not one inside
+  // an archive) is first read by assimp in a forked child process, once per
+  // file and process; a hang past `time_limit_s`, a crash or a failure there
+  // becomes an Error naming the file.
+  bool isolate = true;
+  double time_limit_s = 60;
 };
+
+// Checks a PLY file's header before assimp sees it (magic, format, known
+// keywords, end_header present, element counts that fit the file's size);
+// an Error names the file and the line. Files that are not PLY pass.
+Expected<bool> check_ply_header(const std::string& path);
 
 // A model with its own materials and textures (material indices are local to
 // this import until add_model() merges them into a scene).
