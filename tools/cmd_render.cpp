@@ -1,4 +1,5 @@
 // render, topdown and egl-info: headless EGL rendering from the command line.
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 #include <opencv2/imgcodecs.hpp>
@@ -7,6 +8,7 @@
 #include "commands.h"
 #include "common.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
 #include "datnav/sim/pixel_visibility.h"
 #include "datnav/sim/renderer.h"
 
@@ -26,14 +28,19 @@ cv::Vec3b instance_colour(int id) {
 }
 
 Expected<bool> write_png(const std::string& path, const cv::Mat& image) {
+  // Encoded in memory, then written atomically and checked (cv::imwrite does
+  // not report a full disk).
+  std::vector<unsigned char> bytes;
   bool ok = false;
   try {
-    ok = cv::imwrite(path, image);
+    const std::string extension = std::filesystem::path(path).extension().string();
+    ok = cv::imencode(extension.empty() ? ".png" : extension, image, bytes);
   } catch (const cv::Exception& e) {
     return make_error(path, std::string("cannot write PNG: ") + e.what());
   }
-  if (!ok) return make_error(path, "cannot write PNG (missing folder or unsupported extension?)");
-  return true;
+  if (!ok) return make_error(path, "cannot write PNG (unsupported extension?)");
+  return write_file_atomic(
+      path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 cv::Mat rgb_image(const Frame& f) {

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
 #include "datnav/sim/offline_export.h"
 #include "datnav/sim/world.h"
 
@@ -308,9 +309,9 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
   }
   if (config.progress) std::fprintf(stderr, "\n");
   {
-    std::ofstream out(fs::path(config.out_dir) / "scenes.json", std::ios::binary);
-    out << scenes.dump(1);
-    if (!out) return make_error(config.out_dir + "/scenes.json", "cannot be written");
+    auto written =
+        write_file_atomic((fs::path(config.out_dir) / "scenes.json").string(), scenes.dump(1));
+    if (!written) return written.error();
   }
   // test_val_split/{room_type}_{split}.json
   std::map<std::string, json> splits;
@@ -337,9 +338,8 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
     const fs::path dir = fs::path(config.out_dir) / "test_val_split";
     fs::create_directories(dir, ec);
     for (const auto& [name, list] : splits) {
-      std::ofstream out(dir / (name + ".json"), std::ios::binary);
-      out << list.dump();
-      if (!out) return make_error((dir / (name + ".json")).string(), "cannot be written");
+      auto written = write_file_atomic((dir / (name + ".json")).string(), list.dump());
+      if (!written) return written.error();
       summary.split_files.push_back("test_val_split/" + name + ".json");
     }
   }

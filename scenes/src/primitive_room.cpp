@@ -1,4 +1,5 @@
 #include "datnav/scenes/primitive_room.h"
+#include "datnav/sim/file_io.h"
 
 #include <assimp/material.h>
 #include <assimp/scene.h>
@@ -228,9 +229,8 @@ Expected<std::string> write_scene_folder(const Scene& scene, const std::string& 
     j[key] = std::move(parsed);
   }
   const fs::path json_path = fs::path(folder) / "scene.json";
-  std::ofstream out(json_path);
-  out << j.dump(2) << "\n";
-  if (!out) return make_error(json_path.string(), "cannot be written");
+  auto written = write_file_atomic(json_path.string(), j.dump(2) + "\n");
+  if (!written) return written.error();
   return json_path.string();
 }
 

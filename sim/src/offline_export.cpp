@@ -1,4 +1,5 @@
 #include "datnav/sim/offline_export.h"
+#include "datnav/sim/file_io.h"
 
 #include <cmath>
 #include <cstdio>
@@ -32,11 +33,9 @@ std::string signed_field(float v) {
 }
 
 Expected<bool> write_json(const fs::path& path, const json& j, std::uintmax_t& bytes) {
-  std::ofstream out(path, std::ios::binary);
   const std::string text = j.dump();
-  out << text;
-  out.close();
-  if (!out) return make_error(path.string(), "cannot be written (disk full?)");
+  auto written = write_file_atomic(path.string(), text);
+  if (!written) return written.error();
   bytes += text.size();
   return true;
 }
