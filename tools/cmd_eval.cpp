@@ -102,7 +102,7 @@ Runner add_eval(CLI::App& app) {
   command->add_flag("--no-render", *no_render,
                     "Do not render (blind agents; the detector-based 'seen' is then -1)");
   command->add_flag("--quiet", *quiet, "No progress bar");
-  return [config, shard, no_render, quiet]() {
+  return [config, shard, no_render, quiet, command]() {
     if (config->scenes_dir.empty() && config->cache_dir.empty())
       return fail("eval: give --scenes DIR (live) or --cache DIR (a state cache)");
     auto parsed = parse_shard(*shard);
@@ -110,6 +110,7 @@ Runner add_eval(CLI::App& app) {
     config->shard_index = parsed->first;
     config->shard_count = parsed->second;
     config->environment.render_config.height = config->environment.render_config.width;
+    config->follow_agent_image_size = command->count("--size") == 0;
     config->render = !*no_render;
     config->progress = !*quiet;
     std::signal(SIGINT, on_interrupt);

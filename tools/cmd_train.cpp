@@ -3,6 +3,7 @@
 #include <csignal>
 #include <filesystem>
 #include <iostream>
+#include <map>
 
 #include "commands.h"
 #include "datnav/dat/training.h"
@@ -23,7 +24,9 @@ struct TrainArgs {
   std::string cache;
   bool resume = false;
   bool quiet = false;
+  bool warm_start = false;
   int val_per_type = 5;
+  std::string val_episodes;
   int val_workers = 1;
   int size = 128;
   std::string device = "auto";
@@ -111,6 +114,37 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
       ->capture_default_str();
+  command
+      ->add_option("--algorithm", c.algorithm,
+                   "Reinforcement learning: ppo (clipped objective, GAE, epochs x minibatches) or "
+                   "a2c (one advantage actor-critic step per rollout, the paper's A3C analogue)")
+      ->check(CLI::IsMember({"ppo", "a2c"}))
+      ->capture_default_str();
+  command->add_option("--ppo-epochs", c.optimiser.ppo.epochs, "PPO passes over each rollout")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  command
+      ->add_option("--ppo-minibatches", c.optimiser.ppo.minibatches,
+                   "PPO minibatches per epoch (groups of whole environment sequences)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--ppo-clip", c.optimiser.ppo.clip, "PPO ratio clip epsilon")
+      ->check(CLI::Range(0.001, 10.0))
+      ->capture_default_str();
+  command->add_option("--gamma", c.optimiser.gamma, "Discount factor")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  command->add_option("--gae-lambda", c.optimiser.gae_lambda, "GAE lambda (the authors' tau)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  command->add_option("--max-grad-norm", c.optimiser.max_grad_norm, "Gradient norm clip")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--threads", c.threads,
+                   "LibTorch threads of the learner (1 gives bit-identical runs everywhere)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   command->add_option("--size", args->size, "Rendered image width and height, pixels")
       ->check(CLI::Range(16, 2048))
       ->capture_default_str();
@@ -129,16 +163,35 @@ Runner add_train(CLI::App& app) {
                    "Validation episodes per room type (val split; 0: no validation)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  command
+      ->add_option("--val-episodes", args->val_episodes,
+                   "Validation episode file (val split) instead of drawing --val-per-type")
+      ->check(CLI::ExistingFile);
   command->add_option("--val-workers", args->val_workers, "Worker threads of validation runs")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   command->add_option("--log-every", c.log_every, "Updates between log rows")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
+  command->add_flag("--warm-start", args->warm_start,
+                    "Imitation updates even for a variant without Pretrain (the equal-start "
+                    "protocol of datnav reproduce: every row starts from an imitation warm start)");
   command->add_flag("--quiet", args->quiet, "No progress lines");
 
-  return [args]() {
+  return [args, command]() {
     auto& config = args->config;
+    auto variant = dat::variant_config(config.preset, config.variant);
+    if (!variant) return fail(variant.error().message);
+    if (!variant->pretrain && !args->warm_start && command->count("--imitation-updates") > 0 &&
+        config.imitation_updates > 0) {
+      return fail("--imitation-updates: " + config.variant +
+                  " has no Pretrain (it learns by reinforcement alone, as in the paper's table); "
+                  "drop the flag, or use --protocol equal-start of datnav reproduce");
+    }
+    if (!variant->pretrain && !args->warm_start) config.imitation_updates = 0;
+    config.warm_start = args->warm_start;
+    const std::string encoder_spec =
+        config.image_encoder.empty() ? variant->image_encoder : config.image_encoder;
     config.environment.render = true;
     config.environment.render_config.width = args->size;
     config.environment.render_config.height = args->size;
@@ -157,14 +210,29 @@ Runner add_train(CLI::App& app) {
       return fail(args->scenes + ": no scene of the train split (floorplans 1-20)");
     }
 
+    // On a cache built with the model's encoder (datnav cache --features SPEC),
+    // its features replace the images and the encoder.
+    if (!args->cache.empty()) config.environment.cached_features_spec = encoder_spec;
     const auto env_config = config.environment;
     const std::string cache = args->cache;
+    // Each scene's cache is read once and shared by the slots that use it.
+    auto caches = std::make_shared<std::map<std::string, StateCache>>();
     dat::EnvironmentOpener open =
-        [env_config,
-         cache](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
+        [env_config, cache,
+         caches](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
       if (!cache.empty()) {
         const auto id = std::filesystem::path(scene).filename().string();
-        return open_cached_environment((std::filesystem::path(cache) / id).string(), env_config);
+        auto it = caches->find(id);
+        if (it == caches->end()) {
+          auto read = read_state_cache((std::filesystem::path(cache) / id).string());
+          if (!read) return read.error();
+          if (read->feature_size > 0 && read->features_spec == env_config.cached_features_spec) {
+            auto loaded = load_feature_rows(*read);
+            if (!loaded) return loaded.error();
+          }
+          it = caches->emplace(id, std::move(read).value()).first;
+        }
+        return make_cached_environment(it->second, env_config);
       }
       return open_live_environment(scene, WorldOptions{}, env_config);
     };
@@ -173,9 +241,14 @@ Runner add_train(CLI::App& app) {
     namespace fs = std::filesystem;
     std::error_code ec;
     fs::create_directories(args->out, ec);
-    const std::string val_file = (fs::path(args->out) / "val_episodes.json.gz").string();
+    const std::string val_file = args->val_episodes.empty()
+                                     ? (fs::path(args->out) / "val_episodes.json.gz").string()
+                                     : args->val_episodes;
     dat::Validator validate;
-    if (args->val_per_type > 0 && !val_scenes.empty()) {
+    // On a cache, validation defaults to the full val split (250 episodes per
+    // room type, as the test set): cheap there, and fine enough to choose a checkpoint.
+    if (!args->cache.empty() && command->count("--val-per-type") == 0) args->val_per_type = 250;
+    if ((args->val_per_type > 0 || !args->val_episodes.empty()) && !val_scenes.empty()) {
       if (!fs::exists(val_file)) {
         EpisodeGenConfig gen;
         gen.split = "val";

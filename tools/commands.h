@@ -16,6 +16,7 @@ Runner add_version(CLI::App& app);
 Runner add_dat_init(CLI::App& app);       // with LibTorch only
 Runner add_train_encoder(CLI::App& app);  // with LibTorch only
 Runner add_train(CLI::App& app);          // with LibTorch only
+Runner add_reproduce(CLI::App& app);      // with LibTorch only
 Runner add_render(CLI::App& app);
 Runner add_topdown(CLI::App& app);
 Runner add_egl_info(CLI::App& app);

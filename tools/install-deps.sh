@@ -3,6 +3,9 @@
 # missing, and prints what it installed. Runs as root, or through sudo.
 set -euo pipefail
 
+# libopenblas0-serial: OpenBLAS behind libblas.so.3 (Debian's alternatives), which
+# LibTorch's CPU matrix products call; the reference BLAS it replaces made the
+# learner 10-15x slower at training batch sizes (docs/dat.md, bench_dat).
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache git
   libbullet-dev libassimp-dev libminizip-dev
@@ -10,6 +13,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libhdf5-dev libmeshoptimizer-dev
   libtorch-dev
+  libopenblas0-serial
   sweethome3d-furniture
   python3 python3-numpy python3-h5py python3-torch
 )

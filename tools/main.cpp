@@ -1,4 +1,6 @@
 // datnav: benchmark harness for embodied object navigation.
+#include <malloc.h>
+
 #include <iostream>
 #include <map>
 
@@ -9,7 +11,18 @@
 #endif
 
 namespace {
+
+// glibc returns freed blocks above its (dynamic) mmap and trim thresholds to
+// the kernel and faults them back in on the next allocation: LibTorch's
+// per-step tensors then cost page faults every step (a third of the DAT
+// learner's time in bench_dat). Freed memory stays in the heap instead.
+void keep_freed_memory() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
 int run(int argc, char** argv) {
+  keep_freed_memory();
   CLI::App app{
       "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
       "Run 'datnav COMMAND --help' for the options of a command."};
@@ -41,6 +54,7 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_dat_init);
   add(datnav::cli::add_train_encoder);
   add(datnav::cli::add_train);
+  add(datnav::cli::add_reproduce);
 #endif
 #ifdef DATNAV_HAVE_RENDER_COMMANDS
   add(datnav::cli::add_render);

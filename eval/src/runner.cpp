@@ -249,6 +249,20 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
   auto agent_check = make_agent(config.agent);
   if (!agent_check) return agent_check.error();
+  int image_side = config.environment.render_config.width;
+  if (const int trained = (*agent_check)->image_size(); config.render && trained > 0) {
+    if (config.follow_agent_image_size) {
+      image_side = trained;
+    } else if (trained != config.environment.render_config.width ||
+               trained != config.environment.render_config.height) {
+      return make_error(config.agent, "was trained on " + std::to_string(trained) + " x " +
+                                          std::to_string(trained) + " images but the run renders " +
+                                          std::to_string(config.environment.render_config.width) +
+                                          " x " +
+                                          std::to_string(config.environment.render_config.height) +
+                                          " (pass --size " + std::to_string(trained) + ")");
+    }
+  }
   const bool cached = !config.cache_dir.empty();
   std::map<std::string, std::string> scene_path;  // scene id -> scene folder or cache folder
   auto episodes = read_episodes(config.episodes_file);
@@ -323,7 +337,10 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
     EnvironmentConfig env_config = config.environment;
     env_config.render = config.render;
+    env_config.render_config.width = env_config.render_config.height = image_side;
     env_config.detector.seed = config.seed;
+    // A cache with the agent's encoder features serves them instead of images.
+    if (cached) env_config.cached_features_spec = agent->image_features_spec();
     WorldOptions world_options;
     world_options.protocol = config.protocol;
     while (true) {

@@ -83,7 +83,11 @@ class CachedEnvironment final : public EnvironmentInterface {
     if (!config_.render) return;
     const int size = cache_.render_size;
     o.width = o.height = size;
-    if (images_) {
+    if (cache_.feature_rows) {
+      o.feature_count = cache_.feature_size;
+      o.features_spec = &cache_.features_spec;
+      o.features = cache_.feature_rows->data() + std::size_t(state_) * cache_.feature_size;
+    } else if (images_) {
       if (images_->read(state_, rgb_)) {
         o.width = o.height = images_->size();
         o.rgb = &rgb_;
@@ -125,8 +129,18 @@ class CachedEnvironment final : public EnvironmentInterface {
 }  // namespace
 
 Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
-    const StateCache& cache, const EnvironmentConfig& config) {
-  const std::string where = cache.dir + "/cache.json";
+    const StateCache& cache_in, const EnvironmentConfig& config) {
+  const std::string where = cache_in.dir + "/cache.json";
+  StateCache cache = cache_in;
+  const bool features = config.render && !config.cached_features_spec.empty() &&
+                        cache.feature_size > 0 &&
+                        cache.features_spec == config.cached_features_spec;
+  if (features) {
+    auto loaded = load_feature_rows(cache);
+    if (!loaded) return loaded.error();
+  } else {
+    cache.feature_rows.reset();
+  }
   if (config.depth)
     return make_error(where, "a state cache holds no depth images; run without depth");
   if (config.instance_to_agent)
@@ -143,14 +157,14 @@ Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
                                    " x " + std::to_string(cache.render_size) +
                                    " pixels, the run asks for " + std::to_string(rc.width) + " x " +
                                    std::to_string(rc.height) + " (--size)");
-    if (cache.image_size > 0) {
+    if (cache.image_size > 0 && !features) {
       auto reader = StateImageReader::open(cache);
       if (!reader) return reader.error();
       images.emplace(std::move(reader).value());
     }
   }
   return std::unique_ptr<EnvironmentInterface>(
-      new CachedEnvironment(cache, config, std::move(images)));
+      new CachedEnvironment(std::move(cache), config, std::move(images)));
 }
 
 Expected<std::unique_ptr<EnvironmentInterface>> open_cached_environment(

@@ -587,4 +587,12 @@ Expected<std::vector<float>> read_state_features(const StateCache& cache) {
   return file->read<float>("features", {hsize_t(cache.state_count()), hsize_t(cache.feature_size)});
 }
 
+Expected<bool> load_feature_rows(StateCache& cache) {
+  if (cache.feature_rows) return true;
+  auto rows = read_state_features(cache);
+  if (!rows) return rows.error();
+  cache.feature_rows = std::make_shared<const std::vector<float>>(std::move(rows).value());
+  return true;
+}
+
 }  // namespace datnav

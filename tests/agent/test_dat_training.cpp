@@ -133,7 +133,8 @@ TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
     EXPECT_TRUE(fs::exists(checkpoint));
     ++validations;
     validated_at.push_back(update);
-    return update == 50 ? 0.5f : 0.25f;  // the best is the one at update 50
+    if (update == 50) fs::copy_file(checkpoint, dir / "at_50.pt");
+    return update == 50 ? 0.5f : 0.25f;  // the best is the one at update 50, not the last
   };
   TrainConfig config = small_config();
   config.imitation_updates = 100;
@@ -148,7 +149,10 @@ TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
   EXPECT_TRUE(fs::exists(dir / "best.pt"));
   EXPECT_EQ(validated_at, (std::vector<std::int64_t>{25, 50, 75, 100, 102}));
   EXPECT_FLOAT_EQ(result->last_validation_sr, 0.25f);
-  EXPECT_EQ(slurp(dir / "best.txt"), "0.5");
+  EXPECT_EQ(slurp(dir / "best.txt"), "0.5 50\n");
+  // best.pt is the checkpoint validated at update 50, byte for byte, not the last one.
+  EXPECT_EQ(slurp(dir / "best.pt"), slurp(dir / "at_50.pt"));
+  EXPECT_NE(slurp(dir / "best.pt"), slurp(dir / "checkpoint.pt"));
   // The checkpoint is a model checkpoint too (what `--agent dat:` loads).
   auto model = DatModel::load((dir / "checkpoint.pt").string());
   ASSERT_TRUE(model.ok()) << model.error().message;

@@ -1,6 +1,7 @@
 // Forward time per step of the DAT model (batch of 1 and of 8 agents) for the
 // `paper` and `cpu` presets: build/tests/bench_dat. Not run by ctest.
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 
 #include <random>
 
@@ -8,6 +9,13 @@
 #include "datnav/dat/trainer.h"
 
 namespace {
+
+// As the datnav CLI (tools/main.cpp): freed memory stays in the heap.
+const bool kHeapKept = [] {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  return true;
+}();
 
 using datnav::dat::DatModel;
 using datnav::dat::StepInput;
@@ -46,12 +54,27 @@ BENCHMARK_CAPTURE(BM_DatStep, paper_dat, "paper", "dat")
     ->Arg(1)
     ->Arg(8)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_DatStep, cpu_dat, "cpu", "dat")->Arg(1)->Arg(8)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, cpu_dat, "cpu", "dat")
+    ->Arg(1)
+    ->Arg(8)
+    ->Arg(64)
+    ->Unit(benchmark::kMillisecond);
+// Where the DAT step's time goes, by what each ablation row adds.
+BENCHMARK_CAPTURE(BM_DatStep, cpu_ablation_3, "cpu", "ablation-3")
+    ->Arg(64)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, cpu_ablation_4, "cpu", "ablation-4")
+    ->Arg(64)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatStep, cpu_ablation_6, "cpu", "ablation-6")
+    ->Arg(64)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatStep, paper_baseline, "paper", "ablation-1")
     ->Arg(1)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatStep, cpu_baseline, "cpu", "ablation-1")
     ->Arg(1)
+    ->Arg(64)
     ->Unit(benchmark::kMillisecond);
 
 // One imitation update (forward + backward + Adam) on a batch of samples.
@@ -91,6 +114,46 @@ void BM_DatActorCriticUpdate(benchmark::State& state, const char* preset) {
       static_cast<double>(state.iterations()) * steps * batch, benchmark::Counter::kIsRate);
 }
 
+// One PPO update (epochs x minibatches over the rollout) of T steps of B
+// agents: agent steps learned per second.
+void BM_DatPpoUpdate(benchmark::State& state, const char* preset, const char* variant) {
+  const int steps = static_cast<int>(state.range(0)), batch = static_cast<int>(state.range(1));
+  auto config = datnav::dat::variant_config(preset, variant);
+  auto model = DatModel::create(*config, 1);
+  model->set_training(false);
+  datnav::dat::TrainerOptions options;
+  options.ppo.epochs = static_cast<int>(state.range(2));
+  options.ppo.minibatches = static_cast<int>(state.range(3));
+  datnav::dat::Trainer trainer(*model, options);
+  datnav::dat::Rollout rollout;
+  for (int t = 0; t < steps; ++t) {
+    rollout.inputs.push_back(inputs(*config, batch));
+    rollout.actions.emplace_back(batch, t % 6);
+    rollout.rewards.emplace_back(batch, -0.01f);
+    rollout.done.emplace_back(batch, t == steps - 1);
+    rollout.log_probs.emplace_back(batch, -1.79f);
+    rollout.values.emplace_back(batch, 0.0f);
+  }
+  rollout.bootstrap_value.assign(batch, 0.0f);
+  model->reset(batch);
+  trainer.begin_rollout();
+  for (auto _ : state) benchmark::DoNotOptimize(trainer.ppo_update(rollout));
+  state.counters["agent_steps/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * steps * batch, benchmark::Counter::kIsRate);
+}
+
+BENCHMARK_CAPTURE(BM_DatPpoUpdate, cpu_dat, "cpu", "dat")
+    ->Args({32, 64, 4, 2})
+    ->Args({32, 64, 2, 1})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatPpoUpdate, cpu_baseline, "cpu", "ablation-1")
+    ->Args({32, 64, 4, 2})
+    ->Args({32, 64, 2, 1})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_DatPpoUpdate, paper_dat, "paper", "dat")
+    ->Args({32, 64, 2, 1})
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK_CAPTURE(BM_DatImitationUpdate, paper, "paper")->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatImitationUpdate, cpu, "cpu")->Arg(8)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatActorCriticUpdate, paper, "paper")
@@ -99,6 +162,7 @@ BENCHMARK_CAPTURE(BM_DatActorCriticUpdate, paper, "paper")
 BENCHMARK_CAPTURE(BM_DatActorCriticUpdate, cpu, "cpu")
     ->Args({10, 1})
     ->Args({30, 8})
+    ->Args({32, 64})
     ->Unit(benchmark::kMillisecond);
 
 }  // namespace

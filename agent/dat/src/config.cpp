@@ -101,6 +101,7 @@ const std::map<std::string, Field>& fields() {
       DATNAV_INT(image_grid),
       DATNAV_INT(object_appearance),
       DATNAV_STRING(image_encoder),
+      DATNAV_INT(image_size),
       DATNAV_BOOL(associate),
       DATNAV_BOOL(pretrain),
       DATNAV_INT(object_embed),
@@ -269,7 +270,10 @@ Expected<DatConfig> config_from_text(const std::string& text) {
     seen.insert(key);
   }
   for (const auto& [name, field] : fields()) {
-    if (!seen.count(name)) return make_error("config", "missing key '" + name + "'");
+    // image_size came later: checkpoints written before it leave it unknown (0).
+    if (!seen.count(name) && name != "image_size") {
+      return make_error("config", "missing key '" + name + "'");
+    }
   }
   auto valid = validate_config(config);
   if (!valid) return valid.error();
@@ -307,6 +311,7 @@ Expected<bool> validate_config(const DatConfig& c) {
                                     "torchscript:FILE)");
   }
   if (c.object_appearance < 0) return make_error("config", "object_appearance must be >= 0");
+  if (c.image_size < 0) return make_error("config", "image_size must be >= 0");
   if (c.association_hidden % c.association_heads != 0) {
     return make_error("config", "association_heads must divide association_hidden");
   }

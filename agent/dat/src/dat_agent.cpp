@@ -16,7 +16,15 @@ void InputBuilder::reset(int target) {
   previous_action_ = -1;
 }
 
+bool InputBuilder::uses_features(const Observation& obs) const {
+  return obs.features && obs.features_spec && obs.feature_count == config_->image_dim() &&
+         *obs.features_spec == encoder_->spec();
+}
+
 StepInput InputBuilder::build(const Observation& obs) {
+  if (uses_features(obs)) {
+    return build(obs, std::vector<float>(obs.features, obs.features + obs.feature_count));
+  }
   const std::uint8_t* rgb = obs.rgb && !obs.rgb->empty() ? obs.rgb->data() : nullptr;
   return build(obs, encoder_->encode(rgb, obs.width, obs.height));
 }
@@ -69,6 +77,14 @@ int greedy_action(const std::array<float, kNumActions>& logits) {
   return static_cast<int>(std::max_element(logits.begin(), logits.end()) - logits.begin());
 }
 
+float log_probability(const std::array<float, kNumActions>& logits, int action) {
+  const double top = logits[static_cast<std::size_t>(greedy_action(logits))];
+  double total = 0;
+  for (const float l : logits) total += std::exp(static_cast<double>(l) - top);
+  return static_cast<float>(static_cast<double>(logits[static_cast<std::size_t>(action)]) - top -
+                            std::log(total));
+}
+
 int sample_action(const std::array<float, kNumActions>& logits, double u) {
   const float top = logits[static_cast<std::size_t>(greedy_action(logits))];
   double p[kNumActions], total = 0;
@@ -99,6 +115,10 @@ void DatAgent::reset(const EpisodeSpec& episode) {
 }
 
 StepInput DatAgent::make_input(const Observation& obs) { return inputs_.build(obs); }
+
+std::string DatAgent::image_features_spec() const { return encoder_->spec(); }
+
+int DatAgent::image_size() const { return model_.config().image_size; }
 
 Action DatAgent::act(const Observation& obs) {
   input_ = inputs_.build(obs);

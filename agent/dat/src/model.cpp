@@ -1,6 +1,10 @@
 #include "datnav/dat/model.h"
 
+#include <unistd.h>
+
 #include <cassert>
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <sstream>
@@ -80,14 +84,19 @@ std::vector<StepOutput> DatModel::step(const std::vector<StepInput>& inputs) {
   const auto out = impl_->net->forward(batch, impl_->state);
   impl_->state = out.state;
   const auto logits = out.logits.contiguous();
+  const auto values = out.value.contiguous();
+  const float* l = logits.data_ptr<float>();
+  const float* v = values.data_ptr<float>();
+  torch::Tensor navigation;
+  if (out.navigation.defined()) navigation = out.navigation.contiguous();
+  const std::int64_t nav = navigation.defined() ? navigation.size(1) : 0;
   std::vector<StepOutput> result(inputs.size());
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    const auto row = logits[static_cast<std::int64_t>(i)];
-    for (int a = 0; a < kNumActions; ++a) result[i].logits[a] = row[a].item<float>();
-    result[i].value = out.value[static_cast<std::int64_t>(i)].item<float>();
-    if (out.navigation.defined()) {
-      const auto nt = out.navigation[static_cast<std::int64_t>(i)].contiguous();
-      result[i].navigation.assign(nt.data_ptr<float>(), nt.data_ptr<float>() + nt.numel());
+    for (int a = 0; a < kNumActions; ++a) result[i].logits[a] = l[i * kNumActions + a];
+    result[i].value = v[i];
+    if (nav > 0) {
+      const float* n = navigation.data_ptr<float>() + static_cast<std::int64_t>(i) * nav;
+      result[i].navigation.assign(n, n + nav);
     }
   }
   return result;
@@ -128,15 +137,38 @@ void write_model(const DatModel::Impl& impl, torch::serialize::OutputArchive& ar
 
 Expected<bool> save_archive(torch::serialize::OutputArchive& archive, const std::string& path,
                             const std::string& what) {
-  const std::string tmp = path + ".tmp";
+  // Serialised in memory first: LibTorch's file writer finishes the zip in a
+  // destructor, where a full disk would throw out of a noexcept function and
+  // abort the process. The bytes are then written, flushed, synced and renamed
+  // here, where every failure is checked.
+  std::ostringstream bytes;
   try {
-    archive.save_to(tmp);
-    std::filesystem::rename(tmp, path);
+    archive.save_to(bytes);
   } catch (const std::exception& e) {
+    return make_error(path, "cannot serialise the " + what + ": " + e.what());
+  }
+  const std::string data = std::move(bytes).str();
+  const std::string tmp = path + ".tmp";
+  auto failed = [&](const std::string& problem) {
     std::error_code ignored;
     std::filesystem::remove(tmp, ignored);
-    return make_error(path, "cannot write the " + what + ": " + e.what());
+    return make_error(path, "cannot write the " + what + ": " + problem +
+                                (errno == ENOSPC ? " (disk full)" : ""));
+  };
+  errno = 0;
+  std::FILE* file = std::fopen(tmp.c_str(), "wb");
+  if (!file) return failed(std::strerror(errno));
+  const bool written = std::fwrite(data.data(), 1, data.size(), file) == data.size() &&
+                       std::fflush(file) == 0 && ::fsync(fileno(file)) == 0;
+  const int write_errno = errno;
+  const bool closed = std::fclose(file) == 0;
+  if (!written || !closed) {
+    errno = written ? errno : write_errno;
+    return failed(std::strerror(errno));
   }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return failed(ec.message());
   return true;
 }
 

@@ -28,28 +28,53 @@ struct DatModel::Impl {
     state = net->zero_state(b);
   }
 
+  // One tensor per field, filled through raw pointers (a per-row tensor
+  // index costs more than the copy at training batch sizes).
   StepBatch make_batch(const std::vector<StepInput>& inputs) const {
+    std::vector<const StepInput*> rows;
+    rows.reserve(inputs.size());
+    for (const auto& in : inputs) rows.push_back(&in);
+    return make_batch(rows);
+  }
+  // T steps of B inputs as one batch of T * B rows, step-major.
+  StepBatch make_batch(const std::vector<std::vector<StepInput>>& steps) const {
+    std::vector<const StepInput*> rows;
+    for (const auto& step : steps) {
+      for (const auto& in : step) rows.push_back(&in);
+    }
+    return make_batch(rows);
+  }
+  StepBatch make_batch(const std::vector<const StepInput*>& inputs) const {
     const auto b = static_cast<std::int64_t>(inputs.size());
     const int grid = config.image_grid, length = config.tomg_length;
+    const std::size_t image = static_cast<std::size_t>(config.image_dim()),
+                      objects = static_cast<std::size_t>(kNumCategories) * config.object_dim(),
+                      tomg = static_cast<std::size_t>(length) * kEgoValues;
     StepBatch out;
     out.image = torch::empty({b, config.image_channels, grid, grid});
     out.objects = torch::empty({b, kNumCategories, config.object_dim()});
     out.target = torch::empty({b}, torch::kInt64);
     out.previous_action = torch::zeros({b, kNumActions});
     out.tomg = torch::empty({b, length, kEgoValues});
+    float* image_out = out.image.data_ptr<float>();
+    float* objects_out = out.objects.data_ptr<float>();
+    float* tomg_out = out.tomg.data_ptr<float>();
+    float* action_out = out.previous_action.data_ptr<float>();
+    std::int64_t* target_out = out.target.data_ptr<std::int64_t>();
+    out.tomg_valid.reserve(inputs.size());
     for (std::int64_t i = 0; i < b; ++i) {
-      const auto& in = inputs[static_cast<std::size_t>(i)];
-      assert(static_cast<int>(in.image.size()) == config.image_dim());
-      assert(static_cast<int>(in.objects.size()) == kNumCategories * config.object_dim());
-      assert(static_cast<int>(in.tomg.size()) == length * kEgoValues);
+      const auto& in = *inputs[static_cast<std::size_t>(i)];
+      assert(in.image.size() == image);
+      assert(in.objects.size() == objects);
+      assert(in.tomg.size() == tomg);
       assert(in.target >= 0 && in.target < kNumCategories);
       assert(in.tomg_valid >= 0 && in.tomg_valid <= length);
-      std::memcpy(out.image[i].data_ptr<float>(), in.image.data(), in.image.size() * sizeof(float));
-      std::memcpy(out.objects[i].data_ptr<float>(), in.objects.data(),
-                  in.objects.size() * sizeof(float));
-      std::memcpy(out.tomg[i].data_ptr<float>(), in.tomg.data(), in.tomg.size() * sizeof(float));
-      out.target[i] = in.target;
-      if (in.previous_action >= 0) out.previous_action[i][in.previous_action] = 1.0;
+      const auto row = static_cast<std::size_t>(i);
+      std::memcpy(image_out + row * image, in.image.data(), image * sizeof(float));
+      std::memcpy(objects_out + row * objects, in.objects.data(), objects * sizeof(float));
+      std::memcpy(tomg_out + row * tomg, in.tomg.data(), tomg * sizeof(float));
+      target_out[i] = in.target;
+      if (in.previous_action >= 0) action_out[row * kNumActions + in.previous_action] = 1.0f;
       out.tomg_valid.push_back(in.tomg_valid);
     }
     return out;

@@ -1,5 +1,6 @@
 #include "modules.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -42,8 +43,10 @@ torch::Tensor conv_gather_index(const std::vector<int>& valid, int length, int d
 
 torch::Tensor valid_mask(const std::vector<int>& valid, int length) {
   auto mask = torch::zeros({static_cast<std::int64_t>(valid.size()), length});
+  float* m = mask.data_ptr<float>();
   for (std::size_t b = 0; b < valid.size(); ++b) {
-    mask.index_put_({static_cast<std::int64_t>(b), Slice(0, valid[b])}, 1.0);
+    std::fill(m + b * static_cast<std::size_t>(length),
+              m + b * static_cast<std::size_t>(length) + std::min(valid[b], length), 1.0f);
   }
   return mask;
 }
@@ -90,7 +93,11 @@ torch::Tensor TamsaImpl::kernel(const torch::Tensor& y, const std::vector<int>& 
       const auto index =
           conv_gather_index(valid, static_cast<int>(length), dilations[k], circle).to(y.device());
       const auto taps = padded.index_select(0, index.view({-1})).view({batch, length, 3, c});
-      branch = torch::einsum("bljc,pcj->blp", {taps, conv_weights[conv]}) + conv_biases[conv];
+      // sum over taps j and channels c of taps[b,l,j,c] w[p,c,j]: one matrix
+      // product [B*L, 3C] x [3C, P] (einsum took several small batched ones).
+      const auto w = conv_weights[conv].permute({2, 1, 0}).reshape({3 * c, implicit_nodes});
+      branch = taps.reshape({batch * length, 3 * c}).matmul(w).view({batch, length, -1}) +
+               conv_biases[conv];
       ++conv;
     }
     h = h + scale_weights[static_cast<std::int64_t>(k)] * branch;
@@ -242,11 +249,13 @@ torch::Tensor SearchImpl::association(const StepBatch& batch, const torch::Tenso
   const auto keep = confidence.ge(config.association_confidence).to(batch.objects.dtype());
   const auto k = torch::relu(key(batch.objects * keep.unsqueeze(-1)));
   const int heads = config.association_heads, head_dim = config.association_hidden / heads;
-  auto scores = torch::einsum("bhd,bqhd->bhq", {q.view({b, heads, head_dim}),
-                                                k.view({b, kNumCategories, heads, head_dim})}) /
-                std::sqrt(static_cast<double>(head_dim));
+  // Per head, the query against each object row: [B, 22, heads] (a broadcast
+  // product and a sum; an einsum here cost more than the rest of the step).
+  auto scores =
+      (k.view({b, kNumCategories, heads, head_dim}) * q.view({b, 1, heads, head_dim})).sum(-1) /
+      std::sqrt(static_cast<double>(head_dim));
   scores = attention_dropout(scores);
-  const auto adaptive_g = torch::softmax(head_mix(scores.transpose(1, 2)).squeeze(-1), 1);
+  const auto adaptive_g = torch::softmax(head_mix(scores).squeeze(-1), 1);
   const auto w = torch::softmax(mixing, 0);
   return w[0] * intrinsic_g + w[1] * adaptive_g;
 }
@@ -317,15 +326,13 @@ std::tuple<torch::Tensor, torch::Tensor> DatNetImpl::zero_state(int batch) const
           torch::zeros({config.lstm_layers, batch, config.lstm_hidden})};
 }
 
-NetOutput DatNetImpl::forward(const StepBatch& batch,
-                              const std::tuple<torch::Tensor, torch::Tensor>& state) {
-  NetOutput out;
+torch::Tensor DatNetImpl::lstm_input(const StepBatch& batch, torch::Tensor* navigation_out) {
   const auto target_one_hot =
       torch::one_hot(batch.target, kNumCategories).to(batch.objects.dtype());
   auto st = search(batch, target_one_hot);
   torch::Tensor x = st;
   if (navigation) {
-    out.navigation = navigation(batch, target_one_hot);
+    auto nt = navigation(batch, target_one_hot);
     if (config.structure == Structure::CompletelySeparated) {
       // Once the target has been seen, the action comes from navigation thinking alone.
       const auto searching =
@@ -335,7 +342,8 @@ NetOutput DatNetImpl::forward(const StepBatch& batch,
               .unsqueeze(1);
       st = st * searching;
     }
-    x = torch::cat({out.navigation, st}, 1);
+    x = torch::cat({nt, st}, 1);
+    if (navigation_out) *navigation_out = nt;
   }
   if (config.adaptive_fusion) {
     if (config.fusion_layer_norm) x = fusion_norm(x);
@@ -344,11 +352,43 @@ NetOutput DatNetImpl::forward(const StepBatch& batch,
     // updates and the policy stops depending on its inputs).
     x = torch::relu(fusion(x));
   }
+  return x;
+}
+
+NetOutput DatNetImpl::forward(const StepBatch& batch,
+                              const std::tuple<torch::Tensor, torch::Tensor>& state) {
+  NetOutput out;
+  const auto x = lstm_input(batch, &out.navigation);
   auto [sequence, next] = lstm(x.unsqueeze(0), state);
   const auto hidden = sequence.squeeze(0);
   out.logits = actor(hidden);
   out.value = critic2(critic1(hidden)).squeeze(-1);
   out.state = next;
+  return out;
+}
+
+NetOutput DatNetImpl::forward_sequence(const StepBatch& batch, std::int64_t steps,
+                                       const std::tuple<torch::Tensor, torch::Tensor>& state,
+                                       const torch::Tensor& keep) {
+  const auto rows = batch.objects.size(0);
+  assert(steps > 0 && rows % steps == 0);
+  const auto agents = rows / steps;
+  const auto x = lstm_input(batch, nullptr).view({steps, agents, -1});
+  auto h = std::get<0>(state), c = std::get<1>(state);
+  std::vector<torch::Tensor> hidden;
+  hidden.reserve(static_cast<std::size_t>(steps));
+  for (std::int64_t t = 0; t < steps; ++t) {
+    auto [sequence, next] = lstm(x[t].unsqueeze(0), std::make_tuple(h, c));
+    hidden.push_back(sequence.squeeze(0));
+    const auto k = keep[t].view({1, agents, 1});
+    h = std::get<0>(next) * k;
+    c = std::get<1>(next) * k;
+  }
+  const auto all = torch::cat(hidden, 0);  // [T * B, H], step-major
+  NetOutput out;
+  out.logits = actor(all);
+  out.value = critic2(critic1(all)).squeeze(-1);
+  out.state = {h, c};
   return out;
 }
 

@@ -99,6 +99,17 @@ struct NetOutput {
 struct DatNetImpl : torch::nn::Module {
   explicit DatNetImpl(const DatConfig& config);
   NetOutput forward(const StepBatch& batch, const std::tuple<torch::Tensor, torch::Tensor>& state);
+  // T steps of B agents at once: `batch` holds T * B rows, step-major (row
+  // t * B + b); `keep` [T, B] is 0 where agent b's episode ended at step t (its
+  // state is zeroed before step t + 1). Everything before the LSTM runs on all
+  // rows in one call and the LSTM steps through time, so this equals T calls
+  // of forward() (up to float rounding) with a fraction of their operator calls.
+  // Returns logits [T * B, 6] and value [T * B]; state is the state after step T.
+  NetOutput forward_sequence(const StepBatch& batch, std::int64_t steps,
+                             const std::tuple<torch::Tensor, torch::Tensor>& state,
+                             const torch::Tensor& keep);
+  // The LSTM input of every row (search and navigation thinking, fusion).
+  torch::Tensor lstm_input(const StepBatch& batch, torch::Tensor* navigation);
   int navigation_dim() const;
   int fusion_dim() const;
   std::tuple<torch::Tensor, torch::Tensor> zero_state(int batch) const;

@@ -14,6 +14,12 @@ std::string torch_build_info() {
   return info;
 }
 
+int set_torch_threads(int threads) {
+  const int before = torch::get_num_threads();
+  torch::set_num_threads(threads);
+  return before;
+}
+
 double torch_smoke_sum() { return torch::ones({2, 3}, torch::kFloat64).sum().item<double>(); }
 
 }  // namespace datnav::dat

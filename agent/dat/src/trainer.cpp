@@ -1,5 +1,6 @@
 #include "datnav/dat/trainer.h"
 
+#include <algorithm>
 #include <cassert>
 #include <mutex>
 #include <sstream>
@@ -18,13 +19,106 @@ struct Trainer::Impl {
       : options(o), optimizer(net->parameters(), torch::optim::AdamOptions(o.learning_rate)) {}
 
   void apply(DatNet& net, const torch::Tensor& loss) {
+    step(net, loss);
+    ++updates;
+  }
+  // One Adam step without counting an update (PPO takes several per update).
+  void step(DatNet& net, const torch::Tensor& loss) {
     optimizer.zero_grad();
     loss.backward();
     torch::nn::utils::clip_grad_norm_(net->parameters(), options.max_grad_norm);
     optimizer.step();
-    ++updates;
   }
 };
+
+namespace {
+
+struct PpoLoss {
+  torch::Tensor policy, value, clipped;
+};
+
+// The clipped surrogate and the value loss (means over the samples).
+PpoLoss ppo_loss(const torch::Tensor& new_log_prob, const torch::Tensor& old_log_prob,
+                 const torch::Tensor& advantage, const torch::Tensor& value,
+                 const torch::Tensor& returns, double clip) {
+  const auto ratio = (new_log_prob - old_log_prob).exp();
+  const auto unclipped = ratio * advantage;
+  const auto clipped = ratio.clamp(1.0 - clip, 1.0 + clip) * advantage;
+  PpoLoss out;
+  out.policy = -torch::min(unclipped, clipped).mean();
+  out.value = 0.5 * (returns - value).pow(2).mean();
+  out.clipped = ((ratio - 1.0).abs() > clip).to(torch::kFloat).mean();
+  return out;
+}
+
+torch::Tensor table_tensor(const std::vector<std::vector<float>>& rows) {
+  const auto t = static_cast<std::int64_t>(rows.size());
+  const auto b = static_cast<std::int64_t>(rows.front().size());
+  auto out = torch::empty({t, b});
+  float* p = out.data_ptr<float>();
+  for (const auto& row : rows) {
+    assert(static_cast<std::int64_t>(row.size()) == b);
+    p = std::copy(row.begin(), row.end(), p);
+  }
+  return out;
+}
+
+// Rows `index` of a batch (index: int64 [K]).
+StepBatch select_rows(const StepBatch& batch, const torch::Tensor& index,
+                      const std::vector<std::int64_t>& rows) {
+  StepBatch out;
+  out.image = batch.image.index_select(0, index);
+  out.objects = batch.objects.index_select(0, index);
+  out.target = batch.target.index_select(0, index);
+  out.previous_action = batch.previous_action.index_select(0, index);
+  out.tomg = batch.tomg.index_select(0, index);
+  out.tomg_valid.reserve(rows.size());
+  for (const auto r : rows) out.tomg_valid.push_back(batch.tomg_valid[static_cast<std::size_t>(r)]);
+  return out;
+}
+
+}  // namespace
+
+Advantages generalised_advantages(const std::vector<std::vector<float>>& rewards,
+                                  const std::vector<std::vector<float>>& values,
+                                  const std::vector<std::vector<bool>>& done,
+                                  const std::vector<float>& bootstrap, float gamma, float lambda) {
+  const std::size_t steps = rewards.size();
+  assert(values.size() == steps && done.size() == steps);
+  Advantages out;
+  out.advantage.assign(steps, {});
+  out.returns.assign(steps, {});
+  if (steps == 0) return out;
+  const std::size_t agents = rewards.front().size();
+  std::vector<double> gae(agents, 0.0), next_value(bootstrap.begin(), bootstrap.end());
+  assert(next_value.size() == agents);
+  for (std::size_t i = steps; i-- > 0;) {
+    out.advantage[i].resize(agents);
+    out.returns[i].resize(agents);
+    for (std::size_t b = 0; b < agents; ++b) {
+      const double cont = done[i][b] ? 0.0 : 1.0;
+      const double delta = rewards[i][b] + gamma * cont * next_value[b] - values[i][b];
+      gae[b] = delta + gamma * lambda * cont * gae[b];
+      out.advantage[i][b] = static_cast<float>(gae[b]);
+      out.returns[i][b] = static_cast<float>(gae[b] + values[i][b]);
+      next_value[b] = values[i][b];
+    }
+  }
+  return out;
+}
+
+PpoTerms ppo_terms(const std::vector<float>& new_log_prob, const std::vector<float>& old_log_prob,
+                   const std::vector<float>& advantage, const std::vector<float>& value,
+                   const std::vector<float>& returns, float clip) {
+  auto t = [](const std::vector<float>& v) { return torch::tensor(v); };
+  const auto loss =
+      ppo_loss(t(new_log_prob), t(old_log_prob), t(advantage), t(value), t(returns), clip);
+  PpoTerms out;
+  out.policy_loss = loss.policy.item<double>();
+  out.value_loss = loss.value.item<double>();
+  out.clip_fraction = loss.clipped.item<double>();
+  return out;
+}
 
 Trainer::Trainer(DatModel& model, const TrainerOptions& options)
     : model_(&model), impl_(std::make_unique<Impl>(model.impl().net, options)) {}
@@ -57,20 +151,30 @@ UpdateStats Trainer::actor_critic_update(const Rollout& r) {
          r.done.size() == steps);
   const auto agents = static_cast<std::int64_t>(r.inputs.front().size());
   assert(std::get<0>(impl_->start_state).defined());
-  auto state = impl_->start_state;
+  // Every step of the rollout in one sequence call (modules.h forward_sequence).
+  auto keep = torch::empty({static_cast<std::int64_t>(steps), agents});
+  auto actions = torch::empty({static_cast<std::int64_t>(steps), agents}, torch::kInt64);
+  {
+    float* k = keep.data_ptr<float>();
+    std::int64_t* a = actions.data_ptr<std::int64_t>();
+    for (std::size_t t = 0; t < steps; ++t) {
+      for (std::int64_t b = 0; b < agents; ++b) {
+        *k++ = r.done[t][b] ? 0.0f : 1.0f;
+        *a++ = r.actions[t][b];
+      }
+    }
+  }
+  const auto out = m.net->forward_sequence(m.make_batch(r.inputs), static_cast<std::int64_t>(steps),
+                                           impl_->start_state, keep);
+  const auto log_p = torch::log_softmax(out.logits, 1);
+  const auto chosen = log_p.gather(1, actions.view({-1, 1})).view({-1, agents});
+  const auto step_entropy = (-(log_p.exp() * log_p).sum(1)).view({-1, agents});
+  const auto step_value = out.value.view({-1, agents});
   std::vector<torch::Tensor> log_probs, entropies, values;
   for (std::size_t t = 0; t < steps; ++t) {
-    const auto out = m.net->forward(m.make_batch(r.inputs[t]), state);
-    const auto log_p = torch::log_softmax(out.logits, 1);
-    const auto actions =
-        torch::tensor(std::vector<std::int64_t>(r.actions[t].begin(), r.actions[t].end()));
-    log_probs.push_back(log_p.gather(1, actions.unsqueeze(1)).squeeze(1));
-    entropies.push_back(-(log_p.exp() * log_p).sum(1));
-    values.push_back(out.value);
-    std::vector<float> keep(static_cast<std::size_t>(agents));
-    for (std::int64_t b = 0; b < agents; ++b) keep[b] = r.done[t][b] ? 0.0f : 1.0f;
-    const auto k = torch::tensor(keep).view({1, agents, 1});
-    state = {std::get<0>(out.state) * k, std::get<1>(out.state) * k};
+    log_probs.push_back(chosen[static_cast<std::int64_t>(t)]);
+    entropies.push_back(step_entropy[static_cast<std::int64_t>(t)]);
+    values.push_back(step_value[static_cast<std::int64_t>(t)]);
   }
   // GAE from the end, cutting at episode ends.
   const auto& opt = impl_->options;
@@ -103,6 +207,90 @@ UpdateStats Trainer::actor_critic_update(const Rollout& r) {
   stats.policy_loss = policy_loss.item<float>();
   stats.value_loss = value_loss.item<float>();
   stats.entropy = entropy.item<float>();
+  return stats;
+}
+
+UpdateStats Trainer::ppo_update(const Rollout& r) {
+  auto& m = model_->impl();
+  const auto steps = static_cast<std::int64_t>(r.inputs.size());
+  assert(steps > 0 && static_cast<std::int64_t>(r.log_probs.size()) == steps &&
+         static_cast<std::int64_t>(r.values.size()) == steps);
+  const auto agents = static_cast<std::int64_t>(r.inputs.front().size());
+  assert(std::get<0>(impl_->start_state).defined());
+  const auto& opt = impl_->options;
+  const auto& ppo = opt.ppo;
+  const auto gae = generalised_advantages(r.rewards, r.values, r.done, r.bootstrap_value, opt.gamma,
+                                          opt.gae_lambda);
+  auto advantage = table_tensor(gae.advantage);
+  if (ppo.normalise_advantages && advantage.numel() > 1) {
+    advantage = (advantage - advantage.mean()) / (advantage.std() + 1e-8);
+  }
+  const auto returns = table_tensor(gae.returns), old_log_prob = table_tensor(r.log_probs);
+  auto actions = torch::empty({steps, agents}, torch::kInt64);
+  auto keep = torch::empty({steps, agents});
+  {
+    auto* a = actions.data_ptr<std::int64_t>();
+    auto* k = keep.data_ptr<float>();
+    for (std::size_t t = 0; t < r.actions.size(); ++t) {
+      for (std::size_t b = 0; b < static_cast<std::size_t>(agents); ++b) {
+        *a++ = r.actions[t][b];
+        *k++ = r.done[t][b] ? 0.0f : 1.0f;
+      }
+    }
+  }
+  const StepBatch all = m.make_batch(r.inputs);  // T * B rows, step-major
+
+  const int groups = static_cast<int>(std::clamp<std::int64_t>(ppo.minibatches, 1, agents));
+  UpdateStats stats;
+  for (int epoch = 0; epoch < std::max(1, ppo.epochs); ++epoch) {
+    const auto order = torch::randperm(agents, torch::kInt64);
+    double policy_sum = 0, value_sum = 0, entropy_sum = 0, loss_sum = 0, clipped_sum = 0,
+           kl_sum = 0;
+    for (int g = 0; g < groups; ++g) {
+      const auto begin = agents * g / groups, end = agents * (g + 1) / groups;
+      const auto index = order.slice(0, begin, end);
+      const auto group = end - begin;
+      const auto contiguous_index = index.contiguous();
+      const auto* first = contiguous_index.data_ptr<std::int64_t>();
+      // Rows t * B + b of the group's agents, step-major.
+      std::vector<std::int64_t> rows;
+      rows.reserve(static_cast<std::size_t>(steps * group));
+      for (std::int64_t t = 0; t < steps; ++t) {
+        for (std::int64_t k = 0; k < group; ++k) rows.push_back(t * agents + first[k]);
+      }
+      const auto row_index = torch::tensor(rows, torch::kInt64);
+      std::tuple<torch::Tensor, torch::Tensor> state = {
+          std::get<0>(impl_->start_state).index_select(1, index),
+          std::get<1>(impl_->start_state).index_select(1, index)};
+      const auto out = m.net->forward_sequence(select_rows(all, row_index, rows), steps, state,
+                                               keep.index_select(1, index));
+      const auto log_p = torch::log_softmax(out.logits, 1);
+      const auto new_log_prob =
+          log_p.gather(1, actions.index_select(1, index).reshape({-1, 1})).view({steps, group});
+      const auto value = out.value.view({steps, group});
+      const auto entropy = (-(log_p.exp() * log_p).sum(1)).mean();
+      const auto old = old_log_prob.index_select(1, index);
+      const auto terms = ppo_loss(new_log_prob, old, advantage.index_select(1, index), value,
+                                  returns.index_select(1, index), ppo.clip);
+      const auto loss =
+          terms.policy - opt.entropy_weight * entropy + opt.value_weight * terms.value;
+      impl_->step(m.net, loss);
+      const double share = static_cast<double>(end - begin) / static_cast<double>(agents);
+      policy_sum += share * terms.policy.item<double>();
+      value_sum += share * terms.value.item<double>();
+      entropy_sum += share * entropy.item<double>();
+      loss_sum += share * loss.item<double>();
+      clipped_sum += share * terms.clipped.item<double>();
+      kl_sum += share * (old - new_log_prob).mean().item<double>();
+    }
+    stats.loss = static_cast<float>(loss_sum);
+    stats.policy_loss = static_cast<float>(policy_sum);
+    stats.value_loss = static_cast<float>(value_sum);
+    stats.entropy = static_cast<float>(entropy_sum);
+    stats.clip_fraction = static_cast<float>(clipped_sum);
+    stats.approx_kl = static_cast<float>(kl_sum);
+  }
+  ++impl_->updates;
   return stats;
 }
 

@@ -11,6 +11,7 @@
 #include "datnav/agent/agent.h"
 #include "datnav/dat/dat_agent.h"
 #include "datnav/dat/image_encoder.h"
+#include "datnav/dat/torch_info.h"
 #include "datnav/sim/categories.h"
 
 namespace datnav::dat {
@@ -112,7 +113,8 @@ std::string trajectory_fields(const TrainConfig& c, const std::vector<std::strin
   o << "preset=" << c.preset << "\nvariant=" << c.variant << "\nimage_encoder=" << c.image_encoder
     << "\nseed=" << c.seed << "\nenvs=" << c.envs << "\nrollout_steps=" << c.rollout_steps
     << "\nepisode_steps=" << c.episode_steps << "\nscene_switch_updates=" << c.scene_switch_updates
-    << "\nimitation_updates=" << c.imitation_updates << "\nimitation_batch=" << c.imitation_batch
+    << "\nimitation_updates=" << c.imitation_updates << "\nwarm_start=" << c.warm_start
+    << "\nimitation_batch=" << c.imitation_batch
     << "\nimitation_goal_share=" << c.imitation_goal_share
     << "\nimitation_learning_rate=" << c.imitation_learning_rate
     << "\nreward_success=" << c.reward_success << "\nreward_step=" << c.reward_step
@@ -120,7 +122,11 @@ std::string trajectory_fields(const TrainConfig& c, const std::vector<std::strin
     << "\ngamma=" << c.optimiser.gamma << "\ngae_lambda=" << c.optimiser.gae_lambda
     << "\nentropy_weight=" << c.optimiser.entropy_weight
     << "\nvalue_weight=" << c.optimiser.value_weight
-    << "\nmax_grad_norm=" << c.optimiser.max_grad_norm
+    << "\nmax_grad_norm=" << c.optimiser.max_grad_norm << "\nalgorithm=" << c.algorithm
+    << "\nppo_epochs=" << c.optimiser.ppo.epochs
+    << "\nppo_minibatches=" << c.optimiser.ppo.minibatches << "\nppo_clip=" << c.optimiser.ppo.clip
+    << "\nppo_normalise_advantages=" << c.optimiser.ppo.normalise_advantages
+    << "\nfeatures=" << c.environment.cached_features_spec
     << "\nimage_size=" << c.environment.render_config.width << "x"
     << c.environment.render_config.height << "\ndetector_seed=" << c.environment.detector.seed
     << "\nscenes=" << scenes.size() << "\n";
@@ -140,6 +146,25 @@ std::string log_row(const TrainProgress& p) {
       p.entropy, p.imitation_accuracy, p.episodes, p.episode_reward, p.episode_success,
       p.validation_sr, static_cast<long long>(p.env_steps), p.steps_per_second, p.elapsed_s);
   return buffer;
+}
+
+// Writes `text` to `file` through FILE.tmp and a rename, every step checked.
+Expected<bool> write_text(const fs::path& file, const std::string& text) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      return make_error(file.string(), "cannot write (disk full or no permission)");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) return make_error(file.string(), "cannot write: " + ec.message());
+  return true;
 }
 
 // Keeps the header and the rows of updates <= `updates` (a resumed run
@@ -163,10 +188,7 @@ Expected<bool> truncate_log(const fs::path& file, std::int64_t updates) {
     if (u > updates) break;
     kept += line + "\n";
   }
-  std::ofstream out(file, std::ios::trunc);
-  out << kept;
-  if (!out) return make_error(file.string(), "cannot rewrite the training log");
-  return true;
+  return write_text(file, kept);
 }
 
 Expected<std::string> read_text(const fs::path& file) {
@@ -218,14 +240,31 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   if (config.imitation_updates < 0 || config.actor_critic_updates < 0) {
     return make_error("--imitation-updates / --updates", "must not be negative");
   }
+  if (config.algorithm != "ppo" && config.algorithm != "a2c") {
+    return make_error("--algorithm", "'" + config.algorithm + "' is not ppo or a2c");
+  }
+  if (config.algorithm == "ppo" &&
+      (config.optimiser.ppo.epochs < 1 || config.optimiser.ppo.minibatches < 1 ||
+       config.optimiser.ppo.minibatches > config.envs || !(config.optimiser.ppo.clip > 0))) {
+    return make_error("--ppo-epochs / --ppo-minibatches / --ppo-clip",
+                      "need epochs >= 1, 1 <= minibatches <= --envs and clip > 0");
+  }
+  if (config.threads < 1) return make_error("--threads", "must be at least 1");
   if (!config.environment.render) {
     return make_error("train", "the DAT agent needs rendered observations (render is off)");
   }
 
+  struct RestoreThreads {
+    int n;
+    ~RestoreThreads() { set_torch_threads(n); }
+  } restore{set_torch_threads(config.threads)};
+
   auto dat_config = variant_config(config.preset, config.variant);
   if (!dat_config) return dat_config.error();
   if (!config.image_encoder.empty()) dat_config->image_encoder = config.image_encoder;
-  const std::int64_t imitation = dat_config->pretrain ? config.imitation_updates : 0;
+  dat_config->image_size = config.environment.render_config.width;
+  const std::int64_t imitation =
+      dat_config->pretrain || config.warm_start ? config.imitation_updates : 0;
   const std::int64_t total = imitation + config.actor_critic_updates;
 
   const fs::path dir(out_dir);
@@ -235,7 +274,9 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return make_error(out_dir, "cannot create the output folder: " + ec.message());
-  const std::string run_text = trajectory_fields(config, scenes);
+  TrainConfig recorded = config;  // train.txt records the imitation updates that run
+  recorded.imitation_updates = imitation;
+  const std::string run_text = trajectory_fields(recorded, scenes);
 
   // The encoder first: making one may draw from LibTorch's RNG (module
   // initialisation before its weights are loaded), which must not shift the
@@ -282,8 +323,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     }
     model = DatModel::create(*dat_config, config.seed);
     if (!model) return model.error();
-    std::ofstream(run_file) << run_text;
-    std::ofstream(log_file) << kLogHeader;
+    for (const auto& [file, text] : {std::pair{run_file, run_text}, {log_file, kLogHeader}}) {
+      auto written = write_text(file, text);
+      if (!written) return written.error();
+    }
   }
   model->set_training(true);
   Trainer trainer(*model, config.optimiser);
@@ -294,7 +337,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     if (!cut) return cut.error();
   }
   std::ofstream log(log_file, std::ios::app);
-  std::ofstream(dir / "config.txt") << config_to_text(*dat_config) << train_config_to_text(config);
+  if (!log) return make_error(log_file.string(), "cannot open the training log for appending");
+  auto config_written =
+      write_text(dir / "config.txt", config_to_text(*dat_config) + train_config_to_text(config));
+  if (!config_written) return config_written.error();
 
   const DatConfig& c = model->config();
 
@@ -316,9 +362,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   int row_episodes = 0, row_successes = 0;
   double row_return = 0;
   auto save = [&]() -> Expected<bool> {
+    log.flush();
+    if (!log) return make_error(log_file.string(), "cannot write the training log (disk full?)");
     auto saved = trainer.save(checkpoint.string());
     if (!saved) return saved.error();
-    log.flush();
     return true;
   };
   auto run_validation = [&](std::int64_t update) -> Expected<float> {
@@ -328,9 +375,18 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     if (!sr) return sr.error();
     if (*sr > best_sr) {
       best_sr = *sr;
-      fs::copy_file(checkpoint, best, fs::copy_options::overwrite_existing, ec);
-      if (ec) return make_error(best.string(), "cannot write: " + ec.message());
-      std::ofstream(best_file) << best_sr;
+      const fs::path tmp = best.string() + ".tmp";
+      fs::copy_file(checkpoint, tmp, fs::copy_options::overwrite_existing, ec);
+      if (!ec) fs::rename(tmp, best, ec);
+      if (ec) {
+        std::error_code ignored;
+        fs::remove(tmp, ignored);
+        return make_error(best.string(), "cannot write: " + ec.message());
+      }
+      std::ostringstream text;
+      text << best_sr << " " << update << "\n";
+      auto written = write_text(best_file, text.str());
+      if (!written) return written.error();
     }
     return *sr;
   };
@@ -354,6 +410,7 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       std::vector<StepInput> inputs;
       std::vector<int> expert;
       std::vector<std::vector<std::uint8_t>> images;  // copies: a slot renders several samples
+      std::vector<std::size_t> encode;                // samples whose features are encoded here
       int width = 0, height = 0;
       for (int k = 0; k < config.imitation_batch; ++k) {
         Slot& slot = slots[static_cast<std::size_t>(k) % slots.size()];
@@ -372,20 +429,28 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
                                           keyed_random(config.seed, "imitation-frame/" + key, 0));
         ++env_steps;
         slot.inputs->reset(category);
-        StepInput in = slot.inputs->build(obs, {});  // image features: batched below
-        images.push_back(obs.rgb ? *obs.rgb : std::vector<std::uint8_t>{});
-        width = obs.width;
-        height = obs.height;
+        const bool cached = slot.inputs->uses_features(obs);
+        // Image features: the cache's, or batched through the encoder below.
+        StepInput in = cached ? slot.inputs->build(obs) : slot.inputs->build(obs, {});
+        if (!cached) {
+          encode.push_back(inputs.size());
+          images.push_back(obs.rgb ? *obs.rgb : std::vector<std::uint8_t>{});
+          width = obs.width;
+          height = obs.height;
+        }
         std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
         in.tomg_valid = 0;
         inputs.push_back(std::move(in));
         expert.push_back(
             expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
       }
-      std::vector<const std::uint8_t*> pointers;
-      for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
-      auto features = (*encoder)->encode_batch(pointers, width, height);
-      for (std::size_t k = 0; k < inputs.size(); ++k) inputs[k].image = std::move(features[k]);
+      if (!encode.empty()) {
+        std::vector<const std::uint8_t*> pointers;
+        for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
+        auto features = (*encoder)->encode_batch(pointers, width, height);
+        for (std::size_t k = 0; k < encode.size(); ++k)
+          inputs[encode[k]].image = std::move(features[k]);
+      }
       if (log_now) {
         model->set_training(false);
         model->reset(static_cast<int>(inputs.size()));
@@ -400,6 +465,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     } else {
       // A rollout of rollout_steps in every slot from fresh episodes.
       const auto batch = static_cast<int>(slots.size());
+      const bool ppo = config.algorithm == "ppo";
+      // PPO collects and updates with dropout off, so the behaviour policy is
+      // the one its ratio compares with; A2C keeps the paper's training mode.
+      model->set_training(!ppo);
       auto start_episode = [&](int b) {
         Slot& slot = slots[static_cast<std::size_t>(b)];
         const std::string key = key_of(u, b) + "/" + std::to_string(slot.episodes++);
@@ -420,29 +489,64 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       }
       trainer.begin_rollout();
       Rollout r;
-      for (int t = 0; t < config.rollout_steps; ++t) {
+      // The inputs of every slot's current observation: precomputed features
+      // where the observation carries the encoder's, one batched encoder
+      // forward for the rest.
+      auto build_inputs = [&](bool keep_memory) {
         std::vector<StepInput> inputs(static_cast<std::size_t>(batch));
-        std::vector<const std::uint8_t*> pointers(static_cast<std::size_t>(batch));
-        for (int b = 0; b < batch; ++b) {
-          const Observation& o = *slots[static_cast<std::size_t>(b)].observation;
-          pointers[static_cast<std::size_t>(b)] =
-              o.rgb && !o.rgb->empty() ? o.rgb->data() : nullptr;
-        }
-        const Observation& first = *slots.front().observation;
-        auto features = (*encoder)->encode_batch(pointers, first.width, first.height);
+        std::vector<int> pending;
+        std::vector<const std::uint8_t*> pointers;
         for (int b = 0; b < batch; ++b) {
           Slot& slot = slots[static_cast<std::size_t>(b)];
-          inputs[static_cast<std::size_t>(b)] = slot.inputs->build(
-              *slot.observation, std::move(features[static_cast<std::size_t>(b)]));
+          const Observation& o = *slot.observation;
+          if (slot.inputs->uses_features(o)) {
+            if (keep_memory) {
+              inputs[static_cast<std::size_t>(b)] = slot.inputs->build(o);
+            } else {
+              InputBuilder copy = *slot.inputs;  // a throwaway: the memory must not change
+              inputs[static_cast<std::size_t>(b)] = copy.build(o);
+            }
+            continue;
+          }
+          pending.push_back(b);
+          pointers.push_back(o.rgb && !o.rgb->empty() ? o.rgb->data() : nullptr);
         }
+        if (!pending.empty()) {
+          const Observation& first = *slots[static_cast<std::size_t>(pending.front())].observation;
+          auto features = (*encoder)->encode_batch(pointers, first.width, first.height);
+          for (std::size_t k = 0; k < pending.size(); ++k) {
+            Slot& slot = slots[static_cast<std::size_t>(pending[k])];
+            if (keep_memory) {
+              inputs[static_cast<std::size_t>(pending[k])] =
+                  slot.inputs->build(*slot.observation, std::move(features[k]));
+            } else {
+              InputBuilder copy = *slot.inputs;
+              inputs[static_cast<std::size_t>(pending[k])] =
+                  copy.build(*slot.observation, std::move(features[k]));
+            }
+          }
+        }
+        return inputs;
+      };
+      for (int t = 0; t < config.rollout_steps; ++t) {
+        auto inputs = build_inputs(true);
         const auto out = model->step(inputs);
         std::vector<int> actions(static_cast<std::size_t>(batch));
         std::vector<float> rewards(static_cast<std::size_t>(batch));
         std::vector<bool> done(static_cast<std::size_t>(batch));
+        std::vector<float> log_probs, values;
+        if (ppo) {
+          log_probs.resize(static_cast<std::size_t>(batch));
+          values.resize(static_cast<std::size_t>(batch));
+        }
         for (int b = 0; b < batch; ++b) {
           Slot& slot = slots[static_cast<std::size_t>(b)];
-          const int a = sample_action(out[static_cast<std::size_t>(b)].logits,
-                                      uniform(config.seed, "action/" + key_of(u, b), t));
+          const auto& logits = out[static_cast<std::size_t>(b)].logits;
+          const int a = sample_action(logits, uniform(config.seed, "action/" + key_of(u, b), t));
+          if (ppo) {
+            log_probs[static_cast<std::size_t>(b)] = log_probability(logits, a);
+            values[static_cast<std::size_t>(b)] = out[static_cast<std::size_t>(b)].value;
+          }
           slot.inputs->record_action(a);
           slot.observation = &slot.env->step(static_cast<Action>(a));
           ++env_steps;
@@ -470,23 +574,22 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
         r.actions.push_back(std::move(actions));
         r.rewards.push_back(std::move(rewards));
         r.done.push_back(std::move(done));
+        if (ppo) {
+          r.log_probs.push_back(std::move(log_probs));
+          r.values.push_back(std::move(values));
+        }
       }
-      // Bootstrap the episodes still running with the critic's value.
-      std::vector<StepInput> last(static_cast<std::size_t>(batch));
-      for (int b = 0; b < batch; ++b) {
-        // A throwaway builder copy: the next update starts fresh episodes anyway.
-        InputBuilder copy = *slots[static_cast<std::size_t>(b)].inputs;
-        last[static_cast<std::size_t>(b)] =
-            copy.build(*slots[static_cast<std::size_t>(b)].observation);
-      }
-      const auto values = model->step(last);
+      // Bootstrap the episodes still running with the critic's value (the
+      // next update starts fresh episodes anyway, so the memory is not kept).
+      const auto values = model->step(build_inputs(false));
       r.bootstrap_value.resize(static_cast<std::size_t>(batch));
       for (int b = 0; b < batch; ++b) {
         r.bootstrap_value[static_cast<std::size_t>(b)] =
             r.done.back()[static_cast<std::size_t>(b)] ? 0.0f
                                                        : values[static_cast<std::size_t>(b)].value;
       }
-      const auto stats = trainer.actor_critic_update(r);
+      const auto stats = ppo ? trainer.ppo_update(r) : trainer.actor_critic_update(r);
+      model->set_training(true);
       p.loss = stats.loss;
       p.policy_loss = stats.policy_loss;
       p.value_loss = stats.value_loss;
@@ -520,6 +623,7 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
       p.steps_per_second = p.elapsed_s > 0 ? static_cast<double>(env_steps) / p.elapsed_s : 0;
       log << log_row(p);
       log.flush();
+      if (!log) return make_error(log_file.string(), "cannot write the training log (disk full?)");
       if (progress) progress(p);
     }
     if (stop && stop->load() && done_updates < total) {

@@ -47,6 +47,13 @@ class Agent {
   virtual void attach(const PrivilegedView* /*view*/) {}
   // Sensors this agent needs (the runner renders only when some agent does).
   virtual bool needs_images() const { return false; }
+  // The image-encoder spec (image_encoder.h) whose precomputed features this
+  // agent can take instead of RGB (Observation::features, from a state cache
+  // built with that spec); "" when it needs the images themselves.
+  virtual std::string image_features_spec() const { return ""; }
+  // Side of the square images (pixels) this agent was trained on; 0 when it
+  // does not say (the runner then renders at the run's size).
+  virtual int image_size() const { return 0; }
 };
 
 // "random" (uniform over the 6 actions, the paper's Random row), "oracle", or

@@ -31,6 +31,10 @@ struct RunConfig {
   std::uint64_t seed = 0;  // agents' and detector noise's RNG key
   bool render = true;      // RGB + instance (detector) every step; off for blind agents
   EnvironmentConfig environment;
+  // An agent that records its training image size (Agent::image_size(), e.g. a
+  // DAT checkpoint) is run at that size when this is set, and refused at any
+  // other size when it is not.
+  bool follow_agent_image_size = false;
   ProtocolConfig protocol;
   bool progress = true;  // progress bar on stderr
 };

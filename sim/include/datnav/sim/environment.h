@@ -36,6 +36,12 @@ struct Observation {
   const std::vector<std::uint8_t>* rgb = nullptr;       // width * height * 3, or null
   const std::vector<float>* depth = nullptr;            // metres, or null (when asked for)
   const std::vector<std::int32_t>* instance = nullptr;  // only when asked for
+  // Precomputed image features of this view (a state cache's features.h5 row:
+  // feature_count floats, the encoder named by the cache's features_spec), or
+  // null. Only the cached environment with EnvironmentConfig::cached_features.
+  const float* features = nullptr;
+  int feature_count = 0;
+  const std::string* features_spec = nullptr;  // the encoder spec of `features`
   Detections detections{};  // the detector's 22 rows (all absent when not rendered)
   RelativePose pose;
   bool last_action_success = true;
@@ -50,6 +56,12 @@ struct EnvironmentConfig {
   RenderConfig render_config;
   DetectorConfig detector;
   float detector_seen_confidence = 0.4f;  // "first saw" by the detector (DAT code's rule)
+  // State caches only: when the cache's features_spec equals this (an image
+  // encoder spec, image_encoder.h), serve each state's features.h5 row as
+  // Observation::features and skip reading the images (rgb stays null); a
+  // cache with other or no features serves images as usual. Empty: off. The
+  // live environment ignores it.
+  std::string cached_features_spec;
 };
 
 // Ground truth for the evaluator after each step.

@@ -118,6 +118,10 @@ struct StateCache {
   // State index of a pose, or -1 when it is not a cached state.
   int state_index(const AgentPose& pose) const;
 
+  // features.h5 rows [N, feature_size] once load_feature_rows() has read them
+  // (shared by the copies that cached environments keep), else null.
+  std::shared_ptr<const std::vector<float>> feature_rows;
+
   // Lookup table of state_index() (built by read_state_cache()).
   int min_ix = 0, min_iz = 0, span_x = 0, span_z = 0;
   std::vector<std::int32_t> position_lookup;  // cell -> first state of the position, or -1
@@ -148,5 +152,7 @@ class StateImageReader {
 
 // Features of every state, [N, feature_size] row-major (features.h5).
 Expected<std::vector<float>> read_state_features(const StateCache& cache);
+// Reads them into cache.feature_rows (once; a second call does nothing).
+Expected<bool> load_feature_rows(StateCache& cache);
 
 }  // namespace datnav

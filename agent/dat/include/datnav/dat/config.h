@@ -53,6 +53,10 @@ struct DatConfig {
   // default), "builtin:encoder-cpu" (the cpu preset's trained CNN), "cnn:FILE",
   // "torchscript:FILE".
   std::string image_encoder = "cell-colour";
+  // Side of the square images (pixels) the model was trained on, recorded by
+  // `datnav train`; eval follows it (or refuses another --size). 0: unknown
+  // (an untrained model, or a checkpoint from before this field).
+  int image_size = 0;
 
   // --- search thinking ---
   bool associate = true;  // DOA object-target association (ablation "Associate")

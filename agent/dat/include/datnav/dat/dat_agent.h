@@ -23,8 +23,12 @@ class InputBuilder {
   // A new episode towards `target` (category index 0..21).
   void reset(int target);
   // The input for `observation` (also records the TOMG node when the target
-  // confidence exceeds cf).
+  // confidence exceeds cf). Precomputed features of the observation
+  // (Observation::features) are used when their spec is the encoder's and
+  // their size the model's; otherwise the encoder runs on the RGB image.
   StepInput build(const Observation& observation);
+  // Whether build() would take `observation`'s precomputed features.
+  bool uses_features(const Observation& observation) const;
   // The same with the image features already computed (ImageEncoder::encode_batch).
   StepInput build(const Observation& observation, std::vector<float> image);
   // The action taken after the last build() (the next input's previous action).
@@ -41,6 +45,8 @@ class InputBuilder {
 
 // Samples an action from `logits` with a uniform number u in [0, 1).
 int sample_action(const std::array<float, kNumActions>& logits, double u);
+// log softmax(logits)[action], computed in double precision.
+float log_probability(const std::array<float, kNumActions>& logits, int action);
 int greedy_action(const std::array<float, kNumActions>& logits);
 
 struct DatAgentOptions {
@@ -61,6 +67,8 @@ class DatAgent final : public Agent {
   Action act(const Observation& observation) override;
   std::string name() const override { return name_; }
   bool needs_images() const override { return true; }
+  std::string image_features_spec() const override;
+  int image_size() const override;
 
   // What the model saw at the last step (for tests and trajectory pictures).
   const Tomg& memory() const { return inputs_.memory(); }

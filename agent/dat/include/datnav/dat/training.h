@@ -34,11 +34,16 @@ struct TrainConfig {
   int rollout_steps = 50;                 // steps per environment per actor-critic update
   int episode_steps = 30;                 // training episode limit
   int scene_switch_updates = 10;          // an environment keeps its scene this many updates
-  std::int64_t imitation_updates = 300;   // 0 or a variant with pretrain=false: none
+  std::int64_t imitation_updates = 300;   // 0, or a variant with pretrain=false: none
+  bool warm_start = false;                // imitation even when the variant has pretrain=false
   int imitation_batch = 32;               // (state, target) samples per imitation update
   float imitation_learning_rate = 1e-3f;  // Adam's rate in the imitation phase
   float imitation_goal_share = 0.2f;      // share of samples drawn at goal states (expert: Done)
   std::int64_t actor_critic_updates = 300;
+  // "ppo" (clipped objective, GAE, epochs x minibatches; optimiser.ppo) or
+  // "a2c" (one step of advantage actor-critic per rollout, the paper's A3C analogue).
+  std::string algorithm = "ppo";
+  int threads = 1;  // LibTorch intra-op threads (1: bit-identical runs on any machine)
 
   float reward_success = 5.0f;  // Done while the target is visible
   float reward_step = -0.01f;   // every action

@@ -1,0 +1,526 @@
+// reproduce: the paper's tables end to end, as a plan of datnav commands run
+// one after another (scenes, episodes, the state cache with features, training
+// of every row and seed, evaluation on test, the tables), each skipped when it
+// has finished before. The manifest lists every command with its wall time.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "commands.h"
+#include "datnav/dat/config.h"
+
+extern char** environ;
+
+namespace datnav::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_reproduce_stop{false};
+extern "C" void on_reproduce_interrupt(int) { g_reproduce_stop = true; }
+
+struct Row {
+  std::string name;     // table row
+  std::string variant;  // DAT variant, "" for the random agent
+};
+
+std::vector<Row> rows_of(const std::string& table) {
+  if (table == "sota" || table == "phase") {
+    return {{"Random", ""}, {"Baseline", "ablation-1"}, {"DAT", "dat"}};
+  }
+  if (table == "ablation") {
+    std::vector<Row> rows;
+    for (int r = 1; r <= 9; ++r) {
+      rows.push_back({"Row " + std::to_string(r), "ablation-" + std::to_string(r)});
+    }
+    return rows;
+  }
+  if (table == "tamsa") {
+    return {{"AvgPool", "tamsa-avgpool"}, {"Transformer", "tamsa-transformer"},
+            {"TCN", "tamsa-tcn"},         {"A1", "tamsa-a1"},
+            {"A2 (TA)", "tamsa-a2"},      {"A3 (MS)", "tamsa-a3"},
+            {"A4 (TA+MS)", "tamsa-a4"},   {"A5 (TAMSA)", "tamsa-a5"}};
+  }
+  return {{"Completely separated", "completely-separated"},
+          {"Partially separated", "partially-separated"},
+          {"Dual (DAT)", "dat"}};
+}
+
+// Training sizes of a budget (per row and seed).
+struct Budget {
+  std::string preset = "cpu";
+  std::int64_t imitation_updates = 600;
+  std::int64_t updates = 400;
+  int envs = 64;
+  int rollout = 32;
+  int val_every = 100;
+};
+
+Budget budget_of(const std::string& name) {
+  Budget b;
+  if (name == "paper") {
+    b.preset = "paper";
+    b.imitation_updates = 5000;
+    b.updates = 40000;
+    b.val_every = 2000;
+  }
+  return b;
+}
+
+struct ReproduceArgs {
+  std::string table = "sota";
+  int seeds = 3;
+  std::string budget = "quick";
+  std::string protocol = "paper";
+  std::string out;
+  std::string scenes;  // an existing library instead of generating one
+  std::string types = "kitchen,living_room,bedroom,bathroom";
+  std::string floorplans = "1-30";
+  std::string pack = "auto";
+  int per_type = 250;
+  int jobs = 2;
+  std::string rows;  // only these rows (names or variants), comma separated
+  // Budget overrides (-1: the budget's).
+  std::int64_t imitation_updates = -1, updates = -1;
+  int envs = -1, rollout = -1, val_every = -1;
+  bool dry_run = false;
+};
+
+struct Stage {
+  std::string name;
+  std::vector<std::string> argv;  // datnav arguments (without the program)
+  fs::path done;                  // marker written when the stage succeeded
+  fs::path stdout_file;           // the command's output, when it is a product
+};
+
+std::string quoted(const std::vector<std::string>& argv) {
+  std::string line = "datnav";
+  for (const auto& a : argv) {
+    const bool plain = a.find_first_of(" \t'\"$\\*?;&|<>()") == std::string::npos && !a.empty();
+    line += " " + (plain ? a : "'" + a + "'");
+  }
+  return line;
+}
+
+// Runs this executable with `argv`; returns its exit status (128 + signal when killed).
+int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file) {
+  std::vector<std::string> full = {"datnav"};
+  full.insert(full.end(), argv.begin(), argv.end());
+  std::vector<char*> pointers;
+  for (auto& a : full) pointers.push_back(a.data());
+  pointers.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  const std::string tmp = stdout_file.empty() ? "" : stdout_file.string() + ".tmp";
+  if (!tmp.empty()) {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, tmp.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  }
+  pid_t pid = 0;
+  const int spawned =
+      posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, pointers.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) {
+    std::cerr << "datnav: cannot start " << quoted(argv) << ": " << std::strerror(spawned) << "\n";
+    return 127;
+  }
+  int status = 0;
+  bool forwarded = false;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return 127;
+    // A signal sent to this process alone reaches the running command too.
+    if (g_reproduce_stop && !forwarded) {
+      kill(pid, SIGINT);
+      forwarded = true;
+    }
+  }
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (!tmp.empty()) {
+    std::error_code ec;
+    if (code == 0) {
+      fs::rename(tmp, stdout_file, ec);
+      if (ec) {
+        std::cerr << "datnav: " << stdout_file.string() << ": cannot write: " << ec.message()
+                  << "\n";
+        return 1;
+      }
+    } else {
+      fs::remove(tmp, ec);
+    }
+  }
+  return code;
+}
+
+// Writes `text` to `file` through a temporary file and a rename.
+bool write_atomic(const fs::path& file, const std::string& text) {
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) return false;
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  return !ec;
+}
+
+std::string read_first_line(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+}  // namespace
+
+Runner add_reproduce(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "reproduce",
+      "Reproduce one of the paper's tables end to end: the scene library, val and test "
+      "episodes, the state cache with image features, every row trained for every seed "
+      "(checkpoint chosen on the full val split, never on test), evaluation on test, and the "
+      "table (md, LaTeX, CSV: mean +- std over seeds) with a manifest of every command. "
+      "Rerunning the command skips finished work and resumes the rest; Ctrl-C stops cleanly");
+  auto args = std::make_shared<ReproduceArgs>();
+  command->add_option("--table", args->table, "sota | ablation | tamsa | structures | phase")
+      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase"}))
+      ->capture_default_str();
+  command->add_option("--seeds", args->seeds, "Training seeds per row (1..N)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  command
+      ->add_option("--budget", args->budget,
+                   "quick: cpu preset, sized for a 2-core machine (docs/dat.md gives the times); "
+                   "paper: the paper preset and a long run, for a GPU")
+      ->check(CLI::IsMember({"quick", "paper"}))
+      ->capture_default_str();
+  command
+      ->add_option("--protocol", args->protocol,
+                   "paper: only the rows with Pretrain get imitation (the paper's table); "
+                   "equal-start: every row gets the same imitation warm start first")
+      ->check(CLI::IsMember({"paper", "equal-start"}))
+      ->capture_default_str();
+  command->add_option("--out", args->out, "Output folder (created; rerun to resume)")->required();
+  command->add_option("--scenes", args->scenes,
+                      "An existing scene library to use instead of generating OUT/scenes");
+  command->add_option("--types", args->types, "Room types of a generated library")
+      ->capture_default_str();
+  command->add_option("--floorplans", args->floorplans, "Floorplans of a generated library")
+      ->capture_default_str();
+  command->add_option("--pack", args->pack, "Asset pack of a generated library: auto|sh3d|builtin")
+      ->check(CLI::IsMember({"auto", "sh3d", "builtin"}))
+      ->capture_default_str();
+  command->add_option("--per-type", args->per_type, "Val and test episodes per room type")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  command->add_option("--jobs", args->jobs, "Parallel scenes when caching, eval workers")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--rows", args->rows, "Only these rows (names or variants, comma separated)");
+  command
+      ->add_option("--imitation-updates", args->imitation_updates,
+                   "Override the budget's imitation updates")
+      ->check(CLI::Range(0, 100000000));
+  command->add_option("--updates", args->updates, "Override the budget's RL updates")
+      ->check(CLI::Range(0, 100000000));
+  command->add_option("--envs", args->envs, "Override the budget's environments")
+      ->check(CLI::Range(1, 256));
+  command->add_option("--rollout", args->rollout, "Override the budget's rollout length")
+      ->check(CLI::Range(1, 10000));
+  command->add_option("--val-every", args->val_every, "Override the budget's validation interval")
+      ->check(CLI::Range(1, 100000000));
+  command->add_flag("--dry-run", args->dry_run, "Print the plan (every command) and stop");
+
+  return [args]() -> int {
+    Budget budget = budget_of(args->budget);
+    if (args->imitation_updates >= 0) budget.imitation_updates = args->imitation_updates;
+    if (args->updates >= 0) budget.updates = args->updates;
+    if (args->envs > 0) budget.envs = args->envs;
+    if (args->rollout > 0) budget.rollout = args->rollout;
+    if (args->val_every > 0) budget.val_every = args->val_every;
+
+    std::vector<Row> rows = rows_of(args->table);
+    if (!args->rows.empty()) {
+      std::vector<Row> chosen;
+      std::stringstream list(args->rows);
+      std::string want;
+      while (std::getline(list, want, ',')) {
+        bool found = false;
+        for (const auto& r : rows) {
+          if (r.name == want || (!r.variant.empty() && r.variant == want) ||
+              (r.variant.empty() && want == "random")) {
+            chosen.push_back(r);
+            found = true;
+          }
+        }
+        if (!found) return fail("--rows: '" + want + "' is not a row of --table " + args->table);
+      }
+      rows = chosen;
+    }
+
+    const fs::path out = args->out;
+    const fs::path stages_dir = out / "stages";
+    const fs::path scenes = args->scenes.empty() ? out / "scenes" : fs::path(args->scenes);
+    const fs::path cache = out / "cache", val = out / "val.json.gz", test = out / "test.json.gz";
+    auto preset = dat::preset_config(budget.preset);
+    if (!preset) return fail(preset.error().message);
+    const std::string features = preset->image_encoder;
+    const std::string feature_shape =
+        std::to_string(preset->image_channels) + "," + std::to_string(preset->image_grid);
+
+    std::vector<Stage> plan;
+    if (args->scenes.empty()) {
+      plan.push_back({"scenes",
+                      {"gen-scenes", "--out", scenes.string(), "--types", args->types,
+                       "--floorplans", args->floorplans, "--seed", "0", "--pack", args->pack,
+                       "--jobs", std::to_string(args->jobs), "--quiet"},
+                      stages_dir / "scenes.done",
+                      {}});
+    }
+    const std::string per_type = std::to_string(args->per_type);
+    plan.push_back({"val episodes",
+                    {"gen-episodes", "--scenes", scenes.string(), "--split", "val", "--per-type",
+                     per_type, "--seed", "1", "--out", val.string()},
+                    stages_dir / "val.done",
+                    {}});
+    plan.push_back({"test episodes",
+                    {"gen-episodes", "--scenes", scenes.string(), "--split", "test", "--per-type",
+                     per_type, "--seed", "2", "--out", test.string()},
+                    stages_dir / "test.done",
+                    {}});
+    plan.push_back({"cache",
+                    {"cache", "--scenes", scenes.string(), "--out", cache.string(), "--jobs",
+                     std::to_string(args->jobs), "--image-size", "0", "--features", features,
+                     "--feature-shape", feature_shape, "--quiet"},
+                    stages_dir / "cache.done",
+                    {}});
+    struct RunFiles {
+      std::string row, variant;
+      int seed;
+      fs::path dir, results;
+      std::uint64_t eval_seed;
+    };
+    std::vector<RunFiles> runs;
+    for (const auto& row : rows) {
+      for (int s = 1; s <= args->seeds; ++s) {
+        const std::string id =
+            (row.variant.empty() ? "random" : row.variant) + "-seed" + std::to_string(s);
+        RunFiles rf{row.name, row.variant, s, out / "runs" / id, out / "results" / (id + ".jsonl"),
+                    // The eval seed follows the training seed, so that seeds differ in
+                    // both the weights and the sampled actions.
+                    static_cast<std::uint64_t>(1000 + s)};
+        runs.push_back(rf);
+        if (!row.variant.empty()) {
+          auto variant = dat::variant_config(budget.preset, row.variant);
+          if (!variant) return fail(variant.error().message);
+          const bool imitate = variant->pretrain || args->protocol == "equal-start";
+          std::vector<std::string> train = {"train",
+                                            "--scenes",
+                                            scenes.string(),
+                                            "--cache",
+                                            cache.string(),
+                                            "--out",
+                                            rf.dir.string(),
+                                            "--preset",
+                                            budget.preset,
+                                            "--variant",
+                                            row.variant,
+                                            "--seed",
+                                            std::to_string(s),
+                                            "--envs",
+                                            std::to_string(budget.envs),
+                                            "--rollout",
+                                            std::to_string(budget.rollout),
+                                            "--updates",
+                                            std::to_string(budget.updates),
+                                            "--val-every",
+                                            std::to_string(budget.val_every),
+                                            "--val-episodes",
+                                            val.string(),
+                                            "--val-workers",
+                                            std::to_string(args->jobs),
+                                            "--size",
+                                            "300",
+                                            "--quiet"};
+          if (imitate) {
+            train.push_back("--imitation-updates");
+            train.push_back(std::to_string(budget.imitation_updates));
+            if (!variant->pretrain) train.push_back("--warm-start");
+          }
+          plan.push_back({"train " + row.name + " seed " + std::to_string(s),
+                          train,
+                          rf.dir / "train.done",
+                          {}});
+        }
+        const std::string agent =
+            row.variant.empty() ? "random" : "dat:" + (rf.dir / "best.pt").string();
+        plan.push_back({"test " + row.name + " seed " + std::to_string(s),
+                        {"eval", "--cache", cache.string(), "--episodes", test.string(), "--agent",
+                         agent, "--seed", std::to_string(rf.eval_seed), "--workers",
+                         std::to_string(args->jobs), "--out", rf.results.string()},
+                        out / "results" / (fs::path(rf.results).stem().string() + ".done"),
+                        {}});
+      }
+    }
+    std::vector<std::string> table_runs;
+    for (const auto& row : rows) {
+      std::string files;
+      for (const auto& rf : runs) {
+        if (rf.row == row.name) files += (files.empty() ? "" : ",") + rf.results.string();
+      }
+      table_runs.push_back(row.name + "=" + files);
+    }
+    const std::string kind = args->table;
+    for (const char* format : {"md", "latex", "csv"}) {
+      std::vector<std::string> argv = {"table", "--kind", kind, "--format", format};
+      for (const auto& r : table_runs) {
+        argv.push_back("--run");
+        argv.push_back(r);
+      }
+      plan.push_back(
+          {std::string("table ") + format,
+           argv,
+           {},
+           out / ("table." + std::string(format == std::string("latex") ? "tex" : format))});
+    }
+
+    if (args->dry_run) {
+      for (const auto& stage : plan) {
+        std::cout << quoted(stage.argv);
+        if (!stage.stdout_file.empty()) std::cout << " > " << stage.stdout_file.string();
+        std::cout << "\n";
+      }
+      return 0;
+    }
+
+    std::error_code ec;
+    fs::create_directories(stages_dir, ec);
+    fs::create_directories(out / "runs", ec);
+    fs::create_directories(out / "results", ec);
+    if (ec) return fail(out.string() + ": cannot create the output folders: " + ec.message());
+
+    // The manifest keeps what earlier invocations recorded (wall times of skipped stages).
+    nlohmann::json manifest;
+    const fs::path manifest_file = out / "manifest.json";
+    if (fs::exists(manifest_file)) {
+      std::ifstream in(manifest_file);
+      manifest = nlohmann::json::parse(in, nullptr, false);
+      if (manifest.is_discarded() || !manifest.is_object()) {
+        return fail(manifest_file.string() +
+                    ": not a reproduce manifest (remove it or choose another --out)");
+      }
+      const auto previous = manifest.value("table", kind);
+      if (previous != kind || manifest.value("budget", args->budget) != args->budget ||
+          manifest.value("protocol", args->protocol) != args->protocol) {
+        return fail(manifest_file.string() + ": this folder holds a " + previous + " / " +
+                    manifest.value("budget", std::string("?")) + " / " +
+                    manifest.value("protocol", std::string("?")) +
+                    " reproduction; use another --out for --table " + kind + " --budget " +
+                    args->budget + " --protocol " + args->protocol);
+      }
+    }
+    manifest["table"] = kind;
+    manifest["budget"] = args->budget;
+    manifest["protocol"] = args->protocol;
+    manifest["seeds"] = args->seeds;
+    manifest["datnav_version"] = DATNAV_VERSION;
+    manifest["budget_settings"] = {
+        {"preset", budget.preset},   {"imitation_updates", budget.imitation_updates},
+        {"updates", budget.updates}, {"envs", budget.envs},
+        {"rollout", budget.rollout}, {"val_every", budget.val_every}};
+    manifest["eval_seed_rule"] = "test evaluation of training seed s uses --seed 1000 + s";
+    if (!manifest.contains("stages")) manifest["stages"] = nlohmann::json::object();
+    auto save_manifest = [&]() {
+      if (!write_atomic(manifest_file, manifest.dump(2) + "\n")) {
+        std::cerr << "datnav: " << manifest_file.string() << ": cannot write\n";
+        return false;
+      }
+      return true;
+    };
+
+    // No SA_RESTART: waitpid() returns on the signal, so that it can be forwarded.
+    struct sigaction action {};
+    action.sa_handler = on_reproduce_interrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = 0;
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+    const auto started = std::chrono::steady_clock::now();
+    int index = 0;
+    for (const auto& stage : plan) {
+      ++index;
+      if (g_reproduce_stop) break;
+      auto& record = manifest["stages"][stage.name];
+      record["command"] = quoted(stage.argv) +
+                          (stage.stdout_file.empty() ? "" : " > " + stage.stdout_file.string());
+      if (!stage.done.empty() && fs::exists(stage.done)) {
+        std::cerr << "[" << index << "/" << plan.size() << "] " << stage.name << ": done before\n";
+        continue;
+      }
+      std::vector<std::string> argv = stage.argv;
+      // Resumable commands continue what an interrupted invocation left.
+      if (argv[0] == "train" && fs::exists(fs::path(argv[6]) / "checkpoint.pt")) {
+        argv.push_back("--resume");
+      }
+      if (argv[0] == "eval" && fs::exists(argv.back()) && fs::file_size(argv.back()) > 0) {
+        argv.push_back("--resume");
+      }
+      std::cerr << "[" << index << "/" << plan.size() << "] " << stage.name << ": " << quoted(argv)
+                << "\n";
+      const auto t0 = std::chrono::steady_clock::now();
+      const int code = run_child(argv, stage.stdout_file);
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      record["wall_s"] = record.value("wall_s", 0.0) + seconds;
+      record["exit"] = code;
+      if (argv[0] == "train") {
+        const fs::path dir = argv[6];
+        const std::string best = read_first_line(dir / "best.txt");
+        record["checkpoint"] = (dir / "best.pt").string();
+        record["val_sr"] = best.empty() ? nlohmann::json() : nlohmann::json(best);
+      }
+      if (!save_manifest()) return 1;
+      if (code != 0) {
+        if (g_reproduce_stop || code == 130) {
+          std::cerr << "datnav: interrupted during '" << stage.name
+                    << "'; rerun the same command to continue\n";
+          return 130;
+        }
+        return fail("stage '" + stage.name + "' failed (exit " + std::to_string(code) +
+                    "): " + quoted(argv));
+      }
+      if (argv[0] == "train" && !fs::exists(fs::path(argv[6]) / "best.pt")) {
+        return fail(stage.name + ": training wrote no best.pt (no validation ran)");
+      }
+      if (!stage.done.empty() && !write_atomic(stage.done, quoted(argv) + "\n")) {
+        return fail(stage.done.string() + ": cannot write");
+      }
+    }
+    if (g_reproduce_stop) {
+      std::cerr << "datnav: interrupted; rerun the same command to continue\n";
+      return 130;
+    }
+    manifest["last_invocation_wall_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (!save_manifest()) return 1;
+    std::ifstream table(out / "table.md");
+    std::cout << table.rdbuf();
+    std::cerr << "tables: " << (out / "table.md").string()
+              << ", table.tex, table.csv; manifest: " << manifest_file.string() << "\n";
+    return 0;
+  };
+}
+
+}  // namespace datnav::cli
