@@ -3,7 +3,7 @@
 // of every row and seed, evaluation on test, the tables), each skipped when it
 // has finished before. The manifest lists every command with its wall time.
 #include <fcntl.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,8 +19,6 @@
 
 #include "commands.h"
 #include "datnav/dat/config.h"
-
-extern char** environ;
 
 namespace datnav::cli {
 namespace {
@@ -90,6 +88,7 @@ struct ReproduceArgs {
   std::string pack = "auto";
   int per_type = 250;
   int jobs = 2;
+  int size = 300;    // render side of the cache, training and evaluation
   std::string rows;  // only these rows (names or variants), comma separated
   // Budget overrides (-1: the budget's).
   std::int64_t imitation_updates = -1, updates = -1;
@@ -120,20 +119,25 @@ int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file)
   std::vector<char*> pointers;
   for (auto& a : full) pointers.push_back(a.data());
   pointers.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
   const std::string tmp = stdout_file.empty() ? "" : stdout_file.string() + ".tmp";
-  if (!tmp.empty()) {
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, tmp.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  }
-  pid_t pid = 0;
-  const int spawned =
-      posix_spawn(&pid, "/proc/self/exe", &actions, nullptr, pointers.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) {
-    std::cerr << "datnav: cannot start " << quoted(argv) << ": " << std::strerror(spawned) << "\n";
+  const pid_t parent = getpid();
+  const pid_t pid = fork();
+  if (pid < 0) {
+    std::cerr << "datnav: cannot start " << quoted(argv) << ": " << std::strerror(errno) << "\n";
     return 127;
+  }
+  if (pid == 0) {
+    // The command dies with this process (kill -9 included): a rerun never
+    // races an orphan on the same files.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
+    if (!tmp.empty()) {
+      const int fd = open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd < 0 || dup2(fd, STDOUT_FILENO) < 0) _exit(127);
+      close(fd);
+    }
+    execv("/proc/self/exe", pointers.data());
+    _exit(127);
   }
   int status = 0;
   bool forwarded = false;
@@ -228,6 +232,9 @@ Runner add_reproduce(CLI::App& app) {
   command->add_option("--jobs", args->jobs, "Parallel scenes when caching, eval workers")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
+  command->add_option("--size", args->size, "Image side, pixels (cache, training and test)")
+      ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
   command->add_option("--rows", args->rows, "Only these rows (names or variants, comma separated)");
   command
       ->add_option("--imitation-updates", args->imitation_updates,
@@ -300,12 +307,13 @@ Runner add_reproduce(CLI::App& app) {
                      per_type, "--seed", "2", "--out", test.string()},
                     stages_dir / "test.done",
                     {}});
-    plan.push_back({"cache",
-                    {"cache", "--scenes", scenes.string(), "--out", cache.string(), "--jobs",
-                     std::to_string(args->jobs), "--image-size", "0", "--features", features,
-                     "--feature-shape", feature_shape, "--quiet"},
-                    stages_dir / "cache.done",
-                    {}});
+    plan.push_back(
+        {"cache",
+         {"cache", "--scenes", scenes.string(), "--out", cache.string(), "--jobs",
+          std::to_string(args->jobs), "--size", std::to_string(args->size), "--image-size", "0",
+          "--features", features, "--feature-shape", feature_shape, "--quiet"},
+         stages_dir / "cache.done",
+         {}});
     struct RunFiles {
       std::string row, variant;
       int seed;
@@ -352,7 +360,7 @@ Runner add_reproduce(CLI::App& app) {
                                             "--val-workers",
                                             std::to_string(args->jobs),
                                             "--size",
-                                            "300",
+                                            std::to_string(args->size),
                                             "--quiet"};
           if (imitate) {
             train.push_back("--imitation-updates");
@@ -366,12 +374,13 @@ Runner add_reproduce(CLI::App& app) {
         }
         const std::string agent =
             row.variant.empty() ? "random" : "dat:" + (rf.dir / "best.pt").string();
-        plan.push_back({"test " + row.name + " seed " + std::to_string(s),
-                        {"eval", "--cache", cache.string(), "--episodes", test.string(), "--agent",
-                         agent, "--seed", std::to_string(rf.eval_seed), "--workers",
-                         std::to_string(args->jobs), "--out", rf.results.string()},
-                        out / "results" / (fs::path(rf.results).stem().string() + ".done"),
-                        {}});
+        plan.push_back(
+            {"test " + row.name + " seed " + std::to_string(s),
+             {"eval", "--cache", cache.string(), "--episodes", test.string(), "--agent", agent,
+              "--seed", std::to_string(rf.eval_seed), "--size", std::to_string(args->size),
+              "--workers", std::to_string(args->jobs), "--out", rf.results.string()},
+             out / "results" / (fs::path(rf.results).stem().string() + ".done"),
+             {}});
       }
     }
     std::vector<std::string> table_runs;
@@ -487,9 +496,14 @@ Runner add_reproduce(CLI::App& app) {
       record["exit"] = code;
       if (argv[0] == "train") {
         const fs::path dir = argv[6];
-        const std::string best = read_first_line(dir / "best.txt");
+        // best.txt: "SR UPDATE" of the checkpoint kept as best.pt (val split).
+        std::istringstream best(read_first_line(dir / "best.txt"));
+        double sr = -1;
+        long long update = -1;
+        best >> sr >> update;
         record["checkpoint"] = (dir / "best.pt").string();
-        record["val_sr"] = best.empty() ? nlohmann::json() : nlohmann::json(best);
+        record["val_sr"] = sr >= 0 ? nlohmann::json(100.0 * sr) : nlohmann::json();
+        record["checkpoint_update"] = update >= 0 ? nlohmann::json(update) : nlohmann::json();
       }
       if (!save_manifest()) return 1;
       if (code != 0) {

@@ -26,3 +26,9 @@ add_test(NAME train_cli_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${CMAKE_CURRENT_LIST_DIR}/test_train_cli.sh)
 set_tests_properties(train_cli_end_to_end PROPERTIES TIMEOUT 900)
+
+# datnav reproduce end to end on a tiny budget (stages, selection on val, table, kill + rerun).
+add_test(NAME reproduce_end_to_end
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 bash ${PROJECT_SOURCE_DIR}/tests/cli/test_reproduce.sh)
+set_tests_properties(reproduce_end_to_end PROPERTIES TIMEOUT 900)

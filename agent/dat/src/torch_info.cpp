@@ -2,6 +2,9 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <mutex>
+
 namespace datnav::dat {
 
 std::string torch_build_info() {
@@ -18,6 +21,22 @@ int set_torch_threads(int threads) {
   const int before = torch::get_num_threads();
   torch::set_num_threads(threads);
   return before;
+}
+
+std::vector<std::uint8_t> torch_rng_state() {
+  auto generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  const auto state = generator.get_state().contiguous();
+  const auto* bytes = state.data_ptr<std::uint8_t>();
+  return std::vector<std::uint8_t>(bytes, bytes + state.numel());
+}
+
+void set_torch_rng_state(const std::vector<std::uint8_t>& state) {
+  auto tensor = torch::empty({static_cast<std::int64_t>(state.size())}, torch::kUInt8);
+  std::copy(state.begin(), state.end(), tensor.data_ptr<std::uint8_t>());
+  auto generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  generator.set_state(tensor);
 }
 
 double torch_smoke_sum() { return torch::ones({2, 3}, torch::kFloat64).sum().item<double>(); }

@@ -371,7 +371,11 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   auto run_validation = [&](std::int64_t update) -> Expected<float> {
     auto saved = save();
     if (!saved) return saved.error();
+    // Validation builds models (drawing their initial weights from LibTorch's
+    // RNG); the run continues from the RNG state it saved, as a resumed run does.
+    const auto rng = torch_rng_state();
     auto sr = validate(checkpoint.string(), update);
+    set_torch_rng_state(rng);
     if (!sr) return sr.error();
     if (*sr > best_sr) {
       best_sr = *sr;
