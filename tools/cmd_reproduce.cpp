@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -14,7 +15,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
 #include <sstream>
 
 #include "commands.h"
@@ -59,7 +63,7 @@ std::vector<Row> rows_of(const std::string& table) {
 struct Budget {
   std::string preset = "cpu";
   std::int64_t imitation_updates = 600;
-  std::int64_t updates = 400;
+  std::int64_t updates = 800;
   int envs = 64;
   int rollout = 32;
   int val_every = 100;
@@ -89,6 +93,7 @@ struct ReproduceArgs {
   int per_type = 250;
   int jobs = 2;
   int size = 300;    // render side of the cache, training and evaluation
+  int parallel = 2;  // chains (train + test of one row and seed) run at once
   std::string rows;  // only these rows (names or variants), comma separated
   // Budget overrides (-1: the budget's).
   std::int64_t imitation_updates = -1, updates = -1;
@@ -101,6 +106,7 @@ struct Stage {
   std::vector<std::string> argv;  // datnav arguments (without the program)
   fs::path done;                  // marker written when the stage succeeded
   fs::path stdout_file;           // the command's output, when it is a product
+  int chain = -1;  // stages of one chain run in order, chains side by side; -1: alone
 };
 
 std::string quoted(const std::vector<std::string>& argv) {
@@ -112,8 +118,9 @@ std::string quoted(const std::vector<std::string>& argv) {
   return line;
 }
 
-// Runs this executable with `argv`; returns its exit status (128 + signal when killed).
-int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file) {
+// Starts this executable with `argv` (stdout to `stdout_file`.tmp when given);
+// returns the child's pid, or -1.
+pid_t spawn_child(const std::vector<std::string>& argv, const fs::path& stdout_file) {
   std::vector<std::string> full = {"datnav"};
   full.insert(full.end(), argv.begin(), argv.end());
   std::vector<char*> pointers;
@@ -124,7 +131,7 @@ int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file)
   const pid_t pid = fork();
   if (pid < 0) {
     std::cerr << "datnav: cannot start " << quoted(argv) << ": " << std::strerror(errno) << "\n";
-    return 127;
+    return -1;
   }
   if (pid == 0) {
     // The command dies with this process (kill -9 included): a rerun never
@@ -139,25 +146,22 @@ int run_child(const std::vector<std::string>& argv, const fs::path& stdout_file)
     execv("/proc/self/exe", pointers.data());
     _exit(127);
   }
-  int status = 0;
-  bool forwarded = false;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return 127;
-    // A signal sent to this process alone reaches the running command too.
-    if (g_reproduce_stop && !forwarded) {
-      kill(pid, SIGINT);
-      forwarded = true;
-    }
-  }
-  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  if (!tmp.empty()) {
+  return pid;
+}
+
+// The exit code of a finished child (128 + signal when killed); its stdout
+// file is renamed into place on success and removed otherwise.
+int finish_child(int status, const fs::path& stdout_file) {
+  int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  if (!stdout_file.empty()) {
+    const std::string tmp = stdout_file.string() + ".tmp";
     std::error_code ec;
     if (code == 0) {
       fs::rename(tmp, stdout_file, ec);
       if (ec) {
         std::cerr << "datnav: " << stdout_file.string() << ": cannot write: " << ec.message()
                   << "\n";
-        return 1;
+        code = 1;
       }
     } else {
       fs::remove(tmp, ec);
@@ -234,6 +238,11 @@ Runner add_reproduce(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--size", args->size, "Image side, pixels (cache, training and test)")
       ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
+  command
+      ->add_option("--parallel", args->parallel,
+                   "Rows x seeds trained and tested at once (each training uses one core)")
+      ->check(CLI::Range(1, 64))
       ->capture_default_str();
   command->add_option("--rows", args->rows, "Only these rows (names or variants, comma separated)");
   command
@@ -370,7 +379,8 @@ Runner add_reproduce(CLI::App& app) {
           plan.push_back({"train " + row.name + " seed " + std::to_string(s),
                           train,
                           rf.dir / "train.done",
-                          {}});
+                          {},
+                          static_cast<int>(runs.size())});
         }
         const std::string agent =
             row.variant.empty() ? "random" : "dat:" + (rf.dir / "best.pt").string();
@@ -380,7 +390,8 @@ Runner add_reproduce(CLI::App& app) {
               "--seed", std::to_string(rf.eval_seed), "--size", std::to_string(args->size),
               "--workers", std::to_string(args->jobs), "--out", rf.results.string()},
              out / "results" / (fs::path(rf.results).stem().string() + ".done"),
-             {}});
+             {},
+             static_cast<int>(runs.size())});
       }
     }
     std::vector<std::string> table_runs;
@@ -467,16 +478,26 @@ Runner add_reproduce(CLI::App& app) {
     sigaction(SIGINT, &action, nullptr);
     sigaction(SIGTERM, &action, nullptr);
     const auto started = std::chrono::steady_clock::now();
-    int index = 0;
-    for (const auto& stage : plan) {
-      ++index;
-      if (g_reproduce_stop) break;
+    using Clock = std::chrono::steady_clock;
+    struct Running {
+      std::size_t stage;
+      std::vector<std::string> argv;
+      Clock::time_point t0;
+    };
+    std::map<pid_t, Running> running;
+    std::optional<std::string> failure;
+    bool interrupted = false;
+
+    // Starts stage i (or marks it done before); false when it could not start.
+    auto start = [&](std::size_t i, bool& skipped) -> bool {
+      const Stage& stage = plan[i];
       auto& record = manifest["stages"][stage.name];
       record["command"] = quoted(stage.argv) +
                           (stage.stdout_file.empty() ? "" : " > " + stage.stdout_file.string());
-      if (!stage.done.empty() && fs::exists(stage.done)) {
-        std::cerr << "[" << index << "/" << plan.size() << "] " << stage.name << ": done before\n";
-        continue;
+      skipped = !stage.done.empty() && fs::exists(stage.done);
+      if (skipped) {
+        std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": done before\n";
+        return true;
       }
       std::vector<std::string> argv = stage.argv;
       // Resumable commands continue what an interrupted invocation left.
@@ -486,16 +507,44 @@ Runner add_reproduce(CLI::App& app) {
       if (argv[0] == "eval" && fs::exists(argv.back()) && fs::file_size(argv.back()) > 0) {
         argv.push_back("--resume");
       }
-      std::cerr << "[" << index << "/" << plan.size() << "] " << stage.name << ": " << quoted(argv)
+      std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": " << quoted(argv)
                 << "\n";
-      const auto t0 = std::chrono::steady_clock::now();
-      const int code = run_child(argv, stage.stdout_file);
-      const double seconds =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      record["wall_s"] = record.value("wall_s", 0.0) + seconds;
+      const pid_t pid = spawn_child(argv, stage.stdout_file);
+      if (pid < 0) {
+        failure = "cannot start stage '" + stage.name + "'";
+        return false;
+      }
+      running[pid] = {i, argv, Clock::now()};
+      return true;
+    };
+    // Waits for one child and records it; false on a failure or interruption.
+    auto reap = [&]() -> bool {
+      int status = 0;
+      pid_t pid = -1;
+      bool forwarded = false;
+      while ((pid = waitpid(-1, &status, 0)) < 0) {
+        if (errno != EINTR) {
+          failure = std::string("waitpid: ") + std::strerror(errno);
+          return false;
+        }
+        // A signal sent to this process alone reaches the running commands too.
+        if (g_reproduce_stop && !forwarded) {
+          for (const auto& [child, r] : running) kill(child, SIGINT);
+          forwarded = true;
+        }
+      }
+      auto it = running.find(pid);
+      if (it == running.end()) return true;
+      const Running r = it->second;
+      running.erase(it);
+      const Stage& stage = plan[r.stage];
+      const int code = finish_child(status, stage.stdout_file);
+      auto& record = manifest["stages"][stage.name];
+      record["wall_s"] =
+          record.value("wall_s", 0.0) + std::chrono::duration<double>(Clock::now() - r.t0).count();
       record["exit"] = code;
-      if (argv[0] == "train") {
-        const fs::path dir = argv[6];
+      if (r.argv[0] == "train") {
+        const fs::path dir = r.argv[6];
         // best.txt: "SR UPDATE" of the checkpoint kept as best.pt (val split).
         std::istringstream best(read_first_line(dir / "best.txt"));
         double sr = -1;
@@ -505,22 +554,81 @@ Runner add_reproduce(CLI::App& app) {
         record["val_sr"] = sr >= 0 ? nlohmann::json(100.0 * sr) : nlohmann::json();
         record["checkpoint_update"] = update >= 0 ? nlohmann::json(update) : nlohmann::json();
       }
-      if (!save_manifest()) return 1;
+      if (!save_manifest()) {
+        failure = manifest_file.string() + ": cannot write";
+        return false;
+      }
       if (code != 0) {
         if (g_reproduce_stop || code == 130) {
-          std::cerr << "datnav: interrupted during '" << stage.name
-                    << "'; rerun the same command to continue\n";
-          return 130;
+          interrupted = true;
+          std::cerr << "datnav: '" << stage.name << "' stopped\n";
+        } else {
+          failure = "stage '" + stage.name + "' failed (exit " + std::to_string(code) +
+                    "): " + quoted(r.argv);
         }
-        return fail("stage '" + stage.name + "' failed (exit " + std::to_string(code) +
-                    "): " + quoted(argv));
+        return false;
       }
-      if (argv[0] == "train" && !fs::exists(fs::path(argv[6]) / "best.pt")) {
-        return fail(stage.name + ": training wrote no best.pt (no validation ran)");
+      if (r.argv[0] == "train" && !fs::exists(fs::path(r.argv[6]) / "best.pt")) {
+        failure = stage.name + ": training wrote no best.pt (no validation ran)";
+        return false;
       }
-      if (!stage.done.empty() && !write_atomic(stage.done, quoted(argv) + "\n")) {
-        return fail(stage.done.string() + ": cannot write");
+      if (!stage.done.empty() && !write_atomic(stage.done, quoted(r.argv) + "\n")) {
+        failure = stage.done.string() + ": cannot write";
+        return false;
       }
+      return true;
+    };
+
+    // Stages alone in order; between them, chains side by side (--parallel).
+    std::size_t i = 0;
+    while (i < plan.size() && !failure && !interrupted && !g_reproduce_stop) {
+      if (plan[i].chain < 0) {
+        bool skipped = false;
+        if (!start(i, skipped)) break;
+        if (!skipped) reap();
+        ++i;
+        continue;
+      }
+      std::size_t end = i;
+      std::map<int, std::vector<std::size_t>> chains;  // chain -> its stages, in order
+      while (end < plan.size() && plan[end].chain >= 0) {
+        chains[plan[end].chain].push_back(end);
+        ++end;
+      }
+      std::map<int, std::size_t> next;  // chain -> position of its next stage
+      std::set<int> busy;               // chains with a stage running
+      while (!failure && !interrupted && !g_reproduce_stop) {
+        // Fill the free slots with the next stage of idle chains.
+        for (auto& [chain, stages] : chains) {
+          if (static_cast<int>(running.size()) >= args->parallel) break;
+          if (busy.count(chain)) continue;
+          while (next[chain] < stages.size()) {
+            bool skipped = false;
+            if (!start(stages[next[chain]], skipped)) break;
+            ++next[chain];
+            if (!skipped) {
+              busy.insert(chain);
+              break;
+            }
+          }
+          if (failure) break;
+        }
+        if (running.empty()) break;
+        if (!reap()) break;
+        busy.clear();
+        for (const auto& [pid, r] : running) busy.insert(plan[r.stage].chain);
+      }
+      i = end;
+    }
+    // Whatever stopped the run, the commands still running stop cleanly first.
+    if (!running.empty()) {
+      for (const auto& [pid, r] : running) kill(pid, SIGINT);
+      while (!running.empty()) reap();
+    }
+    if (failure) return fail(*failure);
+    if (interrupted) {
+      std::cerr << "datnav: interrupted; rerun the same command to continue\n";
+      return 130;
     }
     if (g_reproduce_stop) {
       std::cerr << "datnav: interrupted; rerun the same command to continue\n";

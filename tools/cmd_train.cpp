@@ -72,7 +72,9 @@ Runner add_train(CLI::App& app) {
   command->add_option("--image-encoder", c.image_encoder,
                       "Image encoder spec (default: the preset's)");
   command->add_option("--seed", c.seed, "Seed of every random draw")->capture_default_str();
-  command->add_option("--envs", c.envs, "Environments stepped together (the A2C batch)")
+  command
+      ->add_option("--envs", c.envs,
+                   "Environments stepped together (default: 64 with --cache, else 8)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   command->add_option("--rollout", c.rollout_steps, "Steps per environment per update")
@@ -109,7 +111,8 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command
       ->add_option("--lr", c.optimiser.learning_rate,
-                   "Adam learning rate of the actor-critic phase")
+                   "Adam learning rate of the reinforcement phase (default: 1e-3 with ppo, the "
+                   "authors' 1e-4 with a2c)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
@@ -134,10 +137,14 @@ Runner add_train(CLI::App& app) {
   command->add_option("--gamma", c.optimiser.gamma, "Discount factor")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  command->add_option("--gae-lambda", c.optimiser.gae_lambda, "GAE lambda (the authors' tau)")
+  command
+      ->add_option("--gae-lambda", c.optimiser.gae_lambda,
+                   "GAE lambda (default: 0.95 with ppo, the authors' tau 1.0 with a2c)")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  command->add_option("--max-grad-norm", c.optimiser.max_grad_norm, "Gradient norm clip")
+  command
+      ->add_option("--max-grad-norm", c.optimiser.max_grad_norm,
+                   "Gradient norm clip (default: 0.5 with ppo, the authors' 100 with a2c)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   command
@@ -189,6 +196,14 @@ Runner add_train(CLI::App& app) {
                   "drop the flag, or use --protocol equal-start of datnav reproduce");
     }
     if (!variant->pretrain && !args->warm_start) config.imitation_updates = 0;
+    // PPO's defaults where the flags are not given (the A2C ones are the authors').
+    if (config.algorithm == "ppo") {
+      if (command->count("--lr") == 0) config.optimiser.learning_rate = 1e-3f;
+      if (command->count("--gae-lambda") == 0) config.optimiser.gae_lambda = 0.95f;
+      if (command->count("--max-grad-norm") == 0) config.optimiser.max_grad_norm = 0.5f;
+    }
+    // A cache steps 64 environments as cheaply as a live run steps 8.
+    if (command->count("--envs") == 0 && !args->cache.empty()) config.envs = 64;
     config.warm_start = args->warm_start;
     const std::string encoder_spec =
         config.image_encoder.empty() ? variant->image_encoder : config.image_encoder;

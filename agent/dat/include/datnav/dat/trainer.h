@@ -15,7 +15,7 @@ namespace datnav::dat {
 // Proximal policy optimisation (clipped objective, GAE; Schulman et al. 2017,
 // the objective of Habitat's DD-PPO).
 struct PpoOptions {
-  int epochs = 4;                    // passes over each rollout
+  int epochs = 2;                    // passes over each rollout
   int minibatches = 2;               // per epoch, split by environment (whole sequences)
   float clip = 0.2f;                 // ratio clip epsilon
   bool normalise_advantages = true;  // per rollout: zero mean, unit deviation

@@ -31,7 +31,7 @@ struct TrainConfig {
   std::uint64_t seed = 1;
 
   int envs = 8;                           // environments stepped together (the A2C batch)
-  int rollout_steps = 50;                 // steps per environment per actor-critic update
+  int rollout_steps = 32;                 // steps per environment per reinforcement update
   int episode_steps = 30;                 // training episode limit
   int scene_switch_updates = 10;          // an environment keeps its scene this many updates
   std::int64_t imitation_updates = 300;   // 0, or a variant with pretrain=false: none
