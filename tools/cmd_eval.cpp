@@ -169,14 +169,22 @@ Runner add_table(CLI::App& app) {
   command->add_option("--format", *format, "md | latex | csv")
       ->check(CLI::IsMember({"md", "latex", "csv"}))
       ->capture_default_str();
-  return [kind, format, runs]() {
+  auto seen = std::make_shared<std::string>("detector");
+  command
+      ->add_option("--seen", *seen,
+                   "When the navigate phase starts (SNE, phase split): detector (its first "
+                   "sight with confidence > 0.4, the DAT code's rule) or gt (ground-truth "
+                   "visibility); the caption names it")
+      ->check(CLI::IsMember({"detector", "gt"}))
+      ->capture_default_str();
+  return [kind, format, runs, seen]() {
     std::vector<TableRun> parsed;
     for (const auto& r : *runs) {
       auto run = parse_table_run(r);
       if (!run) return fail(run.error().message);
       parsed.push_back(*run);
     }
-    auto table = make_table(*kind, parsed, *format);
+    auto table = make_table(*kind, parsed, *format, *seen);
     if (!table) return fail(table.error().message);
     std::cout << *table;
     return 0;

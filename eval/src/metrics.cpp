@@ -21,11 +21,8 @@ using nlohmann::json;
 bool is_rotation(const std::string& a) { return a == "RotateLeft" || a == "RotateRight"; }
 
 json set_json(const MetricSet& s) {
-  return {{"episodes", s.episodes},
-          {"SR", s.sr},
-          {"SPL", s.spl},
-          {"SNE", s.sne},
-          {"mean_length", s.mean_length}};
+  return {{"episodes", s.episodes}, {"SR", s.sr},         {"SPL", s.spl},
+          {"SNE", s.sne},           {"SNE_gt", s.sne_gt}, {"mean_length", s.mean_length}};
 }
 json phase_json(const PhaseSplit& p) {
   return {{"path_length_all", p.path_all},
@@ -48,14 +45,17 @@ MetricSet metric_set(const std::vector<const EpisodeRecord*>& records) {
     const double s = r->success ? 1.0 : 0.0;
     m.sr += s;
     m.spl += s * r->optimal / std::max(r->length, r->optimal);
-    const int nav = r->seen_step_gt >= 0 ? r->length - r->seen_step_gt : r->length;
+    const int nav = r->seen_step_detector >= 0 ? r->length - r->seen_step_detector : r->length;
+    const int nav_gt = r->seen_step_gt >= 0 ? r->length - r->seen_step_gt : r->length;
     m.sne += s * r->length / (nav + 1.0);
+    m.sne_gt += s * r->length / (nav_gt + 1.0);
     m.mean_length += r->length;
   }
   const double n = static_cast<double>(records.size());
   m.sr /= n;
   m.spl /= n;
   m.sne /= n;
+  m.sne_gt /= n;
   m.mean_length /= n;
   return m;
 }
@@ -186,11 +186,14 @@ std::string metrics_text(const Metrics& m) {
   std::ostringstream o;
   char line[256];
   auto row = [&](const std::string& name, const MetricSet& s) {
-    std::snprintf(line, sizeof line, "  %-16s %6d  %6.2f  %6.2f  %7.2f  %6.1f\n", name.c_str(),
-                  s.episodes, 100 * s.sr, 100 * s.spl, 100 * s.sne, s.mean_length);
+    std::snprintf(line, sizeof line, "  %-16s %6d  %6.2f  %6.2f  %7.2f  %7.2f  %6.1f\n",
+                  name.c_str(), s.episodes, 100 * s.sr, 100 * s.spl, 100 * s.sne, 100 * s.sne_gt,
+                  s.mean_length);
     o << line;
   };
-  o << "                   episodes   SR %   SPL %   SNE %  length\n";
+  o << "SNE: navigate phase from the detector's first sight (confidence > 0.4); "
+       "SNEgt: from ground-truth visibility\n";
+  o << "                   episodes   SR %   SPL %   SNE %  SNEgt %  length\n";
   row("ALL", m.all);
   row("L>=5", m.long_paths);
   o << "\nby room type\n";
@@ -260,7 +263,14 @@ std::string cell(const Stat& s, const std::string& format, bool percent_sign, in
 }  // namespace
 
 Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
-                                 const std::string& format) {
+                                 const std::string& format, const std::string& seen) {
+  if (seen != "detector" && seen != "gt") return make_error("--seen", "must be detector or gt");
+  const bool detector = seen == "detector";
+  const std::string caption =
+      detector ? "SNE and the phase split: the navigate phase starts when the agent's detector "
+                 "first sees the target (confidence > 0.4)"
+               : "SNE and the phase split: the navigate phase starts when the target is first "
+                 "visible (ground truth)";
   if (format != "md" && format != "latex" && format != "csv")
     return make_error("--format", "must be md, latex or csv");
   const bool phase = kind == "phase";
@@ -291,12 +301,16 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
       const Metrics m = compute_metrics(*records);
       std::vector<double> v;
       if (phase) {
-        const PhaseSplit& p = m.phase_gt;
+        const PhaseSplit& p = detector ? m.phase_detector : m.phase_gt;
         v = {p.path_all,      p.path_search,           p.path_navigate,          100 * p.sr_all,
              100 * p.sr_seen, 100 * p.rotation_search, 100 * p.rotation_navigate};
       } else {
-        v = {100 * m.all.sr,        100 * m.all.spl,        100 * m.all.sne,
-             100 * m.long_paths.sr, 100 * m.long_paths.spl, 100 * m.long_paths.sne};
+        v = {100 * m.all.sr,
+             100 * m.all.spl,
+             100 * (detector ? m.all.sne : m.all.sne_gt),
+             100 * m.long_paths.sr,
+             100 * m.long_paths.spl,
+             100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt)};
       }
       for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
     }
@@ -319,10 +333,10 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     o << header[0];
     for (std::size_t c = 1; c < header.size(); ++c)
       o << "," << header[c] << " mean," << header[c] << " sd";
-    o << "\n";
+    o << ",seen\n";
     for (const auto& row : rows) {
       for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
-      o << "\n";
+      o << "," << (detector ? "detector>0.4" : "ground-truth") << "\n";
     }
   } else if (format == "md") {
     o << "|";
@@ -335,8 +349,10 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
       for (const auto& c : row) o << " " << c << " |";
       o << "\n";
     }
+    o << "\n" << caption << "; mean ± sd over seeds.\n";
   } else {
     const std::size_t n = header.size();
+    o << "% " << caption << "; mean +- sd over seeds.\n";
     o << "\\begin{tabular}{c|" << (phase ? "ccc|cc|cc" : "ccc|ccc") << "}\n\\hline\n";
     if (phase) {
       o << "\\multirow{2}{*}{Method} & \\multicolumn{3}{c|}{Path Length} & "

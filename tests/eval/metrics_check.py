@@ -21,15 +21,18 @@ def load(files):
 def metric_set(rs):
     n = len(rs)
     if n == 0:
-        return {"episodes": 0, "SR": 0.0, "SPL": 0.0, "SNE": 0.0, "mean_length": 0.0}
+        return {"episodes": 0, "SR": 0.0, "SPL": 0.0, "SNE": 0.0, "SNE_gt": 0.0, "mean_length": 0.0}
     sr = sum(1.0 for r in rs if r["success"]) / n
     spl = sum((r["L_star"] / max(r["L"], r["L_star"])) for r in rs if r["success"]) / n
-    sne = 0.0
-    for r in rs:
-        if r["success"]:
-            nav = r["L"] - r["seen_step_gt"] if r["seen_step_gt"] >= 0 else r["L"]
-            sne += r["L"] / (nav + 1)
-    return {"episodes": n, "SR": sr, "SPL": spl, "SNE": sne / n, "mean_length": sum(r["L"] for r in rs) / n}
+    def sne(key):
+        total = 0.0
+        for r in rs:
+            if r["success"]:
+                nav = r["L"] - r[key] if r[key] >= 0 else r["L"]
+                total += r["L"] / (nav + 1)
+        return total / n
+    return {"episodes": n, "SR": sr, "SPL": spl, "SNE": sne("seen_step_detector"),
+            "SNE_gt": sne("seen_step_gt"), "mean_length": sum(r["L"] for r in rs) / n}
 
 
 def phase(rs, key):

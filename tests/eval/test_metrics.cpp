@@ -21,14 +21,17 @@ TEST(Metrics, WorkedOutByHand) {
   EXPECT_EQ(m.all.episodes, 3);
   EXPECT_NEAR(m.all.sr, 2.0 / 3, 1e-12);
   EXPECT_NEAR(m.all.spl, (5.0 / 10 + 0 + 4.0 / 4) / 3, 1e-12);
-  // SNE: h1 10 / (4 + 1) = 2, h3 4 / (1 + 1) = 2.
-  EXPECT_NEAR(m.all.sne, 4.0 / 3, 1e-12);
+  // SNE by the detector: h1 seen at 7, 10 / (3 + 1) = 2.5; h3 never seen by
+  // it, 4 / (4 + 1) = 0.8. By ground truth: h1 10 / (4 + 1) = 2, h3 4 / (1 + 1) = 2.
+  EXPECT_NEAR(m.all.sne, 3.3 / 3, 1e-12);
+  EXPECT_NEAR(m.all.sne_gt, 4.0 / 3, 1e-12);
   EXPECT_NEAR(m.all.mean_length, 34.0 / 3, 1e-12);
   // L* >= 5: h1 and h2.
   EXPECT_EQ(m.long_paths.episodes, 2);
   EXPECT_NEAR(m.long_paths.sr, 0.5, 1e-12);
   EXPECT_NEAR(m.long_paths.spl, 0.25, 1e-12);
-  EXPECT_NEAR(m.long_paths.sne, 1.0, 1e-12);
+  EXPECT_NEAR(m.long_paths.sne, 1.25, 1e-12);
+  EXPECT_NEAR(m.long_paths.sne_gt, 1.0, 1e-12);
   // Phase split, ground truth: search 6 + 20 + 3, navigate 4 + 0 + 1.
   const PhaseSplit& g = m.phase_gt;
   EXPECT_NEAR(g.path_all, 34.0 / 3, 1e-12);
@@ -65,6 +68,16 @@ TEST(Metrics, TablesShowMeanAndSampleSdOverSeeds) {
   auto csv = make_table("phase", {*run}, "csv");
   ASSERT_TRUE(csv.ok());
   EXPECT_NE(csv->find("Hand,"), std::string::npos);
+  EXPECT_NE(csv->find(",detector>0.4\n"), std::string::npos) << *csv;
+  // Every caption names its "seen" definition; the detector's is the default.
+  EXPECT_NE(md->find("the agent's detector first sees the target (confidence > 0.4)"),
+            std::string::npos)
+      << *md;
+  EXPECT_NE(latex->find("% SNE and the phase split"), std::string::npos) << *latex;
+  auto gt = make_table("sota", {*run}, "md", "gt");
+  ASSERT_TRUE(gt.ok());
+  EXPECT_NE(gt->find("first visible (ground truth)"), std::string::npos) << *gt;
+  EXPECT_FALSE(make_table("sota", {*run}, "md", "sometimes").ok());
   EXPECT_FALSE(make_table("sota", {*run}, "html").ok());
   EXPECT_FALSE(make_table("nope", {*run}, "md").ok());
   EXPECT_FALSE(parse_table_run("noequals").ok());

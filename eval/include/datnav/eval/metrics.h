@@ -15,9 +15,14 @@ namespace datnav {
 
 struct MetricSet {
   int episodes = 0;
-  double sr = 0;           // mean S_i
-  double spl = 0;          // mean S_i L*_i / max(L_i, L*_i)
-  double sne = 0;          // mean S_i L_i / (L^nav_i + 1), L^nav by ground-truth "seen"
+  double sr = 0;   // mean S_i
+  double spl = 0;  // mean S_i L*_i / max(L_i, L*_i)
+  // mean S_i L_i / (L^nav_i + 1), L^nav = actions after the target was first
+  // seen: by the agent's detector (confidence > 0.4, the DAT code's rule and
+  // the default of every table), and by ground-truth visibility. Never seen:
+  // L^nav = L.
+  double sne = 0;
+  double sne_gt = 0;
   double mean_length = 0;  // mean L_i
 };
 
@@ -60,7 +65,10 @@ struct TableRun {
 Expected<TableRun> parse_table_run(const std::string& text);
 
 // kind: sota | ablation | tamsa | structures | phase; format: md | latex | csv.
+// `seen` picks the "first saw the target" definition of SNE and the phase
+// split: "detector" (the default) or "gt"; the table's caption names it (md: a
+// line under the table, LaTeX: a comment line, CSV: a "seen" column).
 Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
-                                 const std::string& format);
+                                 const std::string& format, const std::string& seen = "detector");
 
 }  // namespace datnav
