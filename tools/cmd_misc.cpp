@@ -37,8 +37,9 @@ Runner add_make_scene(CLI::App& app) {
 Runner add_dat_init(CLI::App& app) {
   auto* command = app.add_subcommand("dat-init",
                                      "Write an untrained DAT checkpoint (a preset and a table "
-                                     "variant) for `eval --agent dat:FILE`; "
-                                     "training (`datnav train`) is not built yet");
+                                     "variant) for `eval --agent dat:FILE`: a random-weights "
+                                     "reference; `datnav train` trains one, `datnav "
+                                     "reproduce` trains every row of a table");
   auto preset = std::make_shared<std::string>("cpu");
   auto variant = std::make_shared<std::string>();
   auto seed = std::make_shared<std::uint64_t>(0);

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The README's first command: install, build, and run the main job on the
-# built-in default data: a small scene set, test episodes, the random and
-# oracle agents evaluated with rendering, and the paper-style table.
+# built-in default data: a small scene set, test episodes, and the random agent,
+# the shipped baseline and DAT checkpoints (models/, trained by
+# `datnav reproduce --budget quick`, docs/dat.md) and the oracle evaluated with
+# rendering, then the paper's SOTA and phase tables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh
@@ -19,6 +21,13 @@ for agent in random oracle; do
   $D eval --scenes "$OUT/main/scenes" --episodes "$OUT/main/test.json.gz" --agent $agent --workers 2 \
     --seed 1 --out "$OUT/main/$agent.jsonl"
 done
-$D metrics "$OUT/main/random.jsonl"
-$D table --kind sota --run Random="$OUT/main/random.jsonl" --run Oracle="$OUT/main/oracle.jsonl"
-$D table --kind phase --run Random="$OUT/main/random.jsonl" --run Oracle="$OUT/main/oracle.jsonl"
+for model in baseline dat; do
+  # The checkpoint records its image size (300 px); eval follows it.
+  $D eval --scenes "$OUT/main/scenes" --episodes "$OUT/main/test.json.gz" \
+    --agent "dat:models/$model-cpu.pt" --workers 2 --seed 1 --out "$OUT/main/$model.jsonl"
+done
+$D metrics "$OUT/main/dat.jsonl"
+runs=(--run Random="$OUT/main/random.jsonl" --run Baseline="$OUT/main/baseline.jsonl"
+      --run DAT="$OUT/main/dat.jsonl" --run Oracle="$OUT/main/oracle.jsonl")
+$D table --kind sota "${runs[@]}"
+$D table --kind phase "${runs[@]}"

@@ -32,3 +32,10 @@ add_test(NAME reproduce_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_reproduce.sh)
 set_tests_properties(reproduce_end_to_end PROPERTIES TIMEOUT 900)
+
+# The shipped checkpoints load and beat random live on test rooms.
+add_test(NAME shipped_models_beat_random
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 MODELS=${PROJECT_SOURCE_DIR}/models
+                 bash ${PROJECT_SOURCE_DIR}/tests/cli/test_shipped_models.sh)
+set_tests_properties(shipped_models_beat_random PROPERTIES TIMEOUT 900)

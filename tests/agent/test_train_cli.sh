@@ -85,5 +85,24 @@ mkdir -p "$work/only_test" && cp -r "$work/lib/bathroom_22" "$work/only_test/"
 "$DATNAV" train --scenes "$work/only_test" --out "$work/x" --quiet 2>"$work/err" && bad "no train scenes ran"
 grep -q "train split" "$work/err" || bad "no-train-split message"
 
+# The baseline (no Pretrain) refuses imitation updates unless --warm-start.
+"$DATNAV" train --scenes "$work/lib" --out "$work/base" --variant ablation-1 \
+  --imitation-updates 10 --quiet 2>"$work/err" && bad "baseline with imitation updates ran"
+grep -q "has no Pretrain" "$work/err" || bad "baseline imitation message: $(cat "$work/err")"
+
+# A full disk (a file-size limit; SIGXFSZ ignored, so writes fail with EFBIG)
+# while saving the checkpoint: a clear error naming the file, exit 1 (not an
+# abort), and no temporary file left behind.
+(
+  trap '' XFSZ
+  ulimit -f 200
+  exec "$DATNAV" train --scenes "$work/lib" --out "$work/full" --imitation-updates 4 --updates 0 \
+    --envs 2 --size 32 --val-per-type 0 --checkpoint-every 2 --quiet
+) 2>"$work/full.err"
+rc=$?
+[ $rc -eq 1 ] || bad "full disk: exit $rc, expected 1 ($(cat "$work/full.err"))"
+grep -q "checkpoint.pt" "$work/full.err" || bad "full disk: message does not name the checkpoint: $(cat "$work/full.err")"
+ls "$work/full"/*.tmp >/dev/null 2>&1 && bad "full disk: a .tmp file was left behind"
+
 [ $failed -eq 0 ] && echo "train CLI: all checks passed"
 exit $failed
