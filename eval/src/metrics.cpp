@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "datnav/sim/file_io.h"
 
@@ -37,10 +38,18 @@ json phase_json(const PhaseSplit& p) {
 
 }  // namespace
 
-MetricSet metric_set(const std::vector<const EpisodeRecord*>& records) {
+MetricSet metric_set(const std::vector<const EpisodeRecord*>& unordered) {
   MetricSet m;
-  m.episodes = static_cast<int>(records.size());
-  if (records.empty()) return m;
+  m.episodes = static_cast<int>(unordered.size());
+  if (unordered.empty()) return m;
+  // Floating-point sums depend on their order: summed in an order fixed by
+  // the fields each term depends on, the result (and `metrics --json`) is the
+  // same whatever the order of the records. Records that tie add equal terms.
+  std::vector<const EpisodeRecord*> records = unordered;
+  std::sort(records.begin(), records.end(), [](const EpisodeRecord* a, const EpisodeRecord* b) {
+    return std::tie(a->success, a->optimal, a->length, a->seen_step_detector, a->seen_step_gt) <
+           std::tie(b->success, b->optimal, b->length, b->seen_step_detector, b->seen_step_gt);
+  });
   for (const EpisodeRecord* r : records) {
     const double s = r->success ? 1.0 : 0.0;
     m.sr += s;

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <random>
+#include <string>
+#include <vector>
+
 #include "../sim/test_files.h"
 
 namespace datnav {
@@ -151,6 +156,47 @@ TEST(Metrics, NumbersOutOfRangeAndUnreadableFilesAreNamed) {
   auto folder = read_results({dir.string()});
   ASSERT_FALSE(folder.ok());
   EXPECT_NE(folder.error().message.find("is a folder"), std::string::npos);
+}
+
+// `metrics --json` reads the files in order and scores what it read: the same
+// records in another order (shards listed differently, a resumed run) must
+// give the same bytes, although floating-point sums depend on their order.
+TEST(Metrics, JsonIsTheSameWhateverTheOrderOfTheRecords) {
+  const char* rooms[] = {"kitchen", "living_room", "bedroom", "bathroom"};
+  const char* targets[] = {"Toaster", "Book", "Laptop", "Sink", "Television"};
+  std::mt19937 rng(7);
+  std::vector<std::string> lines;
+  for (int i = 0; i < 300; ++i) {
+    EpisodeRecord r;
+    r.episode_id = "e" + std::to_string(i);
+    r.scene_id = "scene_" + std::to_string(i % 7);
+    r.room_type = rooms[i % 4];
+    r.object_category = targets[i % 5];
+    r.agent = "random";
+    r.optimal = 2 + static_cast<int>(rng() % 30);
+    r.length = 1 + static_cast<int>(rng() % 200);
+    r.success = rng() % 3 != 0;
+    r.seen_step_gt = rng() % 4 == 0 ? -1 : static_cast<int>(rng() % (r.length + 1));
+    r.seen_step_detector = rng() % 4 == 0 ? -1 : static_cast<int>(rng() % (r.length + 1));
+    for (int a = 0; a < r.length; ++a) r.actions.push_back(a % 3 ? "MoveAhead" : "RotateLeft");
+    lines.push_back(record_to_json_line(r) + "\n");
+  }
+  const auto dir = testing::temp_folder();
+  auto json_of = [&](const std::vector<std::string>& order) {
+    const auto file = (dir / "shuffled.jsonl").string();
+    std::string text;
+    for (const auto& line : order) text += line;
+    testing::write_file(file, text);
+    auto records = read_results({file});
+    EXPECT_TRUE(records.ok()) << records.error().message;
+    return records.ok() ? metrics_json(compute_metrics(*records)) : std::string();
+  };
+  const std::string first = json_of(lines);
+  ASSERT_FALSE(first.empty());
+  for (int shuffle = 0; shuffle < 10; ++shuffle) {
+    std::shuffle(lines.begin(), lines.end(), rng);
+    EXPECT_EQ(json_of(lines), first) << "shuffle " << shuffle;
+  }
 }
 
 }  // namespace
