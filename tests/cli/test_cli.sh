@@ -84,7 +84,9 @@ expect_fail "bad --up" "--up" "$DATNAV" scene-info "$work/room" --up x
 expect_fail "bad --start" "--start" "$DATNAV" scene-info "$work/room" --start abc
 
 # The DAT agent through the CLI (LibTorch builds only): an untrained checkpoint runs end to end.
-if "$DATNAV" version | grep -q LibTorch; then
+# A build without LibTorch (DATNAV_WITH_TORCH=OFF) has no dat-init or train command: skipped.
+help=$("$DATNAV" --help)
+if grep -qE '^ +dat-init ' <<<"$help" && grep -qE '^ +train ' <<<"$help"; then
   "$DATNAV" dat-init --preset cpu --out "$work/dat.ckpt" >/dev/null && ok || bad "dat-init"
   "$DATNAV" gen-episodes --scenes "$work/set" --split test --per-type 4 --seed 1 --out "$work/e.json.gz" >/dev/null 2>&1 ||
     { mkdir -p "$work/set" && cp -r "$work/room" "$work/set/living_room_22" &&
@@ -94,6 +96,8 @@ if "$DATNAV" version | grep -q LibTorch; then
   printf 'garbage' >"$work/corrupt.ckpt"
   expect_fail "corrupt checkpoint" "corrupt.ckpt" "$DATNAV" eval --scenes "$work/set" --episodes "$work/e.json.gz" \
     --agent "dat:$work/corrupt.ckpt" --out "$work/dat2.jsonl"
+else
+  echo "skipped the DAT steps: this datnav was built without LibTorch (no dat-init / train command)"
 fi
 
 echo "$passed passed, $failed failed"
