@@ -193,7 +193,8 @@ Runner add_train(CLI::App& app) {
         config.imitation_updates > 0) {
       return fail("--imitation-updates: " + config.variant +
                   " has no Pretrain (it learns by reinforcement alone, as in the paper's table); "
-                  "drop the flag, or use --protocol equal-start of datnav reproduce");
+                  "drop the flag, or pass --warm-start (the equal-start protocol of datnav "
+                  "reproduce)");
     }
     if (!variant->pretrain && !args->warm_start) config.imitation_updates = 0;
     // PPO's defaults where the flags are not given (the A2C ones are the authors').
