@@ -4,6 +4,7 @@ project(datnav VERSION 0.1.0 LANGUAGES CXX)
 option(DATNAV_BUILD_TESTS "Build the GoogleTest suite and benchmarks" ON)
 option(DATNAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DATNAV_WITH_TORCH "Build datnav_dat (the DAT agent family) against LibTorch" ON)
+option(DATNAV_BUILD_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; tools/fuzz.sh)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -37,6 +38,10 @@ find_package(CLI11 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
+
+if(DATNAV_BUILD_FUZZ)
+  include(tests/fuzz/libfuzzer.cmake)
+endif()
 
 add_subdirectory(sim)
 add_subdirectory(scenes)

@@ -45,6 +45,7 @@ include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
 include(sim/cache_tests.cmake)
 include(sim/io_tests.cmake)
+include(fuzz/fuzz_tests.cmake)
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)
