@@ -11,12 +11,17 @@ namespace {
 // exit-time clean-up then crashes in H5F__close_cb (seen with 1.10.8: exit
 // 139 after the clear message). Every file datnav writes is closed, and its
 // close checked, before the process ends, so that clean-up has nothing to do.
+// The automatic printing is a per-thread setting in a thread-safe HDF5 (an
+// eval worker opening a truncated features.h5 printed the whole stack), so it
+// is turned off once in every thread that opens a file.
 void quiet_library() {
   static std::once_flag once;
-  std::call_once(once, [] {
-    H5dont_atexit();
+  std::call_once(once, [] { H5dont_atexit(); });
+  thread_local bool quiet = false;
+  if (!quiet) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  });
+    quiet = true;
+  }
 }
 
 }  // namespace

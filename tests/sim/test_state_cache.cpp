@@ -1,6 +1,10 @@
 #include "datnav/sim/state_cache.h"
 
+#include "datnav/sim/cached_environment.h"
+
 #include <gtest/gtest.h>
+
+#include <thread>
 
 #include <filesystem>
 #include <fstream>
@@ -269,6 +273,39 @@ TEST_F(StateCacheTest, FeaturesAreStoredPerStateInOrder) {
     EXPECT_EQ((*rows)[s * 2], float(sum)) << s;
     EXPECT_EQ((*rows)[s * 2 + 1], float(s));
   }
+  // The cached environment serves the rows as Observation::features when the
+  // run asks for this spec (and reads no image), and not for another spec.
+  EnvironmentConfig ec;
+  ec.render_config.width = ec.render_config.height = 16;
+  ec.cached_features_spec = "test:sum";
+  auto env = make_cached_environment(c, ec);
+  ASSERT_TRUE(env.ok()) << env.error().message;
+  const Observation& o = (*env)->reset(c.poses[101], 0, 1);
+  ASSERT_NE(o.features, nullptr);
+  EXPECT_EQ(o.feature_count, 2);
+  ASSERT_NE(o.features_spec, nullptr);
+  EXPECT_EQ(*o.features_spec, "test:sum");
+  EXPECT_EQ(o.features[1], 101.0f);
+  EXPECT_EQ(o.rgb, nullptr);
+  ec.cached_features_spec = "another:encoder";
+  auto plain = make_cached_environment(c, ec);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ((*plain)->reset(c.poses[101], 0, 1).features, nullptr);
+  // A truncated features.h5 opened from a worker thread (as eval's workers do):
+  // one error naming the file, and nothing printed by HDF5 (its error printing
+  // is a per-thread setting).
+  fs::resize_file(dir / "f" / "features.h5", 64);
+  ec.cached_features_spec = "test:sum";
+  std::string message;
+  ::testing::internal::CaptureStderr();
+  std::thread([&] {
+    auto broken = open_cached_environment((dir / "f").string(), ec);
+    message = broken.ok() ? "" : broken.error().message;
+  }).join();
+  const std::string printed = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(message.find("features.h5"), std::string::npos) << message;
+  EXPECT_EQ(printed, "");
+
   // An encoder whose length changes is an error naming the flag.
   auto ragged = [&](const std::uint8_t*, int, int) -> Expected<std::vector<float>> {
     return std::vector<float>(calls++ % 2 ? 3 : 2, 0.0f);
