@@ -23,6 +23,7 @@
 
 #include "commands.h"
 #include "datnav/dat/config.h"
+#include "datnav/sim/file_io.h"
 
 namespace datnav::cli {
 namespace {
@@ -170,18 +171,9 @@ int finish_child(int status, const fs::path& stdout_file) {
   return code;
 }
 
-// Writes `text` to `file` through a temporary file and a rename.
+// Writes `text` to `file` atomically and checked (sim/file_io.h).
 bool write_atomic(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) return false;
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  return !ec;
+  return write_file_atomic(file.string(), text).ok();
 }
 
 std::string read_first_line(const fs::path& file) {

@@ -13,6 +13,7 @@
 #include "datnav/dat/image_encoder.h"
 #include "datnav/dat/torch_info.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/file_io.h"
 
 namespace datnav::dat {
 namespace {
@@ -148,23 +149,9 @@ std::string log_row(const TrainProgress& p) {
   return buffer;
 }
 
-// Writes `text` to `file` through FILE.tmp and a rename, every step checked.
+// Writes `text` to `file` atomically, every step checked (sim/file_io.h).
 Expected<bool> write_text(const fs::path& file, const std::string& text) {
-  const fs::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << text;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      return make_error(file.string(), "cannot write (disk full or no permission)");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) return make_error(file.string(), "cannot write: " + ec.message());
-  return true;
+  return write_file_atomic(file.string(), text);
 }
 
 // Keeps the header and the rows of updates <= `updates` (a resumed run
