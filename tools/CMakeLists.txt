@@ -4,6 +4,7 @@ add_executable(datnav main.cpp common.cpp cmd_scene.cpp cmd_misc.cpp cmd_eval.cp
 target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes datnav_eval CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
+target_sources(datnav PRIVATE cmd_show.cpp)  # show, video (datnav_eval's figures and videos)
 if(DATNAV_WITH_TORCH)
   target_link_libraries(datnav PRIVATE datnav_dat)
   target_sources(datnav PRIVATE cmd_encoder.cpp)

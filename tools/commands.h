@@ -28,6 +28,8 @@ Runner add_metrics(CLI::App& app);
 Runner add_table(CLI::App& app);
 Runner add_cache(CLI::App& app);
 Runner add_export_offline(CLI::App& app);
+Runner add_show(CLI::App& app);   // cmd_show.cpp: trajectory figures
+Runner add_video(CLI::App& app);  // cmd_show.cpp: episode videos
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

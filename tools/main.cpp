@@ -49,6 +49,8 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_table);
   add(datnav::cli::add_cache);
   add(datnav::cli::add_export_offline);
+  add(datnav::cli::add_show);
+  add(datnav::cli::add_video);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH
   add(datnav::cli::add_dat_init);
