@@ -134,6 +134,8 @@ Runner add_export_offline(CLI::App& app) {
     std::cout << "exported " << summary->scenes << " scenes, " << summary->states << " states, "
               << summary->episodes << " episodes, " << summary->bytes / 1e6 << " MB -> "
               << config->out_dir << "\n";
+    std::cout << "the DAT code runs 250 episodes per room type from each test_val_split/*_22.pkl\n";
+    for (const auto& w : summary->warnings) std::cerr << "datnav: warning: " << w << "\n";
     return 0;
   };
 }

@@ -17,6 +17,7 @@
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/offline_export.h"
 #include "datnav/sim/world.h"
+#include "pickle_writer.h"
 
 namespace datnav {
 namespace {
@@ -24,6 +25,45 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
+
+// Index of each of the 22 targets (categories.h order) in the 60 AI2-THOR
+// classes whose one-hot vector the original test_val_split pickles store as
+// "glove_embedding" (shape [60, 1], float64).
+constexpr int kThorClassIndex[kNumTargetCategories] = {0,  3,  4,  10, 11, 12, 14, 18, 19, 20, 22,
+                                                       26, 27, 28, 32, 37, 38, 39, 42, 48, 50, 53};
+constexpr int kThorClasses = 60;
+// The DAT code evaluates this many episodes of each room type (main_eval.py)
+// and normalises DETR boxes by a 300-pixel image (models/DAT.py).
+constexpr int kDatEpisodesPerType = 250;
+constexpr int kDatImageSize = 300;
+
+// The split list as the original pickle: a list of {scene, glove_embedding,
+// goal_object_type, task_data, state}.
+std::string split_pickle(const json& list) {
+  pickle::Writer w;
+  w.begin_list();
+  for (const json& e : list) {
+    w.begin_dict();
+    w.string("scene");
+    w.string(e.at("scene").get<std::string>());
+    w.string("glove_embedding");
+    std::vector<double> one_hot(kThorClasses, 0.0);
+    one_hot[kThorClassIndex[*target_category_index(e.at("goal_object_type").get<std::string>())]] =
+        1.0;
+    w.float64_array(one_hot, kThorClasses, 1);
+    w.string("goal_object_type");
+    w.string(e.at("goal_object_type").get<std::string>());
+    w.string("task_data");
+    w.begin_list();
+    for (const json& id : e.at("task_data")) w.string(id.get<std::string>());
+    w.end_list();
+    w.string("state");
+    w.string(e.at("state").get<std::string>());
+    w.end_dict();
+  }
+  w.end_list();
+  return w.finish();
+}
 
 std::string eta_text(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--";
@@ -304,6 +344,14 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
                    eta_text(elapsed / (i + 1) * (entries->size() - i - 1)).c_str());
       std::fflush(stderr);
     }
+    if (cache->render_size > 0 && cache->render_size != kDatImageSize)
+      summary.warnings.push_back(
+          e.scene_id + " was cached at " + std::to_string(cache->render_size) + " x " +
+          std::to_string(cache->render_size) + " px; the DAT code normalises DETR boxes by " +
+          std::to_string(kDatImageSize) +
+          " px (models/DAT.py), so its box inputs are off: "
+          "cache with --size " +
+          std::to_string(kDatImageSize) + " for it");
     objects_of[e.scene_id] = cache->objects;
     protocol_of[e.scene_id] = cache->protocol;
   }
@@ -341,6 +389,17 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
       auto written = write_file_atomic((dir / (name + ".json")).string(), list.dump());
       if (!written) return written.error();
       summary.split_files.push_back("test_val_split/" + name + ".json");
+      // The pickle the DAT code opens: test_val_split/{type}_{test|val}_22.pkl.
+      const std::string pickle_name = name + "_22.pkl";
+      auto pickled = write_file_atomic((dir / pickle_name).string(), split_pickle(list));
+      if (!pickled) return pickled.error();
+      summary.split_files.push_back("test_val_split/" + pickle_name);
+      if (static_cast<int>(list.size()) < kDatEpisodesPerType)
+        summary.warnings.push_back(
+            "test_val_split/" + pickle_name + " holds " + std::to_string(list.size()) +
+            " episodes; the DAT code runs " + std::to_string(kDatEpisodesPerType) +
+            " per room type (main_eval.py) and fails past the end of the list: generate " +
+            std::to_string(kDatEpisodesPerType) + " (gen-episodes --per-type) or lower its count");
     }
   }
   return summary;

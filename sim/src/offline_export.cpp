@@ -136,7 +136,10 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
     if (!w) return w.error();
     add("visible_object_map_1.5.json");
   }
-  // optimal_action.json: state -> {category: action index} where the target is reachable.
+  // optimal_action.json: state -> {category: action index} for every one of the
+  // 22 categories, kOptimalActionAbsent where the target is absent or cannot be
+  // reached (the original codes index it by any target and raise KeyError on a
+  // missing one).
   {
     json map = json::object();
     const auto categories = target_categories();
@@ -146,7 +149,7 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
         const std::size_t k = std::size_t(s) * kNumTargetCategories + c;
         // An action index 0..5 or -1: a small signed number, not a character.
         const int a = cache.optimal_action[k];  // NOLINT(bugprone-signed-char-misuse)
-        if (a >= 0) row[std::string(categories[c])] = a;
+        row[std::string(categories[c])] = a >= 0 ? a : kOptimalActionAbsent;
       }
       map[keys[s]] = std::move(row);
     }
@@ -181,6 +184,17 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
     if (!closed) return closed.error();
     summary.bytes += fs::file_size(path, ec);
     add(kDetectionFeatureFile);
+    // The same rows under the name DOA's and HOZ's codes open: a hard link
+    // (no extra space), else a copy.
+    const fs::path other = dir / kDetectionFeatureFileDoa;
+    fs::remove(other, ec);
+    fs::create_hard_link(path, other, ec);
+    if (ec) {
+      ec.clear();
+      fs::copy_file(path, other, ec);
+      if (ec) return make_error(other.string(), "cannot be written: " + ec.message());
+    }
+    add(kDetectionFeatureFileDoa);
   }
   // images.hdf5: per state [H, W, 3] uint8.
   if (cache.image_size > 0) {

@@ -54,7 +54,7 @@ images = h5py.File(os.path.join(d, "images.hdf5"), "r")
 resnet = h5py.File(os.path.join(d, "resnet18_featuremap.hdf5"), "r")
 assert set(resnet.keys()) == set(sorted(images.keys())[:40]), len(resnet.keys())
 key = sorted(images.keys())[0]
-assert resnet[key].shape == (512, 7, 7) and resnet[key].dtype == np.float32, resnet[key].shape
+assert resnet[key].shape == (1, 512, 7, 7) and resnet[key].dtype == np.float32, resnet[key].shape
 det = h5py.File(os.path.join(d, "detr_features_22cls.hdf5"), "r")
 rows = [det[k][()] for k in det.keys() if det[k].shape[0] > 0]
 assert rows, "no detections in the room"

@@ -151,7 +151,9 @@ def check_scene(cache_dir, export_dir, entry):
                 goals.update(where)
         distance = bfs_distances(links, goals) if goals else {}
         for key in keys:
-            has = category in optimal[key]
+            # Every category is listed; -1 where it is absent or unreachable.
+            check(category in optimal[key], folder + ": %s lacks %s" % (key, category))
+            has = optimal[key].get(category, -1) >= 0
             check(has == (key in distance), folder + ": %s %s presence" % (key, category))
             if not has:
                 continue

@@ -73,7 +73,12 @@ TEST(OfflineExport, GraphFollowsTheOriginalControllerRules) {
   const json optimal = json::parse(oa_in);
   ASSERT_TRUE(optimal.contains(from));
   EXPECT_TRUE(optimal[from].contains("Bowl"));
-  EXPECT_FALSE(optimal[from].contains("Toaster"));
+  EXPECT_GE(optimal[from]["Bowl"].get<int>(), 0);
+  // Every category is listed; an absent one (no toaster here) says so.
+  EXPECT_EQ(optimal[from].size(), std::size_t(kNumTargetCategories));
+  EXPECT_EQ(optimal[from]["Toaster"].get<int>(), kOptimalActionAbsent);
+  // DOA's and HOZ's name for the detection rows.
+  EXPECT_TRUE(fs::exists(dir / "out" / kDetectionFeatureFileDoa));
 }
 
 }  // namespace

@@ -7,8 +7,9 @@ ResNet18 below, whose parameter names match torchvision's state dicts).
 
   compute_features.py resnet18 EXPORT_DIR --weights resnet18.pth
       writes FloorPlanN/resnet18_featuremap.hdf5: per state key a float32
-      [512, 7, 7] map (the ResNet18 trunk without pooling and fc) of the image
-      resized to 224 x 224 and normalised with the ImageNet mean and std.
+      [1, 512, 7, 7] map (the ResNet18 trunk without pooling and fc, with the
+      batch axis the original files and the DAT code's reader have) of the
+      image resized to 224 x 224 and normalised with the ImageNet mean and std.
 
   compute_features.py detr EXPORT_DIR --model box_features.pt
       fills columns 0..255 of FloorPlanN/detr_features_22cls.hdf5 (datnav
@@ -127,7 +128,8 @@ def main():
                 out_path = os.path.join(folder, "resnet18_featuremap.hdf5")
                 with h5py.File(out_path + ".partial", "w") as out:
                     for key in keys:
-                        feature = model(prepare(images[key][()], args.device, 224))[0]
+                        # [1, 512, 7, 7]: the original rows keep the batch axis.
+                        feature = model(prepare(images[key][()], args.device, 224))
                         out.create_dataset(key, data=feature.cpu().numpy().astype(np.float32))
                 os.replace(out_path + ".partial", out_path)
             else:

@@ -74,13 +74,20 @@ struct ExportSummary {
   long states = 0;
   int episodes = 0;
   std::uintmax_t bytes = 0;
-  std::vector<std::string> split_files;  // test_val_split/*.json written
+  std::vector<std::string> split_files;  // test_val_split/*.json and *_22.pkl written
+  // What will stop or skew the authors' codes on this export (fewer than the
+  // 250 episodes per room type the DAT code runs, a cache rendered at another
+  // size than the 300 px its DETR box normalisation assumes); the CLI prints them.
+  std::vector<std::string> warnings;
 };
 
 // Writes OUT/FloorPlanN/ per cached scene (offline_export.h), OUT/scenes.json
 // (datnav scene id <-> folder) and OUT/test_val_split/{room_type}_{split}.json
-// with the episodes of `episode_files`, in the structure of the original
-// test_val_split pickles (a list of {scene, goal_object_type, task_data, state}).
+// with the episodes of `episode_files`, and beside each the pickle the DAT code
+// opens, OUT/test_val_split/{room_type}_{split}_22.pkl, with the original
+// fields (a list of {scene, glove_embedding, goal_object_type, task_data,
+// state}; glove_embedding is the target's one-hot [60, 1] float64 vector over
+// the 60 AI2-THOR classes, as in the original files).
 Expected<ExportSummary> export_offline(const ExportConfig& config);
 
 }  // namespace datnav

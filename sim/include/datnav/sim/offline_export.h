@@ -32,6 +32,11 @@ std::string thor_object_id(const CachedObject& object);
 std::string thor_scene_name(const std::string& room_type, int floorplan);
 
 inline constexpr const char* kDetectionFeatureFile = "detr_features_22cls.hdf5";
+// The same rows under the name the DOA and HOZ codes read (a hard link).
+inline constexpr const char* kDetectionFeatureFileDoa = "det_feature_categories.hdf5";
+// optimal_action.json's value for a category absent from the scene or
+// unreachable from the state (every state lists all 22 categories).
+inline constexpr int kOptimalActionAbsent = -1;
 inline constexpr int kDetectionFeatureColumns = 264;  // 256 features, score, label, 2 unused, box
 
 struct OfflineExportSummary {
@@ -42,7 +47,8 @@ struct OfflineExportSummary {
 };
 
 // Writes graph.json, grid.json, visible_object_map_1.5.json,
-// optimal_action.json, detr_features_22cls.hdf5, images.hdf5 (when the cache
+// optimal_action.json, detr_features_22cls.hdf5 (and its link
+// det_feature_categories.hdf5), images.hdf5 (when the cache
 // holds images) and datnav_scene.json into `out_dir` (created).
 Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
                                                     const std::string& out_dir);
