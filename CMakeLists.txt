@@ -48,6 +48,7 @@ add_subdirectory(scenes)
 add_subdirectory(agent)
 add_subdirectory(eval)
 add_subdirectory(tools)
+add_subdirectory(python)  # the datnav Python module (pybind11; docs/python.md)
 
 if(DATNAV_BUILD_TESTS)
   enable_testing()

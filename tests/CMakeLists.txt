@@ -46,6 +46,7 @@ include(eval/eval_tests.cmake)
 include(sim/cache_tests.cmake)
 include(sim/io_tests.cmake)
 include(fuzz/fuzz_tests.cmake)
+include(${PROJECT_SOURCE_DIR}/python/tests/python_tests.cmake)  # pytest of the Python module
 
 # Benchmarks (not run by ctest; figures go into the issue notes).
 add_executable(bench_sim bench/bench_sim.cpp)

@@ -16,6 +16,7 @@ PACKAGES=(
   libopenblas0-serial
   sweethome3d-furniture
   python3 python3-numpy python3-h5py python3-torch
+  pybind11-dev python3-dev python3-pytest  # the Python module and its tests (docs/python.md)
 )
 
 missing=()

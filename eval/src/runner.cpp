@@ -146,6 +146,10 @@ std::string format_duration(double seconds) {
 
 }  // namespace
 
+std::uint64_t episode_frame_key(std::uint64_t seed, const std::string& episode_id) {
+  return episode_key(seed, episode_id);
+}
+
 std::string record_to_json_line(const EpisodeRecord& r) {
   json j = {{"episode_id", r.episode_id},
             {"scene_id", r.scene_id},

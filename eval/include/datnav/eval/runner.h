@@ -83,6 +83,11 @@ struct RunSummary {
 Expected<RunSummary> run_evaluation(const RunConfig& config,
                                     const std::atomic<bool>* stop = nullptr);
 
+// The detector-noise key of an episode in a run with `seed` (what the runner
+// passes to EnvironmentInterface::reset()), so that other drivers of the same
+// episode (the Python module) see the same observations.
+std::uint64_t episode_frame_key(std::uint64_t seed, const std::string& episode_id);
+
 // Parses "i/N" (0 <= i < N).
 Expected<std::pair<int, int>> parse_shard(const std::string& text);
 

@@ -1,0 +1,335 @@
+"""The datnav Python module against the C++ environment, the runner and the CLI."""
+import gzip
+import json
+import os
+import pickle
+import subprocess
+
+import numpy as np
+import pytest
+
+import datnav
+from conftest import run_cli
+
+REFERENCE = os.environ.get("DATNAV_ENV_REFERENCE", "datnav_env_reference")
+
+
+def actions_for(episode_id, count):
+    """A fixed random action sequence (no Done) then Done."""
+    return [datnav.keyed_random(7, episode_id, i) % 5 for i in range(count)] + [5]
+
+
+def reference(path, size, seed, episodes, episode_id, actions, out):
+    """The same episode through the C++ environment directly (env_reference.cpp)."""
+    subprocess.run([REFERENCE, str(path), str(size), str(seed), str(episodes), episode_id,
+                    ",".join(map(str, actions)), str(out)], check=True)
+    raw = open(out, "rb").read()
+    return raw
+
+
+def python_bytes(env, episode, actions):
+    """What datnav.Env gives for the episode, laid out as env_reference.cpp writes it."""
+    chunks = []
+
+    def add(obs, info):
+        if "rgb" in obs:
+            assert obs["rgb"].dtype == np.uint8 and obs["rgb"].ndim == 3
+            chunks.append(obs["rgb"].tobytes())
+        assert obs["detections"].shape == (22, 5) and obs["detections"].dtype == np.float32
+        chunks.append(obs["detections"].tobytes())
+        chunks.append(obs["pose"].astype(np.float32).tobytes())
+        chunks.append(bytes([info["target_visible"], info["detector_sees"], info["collided"],
+                             info["action_success"], info["done"]]))
+
+    obs, info = env.reset(episode=episode)
+    add(obs, info)
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        add(obs, info)
+        if terminated or truncated:
+            break
+    return b"".join(chunks)
+
+
+@pytest.mark.parametrize("where", ["scene", "cache"])
+def test_env_gives_what_the_cpp_environment_gives(data, tmp_path, where):
+    episodes = datnav.episodes.load(str(data["episodes"]))
+    assert len(episodes) == 8
+    compared = 0
+    for e in episodes[:4]:
+        path = (data["scenes"] if where == "scene" else data["cache"]) / e.scene_id
+        actions = actions_for(e.episode_id, 25)
+        want = reference(path, data["size"], 3, data["episodes"], e.episode_id, actions,
+                         tmp_path / ("%s.bin" % e.episode_id))
+        env = datnav.Env(str(path), size=data["size"], seed=3)  # device "auto", as the reference
+        got = python_bytes(env, e, actions)
+        env.close()
+        assert len(got) == len(want), e.episode_id
+        assert got == want, e.episode_id
+        compared += 1
+    assert compared == 4
+
+
+def test_env_api(data):
+    e = datnav.episodes.load(str(data["episodes"]))[0]
+    env = datnav.Env(str(data["scenes"] / e.scene_id), size=data["size"], seed=1, depth=True,
+                     instance=True, device="cpu")
+    obs, info = env.reset(episode=e)
+    assert obs["rgb"].shape == (data["size"], data["size"], 3)
+    assert obs["depth"].shape == (data["size"], data["size"]) and obs["depth"].dtype == np.float32
+    assert obs["instance"].dtype == np.int32
+    assert int(obs["target"]) == datnav.CATEGORIES.index(e.object_category)
+    assert info["state"] == e.start and info["episode_id"] == e.episode_id
+    path = datnav.shortest_path(env, e.object_category)
+    assert len(path) == e.optimal_actions and path[-1] == 5
+    total = 0.0
+    for a in path:
+        obs, reward, terminated, truncated, info = env.step(a)
+        total += reward
+    assert terminated and not truncated and info["success"]
+    moves = sum(1 for a in path if a == 0)
+    assert total == pytest.approx(5 - 0.01 * len(path) + 0.01 * moves, abs=1e-4)
+    # start= and target= instead of an episode; a truncated episode.
+    env2 = datnav.Env(str(data["cache"] / e.scene_id), size=data["size"], max_steps=3)
+    obs, info = env2.reset(start=e.start, target=e.object_category)
+    assert info["state"] == e.start
+    ends = [env2.step("RotateLeft")[3] for _ in range(3)]
+    assert ends == [False, False, True]
+    # Views without copies: read-only, the same pixels.
+    env3 = datnav.Env(str(data["scenes"] / e.scene_id), size=data["size"], copy=False,
+                      device="cpu")
+    view, _ = env3.reset(episode=e)
+    assert not view["rgb"].flags.writeable
+    assert np.array_equal(view["rgb"], env.reset(episode=e)[0]["rgb"])
+
+
+def test_vector_env_equals_single_envs(data):
+    specs = [str(data["cache"] / "living_room_22"), str(data["cache"] / "living_room_24"),
+             {"scene_or_cache": str(data["cache"] / "living_room_22"), "seed": 11}]
+    steps = 120  # random actions include Done, so episodes end and auto-reset
+
+    def run_vector(workers):
+        venv = datnav.VectorEnv(specs, workers=workers, size=data["size"], seed=5)
+        obs, _ = venv.reset()
+        frames = [obs]
+        out = []
+        for t in range(steps):
+            actions = np.array([datnav.keyed_random(2, "v%d" % b, t) % 6 for b in range(3)])
+            obs, reward, terminated, truncated, info = venv.step(actions)
+            frames.append(obs)
+            out.append((reward, terminated, truncated, info["success"]))
+        venv.close()
+        return frames, out
+
+    frames, out = run_vector(2)
+    seeds = [5, 6, 11]
+    ends = 0
+    for b in range(3):
+        path = specs[b] if isinstance(specs[b], str) else specs[b]["scene_or_cache"]
+        env = datnav.Env(path, size=data["size"], seed=seeds[b])
+        obs, _ = env.reset()
+        for key in obs:
+            assert np.array_equal(frames[0][key][b], obs[key]), key
+        for t in range(steps):
+            a = datnav.keyed_random(2, "v%d" % b, t) % 6
+            obs, reward, terminated, truncated, info = env.step(a)
+            assert out[t][0][b] == np.float32(reward)
+            assert out[t][1][b] == terminated and out[t][2][b] == truncated
+            assert out[t][3][b] == info["success"]
+            if terminated or truncated:
+                ends += 1
+                obs, _ = env.reset()
+            for key in obs:
+                assert np.array_equal(frames[t + 1][key][b], obs[key]), (key, b, t)
+    assert ends > 0  # auto-reset was exercised
+    # Same seed, same arrays, whatever the number of workers.
+    frames1, out1 = run_vector(1)
+    for t in range(steps):
+        for k in range(4):
+            assert np.array_equal(out[t][k], out1[t][k])
+    assert all(np.array_equal(frames[-1][k], frames1[-1][k]) for k in frames[-1])
+
+
+class RandomAgent:
+    """The built-in random agent, written in Python: uniform over the 6 actions,
+    keyed by (seed, episode_id, step)."""
+    name = "random"
+
+    def reset(self, episode):
+        self.seed, self.key, self.step = episode["seed"], episode["episode_id"], 0
+
+    def act(self, obs):
+        a = datnav.keyed_random(self.seed, self.key, self.step) % 6
+        self.step += 1
+        return a
+
+
+def read_records(path):
+    records = [json.loads(line) for line in open(path)]
+    return sorted(records, key=lambda r: r["episode_id"])
+
+
+@pytest.mark.parametrize("where", ["scenes", "cache"])
+def test_evaluate_python_random_equals_cli_random(data, tmp_path, where):
+    source = data[where]
+    flag = "--scenes" if where == "scenes" else "--cache"
+    cli_out = tmp_path / "cli.jsonl"
+    py_out = tmp_path / "py.jsonl"
+    extra = ["--device", "cpu"] if where == "scenes" else []
+    run_cli("eval", flag, source, "--episodes", data["episodes"], "--agent", "random", "--seed", 3,
+            "--size", data["size"], "--workers", 2, "--quiet", "--out", cli_out, *extra)
+    summary = datnav.evaluate(RandomAgent(), str(source), str(data["episodes"]), str(py_out),
+                              workers=2, seed=3, size=data["size"], device="cpu")
+    assert summary["finished"] == 8
+    cli, py = read_records(cli_out), read_records(py_out)
+    assert len(cli) == len(py) == 8
+    for a, b in zip(cli, py):
+        # The run id digests the agent spec ("random" vs "python:random"); all else is equal.
+        a.pop("run"), b.pop("run")
+        assert a == b
+    assert any(len(r["actions"]) > 3 for r in py)
+    # One worker: the same records.
+    py1 = tmp_path / "py1.jsonl"
+    datnav.evaluate(RandomAgent, str(source), str(data["episodes"]), str(py1), workers=1, seed=3,
+                    size=data["size"], device="cpu")
+    assert [json.loads(x) for x in sorted(open(py1))] == [json.loads(x) for x in sorted(open(py_out))]
+    # metrics of the Python run equal datnav metrics --json of it.
+    cli_metrics = json.loads(run_cli("metrics", py_out, "--json").stdout)
+    assert datnav.metrics(str(py_out)) == cli_metrics
+
+
+class ShortestPathAgent:
+    """Follows datnav.shortest_path from each episode's start (its own blind Env)."""
+    name = "shortest-path"
+
+    def __init__(self, scenes, episodes):
+        self.scenes = scenes
+        self.episodes = {e.episode_id: e for e in datnav.episodes.load(episodes)}
+        self.envs = {}
+
+    def reset(self, episode):
+        e = self.episodes[episode["episode_id"]]
+        if e.scene_id not in self.envs:
+            self.envs[e.scene_id] = datnav.Env(os.path.join(self.scenes, e.scene_id), render=False)
+        self.plan = datnav.shortest_path(self.envs[e.scene_id], e.object_category, start=e.start)
+
+    def act(self, obs):
+        return self.plan.pop(0)
+
+
+def test_shortest_path_agent_scores_sr_100_spl_100(data, tmp_path):
+    out = tmp_path / "sp.jsonl"
+    agent = ShortestPathAgent(str(data["scenes"]), str(data["episodes"]))
+    datnav.evaluate(agent, str(data["scenes"]), str(data["episodes"]), str(out), render=False)
+    m = datnav.metrics(str(out))
+    assert m["all"]["episodes"] == 8
+    assert m["all"]["SR"] == 1.0 and m["all"]["SPL"] == 1.0
+    records = datnav.metrics([json.loads(x) for x in open(out)])
+    assert records == m
+
+
+def error_message(*args):
+    result = run_cli(*args, check=False)
+    assert result.returncode != 0
+    assert result.stderr.startswith("datnav: ")
+    return result.stderr[len("datnav: "):].strip()
+
+
+def test_bad_inputs_raise_the_cli_messages(data, tmp_path):
+    missing = str(tmp_path / "no_such_scene")
+    with pytest.raises(datnav.Error) as caught:
+        datnav.Env(missing)
+    assert str(caught.value) == error_message("path", missing, "--to", "Toaster")
+    with pytest.raises(datnav.Error) as caught:
+        datnav.episodes.load(str(tmp_path / "none.json.gz"))
+    cli = error_message("eval", "--scenes", data["scenes"], "--episodes", tmp_path / "none.json.gz",
+                        "--out", tmp_path / "x.jsonl")
+    assert str(caught.value) == cli
+    # evaluate: the runner's own message, as datnav eval prints it.
+    taken = tmp_path / "taken.jsonl"
+    taken.write_text("x\n")
+    with pytest.raises(datnav.Error) as caught:
+        datnav.evaluate("random", str(data["scenes"]), str(data["episodes"]), str(taken))
+    assert str(caught.value) == error_message("eval", "--scenes", data["scenes"], "--episodes",
+                                              data["episodes"], "--out", taken)
+    with pytest.raises(datnav.Error, match="unknown agent"):
+        datnav.evaluate("bogus", str(data["scenes"]), str(data["episodes"]), str(tmp_path / "b"))
+    env = datnav.Env(str(data["cache"] / "living_room_22"), size=data["size"])
+    with pytest.raises(datnav.Error, match="call reset"):
+        env.step(0)
+    env.reset()
+    for bad in (6, -1, "Jump", 2.5, None, 10**30):
+        with pytest.raises(datnav.Error, match="action"):
+            env.step(bad)
+    with pytest.raises(datnav.Error, match="not a reachable state"):
+        env.reset(start="99.00|99.00|0|0", target="Chair")
+    with pytest.raises(datnav.Error, match="did you mean"):
+        env.reset(start=env.state, target="Chiar")
+    env.step("Done")
+    with pytest.raises(datnav.Error, match="episode is over"):
+        env.step(0)
+    env.close()
+    with pytest.raises(datnav.Error, match="closed"):
+        env.step(0)
+    with pytest.raises(datnav.Error, match="closed"):
+        env.reset()
+    with pytest.raises(datnav.Error, match="48 x 48"):
+        datnav.Env(str(data["cache"] / "living_room_22"), size=64)
+
+
+def test_agent_exceptions_reach_the_caller(data, tmp_path):
+    class Failing:
+        def __init__(self):
+            self.calls = 0
+
+        def act(self, obs):
+            self.calls += 1
+            if self.calls > 250:
+                raise RuntimeError("agent bug")
+            return 1
+
+    out = tmp_path / "f.jsonl"
+    with pytest.raises(RuntimeError, match="agent bug"):
+        datnav.evaluate(Failing(), str(data["cache"]), str(data["episodes"]), str(out),
+                        size=data["size"])
+    # Only the episode the agent finished itself is kept (200 rotations: the
+    # living-room limit); the one its exception cut short is not written.
+    records = read_records(out)
+    assert len(records) == 1
+    assert records[0]["L"] == 200 and set(records[0]["actions"]) == {"RotateLeft"}
+    with pytest.raises(datnav.Error, match="agent bad"):
+        datnav.evaluate(lambda obs: 17, str(data["cache"]), str(data["episodes"]),
+                        str(tmp_path / "g.jsonl"), size=data["size"], name="bad")
+
+
+def test_export_loads_as_the_dat_code_reads_it(data, tmp_path):
+    out = tmp_path / "export"
+    result = run_cli("export-offline", "--cache", data["cache"], "--out", out, "--episodes",
+                     data["episodes"], "--quiet")
+    assert "250" in result.stdout + result.stderr  # the DAT code's hard-coded episode count
+    assert "300" in result.stdout + result.stderr  # cache rendered at 48, not 300
+    episodes = [json.loads(x) for x in [json.dumps(e) for e in json.load(
+        gzip.open(data["episodes"]))["episodes"]]]
+    split = out / "test_val_split" / "living_room_test_22.pkl"
+    with open(split, "rb") as f:
+        rows = pickle.load(f)
+    assert (out / "test_val_split" / "living_room_test.json").exists()
+    assert isinstance(rows, list) and len(rows) == len(episodes)
+    for row in rows:
+        assert set(row) == {"scene", "state", "task_data", "goal_object_type", "glove_embedding"}
+        assert row["scene"].startswith("FloorPlan")
+        x, z, rotation, horizon = row["state"].split("|")
+        float(x), float(z), int(rotation), int(horizon)
+        assert row["goal_object_type"] in datnav.CATEGORIES
+        assert row["task_data"] and all(t.split("|")[0] == row["goal_object_type"]
+                                        for t in row["task_data"])
+        assert row["glove_embedding"].shape == (60, 1)
+        assert row["glove_embedding"].dtype == np.float64
+        assert row["glove_embedding"].sum() == 1.0
+        # Every object id is one the visibility map knows.
+        visible = json.load(open(out / row["scene"] / "visible_object_map_1.5.json"))
+        assert all(t in visible for t in row["task_data"])
+    # optimal_action.json: every category, "absent" ones included.
+    optimal = json.load(open(out / rows[0]["scene"] / "optimal_action.json"))
+    first = next(iter(optimal.values()))
+    assert set(first) == set(datnav.CATEGORIES)
