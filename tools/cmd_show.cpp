@@ -26,6 +26,8 @@ Expected<bool> check_output_file(const std::string& file) {
   if (folder.empty()) folder = ".";
   std::error_code ec;
   if (fs::is_directory(file, ec)) return make_error(file, "is a folder; name the output file");
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    return make_error(file, "cannot be written: " + folder.string() + " is not a folder");
   if (!fs::is_directory(folder, ec))
     return make_error(file, "cannot be written: folder " + folder.string() + " does not exist");
   if (::access(folder.c_str(), W_OK) != 0)
@@ -307,8 +309,8 @@ Runner add_video(CLI::App& app) {
     for (const std::string& target : {args->video.out, args->video.frames_dir}) {
       if (target.empty()) continue;
       std::cout << "wrote " << target << " (" << summary->frames << " frames, " << summary->width
-                << "x" << summary->height << ", " << args->video.fps << " fps) in " << std::fixed
-                << std::setprecision(1) << summary->seconds << " s\n";
+                << "x" << summary->height << ", " << std::defaultfloat << args->video.fps
+                << " fps) in " << std::fixed << std::setprecision(1) << summary->seconds << " s\n";
     }
     return 0;
   };

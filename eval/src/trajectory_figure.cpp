@@ -505,11 +505,14 @@ Expected<TrajectoryFigure> draw_comparison(const World& world, const BaseMap& ma
     const AgentPose& parting = path_a->poses[k - 1];
     cv::circle(image, rounded(at.pixel(parting.x(c), parting.z(c))), int(s.marker * 1.6),
                cv::Scalar(0, 0, 0), s.line, cv::LINE_AA);
-    cv::putText(image, "step " + std::to_string(k),
-                rounded(at.pixel(parting.x(c), parting.z(c))) +
-                    cv::Point(int(s.marker * 1.8), -int(s.marker * 1.2)),
-                cv::FONT_HERSHEY_SIMPLEX, s.font, cv::Scalar(0, 0, 0), s.font_thickness + 1,
-                cv::LINE_AA);
+    // The label right of the ring, or left of it where the map ends.
+    const std::string label_text = "step " + std::to_string(k);
+    const cv::Point centre = rounded(at.pixel(parting.x(c), parting.z(c)));
+    cv::Point label_at = centre + cv::Point(int(s.marker * 1.8), -int(s.marker * 1.2));
+    if (label_at.x + text_width(label_text, s) + 4 > image.cols)
+      label_at.x = centre.x - int(s.marker * 1.8) - text_width(label_text, s);
+    cv::putText(image, label_text, label_at, cv::FONT_HERSHEY_SIMPLEX, s.font, cv::Scalar(0, 0, 0),
+                s.font_thickness + 1, cv::LINE_AA);
     auto action_at = [k](const EpisodeRecord& r) {
       return k <= int(r.actions.size()) ? r.actions[k - 1] : std::string("(ended)");
     };

@@ -17,3 +17,7 @@ set_tests_properties(offline_export_python PROPERTIES TIMEOUT 600)
 datnav_add_test(test_trajectory_figure eval/test_trajectory_figure.cpp datnav_eval opencv_imgcodecs)
 datnav_add_test(test_episode_video eval/test_episode_video.cpp datnav_eval opencv_imgcodecs
                 opencv_videoio)
+# datnav show / video end to end, with every bad-input path.
+add_test(NAME cli_show_video
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_show.sh)
+set_tests_properties(cli_show_video PROPERTIES TIMEOUT 600)
