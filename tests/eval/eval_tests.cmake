@@ -21,3 +21,6 @@ datnav_add_test(test_episode_video eval/test_episode_video.cpp datnav_eval openc
 add_test(NAME cli_show_video
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_show.sh)
 set_tests_properties(cli_show_video PROPERTIES TIMEOUT 600)
+# tools/plot.py (python3-matplotlib): training curves and result plots, numbers checked by hand.
+add_test(NAME plot_python
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plot.sh)
