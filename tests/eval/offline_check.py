@@ -10,6 +10,7 @@ import collections
 import gzip
 import json
 import os
+import pickle
 import sys
 
 import h5py
@@ -221,7 +222,19 @@ def main():
     split_dir = os.path.join(export_dir, "test_val_split")
     lists = {}
     for name in os.listdir(split_dir):
-        lists[name] = json.load(open(os.path.join(split_dir, name)))
+        if name.endswith(".json"):
+            lists[name] = json.load(open(os.path.join(split_dir, name)))
+    # Beside each list, the pickle the DAT code opens, with the same episodes.
+    for name, items in lists.items():
+        pickled = pickle.load(open(os.path.join(split_dir, name[:-5] + "_22.pkl"), "rb"))
+        check(len(pickled) == len(items), name + ": pickle length")
+        for p, j in zip(pickled, items):
+            check(set(p) == {"scene", "glove_embedding", "goal_object_type", "task_data", "state"},
+                  name + ": pickle fields")
+            check(all(p[k] == j[k] for k in ("scene", "goal_object_type", "task_data", "state")),
+                  name + ": pickle differs from the JSON")
+            check(p["glove_embedding"].shape == (60, 1) and p["glove_embedding"].sum() == 1,
+                  name + ": glove_embedding")
     total = sum(len(v) for v in lists.values())
     check(total == len(episodes), "test_val_split holds %d episodes, not %d" % (total, len(episodes)))
     by_id = {}

@@ -194,12 +194,23 @@ TEST_F(OfflineCache, ExportWritesEveryScene) {
   EXPECT_EQ(summary->scenes, 3);
   EXPECT_EQ(summary->episodes, 16);
   for (const char* folder : {"FloorPlan205", "FloorPlan222", "FloorPlan224"}) {
-    for (const char* file : {"graph.json", "grid.json", "visible_object_map_1.5.json",
-                             "optimal_action.json", "images.hdf5", "detr_features_22cls.hdf5"})
+    for (const char* file :
+         {"graph.json", "grid.json", "visible_object_map_1.5.json", "optimal_action.json",
+          "images.hdf5", "detr_features_22cls.hdf5", "det_feature_categories.hdf5"})
       EXPECT_TRUE(fs::exists(*dir_ / "export" / folder / file)) << folder << "/" << file;
+    // The DOA / HOZ name is the same file (a hard link).
+    EXPECT_TRUE(fs::equivalent(*dir_ / "export" / folder / "detr_features_22cls.hdf5",
+                               *dir_ / "export" / folder / "det_feature_categories.hdf5"));
   }
-  ASSERT_EQ(summary->split_files.size(), 1u);
+  ASSERT_EQ(summary->split_files.size(), 2u);
   EXPECT_EQ(summary->split_files[0], "test_val_split/living_room_test.json");
+  EXPECT_EQ(summary->split_files[1], "test_val_split/living_room_test_22.pkl");
+  // Fewer than the DAT code's 250 episodes per room type, and a cache not at 300 px: said.
+  ASSERT_FALSE(summary->warnings.empty());
+  bool count_said = false;
+  for (const auto& w : summary->warnings)
+    count_said |= w.find("living_room_test_22.pkl holds 16 episodes") != std::string::npos;
+  EXPECT_TRUE(count_said);
 }
 
 }  // namespace

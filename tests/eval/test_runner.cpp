@@ -296,5 +296,47 @@ TEST_F(Runner, BadInput) {
   EXPECT_EQ(parse_shard("1/4")->second, 4);
 }
 
+// episode_frame_key() is the key the runner resets each episode with: replaying
+// a record's actions on an environment reset with it gives the detector's
+// first sight the record holds (with detector noise, so the key matters).
+TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
+  auto c = config("random", "keyed.jsonl", 2);
+  c.environment.detector.miss_rate = 0.4f;
+  c.environment.detector.false_positive_rate = 0.3f;
+  c.environment.detector.false_positive_max_confidence = 0.9f;
+  ASSERT_TRUE(run_evaluation(c).ok());
+  auto records = read_results({c.out});
+  ASSERT_TRUE(records.ok());
+  auto episodes = read_episodes(c.episodes_file);
+  ASSERT_TRUE(episodes.ok());
+  auto scenes = discover_scenes(c.scenes_dir);
+  ASSERT_TRUE(scenes.ok());
+  ASSERT_TRUE(validate_against(*episodes, *scenes, c.protocol, c.episodes_file).ok());
+  EnvironmentConfig env_config = c.environment;
+  env_config.detector.seed = c.seed;
+  int differs_with_another_key = 0;
+  for (const EpisodeRecord& r : *records) {
+    const Episode& e = *std::find_if(episodes->begin(), episodes->end(), [&](const Episode& x) {
+      return x.episode_id == r.episode_id;
+    });
+    auto env = open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, env_config);
+    ASSERT_TRUE(env.ok()) << env.error().message;
+    auto first_sight = [&](std::uint64_t key) {
+      (*env)->reset(e.start, *target_category_index(e.object_category), key);
+      if ((*env)->truth().detector_sees) return 0;
+      for (std::size_t i = 0; i < r.actions.size(); ++i) {
+        (*env)->step(*parse_action(r.actions[i]));
+        if ((*env)->truth().detector_sees) return static_cast<int>(i) + 1;
+      }
+      return -1;
+    };
+    EXPECT_EQ(first_sight(episode_frame_key(c.seed, e.episode_id)), r.seen_step_detector)
+        << r.episode_id;
+    differs_with_another_key +=
+        first_sight(episode_frame_key(c.seed + 1, e.episode_id)) != r.seen_step_detector;
+  }
+  EXPECT_GT(differs_with_another_key, 0) << "the key must matter for this test to mean anything";
+}
+
 }  // namespace
 }  // namespace datnav

@@ -77,8 +77,9 @@ TEST(OfflineExport, GraphFollowsTheOriginalControllerRules) {
   // Every category is listed; an absent one (no toaster here) says so.
   EXPECT_EQ(optimal[from].size(), std::size_t(kNumTargetCategories));
   EXPECT_EQ(optimal[from]["Toaster"].get<int>(), kOptimalActionAbsent);
-  // DOA's and HOZ's name for the detection rows.
-  EXPECT_TRUE(fs::exists(dir / "out" / kDetectionFeatureFileDoa));
+  // DOA's and HOZ's name for the detection rows: only with them (nothing rendered here).
+  EXPECT_FALSE(fs::exists(dir / "out" / kDetectionFeatureFile));
+  EXPECT_FALSE(fs::exists(dir / "out" / kDetectionFeatureFileDoa));
 }
 
 }  // namespace
