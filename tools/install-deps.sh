@@ -17,6 +17,10 @@ PACKAGES=(
   sweethome3d-furniture
   python3 python3-numpy python3-h5py python3-torch
   pybind11-dev python3-dev python3-pytest  # the Python module and its tests (docs/python.md)
+  # datnav video writes MP4 (fourcc mp4v) through libopencv-videoio's ffmpeg backend (in
+  # libopencv-dev); tools/plot.py and tools/report.py use matplotlib; the report test
+  # opens the page in headless Chromium.
+  python3-matplotlib chromium
 )
 
 missing=()

@@ -21,13 +21,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace figure;
 
-// The detector noise key of an episode: the same key as runner.cpp's
-// episode_key(), so that a replay sees the detector rows the eval run saw
-// (test_episode_video checks a replay against eval's first-sight step).
-std::uint64_t frame_key_of(std::uint64_t seed, const std::string& episode_id) {
-  return keyed_random(seed, episode_id, 0x5eed);
-}
-
 // Shortest-path planner for privileged agents (the oracle) played live.
 class Planner : public PrivilegedView {
  public:
@@ -281,7 +274,8 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
     }
     source.agent->reset(spec);
   }
-  const Observation* obs = &env.reset(start, spec.target, frame_key_of(spec.seed, spec.episode_id));
+  const Observation* obs =
+      &env.reset(start, spec.target, episode_frame_key(spec.seed, spec.episode_id));
   path.poses.push_back(env.pose());
   int seen_gt = env.truth().target_visible ? 0 : -1;
   int seen_detector = env.truth().detector_sees ? 0 : -1;

@@ -24,3 +24,7 @@ set_tests_properties(cli_show_video PROPERTIES TIMEOUT 600)
 # tools/plot.py (python3-matplotlib): training curves and result plots, numbers checked by hand.
 add_test(NAME plot_python
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_plot.sh)
+# tools/report.py opened in headless Chromium: screenshot, links, figures = metrics --json.
+add_test(NAME report_chromium
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_report.sh)
+set_tests_properties(report_chromium PROPERTIES TIMEOUT 600)
