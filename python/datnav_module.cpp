@@ -638,13 +638,28 @@ class PyVectorEnv {
     check_open();
     if (!started_) raise("datnav.VectorEnv.step", "call reset() first");
     std::vector<Action> actions;
-    auto sequence = py::reinterpret_borrow<py::sequence>(py::isinstance<py::array>(actions_object)
-                                                             ? actions_object.attr("tolist")()
-                                                             : actions_object);
-    if (static_cast<int>(py::len(sequence)) != size())
-      raise("datnav.VectorEnv.step", "expected " + std::to_string(size()) + " actions, got " +
-                                         std::to_string(py::len(sequence)));
-    for (auto a : sequence) actions.push_back(parse_action_object(a));
+    const py::ssize_t count = py::len(actions_object);
+    if (count != size())
+      raise("datnav.VectorEnv.step",
+            "expected " + std::to_string(size()) + " actions, got " + std::to_string(count));
+    if (py::isinstance<py::array>(actions_object) &&
+        py::reinterpret_borrow<py::array>(actions_object).dtype().kind() == 'i') {
+      // An integer array (the usual case): read directly, no Python objects.
+      auto values = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(
+          actions_object);
+      if (values.ndim() != 1)
+        raise("datnav.VectorEnv.step", "expected a 1-D array of " + std::to_string(size()) +
+                                           " actions, got " + std::to_string(values.ndim()) +
+                                           " dimensions");
+      for (py::ssize_t b = 0; b < count; ++b) {
+        const std::int64_t a = values.at(b);
+        if (a < 0 || a >= kNumActions)
+          raise("action " + std::to_string(a), "out of range; expected 0..5 (MoveAhead .. Done)");
+        actions.push_back(static_cast<Action>(a));
+      }
+    } else {
+      for (auto a : actions_object) actions.push_back(parse_action_object(a));
+    }
     ObsArrays obs(layout_, size());
     py::array_t<float> rewards(size());
     py::array_t<bool> terminated(size()), truncated(size());

@@ -41,11 +41,28 @@ def cpp_loop(binary, path, size, render, steps, start, target):
     return json.loads(out)["steps_per_s"]
 
 
-def vector_loop(path, envs, workers, size, steps):
-    venv = datnav.VectorEnv([path] * envs, workers=workers, size=size, render=True)
+def single_random_loop(path, size, render, steps):
+    """One Env doing what each VectorEnv slot does: random starts (reset()),
+    random actions without Done, 100-step episodes."""
+    env = datnav.Env(path, size=size, render=render, device="cpu", max_steps=100)
+    env.reset()
+    actions = [datnav.keyed_random(0, "bench", t) % 5 for t in range(steps)]
+    t0 = time.perf_counter()
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            env.reset()
+    seconds = time.perf_counter() - t0
+    env.close()
+    return steps / seconds
+
+
+def vector_loop(path, envs, workers, size, steps, render):
+    venv = datnav.VectorEnv([path] * envs, workers=workers, size=size, render=render,
+                            max_steps=100)
     venv.reset()
     rounds = max(1, steps // envs)
-    actions = [np.array([datnav.keyed_random(b, "bench", t) % 6 for b in range(envs)])
+    actions = [np.array([datnav.keyed_random(b, "bench", t) % 5 for b in range(envs)])
                for t in range(rounds)]
     t0 = time.perf_counter()
     for a in actions:
@@ -66,27 +83,37 @@ def main():
     p.add_argument("--vector", type=int, default=8)
     p.add_argument("--workers", type=int, default=8)
     p.add_argument("--target", default="")
+    p.add_argument("--repeat", type=int, default=3)
     args = p.parse_args()
     env = datnav.Env(args.cache, size=args.cache_size or args.size, render=False)
     obs, info = env.reset()
     start, target = info["state"], args.target or info["target_name"]
     env.close()
     result = {"start": start, "target": target}
+    # Best of --repeat runs, Python and C++ interleaved (the machine is shared).
     for name, path, render, size, steps in [
             ("cache_no_render", args.cache, False, args.cache_size or args.size, args.steps * 50),
+            ("cache_render_%d" % (args.cache_size or args.size), args.cache, True,
+             args.cache_size or args.size, args.steps * 5),
             ("live_no_render", args.scene, False, args.size, args.steps * 5),
             ("live_render_%d" % args.size, args.scene, True, args.size, args.steps)]:
-        py = python_loop(path, size, render, steps, start, target)
-        cpp = cpp_loop(args.cpp, path, size, render, steps, start, target)
+        py = cpp = 0
+        for _ in range(args.repeat):
+            py = max(py, python_loop(path, size, render, steps, start, target))
+            cpp = max(cpp, cpp_loop(args.cpp, path, size, render, steps, start, target))
         result[name] = {"python_steps_per_s": round(py, 1), "cpp_steps_per_s": round(cpp, 1),
                         "python_overhead_percent": round(100 * (cpp / py - 1), 1)}
-    one = vector_loop(args.cache, 1, 1, args.cache_size or args.size, args.steps * 10)
-    many = vector_loop(args.cache, args.vector, args.workers, args.cache_size or args.size,
-                       args.steps * 10)
-    result["vector_cache"] = {"envs": args.vector, "workers": args.workers,
-                              "one_env_steps_per_s": round(one, 1),
-                              "vector_steps_per_s": round(many, 1),
-                              "speedup": round(many / one, 2)}
+    size = args.cache_size or args.size
+    for render, steps in [(False, args.steps * 50), (True, args.steps * 5)]:
+        single = max(single_random_loop(args.cache, size, render, steps)
+                     for _ in range(args.repeat))
+        row = {"one_env_steps_per_s": round(single, 1)}
+        for workers in sorted({1, args.workers}):
+            many = max(vector_loop(args.cache, args.vector, workers, size, steps, render)
+                       for _ in range(args.repeat))
+            row["vector%d_workers%d_steps_per_s" % (args.vector, workers)] = round(many, 1)
+            row["speedup_workers%d" % workers] = round(many / single, 2)
+        result["vector_cache_" + ("render" if render else "no_render")] = row
     print(json.dumps(result, indent=1))
 
 

@@ -275,6 +275,20 @@ def test_bad_inputs_raise_the_cli_messages(data, tmp_path):
         env.reset()
     with pytest.raises(datnav.Error, match="48 x 48"):
         datnav.Env(str(data["cache"] / "living_room_22"), size=64)
+    venv = datnav.VectorEnv([str(data["cache"] / "living_room_22")] * 2, size=data["size"])
+    with pytest.raises(datnav.Error, match="call reset"):
+        venv.step([0, 0])
+    venv.reset()
+    for bad, message in [([0], "expected 2 actions"), (np.array([0, 9]), "action 9"),
+                         ([0, "Fly"], "Fly"), (np.zeros((2, 1), dtype=int), "1-D")]:
+        with pytest.raises(datnav.Error, match=message):
+            venv.step(bad)
+    venv.step(np.array([0, 1]))
+    venv.close()
+    with pytest.raises(datnav.Error, match="closed"):
+        venv.step([0, 0])
+    with pytest.raises(datnav.Error, match="no_such"):
+        datnav.VectorEnv([str(tmp_path / "no_such")])
 
 
 def test_agent_exceptions_reach_the_caller(data, tmp_path):
