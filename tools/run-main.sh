@@ -31,3 +31,8 @@ runs=(--run Random="$OUT/main/random.jsonl" --run Baseline="$OUT/main/baseline.j
       --run DAT="$OUT/main/dat.jsonl" --run Oracle="$OUT/main/oracle.jsonl")
 $D table --kind sota "${runs[@]}"
 $D table --kind phase "${runs[@]}"
+# Pictures: a trajectory figure (datnav show) and a video (datnav video) of one success
+# and one failure of each agent, the plots and the metrics on one page (docs/pictures.md).
+/usr/bin/python3 tools/report.py --datnav "$D" --scenes "$OUT/main/scenes" --out "$OUT/main/report" \
+  Random="$OUT/main/random.jsonl" Baseline="$OUT/main/baseline.jsonl" DAT="$OUT/main/dat.jsonl" \
+  Oracle="$OUT/main/oracle.jsonl"
