@@ -301,10 +301,14 @@ Expected<AgentPose> parse_state_key(const World& world, const std::string& key,
   pose.iz = int(std::lround(z / grid));
   pose.rotation = rotation;
   pose.horizon = horizon;
-  if (world.graph.state_of(pose) < 0)
+  const int state = world.graph.state_of(pose);
+  if (state < 0)
     return make_error(where, "pose " + key + " is not a reachable state of scene " +
                                  world.scene->name + " (records made on another scene library?)");
-  return pose;
+  // The graph's pose carries the floor height under it (the camera stands on
+  // it), which the key does not: a replay renders from exactly where the eval
+  // run's camera was.
+  return world.graph.pose(state);
 }
 
 double spl_of(const EpisodeRecord& r) {

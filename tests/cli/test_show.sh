@@ -87,6 +87,33 @@ print(k if k or len(x) == len(y) else min(len(x), len(y)) + 1)' \
   --size 64 --frames "$work/live" >"$work/live.out" 2>&1 &&
   [ "$(ls "$work/live" | wc -l)" -eq $((success_len + 1)) ] && grep -q "success, L $success_len" "$work/live.out" &&
   ok || { bad "live video"; cat "$work/live.out"; }
+# Replaying the oracle's eval record and playing the oracle live give the same MP4 bytes
+# (same poses, camera heights, detector rows and captions).
+"$DATNAV" video "$work/oracle.jsonl" --scenes "$work/lib" --episode "$success" --size 64 --render-size 64 \
+  --out "$work/oracle_replay.mp4" >/dev/null 2>&1 &&
+  "$DATNAV" video --scenes "$work/lib" --episodes "$work/e.json.gz" --agent oracle --episode "$success" \
+    --size 64 --out "$work/oracle_live.mp4" >/dev/null 2>&1 &&
+  cmp -s "$work/oracle_replay.mp4" "$work/oracle_live.mp4" && ok || bad "oracle replay != live"
+
+# A DAT agent live (LibTorch builds only): the shipped checkpoint played live gives the same
+# MP4 bytes as the replay of its eval record (same seed, its own 300 px renders).
+if grep -qE '^ +dat-init ' <<<"$("$DATNAV" --help)"; then
+  models=$(cd "$(dirname "$0")/../../models" && pwd)
+  first=$(python3 -c 'import gzip, json, sys; print(json.load(gzip.open(sys.argv[1]))["episodes"][0]["episode_id"])' \
+    "$work/e.json.gz")
+  python3 -c 'import gzip, json, sys
+d = json.load(gzip.open(sys.argv[1])); d["episodes"] = d["episodes"][:1]
+json.dump(d, gzip.open(sys.argv[2], "wt"))' "$work/e.json.gz" "$work/one.json.gz"
+  "$DATNAV" eval --scenes "$work/lib" --episodes "$work/one.json.gz" --agent "dat:$models/dat-cpu.pt" --seed 1 \
+    --quiet --out "$work/dat.jsonl" 2>/dev/null &&
+    "$DATNAV" video "$work/dat.jsonl" --scenes "$work/lib" --episode "$first" --out "$work/replay.mp4" \
+      >/dev/null 2>"$work/dat.err" &&
+    "$DATNAV" video --scenes "$work/lib" --episodes "$work/one.json.gz" --agent "dat:$models/dat-cpu.pt" \
+      --seed 1 --episode "$first" --out "$work/live.mp4" >/dev/null 2>>"$work/dat.err" &&
+    cmp -s "$work/replay.mp4" "$work/live.mp4" && ok || { bad "DAT live video != replay"; cat "$work/dat.err"; }
+else
+  echo "show/video: no dat-init command (built without LibTorch): live DAT video skipped"
+fi
 
 # Bad input: one message, exit 1, nothing written.
 mkdir -p "$work/outdir"
