@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -198,13 +199,60 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
   return nullptr;
 }
 
-constexpr unsigned kReadFlags = aiProcess_Triangulate | aiProcess_SortByPType;
-constexpr unsigned kPostFlags = aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
+// Reading is in two steps so that a malformed file is refused before any
+// post-processing touches it: ReadFile runs only assimp's own validator
+// (faces whose indices pass the vertex count: the SEGVs of
+// tests/fuzz/crashes/ply), then read_checked() refuses empty faces (the
+// ai_assert aborts in TriangulateProcess) and non-finite vertices, and only
+// then are the faces triangulated and sorted, and the vertices joined (which
+// would merge NaNs away silently).
+constexpr unsigned kReadFlags = aiProcess_ValidateDataStructure;
+constexpr unsigned kPostFlags = aiProcess_Triangulate | aiProcess_SortByPType |
+                                aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
 
 void configure(Assimp::Importer& importer) {
   importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
                               aiPrimitiveType_POINT | aiPrimitiveType_LINE);
 }
+
+// Reads `file` (named `path` in messages) with `importer`, checks what
+// post-processing would trip over, and post-processes it. Nullptr on success.
+std::optional<Error> read_checked(Assimp::Importer& importer, const std::string& file,
+                                  const std::string& path) {
+  const aiScene* ai = importer.ReadFile(file, kReadFlags);
+  if (!ai || !ai->mRootNode) {
+    return make_error(path, std::string("assimp could not read it: ") + importer.GetErrorString());
+  }
+  for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
+    const aiMesh& mesh = *ai->mMeshes[m];
+    const std::string name = "mesh '" + std::string(mesh.mName.C_Str()) + "'";
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D& p = mesh.mVertices[v];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
+        return make_error(
+            path, name + " vertex " + std::to_string(v) + " is not finite (NaN or infinity)");
+      }
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices == 0 || !face.mIndices)
+        return make_error(path, name + " face " + std::to_string(f) + " has no vertices");
+      for (unsigned i = 0; i < face.mNumIndices; ++i) {
+        if (face.mIndices[i] >= mesh.mNumVertices)
+          return make_error(path, name + " face " + std::to_string(f) + " refers to vertex " +
+                                      std::to_string(face.mIndices[i]) + " of " +
+                                      std::to_string(mesh.mNumVertices));
+      }
+    }
+  }
+  if (!importer.ApplyPostProcessing(kPostFlags))
+    return make_error(path,
+                      std::string("assimp post-processing failed: ") + importer.GetErrorString());
+  return std::nullopt;
+}
+
+// Starts the child's own message in the pipe, after anything assimp printed.
+constexpr const char* kMessageMark = "\036datnav:";  // \036: ASCII record separator
 
 // Reads `path` with assimp in a forked child, as import_mesh() will: an
 // assimp hang or crash on a malformed file ends the child, not this process.
@@ -235,15 +283,15 @@ std::optional<Error> probe_in_child(const std::string& path, double time_limit_s
     }
     if (pid == 0) {
       close(fds[0]);
+      // What assimp prints on its way down (an ai_assert's text) goes to the
+      // parent, which puts it in its one message, not onto the user's stderr.
+      dup2(fds[1], STDERR_FILENO);
       Assimp::Importer importer;
       configure(importer);
       std::string message;
       int code = 0;
-      if (!importer.ReadFile(path, kReadFlags) || !importer.GetScene()->mRootNode) {
-        message = std::string("assimp could not read it: ") + importer.GetErrorString();
-        code = 1;
-      } else if (!importer.ApplyPostProcessing(kPostFlags)) {
-        message = std::string("assimp post-processing failed: ") + importer.GetErrorString();
+      if (auto failed = read_checked(importer, path, path)) {
+        message = kMessageMark + failed->message;
         code = 1;
       }
       for (std::size_t sent = 0; sent < message.size();) {
@@ -286,11 +334,22 @@ std::optional<Error> probe_in_child(const std::string& path, double time_limit_s
       return make_error(path, std::string("assimp did not finish reading it within ") + limit +
                                   " s (a malformed file?); stopped");
     }
-    if (WIFSIGNALED(status))
+    if (WIFSIGNALED(status)) {
+      // The last line assimp printed (an ai_assert's file, line and test), if any.
+      std::string said = message.substr(0, message.find(kMessageMark));
+      while (!said.empty() && std::isspace(static_cast<unsigned char>(said.back())))
+        said.pop_back();
+      said = said.substr(said.find_last_of('\n') + 1);
+      if (said.size() > 200) said.resize(200);
       return make_error(path, std::string("assimp crashed reading it (") +
-                                  strsignal(WTERMSIG(status)) + "): a malformed file?");
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-      return make_error(path, message.empty() ? "assimp could not read it" : message);
+                                  strsignal(WTERMSIG(status)) + (said.empty() ? "" : ": ") + said +
+                                  "): a malformed file?");
+    }
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      const auto mark = message.rfind(kMessageMark);
+      if (mark == std::string::npos) return make_error(path, "assimp could not read it");
+      return Error{message.substr(mark + std::strlen(kMessageMark))};
+    }
     return std::nullopt;
   }();
   std::lock_guard<std::mutex> lock(mutex);
@@ -344,7 +403,7 @@ Expected<bool> check_ply_header(const std::string& path) {
     if (t.empty()) return bad("empty line");
     const bool ascii = format == "ascii";
     if (t[0] == "format") {
-      if (t.size() != 3 ||
+      if (t.size() != 3 || t[2] != "1.0" ||
           (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian"))
         return bad("expected \"format ascii|binary_little_endian|binary_big_endian 1.0\"");
       format = t[1];
@@ -388,8 +447,6 @@ Expected<bool> check_ply_header(const std::string& path) {
   return true;
 }
 
-namespace {}  // namespace
-
 bool split_archive_path(const std::string& path, std::string& archive, std::string& inner) {
   const auto bang = path.find('!');
   if (bang == std::string::npos) return false;
@@ -427,35 +484,8 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
     }
   }
   configure(importer);
-  // Vertices are checked before JoinIdenticalVertices, which silently merges NaNs away.
-  ctx.ai = importer.ReadFile(file_to_read, kReadFlags);
-  if (!ctx.ai || !ctx.ai->mRootNode) {
-    return make_error(path, std::string("assimp could not read it: ") + importer.GetErrorString());
-  }
-  for (unsigned m = 0; m < ctx.ai->mNumMeshes; ++m) {
-    const aiMesh& mesh = *ctx.ai->mMeshes[m];
-    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
-      const aiVector3D& p = mesh.mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        return make_error(path, "mesh '" + std::string(mesh.mName.C_Str()) + "' vertex " +
-                                    std::to_string(v) + " is not finite (NaN or infinity)");
-      }
-    }
-    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
-      const aiFace& face = mesh.mFaces[f];
-      for (unsigned i = 0; i < face.mNumIndices; ++i) {
-        if (face.mIndices[i] >= mesh.mNumVertices)
-          return make_error(path, "mesh '" + std::string(mesh.mName.C_Str()) + "' face " +
-                                      std::to_string(f) + " refers to vertex " +
-                                      std::to_string(face.mIndices[i]) + " of " +
-                                      std::to_string(mesh.mNumVertices));
-      }
-    }
-  }
-  ctx.ai = importer.ApplyPostProcessing(kPostFlags);
-  if (!ctx.ai)
-    return make_error(path,
-                      std::string("assimp post-processing failed: ") + importer.GetErrorString());
+  if (auto failed = read_checked(importer, file_to_read, path)) return *failed;
+  ctx.ai = importer.GetScene();
   for (unsigned i = 0; i < ctx.ai->mNumMaterials; ++i) {
     ctx.out.materials.push_back(convert_material(ctx, *ctx.ai->mMaterials[i]));
   }

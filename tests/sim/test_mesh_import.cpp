@@ -139,22 +139,34 @@ TEST(MeshImport, MalformedPlyFilesNeverHangOrKillTheProcess) {
       {"misspelt_end", ply("end_heade", "3 0 1 2\n"), "unknown keyword \"end_heade\""},
       {"no_end", "ply\nformat ascii 1.0\nelement vertex 3\n", "no end_header"},
       {"bad_format", "ply\nformat text 1.0\nend_header\n", "line 2"},
+      {"bad_version", "ply\nformat ascii 2.0\nend_header\n", "line 2"},
       {"too_many", ply("end_header", "3 0 1 2\n", 900), "declares 900 entries"},
-      // Aborts in TriangulateProcess (ai_assert) inside assimp.
-      {"empty_face", ply("end_header", "0\n"), "assimp crashed reading it"},
-      // Crashes assimp (segmentation fault) with a negative index.
-      {"negative_index", ply("end_header", "4 0 1 2 -5\n"), "assimp crashed reading it"},
-      {"index_out_of_range", ply("end_header", "4 0 1 2 9\n"), "refers to vertex 9 of 4"},
+      // Aborted assimp 5.2.5 in TriangulateProcess (ai_assert) when it was
+      // asked to triangulate inside ReadFile; refused before post-processing now.
+      {"empty_face", ply("end_header", "0\n"), "mesh '' face 0 has no vertices"},
+      // Crashed assimp (segmentation fault) in its scene preprocessing; its
+      // validator refuses it now.
+      {"negative_index", ply("end_header", "4 0 1 2 -5\n"), "is out of range"},
+      {"index_out_of_range", ply("end_header", "4 0 1 2 9\n"), "is out of range"},
   };
-  for (const auto& c : cases) {
-    const std::string path = (dir / (std::string(c.name) + ".ply")).string();
-    testing::write_file(path, c.text);
-    auto imported = import_mesh(path, {});
-    ASSERT_FALSE(imported.ok()) << c.name;
-    EXPECT_EQ(imported.error().message.rfind(path + ": ", 0), 0u)
-        << c.name << ": " << imported.error().message;
-    EXPECT_NE(imported.error().message.find(c.expected), std::string::npos)
-        << c.name << ": " << imported.error().message;
+  // The same message with assimp in a child process (the default) and in
+  // this one: none of these may reach an assimp crash any more.
+  for (const bool isolate : {true, false}) {
+    ImportOptions options;
+    options.isolate = isolate;
+    for (const auto& c : cases) {
+      const std::string path =
+          (dir / (std::string(c.name) + (isolate ? "_child" : "") + ".ply")).string();
+      testing::write_file(path, c.text);
+      auto imported = import_mesh(path, options);
+      ASSERT_FALSE(imported.ok()) << c.name;
+      EXPECT_EQ(imported.error().message.rfind(path + ": ", 0), 0u)
+          << c.name << ": " << imported.error().message;
+      EXPECT_NE(imported.error().message.find(c.expected), std::string::npos)
+          << c.name << ": " << imported.error().message;
+      EXPECT_EQ(imported.error().message.find('\n'), std::string::npos)
+          << c.name << ": " << imported.error().message;
+    }
   }
   // The checks pass good files, and a second import of a checked file is cached.
   const std::string good = (dir / "good.ply").string();
