@@ -3,14 +3,22 @@ add_library(datnav_agent src/agent.cpp)
 target_include_directories(datnav_agent PUBLIC include)
 target_link_libraries(datnav_agent PUBLIC datnav_sim PRIVATE datnav_warnings)
 
+# datnav_dat_config: DatConfig, its presets and the checkpoint header text
+# (config_to_text / config_from_text). Plain data, no LibTorch: built in every
+# configuration, so its tests and fuzz harness run without LibTorch too.
+add_library(datnav_dat_config dat/src/config.cpp)
+target_include_directories(datnav_dat_config PUBLIC dat/include)
+target_link_libraries(datnav_dat_config PUBLIC datnav_sim PRIVATE datnav_warnings)
+
 # datnav_dat: the DAT model family (the only library that includes LibTorch).
 if(DATNAV_WITH_TORCH)
   find_package(Torch REQUIRED)
-  add_library(datnav_dat dat/src/torch_info.cpp dat/src/config.cpp dat/src/tomg.cpp
+  add_library(datnav_dat dat/src/torch_info.cpp dat/src/tomg.cpp
                          dat/src/modules.cpp dat/src/model.cpp dat/src/image_features.cpp dat/src/image_encoder.cpp
                          dat/src/dat_agent.cpp dat/src/trainer.cpp dat/src/training.cpp)
   target_include_directories(datnav_dat PUBLIC dat/include)
-  target_link_libraries(datnav_dat PUBLIC datnav_agent PRIVATE datnav_warnings ${TORCH_LIBRARIES})
+  target_link_libraries(datnav_dat PUBLIC datnav_agent datnav_dat_config PRIVATE datnav_warnings
+                                                                    ${TORCH_LIBRARIES})
   # Torch's own flags stay private: nothing outside datnav_dat sees torch headers.
   target_compile_options(datnav_dat PRIVATE ${TORCH_CXX_FLAGS})
   # Image encoders, their training and TorchScript agents (docs/image-encoder.md,

@@ -30,6 +30,7 @@ datnav_add_test(test_visibility sim/test_visibility.cpp)
 datnav_add_test(test_world sim/test_world.cpp)
 datnav_add_test(test_primitive_room scenes/test_primitive_room.cpp)
 datnav_add_test(test_sh3d_catalog scenes/test_sh3d_catalog.cpp)
+datnav_add_test(test_dat_config agent/test_dat_config.cpp datnav_dat_config)  # no LibTorch
 if(DATNAV_WITH_TORCH)
   datnav_add_test(test_torch_info agent/test_torch_info.cpp datnav_dat)
   include(agent/dat_tests.cmake OPTIONAL)

@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 harnesses=("$@")
-if [ ${#harnesses[@]} -eq 0 ]; then harnesses=(scene_json episodes results ply); fi
+if [ ${#harnesses[@]} -eq 0 ]; then harnesses=(scene_json episodes results ply cache_json checkpoint_config); fi
 cxx="${CXX:-clang++}"
 if ! command -v "$cxx" >/dev/null; then
   echo "fuzz.sh: $cxx not found (Debian: apt-get install clang libclang-rt-14-dev)" >&2
@@ -26,11 +26,11 @@ for h in "${harnesses[@]}"; do targets+=("fuzz_$h"); done
 nice -n 19 cmake --build build-fuzz -j "${JOBS:-1}" --target "${targets[@]}"
 
 # The harnesses' scratch files go under build-fuzz/tmp; LeakSanitizer reports
-# from system libraries are suppressed by tests/fuzz/lsan.supp, nothing else.
+# from system libraries are suppressed by tools/lsan.supp, nothing else.
 export TMPDIR="$PWD/build-fuzz/tmp"
 rm -rf "$TMPDIR"
 mkdir -p "$TMPDIR"
-export LSAN_OPTIONS="suppressions=$PWD/tests/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export LSAN_OPTIONS="suppressions=$PWD/tools/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 status=0
 for h in "${harnesses[@]}"; do
   work="build-fuzz/corpus/$h"

@@ -9,6 +9,7 @@
 
 #include "datnav/sim/detector.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/json_checked.h"
 #include "datnav/sim/pixel_visibility.h"
 #include "datnav/sim/renderer.h"
 #include "datnav/sim/world.h"
@@ -44,22 +45,78 @@ json protocol_json(const ProtocolConfig& p) {
             {"camera_height", p.body.camera_height}}}};
 }
 
-ProtocolConfig protocol_from_json(const json& j) {
+// cache.json's members, range-checked: an Error names the file and the field.
+class MetaReader {
+ public:
+  explicit MetaReader(const std::string& file) : file_(file) {}
+  const std::optional<Error>& error() const { return error_; }
+
+  const json* member(const json& j, const std::string& parent, const char* key) {
+    if (error_) return nullptr;
+    const std::string field = parent.empty() ? key : parent + "." + key;
+    if (!j.is_object()) return fail(parent.empty() ? "the file" : parent, "must be an object");
+    const auto it = j.find(key);
+    if (it == j.end()) return fail(field, "missing");
+    return &*it;
+  }
+  int integer(const json& j, const std::string& parent, const char* key, int min, int max) {
+    const json* v = member(j, parent, key);
+    if (!v) return 0;
+    const std::string field = parent.empty() ? key : parent + "." + key;
+    auto n = json_int(*v, file_, field);
+    if (!n) return set(n.error()), 0;
+    if (*n < min || *n > max)
+      return fail(field, std::to_string(*n) + " is out of range [" + std::to_string(min) + ", " +
+                             std::to_string(max) + "]"),
+             0;
+    return *n;
+  }
+  float number(const json& j, const std::string& parent, const char* key) {
+    const json* v = member(j, parent, key);
+    if (!v) return 0;
+    auto n = json_float(*v, file_, parent.empty() ? key : parent + "." + key);
+    if (!n) return set(n.error()), 0.0f;
+    return *n;
+  }
+  std::string text(const json& j, const std::string& parent, const char* key) {
+    const json* v = member(j, parent, key);
+    if (!v) return {};
+    if (!v->is_string())
+      return fail(parent.empty() ? key : parent + "." + key, "must be a string"), "";
+    return v->get<std::string>();
+  }
+  std::nullptr_t fail(const std::string& field, const std::string& what) {
+    if (!error_) error_ = make_error(file_, field + ": " + what);
+    return nullptr;
+  }
+
+ private:
+  void set(Error e) {
+    if (!error_) error_ = std::move(e);
+  }
+  std::string file_;
+  std::optional<Error> error_;
+};
+
+ProtocolConfig protocol_from_json(MetaReader& r, const json& j) {
   ProtocolConfig p;
-  p.grid_size = j.at("grid_size").get<float>();
-  p.rotate_step_deg = j.at("rotate_step_deg").get<int>();
-  p.look_step_deg = j.at("look_step_deg").get<int>();
-  p.horizon_min_deg = j.at("horizon_min_deg").get<int>();
-  p.horizon_max_deg = j.at("horizon_max_deg").get<int>();
-  p.max_floor_slope_deg = j.at("max_floor_slope_deg").get<float>();
-  p.vertical_fov_deg = j.at("vertical_fov_deg").get<float>();
-  p.aspect = j.at("aspect").get<float>();
-  p.visibility_distance = j.at("visibility_distance").get<float>();
-  const json& b = j.at("body");
-  p.body.radius = b.at("radius").get<float>();
-  p.body.height = b.at("height").get<float>();
-  p.body.step_height = b.at("step_height").get<float>();
-  p.body.camera_height = b.at("camera_height").get<float>();
+  const std::string at = "protocol";
+  p.grid_size = r.number(j, at, "grid_size");
+  p.rotate_step_deg = r.integer(j, at, "rotate_step_deg", 1, 360);
+  p.look_step_deg = r.integer(j, at, "look_step_deg", 1, 180);
+  p.horizon_min_deg = r.integer(j, at, "horizon_min_deg", -90, 90);
+  p.horizon_max_deg = r.integer(j, at, "horizon_max_deg", -90, 90);
+  p.max_floor_slope_deg = r.number(j, at, "max_floor_slope_deg");
+  p.vertical_fov_deg = r.number(j, at, "vertical_fov_deg");
+  p.aspect = r.number(j, at, "aspect");
+  p.visibility_distance = r.number(j, at, "visibility_distance");
+  if (const json* b = r.member(j, at, "body")) {
+    const std::string body = at + ".body";
+    p.body.radius = r.number(*b, body, "radius");
+    p.body.height = r.number(*b, body, "height");
+    p.body.step_height = r.number(*b, body, "step_height");
+    p.body.camera_height = r.number(*b, body, "camera_height");
+  }
   return p;
 }
 
@@ -372,6 +429,63 @@ Expected<bool> write_state_cache(const World& world, const std::string& dir,
   return written;
 }
 
+Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std::string& file) {
+  auto parsed = parse_json_checked(text, file);
+  if (!parsed) return parsed.error();
+  const json& meta = *parsed;
+  MetaReader r(file);
+  StateCacheMeta out;
+  StateCache& c = out.cache;
+  const std::string format = r.text(meta, "", "format");
+  if (!r.error() && format != kStateCacheFormat)
+    return make_error(file, "format \"" + format + "\", this datnav reads \"" + kStateCacheFormat +
+                                "\"; rebuild it with datnav cache");
+  c.info.scene_id = r.text(meta, "", "scene_id");
+  c.info.room_type = r.text(meta, "", "room_type");
+  c.info.split = r.text(meta, "", "split");
+  c.info.floorplan = r.integer(meta, "", "floorplan", std::numeric_limits<int>::min(),
+                               std::numeric_limits<int>::max());
+  c.scene_name = r.text(meta, "", "scene_name");
+  c.datnav_version = r.text(meta, "", "datnav_version");
+  if (const json* p = r.member(meta, "", "protocol")) c.protocol = protocol_from_json(r, *p);
+  constexpr int kMaxSize = 1 << 14;  // pixels a side
+  c.render_size = r.integer(meta, "", "render_size", 0, kMaxSize);
+  c.image_size = r.integer(meta, "", "image_size", 0, kMaxSize);
+  c.feature_size = r.integer(meta, "", "feature_size", 0, 1 << 24);
+  c.features_spec = r.text(meta, "", "features_spec");
+  out.states = r.integer(meta, "", "states", 1, std::numeric_limits<int>::max());
+  if (const json* objects = r.member(meta, "", "objects")) {
+    if (!objects->is_array()) r.fail("objects", "must be an array");
+    for (std::size_t i = 0; !r.error() && i < objects->size(); ++i) {
+      const json& o = (*objects)[i];
+      const std::string at = "objects[" + std::to_string(i) + "]";
+      CachedObject obj;
+      obj.id = r.text(o, at, "id");
+      obj.category = r.text(o, at, "category");
+      const auto t = target_category_index(obj.category);
+      obj.target = t ? *t : -1;
+      if (const json* centre = r.member(o, at, "centre")) {
+        if (!centre->is_array() || centre->size() != 3) {
+          r.fail(at + ".centre", "needs 3 numbers");
+        } else {
+          for (int k = 0; k < 3; ++k) {
+            auto v = json_float((*centre)[k], file, at + ".centre[" + std::to_string(k) + "]");
+            if (!v) return v.error();
+            obj.centre[k] = *v;
+          }
+        }
+      }
+      c.objects.push_back(std::move(obj));
+    }
+    if (!r.error() && c.objects.size() > std::size_t(std::numeric_limits<std::int16_t>::max()))
+      r.fail("objects", "more than 32767 objects");
+  }
+  if (r.error()) return *r.error();
+  if (const std::string bad = c.protocol.validate(); !bad.empty())
+    return make_error(file, "protocol: " + bad);
+  return out;
+}
+
 Expected<StateCache> read_state_cache(const std::string& dir) {
   StateCache c;
   c.dir = dir;
@@ -385,43 +499,19 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
                         "datnav cache to finish it");
     return make_error(meta_path, "missing (not a datnav state cache folder)");
   }
-  json meta;
-  try {
+  std::string text;
+  {
     std::ifstream in(meta_path, std::ios::binary);
-    meta = json::parse(in);
-    const std::string format = meta.at("format").get<std::string>();
-    if (format != kStateCacheFormat)
-      return make_error(meta_path, "format \"" + format + "\", this datnav reads \"" +
-                                       kStateCacheFormat + "\"; rebuild it with datnav cache");
-    c.info.scene_id = meta.at("scene_id").get<std::string>();
-    c.info.room_type = meta.at("room_type").get<std::string>();
-    c.info.split = meta.at("split").get<std::string>();
-    c.info.floorplan = meta.at("floorplan").get<int>();
-    c.scene_name = meta.at("scene_name").get<std::string>();
-    c.datnav_version = meta.at("datnav_version").get<std::string>();
-    c.protocol = protocol_from_json(meta.at("protocol"));
-    c.render_size = meta.at("render_size").get<int>();
-    c.image_size = meta.at("image_size").get<int>();
-    c.feature_size = meta.at("feature_size").get<int>();
-    c.features_spec = meta.at("features_spec").get<std::string>();
-    for (const json& o : meta.at("objects")) {
-      CachedObject obj;
-      obj.id = o.at("id").get<std::string>();
-      obj.category = o.at("category").get<std::string>();
-      const auto t = target_category_index(obj.category);
-      obj.target = t ? *t : -1;
-      const auto centre = o.at("centre").get<std::vector<float>>();
-      if (centre.size() != 3) return make_error(meta_path, "object centre needs 3 numbers");
-      obj.centre = {centre[0], centre[1], centre[2]};
-      c.objects.push_back(std::move(obj));
-    }
-  } catch (const json::exception& e) {
-    return make_error(meta_path, std::string("malformed: ") + e.what());
+    if (!in) return make_error(meta_path, std::string("cannot be read: ") + std::strerror(errno));
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (in.bad())
+      return make_error(meta_path, std::string("cannot be read: ") + std::strerror(errno));
   }
-  if (const std::string bad = c.protocol.validate(); !bad.empty())
-    return make_error(meta_path, "protocol: " + bad);
-  const int n = meta.value("states", -1);
-  if (n <= 0) return make_error(meta_path, "no states");
+  auto parsed = parse_state_cache_meta(text, meta_path);
+  if (!parsed) return parsed.error();
+  const int n = parsed->states;
+  c = std::move(parsed->cache);
+  c.dir = dir;
 
   const std::string states_path = (root / "states.h5").string();
   auto file = File::open(states_path);

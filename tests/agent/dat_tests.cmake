@@ -1,7 +1,6 @@
 # DAT model family tests (issue 6); included from tests/CMakeLists.txt when
 # DATNAV_WITH_TORCH is on. Only test_dat_modules includes torch (it reaches the
 # library's internal modules); the others use the torch-free façade.
-datnav_add_test(test_dat_config agent/test_dat_config.cpp datnav_dat)
 datnav_add_test(test_dat_tomg agent/test_dat_tomg.cpp datnav_dat)
 datnav_add_test(test_dat_model agent/test_dat_model.cpp datnav_dat)
 datnav_add_test(test_dat_image_features agent/test_dat_image_features.cpp datnav_dat)

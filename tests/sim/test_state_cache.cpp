@@ -4,10 +4,11 @@
 
 #include <gtest/gtest.h>
 
-#include <thread>
-
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <thread>
 
 #include "datnav/sim/detector.h"
 #include "datnav/sim/pixel_visibility.h"
@@ -190,6 +191,62 @@ TEST_F(StateCacheTest, BadCachesAreRefusedNamingTheFile) {
   auto missing = read_state_cache((dir / "nothing").string());
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("nothing"), std::string::npos);
+}
+
+TEST_F(StateCacheTest, CacheJsonFieldsAreRangeCheckedNamingTheField) {
+  std::ifstream in(*dir_ / "hand_room" / "cache.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  const std::string file = "some/cache.json";
+  auto good = parse_state_cache_meta(text, file);
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  auto full = read_state_cache((*dir_ / "hand_room").string());
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(good->states, full->state_count());
+  EXPECT_EQ(good->cache.render_size, kSize);
+  EXPECT_EQ(good->cache.objects.size(), full->objects.size());
+  EXPECT_EQ(good->cache.protocol.grid_size, full->protocol.grid_size);
+
+  // Each edit of the real file, and the field the message must name.
+  const nlohmann::json original = nlohmann::json::parse(text);
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {[](auto& j) { j["render_size"] = 1e9; }, "render_size: must be an integer"},
+      {[](auto& j) { j["render_size"] = 3000000000LL; }, "render_size: number 3000000000"},
+      {[](auto& j) { j["render_size"] = -4; }, "render_size: -4 is out of range"},
+      {[](auto& j) { j["states"] = 0; }, "states: 0 is out of range"},
+      {[](auto& j) { j.erase("states"); }, "states: missing"},
+      {[](auto& j) { j["protocol"]["body"]["radius"] = 1e39; }, "protocol.body.radius: number"},
+      {[](auto& j) { j["protocol"]["rotate_step_deg"] = 7; }, "protocol: rotate_step_deg"},
+      {[](auto& j) {
+         j["objects"][0]["centre"] = {1, 2};
+       },
+       "objects[0].centre: needs 3"},
+      {[](auto& j) { j["objects"][0]["centre"][1] = "x"; }, "objects[0].centre[1]"},
+      {[](auto& j) { j["objects"][0]["id"] = 5; }, "objects[0].id: must be a string"},
+      {[](auto& j) { j["objects"] = 5; }, "objects: must be an array"},
+      {[](auto& j) { j["scene_id"] = nullptr; }, "scene_id: must be a string"},
+      {[](auto& j) { j = nlohmann::json::array(); }, "the file: must be an object"},
+  };
+  for (const auto& c : cases) {
+    nlohmann::json edited = original;
+    c.edit(edited);
+    auto bad = parse_state_cache_meta(edited.dump(), file);
+    ASSERT_FALSE(bad.ok()) << c.expected;
+    EXPECT_EQ(bad.error().message.rfind(file + ": ", 0), 0u) << bad.error().message;
+    EXPECT_NE(bad.error().message.find(c.expected), std::string::npos) << bad.error().message;
+  }
+  // A number too large for any type in the text itself (nlohmann cannot hold it).
+  std::string huge = text;
+  const auto at = huge.find("\"render_size\"");
+  ASSERT_NE(at, std::string::npos);
+  huge.insert(huge.find(':', at) + 1, " 1e999, \"x\":");
+  auto overflow = parse_state_cache_meta(huge, file);
+  ASSERT_FALSE(overflow.ok());
+  EXPECT_NE(overflow.error().message.find("render_size"), std::string::npos)
+      << overflow.error().message;
 }
 
 TEST_F(StateCacheTest, AFullDiskIsAnErrorNamingTheFileNotACrash) {

@@ -9,6 +9,18 @@
 #include "datnav/dat/image_encoder.h"
 
 namespace datnav::dat {
+
+// Declared in image_encoder.h; defined here so that datnav_dat_config (no
+// LibTorch) holds everything a checkpoint header is checked with.
+bool is_image_encoder_spec(const std::string& spec) {
+  if (spec == "cell-colour") return true;
+  for (const char* prefix : {"cnn:", "builtin:", "torchscript:"}) {
+    const std::string p = prefix;
+    if (spec.size() > p.size() && spec.compare(0, p.size(), p) == 0) return true;
+  }
+  return false;
+}
+
 namespace {
 
 // One entry per serialised field: how to print it and how to parse it.

@@ -167,15 +167,6 @@ Expected<std::string> find_model_file(const std::string& name) {
                             "then " + tried + ")");
 }
 
-bool is_image_encoder_spec(const std::string& spec) {
-  if (spec == "cell-colour") return true;
-  for (const char* prefix : {"cnn:", "builtin:", "torchscript:"}) {
-    const std::string p = prefix;
-    if (spec.size() > p.size() && spec.compare(0, p.size(), p) == 0) return true;
-  }
-  return false;
-}
-
 Expected<std::unique_ptr<ImageEncoder>> make_image_encoder(const std::string& spec, int channels,
                                                            int grid) {
   if (channels <= 0 || grid <= 0) {

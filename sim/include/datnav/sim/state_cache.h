@@ -19,6 +19,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "datnav/sim/categories.h"
@@ -126,6 +127,16 @@ struct StateCache {
   int min_ix = 0, min_iz = 0, span_x = 0, span_z = 0;
   std::vector<std::int32_t> position_lookup;  // cell -> first state of the position, or -1
 };
+
+// cache.json on its own: the metadata of a cache (everything in StateCache
+// that does not come from the HDF5 files) and the number of states it
+// declares. Every field is checked (present, of its type, numbers in range,
+// the protocol consistent); an Error names `file` and the field.
+struct StateCacheMeta {
+  StateCache cache;  // metadata only: no poses or tables yet
+  int states = 0;    // states declared, >= 1
+};
+Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std::string& file);
 
 // Reads and checks a scene's cache folder: a missing folder or file, another
 // format, inconsistent shapes or out-of-range indices fail with a message
