@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -54,9 +55,11 @@ std::uint64_t episode_key(std::uint64_t seed, const std::string& id) {
 
 struct Output {
   std::mutex mutex;
+  std::condition_variable changed;  // a worker stopped (the progress loop waits on it)
   AppendFile file;
   int finished = 0, successes = 0;
   long steps = 0;
+  int running = 0;  // workers not yet returned
   // Appends one record; a failed write (disk full) leaves the file ending
   // after the last complete record.
   Expected<bool> write(const EpisodeRecord& r) {
@@ -423,14 +426,24 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
 
   std::vector<std::thread> threads;
   threads.reserve(config.workers);
-  for (int w = 0; w < config.workers; ++w) threads.emplace_back(worker);
+  output.running = config.workers;
+  for (int w = 0; w < config.workers; ++w) {
+    threads.emplace_back([&] {
+      worker();
+      {
+        std::lock_guard<std::mutex> lock(output.mutex);
+        --output.running;
+      }
+      output.changed.notify_all();
+    });
+  }
   // Progress on stderr: done, rate, ETA, running SR.
   const std::size_t todo = work.size();
   while (true) {
     bool all_done;
     {
       std::lock_guard<std::mutex> lock(output.mutex);
-      all_done = static_cast<std::size_t>(output.finished) >= todo;
+      all_done = static_cast<std::size_t>(output.finished) >= todo || output.running == 0;
     }
     const bool stopping = (stop && stop->load()) || [&] {
       std::lock_guard<std::mutex> lock(error_mutex);
@@ -455,7 +468,10 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       std::fflush(stderr);
     }
     if (all_done || stopping) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    // Progress every 200 ms; the moment the last worker returns, no later.
+    std::unique_lock<std::mutex> lock(output.mutex);
+    output.changed.wait_for(lock, std::chrono::milliseconds(200),
+                            [&] { return output.running == 0; });
   }
   for (auto& t : threads) t.join();
   if (config.progress && todo > 0) std::fprintf(stderr, "\n");
