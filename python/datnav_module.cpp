@@ -835,13 +835,31 @@ class PythonAgent : public Agent {
   std::string episode_;
 };
 
+// A worker's agent when its Python agent could not be made: ends each episode
+// at once (the run is stopping; those records are removed).
+class StoppedAgent : public Agent {
+ public:
+  explicit StoppedAgent(Evaluation& evaluation) : evaluation_(evaluation) {}
+  void reset(const EpisodeSpec& episode) override { episode_ = episode.episode_id; }
+  Action act(const Observation&) override {
+    std::lock_guard<std::mutex> lock(evaluation_.mutex);
+    evaluation_.cut_short.insert(episode_);
+    return Action::Done;
+  }
+  std::string name() const override { return evaluation_.name; }
+
+ private:
+  Evaluation& evaluation_;
+  std::string episode_;
+};
+
 Expected<std::unique_ptr<Agent>> make_python_agent(const std::string&) {
   Evaluation* e = g_evaluation;
   if (!e) return make_error("agent \"python:\"", "only datnav.evaluate() makes Python agents");
   py::gil_scoped_acquire gil;
+  const int n = e->made++;
   try {
     py::object instance;
-    const int n = e->made++;
     switch (e->kind) {
       case Evaluation::Kind::Class:
         instance = e->agent();
@@ -859,7 +877,19 @@ Expected<std::unique_ptr<Agent>> make_python_agent(const std::string&) {
     }
     return std::unique_ptr<Agent>(new PythonAgent(*e, std::move(instance)));
   } catch (py::error_already_set& error) {
-    return make_error("agent " + e->name, std::string("could not be made: ") + error.what());
+    // The runner's first agent (its check) fails the run with a message; a
+    // worker's (the runner cannot take an error there) stops the run and
+    // evaluate() re-raises the exception.
+    if (n == 0)
+      return make_error("agent " + e->name, std::string("could not be made: ") + error.what());
+    std::lock_guard<std::mutex> lock(e->mutex);
+    if (!e->error_type) {
+      e->error_type = error.type();
+      e->error_value = error.value();
+      e->error_trace = error.trace();
+    }
+    e->stop = true;
+    return std::unique_ptr<Agent>(new StoppedAgent(*e));
   }
 }
 

@@ -311,6 +311,25 @@ def test_agent_exceptions_reach_the_caller(data, tmp_path):
     records = read_records(out)
     assert len(records) == 1
     assert records[0]["L"] == 200 and set(records[0]["actions"]) == {"RotateLeft"}
+    # A class whose second instance (the worker's, after the runner's check) fails.
+    class SecondFails:
+        made = 0
+
+        def __init__(self):
+            SecondFails.made += 1
+            if SecondFails.made >= 2:
+                raise KeyError("second instance")
+
+        def act(self, obs):
+            return 5
+
+    with pytest.raises(KeyError, match="second instance"):
+        datnav.evaluate(SecondFails, str(data["cache"]), str(data["episodes"]),
+                        str(tmp_path / "s.jsonl"), size=data["size"])
+    assert read_records(tmp_path / "s.jsonl") == []
+    with pytest.raises(datnav.Error, match="could not be made"):
+        datnav.evaluate(SecondFails, str(data["cache"]), str(data["episodes"]),
+                        str(tmp_path / "t.jsonl"), size=data["size"])  # now the first fails
     with pytest.raises(datnav.Error, match="agent bad"):
         datnav.evaluate(lambda obs: 17, str(data["cache"]), str(data["episodes"]),
                         str(tmp_path / "g.jsonl"), size=data["size"], name="bad")
