@@ -366,3 +366,21 @@ def test_export_loads_as_the_dat_code_reads_it(data, tmp_path):
     optimal = json.load(open(out / rows[0]["scene"] / "optimal_action.json"))
     first = next(iter(optimal.values()))
     assert set(first) == set(datnav.CATEGORIES)
+
+
+def test_env_on_a_bare_mesh(tmp_path):
+    mesh = os.path.join(os.environ.get("DATNAV_SHARED_DIR", "/work/shared"), "assets",
+                        "simple_room.glb")
+    if not os.path.exists(mesh):
+        pytest.skip("no shared assets")
+    env = datnav.Env(mesh, up="z", size=32, device="cpu")
+    assert env.state_count > 0
+    with pytest.raises(datnav.Error, match="pass start= and target="):
+        env.reset()  # no objects: nothing to find
+    obs, info = env.reset(start=env.state_key(0), target="Chair")
+    assert obs["rgb"].shape == (32, 32, 3) and obs["rgb"].any()
+    assert not info["target_visible"]
+    obs, reward, terminated, truncated, info = env.step("RotateLeft")
+    assert info["action_success"] and reward == pytest.approx(-0.01)
+    with pytest.raises(datnav.Error, match="cannot be reached"):
+        datnav.shortest_path(env, "Chair")
