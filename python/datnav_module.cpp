@@ -1159,6 +1159,8 @@ PYBIND11_MODULE(datnav, m) {
                              })
       .def("__repr__", &episode_repr);
   auto episodes = m.def_submodule("episodes", "Episode files (gzip JSON, gen-episodes)");
+  py::module_::import("sys").attr("modules")["datnav.episodes"] =
+      episodes;  // import datnav.episodes
   episodes.def(
       "load", [](const std::string& path) { return unwrap(read_episodes(path)); }, py::arg("path"),
       "Reads and validates an episode file; datnav.Error naming it when bad");
