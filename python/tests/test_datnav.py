@@ -384,3 +384,33 @@ def test_env_on_a_bare_mesh(tmp_path):
     assert info["action_success"] and reward == pytest.approx(-0.01)
     with pytest.raises(datnav.Error, match="cannot be reached"):
         datnav.shortest_path(env, "Chair")
+
+
+def test_ctrl_c_stops_evaluate(data, tmp_path):
+    """SIGINT during datnav.evaluate: KeyboardInterrupt, complete records only."""
+    import signal
+    import sys
+    import time
+    out = tmp_path / "c.jsonl"
+    script = tmp_path / "slow.py"
+    script.write_text(
+        "import sys, time, datnav\n"
+        "class Slow:\n"
+        "    def act(self, obs):\n"
+        "        time.sleep(0.005)\n"
+        "        return 1\n"
+        "try:\n"
+        "    datnav.evaluate(Slow(), sys.argv[1], sys.argv[2], sys.argv[3], size=48)\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n")
+    child = subprocess.Popen([sys.executable, str(script), str(data["cache"]), str(data["episodes"]),
+                              str(out)], stdout=subprocess.PIPE, text=True,
+                             env=dict(os.environ))
+    time.sleep(2.0)
+    child.send_signal(signal.SIGINT)
+    stdout, _ = child.communicate(timeout=60)
+    assert child.returncode == 0 and "interrupted" in stdout
+    records = read_records(out)  # what finished before the signal: whole 200-step episodes
+    assert len(records) < 8
+    for r in records:
+        assert r["L"] == 200
