@@ -5,6 +5,8 @@ target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes da
                                      nlohmann_json::nlohmann_json)
 target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
 target_sources(datnav PRIVATE cmd_show.cpp)  # show, video (datnav_eval's figures and videos)
+# plot and report run tools/plot.py and tools/report.py from this source tree.
+target_compile_definitions(datnav PRIVATE DATNAV_TOOLS_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(DATNAV_WITH_TORCH)
   target_link_libraries(datnav PRIVATE datnav_dat)
   target_sources(datnav PRIVATE cmd_encoder.cpp)

@@ -2,6 +2,8 @@
 // (eval/include/datnav/eval/trajectory_figure.h, episode_video.h).
 #include <unistd.h>
 
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -314,6 +316,56 @@ Runner add_video(CLI::App& app) {
     }
     return 0;
   };
+}
+
+namespace {
+
+// plot and report are Python scripts (tools/plot.py, tools/report.py,
+// matplotlib): the command runs the script with every argument after its name
+// and this binary as $DATNAV.
+int run_python_tool(const std::string& script, const std::vector<std::string>& arguments) {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) setenv("DATNAV", self.c_str(), 1);
+  const fs::path path = fs::path(DATNAV_TOOLS_DIR) / script;
+  if (!fs::is_regular_file(path, ec))
+    return fail(path.string() + ": not found (the source tree this datnav was built from)");
+  const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  std::vector<std::string> argv = {python, path.string()};
+  argv.insert(argv.end(), arguments.begin(), arguments.end());
+  std::vector<char*> pointers;
+  for (std::string& a : argv) pointers.push_back(a.data());
+  pointers.push_back(nullptr);
+  std::cout.flush();
+  ::execvp(python.c_str(), pointers.data());
+  return fail(python + ": cannot be run: " + std::strerror(errno) +
+              " (bash tools/install-deps.sh)");
+}
+
+Runner add_python_tool(CLI::App& app, const char* name, const char* description,
+                       const char* script) {
+  auto* command = app.add_subcommand(name, description);
+  command->prefix_command();  // every argument goes to the script, --help included
+  command->set_help_flag();
+  return [command, script]() { return run_python_tool(script, command->remaining()); };
+}
+
+}  // namespace
+
+Runner add_plot(CLI::App& app) {
+  return add_python_tool(app, "plot",
+                         "Training curves (curves RUN...) and SR/SPL by category and room type "
+                         "and SR against L* (results NAME=R.jsonl...): tools/plot.py, "
+                         "'datnav plot --help' for its options",
+                         "plot.py");
+}
+
+Runner add_report(CLI::App& app) {
+  return add_python_tool(app, "report",
+                         "A static HTML report of evaluations (metrics, plots, trajectory "
+                         "figures linked to videos, commands): tools/report.py, 'datnav report "
+                         "--help' for its options",
+                         "report.py");
 }
 
 }  // namespace datnav::cli

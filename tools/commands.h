@@ -28,8 +28,10 @@ Runner add_metrics(CLI::App& app);
 Runner add_table(CLI::App& app);
 Runner add_cache(CLI::App& app);
 Runner add_export_offline(CLI::App& app);
-Runner add_show(CLI::App& app);   // cmd_show.cpp: trajectory figures
-Runner add_video(CLI::App& app);  // cmd_show.cpp: episode videos
+Runner add_show(CLI::App& app);    // cmd_show.cpp: trajectory figures
+Runner add_video(CLI::App& app);   // cmd_show.cpp: episode videos
+Runner add_plot(CLI::App& app);    // cmd_show.cpp: runs tools/plot.py
+Runner add_report(CLI::App& app);  // cmd_show.cpp: runs tools/report.py
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

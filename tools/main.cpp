@@ -51,6 +51,8 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_export_offline);
   add(datnav::cli::add_show);
   add(datnav::cli::add_video);
+  add(datnav::cli::add_plot);
+  add(datnav::cli::add_report);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH
   add(datnav::cli::add_dat_init);

@@ -94,6 +94,8 @@ def build(args):
     cmd = Commands()
     datnav = args.datnav
     out = args.out
+    if not os.path.isdir(args.scenes):
+        raise ReportError(f"{args.scenes}: scene folder not found")
     for sub in ("", "img", "video", "plots"):
         try:
             os.makedirs(os.path.join(out, sub), exist_ok=True)

@@ -33,6 +33,6 @@ $D table --kind sota "${runs[@]}"
 $D table --kind phase "${runs[@]}"
 # Pictures: a trajectory figure (datnav show) and a video (datnav video) of one success
 # and one failure of each agent, the plots and the metrics on one page (docs/pictures.md).
-/usr/bin/python3 tools/report.py --datnav "$D" --scenes "$OUT/main/scenes" --out "$OUT/main/report" \
+$D report --scenes "$OUT/main/scenes" --out "$OUT/main/report" \
   Random="$OUT/main/random.jsonl" Baseline="$OUT/main/baseline.jsonl" DAT="$OUT/main/dat.jsonl" \
   Oracle="$OUT/main/oracle.jsonl"

@@ -30,6 +30,10 @@ has "$work/curves.out" "runA entropy: 4 points, last 1.2500"
 has "$work/curves.out" "runA episode_success: 2 points, last 0.7500"  # -1 rows: not measured
 has "$work/curves.out" "runA validation_sr: 2 points, last 0.5000"
 
+# The same through the datnav command (it runs tools/plot.py).
+"$DATNAV" plot curves "$work/runA" --out "$work/curves2.png" >/dev/null 2>&1 && cmp -s "$work/curves.png" "$work/curves2.png" &&
+  ok || bad "datnav plot curves differs from tools/plot.py curves"
+
 # hand_results: h1 kitchen Toaster success L 10 L* 5; h2 bedroom Book failure
 # L* 8; h3 kitchen Fridge success L 4 L* 4. SPL kitchen = (5/10 + 4/4) / 2.
 H="$here/../eval/hand_results.jsonl"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# tools/report.py end to end: a report of two evaluated agents opened in
+# datnav report (tools/report.py) end to end: a report of two evaluated agents opened in
 # headless Chromium (Debian's chromium): the screenshot is not blank, every
 # image and video link resolves, and the table equals `datnav metrics --json`;
 # bad input fails with one message and leaves no index.html.
@@ -21,7 +21,7 @@ for agent in random oracle; do
     --quiet --out "$work/$agent.jsonl" 2>/dev/null || { echo "FAIL: eval $agent"; exit 1; }
   "$DATNAV" metrics "$work/$agent.jsonl" --json >"$work/$agent.json" || { echo "FAIL: metrics"; exit 1; }
 done
-"$PY" "$here/../../tools/report.py" --datnav "$DATNAV" --scenes "$work/lib" --out "$work/report" \
+"$DATNAV" report --scenes "$work/lib" --out "$work/report" \
   --render-size 64 --video-size 96 Random="$work/random.jsonl" Oracle="$work/oracle.jsonl" \
   >"$work/report.out" 2>&1 || { echo "FAIL: report"; cat "$work/report.out"; exit 1; }
 timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1280,1800 \
@@ -32,10 +32,10 @@ timeout 120 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --w
 
 # Bad input: one message, exit 1, no page.
 rc=0
-"$PY" "$here/../../tools/report.py" --datnav "$DATNAV" --scenes "$work/nolib" --out "$work/bad" \
+"$DATNAV" report --scenes "$work/nolib" --out "$work/bad" \
   --no-videos Random="$work/random.jsonl" >/dev/null 2>"$work/err" || rc=$?
 if [ $rc -ne 1 ] || ! grep -q "nolib" "$work/err" || [ "$(wc -l <"$work/err")" -ne 1 ] ||
-  [ -e "$work/bad/index.html" ]; then
+  [ -e "$work/bad" ]; then
   echo "FAIL: a missing scene library: exit $rc"; cat "$work/err"; exit 1
 fi
 echo "report: 1 passed, 0 failed"
