@@ -176,6 +176,22 @@ TEST(MeshImport, MalformedPlyFilesNeverHangOrKillTheProcess) {
   EXPECT_TRUE(import_mesh(good, {}).ok());
 }
 
+// OBJ files that mix lines with faces (assimp's validator refuses them: its
+// OBJ reader leaves the LINE flag out): the lines are dropped, the faces kept.
+TEST(MeshImport, ObjLinesBesideFacesAreDropped) {
+  const auto dir = testing::temp_folder();
+  testing::write_file(dir / "mixed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nl 1 4\n");
+  auto mixed = import_mesh((dir / "mixed.obj").string(), {});
+  ASSERT_TRUE(mixed.ok()) << mixed.error().message;
+  EXPECT_EQ(mixed->model.triangle_count(), 1u);
+  // A real one: the sh3d coffee maker has 400+ faces and line primitives.
+  const std::string coffee =
+      "/usr/share/sweethome3d/furniture/KatorLegaz.sh3f!/katorlegaz/coffee-maker/coffee-maker.obj";
+  auto real = import_mesh(coffee, {});
+  ASSERT_TRUE(real.ok()) << real.error().message;
+  EXPECT_GT(real->model.triangle_count(), 400u);
+}
+
 TEST(MeshImport, AnImportPastTheTimeLimitIsStopped) {
   const auto dir = testing::temp_folder();
   testing::write_cube_obj(dir);
