@@ -53,5 +53,7 @@ include(${PROJECT_SOURCE_DIR}/python/tests/python_tests.cmake)  # pytest of the 
 add_executable(bench_sim bench/bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)
 include(bench/render_bench.cmake OPTIONAL)
+add_executable(bench_runner bench/bench_runner.cpp)
+target_link_libraries(bench_runner PRIVATE datnav_warnings datnav_eval datnav_scenes benchmark::benchmark)
 add_executable(bench_cache bench/bench_cache.cpp)
 target_link_libraries(bench_cache PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)

@@ -69,13 +69,16 @@ Runner add_eval(CLI::App& app) {
   command->add_option("--episodes", config->episodes_file, "Episode file from gen-episodes")
       ->required();
   command
-      ->add_option("--agent", config->agent, "random | oracle | dat:CHECKPOINT | torchscript:FILE")
+      ->add_option("--agent", config->agent,
+                   "random | oracle | walk (never Done: fixed-length timing runs) | "
+                   "dat:CHECKPOINT | torchscript:FILE")
       ->capture_default_str();
   command->add_option("--out", config->out, "Results (.jsonl); must not exist unless --resume")
       ->required();
   command
       ->add_option("--workers", config->workers,
-                   "Worker threads, each with its own environment and renderer")
+                   "Worker threads, each with its own environment and renderer; each takes "
+                   "whole scenes, so a scene is built once (at most one worker per scene)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   command

@@ -28,6 +28,27 @@ class RandomAgent : public Agent {
   std::uint64_t step_ = 0;
 };
 
+// Uniform over the 5 actions other than Done, so that every episode runs to
+// the step limit: a fixed-length policy for timing runs (bench_runner).
+class WalkAgent : public Agent {
+ public:
+  void reset(const EpisodeSpec& episode) override {
+    seed_ = episode.seed;
+    key_ = episode.episode_id;
+    step_ = 0;
+  }
+  Action act(const Observation&) override {
+    static_assert(static_cast<int>(Action::Done) == kNumActions - 1, "Done is the last action");
+    return static_cast<Action>(keyed_random(seed_, key_, step_++) % (kNumActions - 1));
+  }
+  std::string name() const override { return "walk"; }
+
+ private:
+  std::uint64_t seed_ = 0;
+  std::string key_;
+  std::uint64_t step_ = 0;
+};
+
 class OracleAgent : public Agent {
  public:
   void reset(const EpisodeSpec&) override {}
@@ -66,6 +87,7 @@ void register_agent_factory(const std::string& prefix, AgentFactory factory) {
 
 Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec) {
   if (spec == "random") return std::unique_ptr<Agent>(new RandomAgent());
+  if (spec == "walk") return std::unique_ptr<Agent>(new WalkAgent());
   if (spec == "oracle") return std::unique_ptr<Agent>(new OracleAgent());
   if (const auto colon = spec.find(':'); colon != std::string::npos) {
     AgentFactory factory = nullptr;
@@ -82,8 +104,9 @@ Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec) {
           "agents are not implemented yet)");
     }
   }
-  return make_error("agent \"" + spec + "\"",
-                    "unknown agent; expected random, oracle, dat:CHECKPOINT or torchscript:FILE");
+  return make_error(
+      "agent \"" + spec + "\"",
+      "unknown agent; expected random, oracle, walk, dat:CHECKPOINT or torchscript:FILE");
 }
 
 }  // namespace datnav

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -327,11 +328,37 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
                work.end());
     summary.skipped = static_cast<int>(before - work.size());
   }
-  // Scene-major order so that each worker keeps one scene loaded for a run of episodes.
+  // Scene-major order, then one block of episodes per scene: a worker claims a
+  // whole block, so that each scene is built once per run whatever the number
+  // of workers, and no two workers hold the same scene. Records do not depend
+  // on which worker runs an episode (the agent and the detector are keyed by
+  // (seed, episode)), so any assignment gives the same records.
   std::stable_sort(work.begin(), work.end(),
                    [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
+  auto step_limit = [&](const Episode& e) {
+    return config.max_steps > 0 ? config.max_steps : (e.room_type == "living_room" ? 200 : 100);
+  };
+  struct SceneBlock {
+    std::size_t begin = 0, end = 0;  // in `work`
+    long budget = 0;                 // sum of the episodes' step limits
+  };
+  std::vector<SceneBlock> blocks;
+  for (std::size_t i = 0; i < work.size(); ++i) {
+    if (blocks.empty() || work[i]->scene_id != work[blocks.back().begin]->scene_id)
+      blocks.push_back({i, i, 0});
+    blocks.back().end = i + 1;
+    blocks.back().budget += step_limit(*work[i]);
+  }
+  // With several workers, longest blocks first (ties in scene order), so that
+  // the last block to start is a short one and the workers finish close
+  // together; one worker keeps scene order (the file order of earlier runs).
+  if (config.workers > 1) {
+    std::stable_sort(blocks.begin(), blocks.end(),
+                     [](const SceneBlock& a, const SceneBlock& b) { return a.budget > b.budget; });
+  }
 
-  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> next_block{0};
+  std::atomic<int> scenes_built{0};
   std::mutex error_mutex;
   std::optional<Error> failure;
   std::atomic<bool> failed{false};
@@ -350,11 +377,17 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     if (cached) env_config.cached_features_spec = agent->image_features_spec();
     WorldOptions world_options;
     world_options.protocol = config.protocol;
+    SceneBlock block;
+    std::size_t index = 0;
     while (true) {
       if ((stop && stop->load()) || failed.load()) return;
-      const std::size_t index = next.fetch_add(1);
-      if (index >= work.size()) return;
-      const Episode& e = *work[index];
+      if (index == block.end) {  // claim the next scene
+        const std::size_t b = next_block.fetch_add(1);
+        if (b >= blocks.size()) return;
+        block = blocks[b];
+        index = block.begin;
+      }
+      const Episode& e = *work[index++];
       if (e.scene_id != loaded_scene) {
         env.reset();
         distances.clear();
@@ -369,6 +402,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
         }
         env = std::move(created).value();
         loaded_scene = e.scene_id;
+        ++scenes_built;
       }
       auto& distance = distances[e.object_category];
       if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
@@ -392,8 +426,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
       r.poses.push_back(state_key(env->pose(), config.protocol));
       if (env->truth().target_visible) r.seen_step_gt = 0;
       if (env->truth().detector_sees) r.seen_step_detector = 0;
-      const int limit =
-          config.max_steps > 0 ? config.max_steps : (e.room_type == "living_room" ? 200 : 100);
+      const int limit = step_limit(e);
       r.actions.reserve(limit);
       r.poses.reserve(limit + 1);
       for (int step = 0; step < limit; ++step) {
@@ -427,9 +460,13 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   std::vector<std::thread> threads;
   threads.reserve(config.workers);
   output.running = config.workers;
+  std::vector<double> worker_cpu(config.workers, 0.0);
   for (int w = 0; w < config.workers; ++w) {
-    threads.emplace_back([&] {
+    threads.emplace_back([&, w] {
       worker();
+      timespec cpu{};
+      if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
+        worker_cpu[w] = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
       {
         std::lock_guard<std::mutex> lock(output.mutex);
         --output.running;
@@ -479,6 +516,8 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   summary.finished = output.finished;
   summary.successes = output.successes;
   summary.steps = output.steps;
+  summary.scenes_built = scenes_built.load();
+  summary.worker_cpu_seconds = std::move(worker_cpu);
   summary.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
   summary.interrupted = stop && stop->load() && summary.finished + summary.skipped < summary.total;
   if (failure) return *failure;

@@ -48,6 +48,30 @@ TEST(Agent, RandomIsDeterministicPerEpisodeAndUniform) {
   for (int i = 0; i < 50; ++i) EXPECT_EQ(a->act(o), first[i]);
 }
 
+TEST(Agent, WalkNeverCallsDoneAndRepeatsPerEpisode) {
+  auto a = std::move(make_agent("walk")).value();
+  auto b = std::move(make_agent("walk")).value();
+  EXPECT_EQ(a->name(), "walk");
+  EXPECT_FALSE(a->privileged());
+  EpisodeSpec e{"test_kitchen_0001", "k", "kitchen", 0, "AlarmClock", 7};
+  a->reset(e);
+  b->reset(e);
+  Observation o;
+  std::array<int, kNumActions> counts{};
+  for (int i = 0; i < 50000; ++i) {
+    const Action x = a->act(o);
+    ASSERT_EQ(x, b->act(o)) << i;
+    ++counts[static_cast<int>(x)];
+  }
+  // Never Done; the other 5 uniform, each within 3% of 10000 (binomial sd ~ 89).
+  EXPECT_EQ(counts[static_cast<int>(Action::Done)], 0);
+  for (Action x : kAllActions) {
+    if (x != Action::Done) {
+      EXPECT_NEAR(counts[static_cast<int>(x)], 10000, 300);
+    }
+  }
+}
+
 class FixedView : public PrivilegedView {
  public:
   Action best_action() const override { return Action::LookDown; }

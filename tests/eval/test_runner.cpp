@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <algorithm>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "../sim/test_files.h"
@@ -96,6 +97,33 @@ TEST_F(Runner, SameRecordsWhateverTheNumberOfWorkers) {
   other.seed = 6;
   ASSERT_TRUE(run_evaluation(other).ok());
   EXPECT_NE(a, sorted_lines(other.out));
+}
+TEST_F(Runner, EachSceneIsBuiltOncePerRunWhateverTheNumberOfWorkers) {
+  // "walk" never calls Done: every episode runs to the step limit, with rendering.
+  std::vector<std::string> first;
+  for (int workers : {1, 2, 3, 8}) {
+    auto c = config("walk", "walk" + std::to_string(workers) + ".jsonl", workers);
+    c.max_steps = 6;
+    auto summary = run_evaluation(c);
+    ASSERT_TRUE(summary.ok()) << summary.error().message;
+    auto records = read_results({c.out});
+    ASSERT_TRUE(records.ok());
+    std::set<std::string> scenes;
+    for (const auto& r : *records) {
+      scenes.insert(r.scene_id);
+      EXPECT_EQ(r.length, 6) << r.episode_id;
+      EXPECT_FALSE(r.called_done);
+    }
+    ASSERT_EQ(scenes.size(), 2u);  // test floorplans 22 and 24
+    EXPECT_EQ(summary->scenes_built, 2) << workers << " workers";
+    const auto lines = sorted_lines(c.out);
+    EXPECT_EQ(lines.size(), 24u);
+    if (first.empty()) {
+      first = lines;
+    } else {
+      EXPECT_EQ(lines, first) << workers << " workers";
+    }
+  }
 }
 
 TEST_F(Runner, ResumeAfterACrashAndShardsMerge) {

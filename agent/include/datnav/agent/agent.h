@@ -56,7 +56,9 @@ class Agent {
   virtual int image_size() const { return 0; }
 };
 
-// "random" (uniform over the 6 actions, the paper's Random row), "oracle", or
+// "random" (uniform over the 6 actions, the paper's Random row), "oracle",
+// "walk" (uniform over the 5 actions other than Done: every episode runs to
+// the step limit, a fixed-length policy for timing runs), or
 // "PREFIX:ARGUMENT" for a registered factory (the CLI registers "dat:" when it
 // is built with LibTorch, so this library never links it). Unknown specs fail
 // with a message listing what is accepted.

@@ -1,6 +1,10 @@
-// The batch runner: N worker threads, each with its own environments
-// (scenes loaded once per worker and kept while their episodes run), one JSON
-// line per finished episode flushed as it finishes, resumable and shardable.
+// The batch runner: N worker threads, each with its own environment (physics,
+// renderer, goal sets). Work is handed out one scene at a time: a worker
+// builds a scene, runs all of that scene's episodes and then claims the next
+// scene, so each scene is built once per run whatever the number of workers
+// (a run uses at most as many workers as it has scenes). One JSON line per
+// finished episode, flushed as it finishes (in completion order; the records
+// themselves do not depend on the number of workers), resumable and shardable.
 #pragma once
 
 #include <atomic>
@@ -77,6 +81,10 @@ struct RunSummary {
   bool interrupted = false;
   double seconds = 0;
   long steps = 0;
+  int scenes_built = 0;  // environments built (one per scene with episodes left to run)
+  // CPU time of each worker thread, s (scene building, stepping, rendering and
+  // the agent; the progress loop excluded): how the work was spread.
+  std::vector<double> worker_cpu_seconds;
 };
 
 // Runs the episodes. `stop` (may be null) is polled between episodes (Ctrl-C).
