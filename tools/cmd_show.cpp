@@ -236,7 +236,9 @@ Runner add_video(CLI::App& app) {
       ->add_option("--max-steps", args->max_steps,
                    "Step limit with --agent (default 100, 200 in living rooms)")
       ->check(CLI::Range(1, 100000));
-  command->add_option("--out", args->video.out, "Output MP4 (mpeg-4, fourcc mp4v)");
+  command->add_option(
+      "--out", args->video.out,
+      "Output MP4 (H.264, fourcc avc1; MPEG-4 part 2 where OpenCV has no H.264 encoder)");
   command->add_option("--frames", args->video.frames_dir, "Also write each frame as PNG here");
   command->add_option("--fps", args->video.fps, "Frames per second")
       ->check(CLI::Range(0.1, 120.0))

@@ -62,13 +62,18 @@ class FrameSink {
       temporary_ = (out.parent_path() /
                     ("." + out.stem().string() + ".partial." + std::to_string(::getpid()) + ".mp4"))
                        .string();
-      writer_.open(temporary_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), config_.fps,
-                   cv::Size(width, height), true);
+      // H.264 (avc1: ffmpeg's libx264, which browsers play in the report
+      // page); MPEG-4 part 2 (mp4v) where that encoder is missing.
+      for (const int fourcc : {cv::VideoWriter::fourcc('a', 'v', 'c', '1'),
+                               cv::VideoWriter::fourcc('m', 'p', '4', 'v')}) {
+        if (writer_.open(temporary_, fourcc, config_.fps, cv::Size(width, height), true)) break;
+      }
       if (!writer_.isOpened()) {
         std::error_code ec;
         fs::remove(temporary_, ec);
         return make_error(config_.out,
-                          "cannot be written: OpenCV's video writer has no MPEG-4 (mp4v) encoder "
+                          "cannot be written: OpenCV's video writer has neither an H.264 (avc1) "
+                          "nor an MPEG-4 (mp4v) encoder "
                           "(install libopencv-videoio-dev with ffmpeg, tools/install-deps.sh)");
       }
     }

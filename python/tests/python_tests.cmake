@@ -1,7 +1,18 @@
 # The Python module's tests (pytest, Debian's python3-pytest), run by ctest;
 # included from tests/CMakeLists.txt.
+# In a sanitizer build the module needs the sanitizer runtimes loaded before
+# the (uninstrumented) interpreter starts.
+set(DATNAV_PYTHON_PRELOAD "")
+if(DATNAV_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                  OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
+                  OUTPUT_VARIABLE ubsan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(DATNAV_PYTHON_PRELOAD "LD_PRELOAD=${asan_runtime}:${ubsan_runtime}")
+endif()
 add_test(NAME python_module
-         COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=$<TARGET_FILE_DIR:datnav_python>
+         COMMAND ${CMAKE_COMMAND} -E env ${DATNAV_PYTHON_PRELOAD}
+                 PYTHONPATH=$<TARGET_FILE_DIR:datnav_python>
                  DATNAV=$<TARGET_FILE:datnav>
                  DATNAV_ENV_REFERENCE=$<TARGET_FILE:datnav_env_reference>
                  LP_NUM_THREADS=1 DATNAV_SHARED_DIR=${DATNAV_SHARED_DIR}

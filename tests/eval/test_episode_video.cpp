@@ -82,7 +82,7 @@ TEST_F(EpisodeVideoTest, Mp4HasOneFramePerObservationAtTheComposedSize) {
   const int fourcc = int(video.get(cv::CAP_PROP_FOURCC));
   const std::string codec{char(fourcc & 255), char((fourcc >> 8) & 255), char((fourcc >> 16) & 255),
                           char((fourcc >> 24) & 255)};
-  EXPECT_EQ(codec, "mp4v");
+  EXPECT_EQ(codec, "avc1");  // H.264 through ffmpeg's libx264 (Debian's libavcodec has it)
   EXPECT_NEAR(video.get(cv::CAP_PROP_FPS), 4.0, 1e-6);
   int decoded = 0;
   cv::Mat frame;
