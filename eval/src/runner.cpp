@@ -349,6 +349,23 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     blocks.back().end = i + 1;
     blocks.back().budget += step_limit(*work[i]);
   }
+  // Fewer scenes than workers: split the largest block in two until every
+  // worker has one (such a scene is then built once per block holding it), so
+  // that one scene and 8 workers still keeps 8 workers busy.
+  while (blocks.size() < static_cast<std::size_t>(std::max(config.workers, 1))) {
+    const auto largest = std::max_element(
+        blocks.begin(), blocks.end(),
+        [](const SceneBlock& a, const SceneBlock& b) { return a.end - a.begin < b.end - b.begin; });
+    if (largest == blocks.end() || largest->end - largest->begin < 2) break;
+    const std::size_t middle = largest->begin + (largest->end - largest->begin) / 2;
+    SceneBlock second{middle, largest->end, 0};
+    largest->end = middle;
+    largest->budget = 0;
+    for (std::size_t i = largest->begin; i < largest->end; ++i)
+      largest->budget += step_limit(*work[i]);
+    for (std::size_t i = second.begin; i < second.end; ++i) second.budget += step_limit(*work[i]);
+    blocks.insert(largest + 1, second);
+  }
   // With several workers, longest blocks first (ties in scene order), so that
   // the last block to start is a short one and the workers finish close
   // together; one worker keeps scene order (the file order of earlier runs).

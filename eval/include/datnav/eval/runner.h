@@ -81,7 +81,8 @@ struct RunSummary {
   bool interrupted = false;
   double seconds = 0;
   long steps = 0;
-  int scenes_built = 0;  // environments built (one per scene with episodes left to run)
+  int scenes_built = 0;  // environments built: one per scene, more when there are fewer scenes
+                         // than workers (a scene's episodes are then split between workers)
   // CPU time of each worker thread, s (scene building, stepping, rendering and
   // the agent; the progress loop excluded): how the work was spread.
   std::vector<double> worker_cpu_seconds;
