@@ -15,6 +15,7 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -419,6 +420,18 @@ Expected<bool> check_ply_header(const std::string& path) {
     std::string line = head.substr(pos, newline - pos);
     pos = newline + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    // assimp separates header words by spaces and tabs only: a vertical tab
+    // after end_header (tests/fuzz/crashes/ply/timeout-4aa02c49...) made it
+    // search for the end of the header for ever.
+    for (const char ch : line) {
+      const auto u = static_cast<unsigned char>(ch);
+      if ((u < 0x20 && ch != '\t') || u == 0x7f) {
+        char code[8];
+        std::snprintf(code, sizeof code, "0x%02X", u);
+        return bad(std::string("control character ") + code +
+                   " (only spaces and tabs separate words)");
+      }
+    }
     std::istringstream tokens(line);
     std::vector<std::string> t;
     for (std::string word; tokens >> word;) t.push_back(word);

@@ -140,6 +140,8 @@ TEST(MeshImport, MalformedPlyFilesNeverHangOrKillTheProcess) {
       {"no_end", "ply\nformat ascii 1.0\nelement vertex 3\n", "no end_header"},
       {"bad_format", "ply\nformat text 1.0\nend_header\n", "line 2"},
       {"bad_version", "ply\nformat ascii 2.0\nend_header\n", "line 2"},
+      // Hung assimp 5.2.5 (found by fuzz_ply): a vertical tab after end_header.
+      {"vertical_tab", ply("end_header\v", "3 0 1 2\n"), "line 9: control character 0x0B"},
       {"too_many", ply("end_header", "3 0 1 2\n", 900), "declares 900 entries"},
       // Aborted assimp 5.2.5 in TriangulateProcess (ai_assert) when it was
       // asked to triangulate inside ReadFile; refused before post-processing now.
