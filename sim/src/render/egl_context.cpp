@@ -5,6 +5,7 @@
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <dlfcn.h>
+#include <link.h>
 
 #include <GL/glcorearb.h>
 
@@ -437,6 +438,28 @@ struct ContextHandles {
   }
 };
 
+// Keeps the GL drivers that EGL loaded (Mesa's *_dri.so) loaded until the
+// process exits. Mesa unloads its driver when the last display is
+// terminated and loads it again for the next context (every scene of a
+// run); unloaded, the driver's globals vanish and LeakSanitizer reported the
+// blocks they held as leaks of an unnamed module, in every sanitizer test
+// that renders.
+void keep_gl_drivers_loaded() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    dl_iterate_phdr(
+        [](dl_phdr_info* info, std::size_t, void*) {
+          const char* name = info->dlpi_name;
+          if (name && std::strstr(name, "_dri.so")) {
+            // RTLD_NOLOAD: only an already-loaded library; the handle is kept.
+            (void)dlopen(name, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE);
+          }
+          return 0;
+        },
+        nullptr);
+  });
+}
+
 // Tries one display; on failure returns the reason.
 std::string try_create(const Candidate& c, const EglContextConfig& config,
                        std::unique_ptr<ContextHandles>& impl) {
@@ -444,6 +467,7 @@ std::string try_create(const Candidate& c, const EglContextConfig& config,
   if (c.display == EGL_NO_DISPLAY) return c.platform + ": no display (" + last_error() + ")";
   if (!acquire_display(c.display))
     return c.platform + ": eglInitialize failed (" + last_error() + ")";
+  keep_gl_drivers_loaded();
   auto ctx = std::make_unique<ContextHandles>();
   ctx->display = c.display;
   if (!api.BindAPI(EGL_OPENGL_API)) return c.platform + ": desktop OpenGL API not supported";
