@@ -104,7 +104,14 @@ hid_t native_type<float>() {
   return H5T_NATIVE_FLOAT;
 }
 
-Error File::fail(const std::string& what) const { return make_error(path_, what); }
+// HDF5 keeps the messages of a failed call on the calling thread's error
+// stack (strings it strdup'ed) until the stack is cleared; a worker thread
+// that ended with them there leaked them (LeakSanitizer, in the truncated
+// features.h5 test). Cleared with every failure datnav reports.
+Error File::fail(const std::string& what) const {
+  H5Eclear2(H5E_DEFAULT);
+  return make_error(path_, what);
+}
 
 Expected<File> File::create(const std::string& path) {
   quiet_library();
