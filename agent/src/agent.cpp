@@ -3,14 +3,20 @@
 
 #include <map>
 #include <mutex>
+#include <string>
+#include <utility>
 
 namespace datnav {
 namespace {
 
 constexpr auto splitmix = splitmix64;  // datnav/sim/random.h
 
-class RandomAgent : public Agent {
+// Uniform over the first `choices` actions, keyed by (seed, episode, step).
+// "random": all 6. "walk": the 5 other than Done, so that every episode runs
+// to the step limit (a fixed-length policy for timing runs, bench_runner).
+class UniformAgent : public Agent {
  public:
+  UniformAgent(int choices, std::string name) : choices_(choices), name_(std::move(name)) {}
   void reset(const EpisodeSpec& episode) override {
     seed_ = episode.seed;
     key_ = episode.episode_id;
@@ -18,32 +24,14 @@ class RandomAgent : public Agent {
   }
   Action act(const Observation&) override {
     // Unbiased enough: 2^64 mod 6 is negligible.
-    return static_cast<Action>(keyed_random(seed_, key_, step_++) % kNumActions);
+    return static_cast<Action>(keyed_random(seed_, key_, step_++) % choices_);
   }
-  std::string name() const override { return "random"; }
+  std::string name() const override { return name_; }
 
  private:
-  std::uint64_t seed_ = 0;
-  std::string key_;
-  std::uint64_t step_ = 0;
-};
-
-// Uniform over the 5 actions other than Done, so that every episode runs to
-// the step limit: a fixed-length policy for timing runs (bench_runner).
-class WalkAgent : public Agent {
- public:
-  void reset(const EpisodeSpec& episode) override {
-    seed_ = episode.seed;
-    key_ = episode.episode_id;
-    step_ = 0;
-  }
-  Action act(const Observation&) override {
-    static_assert(static_cast<int>(Action::Done) == kNumActions - 1, "Done is the last action");
-    return static_cast<Action>(keyed_random(seed_, key_, step_++) % (kNumActions - 1));
-  }
-  std::string name() const override { return "walk"; }
-
- private:
+  static_assert(static_cast<int>(Action::Done) == kNumActions - 1, "Done is the last action");
+  std::uint64_t choices_;
+  std::string name_;
   std::uint64_t seed_ = 0;
   std::string key_;
   std::uint64_t step_ = 0;
@@ -86,8 +74,8 @@ void register_agent_factory(const std::string& prefix, AgentFactory factory) {
 }
 
 Expected<std::unique_ptr<Agent>> make_agent(const std::string& spec) {
-  if (spec == "random") return std::unique_ptr<Agent>(new RandomAgent());
-  if (spec == "walk") return std::unique_ptr<Agent>(new WalkAgent());
+  if (spec == "random") return std::unique_ptr<Agent>(new UniformAgent(kNumActions, "random"));
+  if (spec == "walk") return std::unique_ptr<Agent>(new UniformAgent(kNumActions - 1, "walk"));
   if (spec == "oracle") return std::unique_ptr<Agent>(new OracleAgent());
   if (const auto colon = spec.find(':'); colon != std::string::npos) {
     AgentFactory factory = nullptr;
