@@ -14,7 +14,7 @@ find_package(pybind11 CONFIG REQUIRED)
 set(DATNAV_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "interpreter of the datnav module")
 
 # The static libraries the module links go into a shared object.
-set_target_properties(datnav_sim datnav_agent datnav_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(datnav_sim datnav_mesh_read datnav_agent datnav_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 pybind11_add_module(datnav_python MODULE datnav_module.cpp)
 set_target_properties(datnav_python PROPERTIES OUTPUT_NAME datnav

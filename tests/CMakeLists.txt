@@ -5,10 +5,20 @@ include(GoogleTest)
 
 get_filename_component(DATNAV_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
 
+# Every test executable's main(): GoogleTest's, except that a test of a suite
+# whose SetUpTestSuite failed fails instead of being reported as skipped.
+add_library(datnav_gtest_main STATIC support/gtest_main.cpp)
+target_link_libraries(datnav_gtest_main PUBLIC GTest::gtest PRIVATE datnav_warnings)
+add_executable(suite_setup_probe support/suite_setup_probe.cpp)
+target_link_libraries(suite_setup_probe PRIVATE datnav_gtest_main)
+add_test(NAME gtest_suite_setup_failures_fail
+         COMMAND ${CMAKE_COMMAND} -DPROBE=$<TARGET_FILE:suite_setup_probe>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/support/check_suite_setup.cmake)
+
 # datnav_add_test(NAME SOURCE [LIBS...]): a test executable registered with ctest.
 function(datnav_add_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE datnav_warnings datnav_sim datnav_scenes GTest::gtest_main ${ARGN})
+  target_link_libraries(${name} PRIVATE datnav_warnings datnav_sim datnav_scenes datnav_gtest_main ${ARGN})
   target_compile_definitions(${name} PRIVATE DATNAV_SHARED_DIR="${DATNAV_SHARED_DIR}"
                                              DATNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                              DATNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -5,9 +5,11 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,7 +30,9 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <vector>
 
+#include "mesh_read.h"
 #include "zip_io.h"
 
 namespace datnav {
@@ -200,87 +205,36 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
   return nullptr;
 }
 
-// A PLY file is read in two steps so that a malformed one is refused before
-// any post-processing touches it: ReadFile runs only assimp's own validator
-// (faces whose indices pass the vertex count: the SEGVs of
-// tests/fuzz/crashes/ply, in assimp's scene preprocessing), then
-// read_checked() refuses empty faces (the ai_assert aborts in
-// TriangulateProcess) and non-finite vertices, and only then are the faces
-// triangulated and sorted. Other formats are triangulated and sorted inside
-// ReadFile as before: assimp's validator refuses OBJ files that mix lines
-// and faces (its OBJ reader leaves the LINE flag out of mPrimitiveTypes),
-// which the sort by primitive type strips. Vertices are joined last in both
-// cases (joining would merge NaNs away silently).
-constexpr unsigned kPlyReadFlags = aiProcess_ValidateDataStructure;
-constexpr unsigned kPlyPostFlags = aiProcess_Triangulate | aiProcess_SortByPType |
-                                   aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
-constexpr unsigned kReadFlags = aiProcess_Triangulate | aiProcess_SortByPType;
-constexpr unsigned kPostFlags = aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
-
-// Whether `file` (a path, or a name inside an archive) is read as PLY: the
-// magic first line of a file on disk, else the extension.
-bool is_ply(const std::string& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (in) {
-    char head[4] = {};
-    in.read(head, 4);
-    return in.gcount() == 4 && std::string(head, 3) == "ply" &&
-           (head[3] == '\n' || head[3] == '\r');
+// The import check program (datnav-mesh-check): $DATNAV_MESH_CHECK if set,
+// else the one beside the executable or shared object this code is linked
+// into (the datnav CLI, a test, the Python module), else the build tree's,
+// else the installed one. Empty when none exists.
+std::string mesh_check_program() {
+  if (const char* set = std::getenv("DATNAV_MESH_CHECK"); set && *set) return set;
+  std::vector<fs::path> candidates;
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&mesh_check_program), &info) && info.dli_fname &&
+      fs::path(info.dli_fname).is_absolute()) {
+    candidates.push_back(fs::path(info.dli_fname).parent_path() / "datnav-mesh-check");
   }
-  std::string extension = fs::path(file).extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return extension == ".ply";
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) candidates.push_back(self.parent_path() / "datnav-mesh-check");
+  candidates.emplace_back(DATNAV_MESH_CHECK_BUILD_PATH);
+  candidates.emplace_back(DATNAV_MESH_CHECK_INSTALL_PATH);
+  for (const fs::path& candidate : candidates) {
+    if (access(candidate.c_str(), X_OK) == 0) return candidate.string();
+  }
+  return {};
 }
 
-void configure(Assimp::Importer& importer) {
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
-                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-}
-
-// Reads `file` (named `path` in messages) with `importer`, checks what
-// post-processing would trip over, and post-processes it. Nullptr on success.
-std::optional<Error> read_checked(Assimp::Importer& importer, const std::string& file,
-                                  const std::string& path) {
-  const bool ply = is_ply(file);
-  const aiScene* ai = importer.ReadFile(file, ply ? kPlyReadFlags : kReadFlags);
-  if (!ai || !ai->mRootNode) {
-    return make_error(path, std::string("assimp could not read it: ") + importer.GetErrorString());
-  }
-  for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
-    const aiMesh& mesh = *ai->mMeshes[m];
-    const std::string name = "mesh '" + std::string(mesh.mName.C_Str()) + "'";
-    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
-      const aiVector3D& p = mesh.mVertices[v];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-        return make_error(
-            path, name + " vertex " + std::to_string(v) + " is not finite (NaN or infinity)");
-      }
-    }
-    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
-      const aiFace& face = mesh.mFaces[f];
-      if (face.mNumIndices == 0 || !face.mIndices)
-        return make_error(path, name + " face " + std::to_string(f) + " has no vertices");
-      for (unsigned i = 0; i < face.mNumIndices; ++i) {
-        if (face.mIndices[i] >= mesh.mNumVertices)
-          return make_error(path, name + " face " + std::to_string(f) + " refers to vertex " +
-                                      std::to_string(face.mIndices[i]) + " of " +
-                                      std::to_string(mesh.mNumVertices));
-      }
-    }
-  }
-  if (!importer.ApplyPostProcessing(ply ? kPlyPostFlags : kPostFlags))
-    return make_error(path,
-                      std::string("assimp post-processing failed: ") + importer.GetErrorString());
-  return std::nullopt;
-}
-
-// Starts the child's own message in the pipe, after anything assimp printed.
-constexpr const char* kMessageMark = "\036datnav:";  // \036: ASCII record separator
-
-// Reads `path` with assimp in a forked child, as import_mesh() will: an
-// assimp hang or crash on a malformed file ends the child, not this process.
-// The child runs nothing but assimp and exits with _exit(). Results are kept
-// per (path, size, modification time) for the life of the process.
+// Reads `path` with assimp in a process of its own, as import_mesh() will:
+// an assimp hang or crash on a malformed file ends that process, not this
+// one. The check is a fresh program (datnav-mesh-check), not a fork of this
+// process: a fork of a multithreaded process may inherit a lock another
+// thread held (seen as a hang of the check under AddressSanitizer while
+// several workers built caches). Results are kept per (path, size,
+// modification time) for the life of the process.
 std::optional<Error> probe_in_child(const std::string& path, double time_limit_s) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
@@ -292,39 +246,37 @@ std::optional<Error> probe_in_child(const std::string& path, double time_limit_s
     std::lock_guard<std::mutex> lock(mutex);
     if (const auto it = done.find(key); it != done.end()) return it->second;
   }
+  const std::string program = mesh_check_program();
+  if (program.empty()) {
+    // Not kept: the program may be built or pointed to later.
+    return make_error(path,
+                      "cannot check it: the import check program datnav-mesh-check was not found "
+                      "(build it, or set DATNAV_MESH_CHECK to its path)");
+  }
   auto result = [&]() -> std::optional<Error> {
+    const auto cannot_start = [&](int error) {
+      return make_error(path,
+                        "cannot start the import check " + program + ": " + std::strerror(error));
+    };
     int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0)
-      return make_error(path,
-                        std::string("cannot start the import check: ") + std::strerror(errno));
-    const pid_t pid = fork();
-    if (pid < 0) {
-      close(fds[0]);
-      close(fds[1]);
-      return make_error(path,
-                        std::string("cannot start the import check: ") + std::strerror(errno));
-    }
-    if (pid == 0) {
-      close(fds[0]);
-      // What assimp prints on its way down (an ai_assert's text) goes to the
-      // parent, which puts it in its one message, not onto the user's stderr.
-      dup2(fds[1], STDERR_FILENO);
-      Assimp::Importer importer;
-      configure(importer);
-      std::string message;
-      int code = 0;
-      if (auto failed = read_checked(importer, path, path)) {
-        message = kMessageMark + failed->message;
-        code = 1;
-      }
-      for (std::size_t sent = 0; sent < message.size();) {
-        const ssize_t n = write(fds[1], message.data() + sent, message.size() - sent);
-        if (n <= 0) break;
-        sent += static_cast<std::size_t>(n);
-      }
-      _exit(code);
-    }
+    if (pipe2(fds, O_CLOEXEC) != 0) return cannot_start(errno);
+    // What assimp prints on its way down (an ai_assert's text) comes back
+    // through the pipe into this process's one message, not onto the user's
+    // terminal. The pipe's ends are close-on-exec; dup2 clears that flag.
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+    std::vector<char*> argv = {const_cast<char*>(program.c_str()), const_cast<char*>(path.c_str()),
+                               nullptr};
+    pid_t pid = 0;
+    const int spawned = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
     close(fds[1]);
+    if (spawned != 0) {
+      close(fds[0]);
+      return cannot_start(spawned);
+    }
     std::string message;
     bool timed_out = false;
     const auto deadline =
@@ -345,12 +297,23 @@ std::optional<Error> probe_in_child(const std::string& path, double time_limit_s
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) break;  // the child is gone
       message.append(buffer, static_cast<std::size_t>(n));
+      if (message.size() > (1u << 20)) message.erase(0, message.size() - (1u << 16));
     }
     close(fds[0]);
     if (timed_out) kill(pid, SIGKILL);
     int status = 0;
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
+    // The last line the check printed before its own message (an ai_assert's
+    // file, line and test, or a sanitizer's summary), if any.
+    const auto last_line = [&] {
+      std::string said = message.substr(0, message.find(detail::kCheckMessageMark));
+      while (!said.empty() && std::isspace(static_cast<unsigned char>(said.back())))
+        said.pop_back();
+      said = said.substr(said.find_last_of('\n') + 1);
+      if (said.size() > 200) said.resize(200);
+      return said;
+    };
     if (timed_out) {
       char limit[32];
       std::snprintf(limit, sizeof limit, "%g", time_limit_s);
@@ -358,20 +321,22 @@ std::optional<Error> probe_in_child(const std::string& path, double time_limit_s
                                   " s (a malformed file?); stopped");
     }
     if (WIFSIGNALED(status)) {
-      // The last line assimp printed (an ai_assert's file, line and test), if any.
-      std::string said = message.substr(0, message.find(kMessageMark));
-      while (!said.empty() && std::isspace(static_cast<unsigned char>(said.back())))
-        said.pop_back();
-      said = said.substr(said.find_last_of('\n') + 1);
-      if (said.size() > 200) said.resize(200);
+      const std::string said = last_line();
       return make_error(path, std::string("assimp crashed reading it (") +
                                   strsignal(WTERMSIG(status)) + (said.empty() ? "" : ": ") + said +
                                   "): a malformed file?");
     }
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      const auto mark = message.rfind(kMessageMark);
-      if (mark == std::string::npos) return make_error(path, "assimp could not read it");
-      return Error{message.substr(mark + std::strlen(kMessageMark))};
+      const auto mark = message.rfind(detail::kCheckMessageMark);
+      if (mark != std::string::npos && WEXITSTATUS(status) == 1) {
+        std::string own = message.substr(mark + std::strlen(detail::kCheckMessageMark));
+        while (!own.empty() && std::isspace(static_cast<unsigned char>(own.back()))) own.pop_back();
+        return Error{own};
+      }
+      const std::string said = last_line();
+      return make_error(path, "the import check " + program + " exited with status " +
+                                  std::to_string(WEXITSTATUS(status)) +
+                                  (said.empty() ? "" : ": " + said));
     }
     return std::nullopt;
   }();
@@ -518,8 +483,8 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
       if (auto failed = probe_in_child(path, options.time_limit_s)) return *failed;
     }
   }
-  configure(importer);
-  if (auto failed = read_checked(importer, file_to_read, path)) return *failed;
+  detail::configure(importer);
+  if (auto failed = detail::read_checked(importer, file_to_read, path)) return *failed;
   ctx.ai = importer.GetScene();
   for (unsigned i = 0; i < ctx.ai->mNumMaterials; ++i) {
     ctx.out.materials.push_back(convert_material(ctx, *ctx.ai->mMaterials[i]));

@@ -2,8 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 
 #include "test_files.h"
@@ -11,6 +16,7 @@
 namespace datnav {
 namespace {
 
+namespace fs = std::filesystem;
 using testing::shared_asset;
 
 TEST(MeshImport, SimpleRoomZUpComesOutYUpWithFloorAtZero) {
@@ -205,6 +211,67 @@ TEST(MeshImport, AnImportPastTheTimeLimitIsStopped) {
       << slow.error().message;
   options.isolate = false;
   EXPECT_TRUE(import_mesh((dir / "cube.obj").string(), options).ok());
+}
+
+// The import check runs as a program of its own (datnav-mesh-check), not as
+// a fork of this process; stand-in programs named by $DATNAV_MESH_CHECK show
+// what the importer makes of each way the check can end.
+TEST(MeshImport, TheImportCheckIsAProgramOfItsOwn) {
+  const auto dir = testing::temp_folder();
+  const std::string real = std::string(DATNAV_BINARY_DIR) + "/tools/datnav-mesh-check";
+  ASSERT_EQ(access(real.c_str(), X_OK), 0) << real;
+  // The real program: exit 0 on a good file, 1 and the marked message on a bad one.
+  testing::write_cube_obj(dir);
+  EXPECT_EQ(std::system((real + " " + (dir / "cube.obj").string() + " 2>/dev/null").c_str()), 0);
+  testing::write_file(dir / "bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\nx\n");
+  EXPECT_EQ(
+      WEXITSTATUS(std::system((real + " " + (dir / "bad.ply").string() + " 2>/dev/null").c_str())),
+      1);
+  int n = 0;
+  const auto check_with = [&](const std::string& script, double limit = 60) {
+    const auto program = dir / ("check" + std::to_string(n) + ".sh");
+    testing::write_file(program, "#!/bin/sh\n" + script + "\n");
+    fs::permissions(program, fs::perms::owner_all);
+    const auto mesh =
+        dir / ("mesh" + std::to_string(n++) + ".obj");  // a fresh file: no cached result
+    fs::copy_file(dir / "cube.obj", mesh);
+    setenv("DATNAV_MESH_CHECK", program.c_str(), 1);
+    ImportOptions options;
+    options.time_limit_s = limit;
+    auto imported = import_mesh(mesh.string(), options);
+    unsetenv("DATNAV_MESH_CHECK");
+    return std::make_pair(mesh.string(), imported ? std::string() : imported.error().message);
+  };
+  // The importer really hands the file to the program, and takes its word.
+  const auto seen = dir / "seen.txt";
+  auto [passed, passed_error] =
+      check_with("echo \"$1\" > " + seen.string() + " && exec " + real + " \"$1\"");
+  EXPECT_EQ(passed_error, "");
+  EXPECT_EQ(testing::file_text(seen), passed + "\n");
+  auto [trusted, trusted_error] = check_with("echo \"$1\" > " + seen.string() + "; exit 0");
+  EXPECT_EQ(trusted_error, "");  // the check passed it, so the in-process import ran
+  auto [own, own_error] =
+      check_with("printf '\\036datnav:%s: its own words\\n' \"$1\" >&2; exit 1");
+  EXPECT_EQ(own_error, own + ": its own words");
+  auto [crashed, crashed_error] =
+      check_with("echo 'x.cpp(1): ai_assert failure' >&2; kill -SEGV $$");
+  EXPECT_EQ(crashed_error, crashed +
+                               ": assimp crashed reading it (Segmentation fault: x.cpp(1): "
+                               "ai_assert failure): a malformed file?");
+  auto [hung, hung_error] = check_with("exec sleep 30", 0.5);
+  EXPECT_EQ(hung_error,
+            hung + ": assimp did not finish reading it within 0.5 s (a malformed file?); stopped");
+  auto [odd, odd_error] = check_with("echo 'SUMMARY: something' >&2; exit 3");
+  EXPECT_NE(odd_error.find(odd + ": the import check "), std::string::npos) << odd_error;
+  EXPECT_NE(odd_error.find("exited with status 3: SUMMARY: something"), std::string::npos)
+      << odd_error;
+  setenv("DATNAV_MESH_CHECK", (dir / "no-such-program").c_str(), 1);
+  fs::copy_file(dir / "cube.obj", dir / "unchecked.obj");
+  auto unstarted = import_mesh((dir / "unchecked.obj").string(), {});
+  unsetenv("DATNAV_MESH_CHECK");
+  ASSERT_FALSE(unstarted.ok());
+  EXPECT_NE(unstarted.error().message.find("cannot start the import check"), std::string::npos)
+      << unstarted.error().message;
 }
 
 TEST(MeshImport, BadFilesGiveMessagesNamingTheFile) {

@@ -26,9 +26,11 @@ struct ImportOptions {
   std::optional<Eigen::Vector3f> fit_size;
   // A user's malformed file can hang assimp or abort the process inside it
   // (seen with PLY files). Unless this is off, a file on disk (not one inside
-  // an archive) is first read by assimp in a forked child process, once per
-  // file and process; a hang past `time_limit_s`, a crash or a failure there
-  // becomes an Error naming the file.
+  // an archive) is first read by assimp in a process of its own (the
+  // datnav-mesh-check program, found beside the executable or through
+  // $DATNAV_MESH_CHECK), once per file and process; a hang past
+  // `time_limit_s` (seconds), a crash or a failure there becomes an Error
+  // naming the file.
   bool isolate = true;
   double time_limit_s = 60;
 };
