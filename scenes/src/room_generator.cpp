@@ -1,9 +1,11 @@
 #include "datnav/scenes/room_generator.h"
 #include "datnav/sim/random.h"
+#include "room_furnishing.h"
 
 #include <unistd.h>
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,6 +22,7 @@ namespace datnav::scenes {
 namespace {
 
 namespace fs = std::filesystem;
+using detail::RoomPlan;
 using V = Eigen::Vector3f;
 
 constexpr float kGrid = 0.25f;
@@ -61,7 +64,9 @@ struct Rect {
   }
 };
 
-enum class Mode { Floor, Flat, Mounted, Reserved };
+// Opening: the floor and wall in front of an apartment's doorway, kept clear
+// of furniture and of wall-mounted things alike.
+enum class Mode { Floor, Flat, Mounted, Reserved, Opening };
 
 struct Block {
   Rect rect;
@@ -81,6 +86,19 @@ class Layout {
     rng_.key = mix(mix(mix(config.seed) ^ (0x100u + static_cast<unsigned>(config.type))) ^
                    static_cast<std::uint64_t>(config.floorplan)) ^
                mix(0xA77E0000ull + static_cast<std::uint64_t>(attempt));
+  }
+  // One room of an apartment: its size and openings come from `plan`, its
+  // random stream from `key` (the apartment's seed, floorplan, room and attempt).
+  Layout(AssetPack& pack, const GenerateConfig& config, const RoomPlan& plan, std::uint64_t key)
+      : pack_(pack), config_(config), plan_(&plan) {
+    rng_.key = key;
+  }
+
+  // Asset of each scene model placed from the pack (nullptr for the shell).
+  std::vector<const Asset*> model_assets() const {
+    std::vector<const Asset*> out(scene_models_, nullptr);
+    for (const auto& [a, model] : model_of_) out[static_cast<std::size_t>(model)] = a;
+    return out;
   }
 
   Expected<GeneratedRoom> run();
@@ -138,7 +156,11 @@ class Layout {
   }
 
   // --- room parts ---
+  int shell_material(const char* name, float r, float g, float b);
+  void box_shell(int floor_mat, int wall_mat, int ceiling_mat);
   void shell();
+  void apartment_shell();
+  void hallway();
   void kitchen();
   void living_room();
   void bedroom();
@@ -150,6 +172,8 @@ class Layout {
 
   AssetPack& pack_;
   const GenerateConfig& config_;
+  const RoomPlan* plan_ = nullptr;  // set for a room of an apartment
+  std::size_t scene_models_ = 0;    // scene_.models.size() when run() finished
   Rng rng_;
   float width_ = 0, depth_ = 0, height_ = 0;
   int door_wall_ = 0;
@@ -384,6 +408,35 @@ constexpr Palette kWalls[] = {{0.90f, 0.88f, 0.82f}, {0.85f, 0.87f, 0.90f}, {0.8
                               {0.92f, 0.84f, 0.74f}, {0.78f, 0.80f, 0.85f}, {0.95f, 0.93f, 0.90f},
                               {0.86f, 0.78f, 0.80f}, {0.70f, 0.76f, 0.80f}};
 
+int Layout::shell_material(const char* name, float r, float g, float b) {
+  Material m;
+  m.name = name;
+  const float j = rng_.range(0.92f, 1.05f);
+  m.base_color = {std::min(1.0f, r * j), std::min(1.0f, g * j), std::min(1.0f, b * j), 1};
+  scene_.materials.push_back(m);
+  return static_cast<int>(scene_.materials.size()) - 1;
+}
+
+// Floor, ceiling and four closed walls 0.1 m thick around the interior.
+void Layout::box_shell(int floor_mat, int wall_mat, int ceiling_mat) {
+  const float t = 0.1f;
+  auto piece = [&](const char* name, const V& size, const V& centre, int material) {
+    scene_.models.push_back(
+        make_box_model(size, V::Zero(), material, std::string("shell_") + name));
+    ArchitecturePiece a;
+    a.model = static_cast<int>(scene_.models.size()) - 1;
+    a.transform = Eigen::Translation3f(centre);
+    scene_.architecture.push_back(a);
+  };
+  const float w = width_, d = depth_, h = height_;
+  piece("floor", V(w + 2 * t, t, d + 2 * t), V(w / 2, -t / 2, d / 2), floor_mat);
+  piece("ceiling", V(w + 2 * t, t, d + 2 * t), V(w / 2, h + t / 2, d / 2), ceiling_mat);
+  piece("wall_south", V(w + 2 * t, h, t), V(w / 2, h / 2, -t / 2), wall_mat);
+  piece("wall_north", V(w + 2 * t, h, t), V(w / 2, h / 2, d + t / 2), wall_mat);
+  piece("wall_west", V(t, h, d), V(-t / 2, h / 2, d / 2), wall_mat);
+  piece("wall_east", V(t, h, d), V(w + t / 2, h / 2, d / 2), wall_mat);
+}
+
 void Layout::shell() {
   float lo_w, hi_w, lo_d, hi_d;
   switch (config_.type) {
@@ -403,33 +456,12 @@ void Layout::shell() {
   width_ = rng_.grid(lo_w, hi_w, kGrid);
   depth_ = rng_.grid(lo_d, hi_d, kGrid);
   height_ = rng_.grid(2.5f, 3.0f, 0.1f);
-  const float t = 0.1f;
-  auto mat = [&](const char* name, const Palette& p) {
-    Material m;
-    m.name = name;
-    const float j = rng_.range(0.92f, 1.05f);
-    m.base_color = {std::min(1.0f, p.r * j), std::min(1.0f, p.g * j), std::min(1.0f, p.b * j), 1};
-    scene_.materials.push_back(m);
-    return static_cast<int>(scene_.materials.size()) - 1;
-  };
-  const int floor_mat = mat("floor", kFloors[rng_.below(std::size(kFloors))]);
-  const int wall_mat = mat("wall", kWalls[rng_.below(std::size(kWalls))]);
-  const int ceiling_mat = mat("ceiling", {0.95f, 0.95f, 0.93f});
-  auto piece = [&](const char* name, const V& size, const V& centre, int material) {
-    scene_.models.push_back(
-        make_box_model(size, V::Zero(), material, std::string("shell_") + name));
-    ArchitecturePiece a;
-    a.model = static_cast<int>(scene_.models.size()) - 1;
-    a.transform = Eigen::Translation3f(centre);
-    scene_.architecture.push_back(a);
-  };
-  const float w = width_, d = depth_, h = height_;
-  piece("floor", V(w + 2 * t, t, d + 2 * t), V(w / 2, -t / 2, d / 2), floor_mat);
-  piece("ceiling", V(w + 2 * t, t, d + 2 * t), V(w / 2, h + t / 2, d / 2), ceiling_mat);
-  piece("wall_south", V(w + 2 * t, h, t), V(w / 2, h / 2, -t / 2), wall_mat);
-  piece("wall_north", V(w + 2 * t, h, t), V(w / 2, h / 2, d + t / 2), wall_mat);
-  piece("wall_west", V(t, h, d), V(-t / 2, h / 2, d / 2), wall_mat);
-  piece("wall_east", V(t, h, d), V(w + t / 2, h / 2, d / 2), wall_mat);
+  const Palette& floor = kFloors[rng_.below(std::size(kFloors))];
+  const int floor_mat = shell_material("floor", floor.r, floor.g, floor.b);
+  const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
+  const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
+  const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
+  box_shell(floor_mat, wall_mat, ceiling_mat);
 
   // Door panel with free floor in front of it, a light switch beside it.
   door_wall_ = rng_.below(4);
@@ -455,6 +487,82 @@ void Layout::shell() {
   const float y = config_.type == RoomType::Bathroom ? 1.4f : 0.95f;
   if (wlen > 1.8f)
     place_wall("Window", window_wall, rng_.range(0.9f, wlen - 0.9f), y, Mode::Mounted);
+}
+
+// A room of an apartment: its size comes from the plan; while it is
+// furnished it stands alone behind closed walls (the apartment's walls with
+// their doorways replace them later), with the floor and wall in front of
+// every doorway kept clear, the light switch beside the first doorway and a
+// window on an outside wall.
+void Layout::apartment_shell() {
+  width_ = plan_->width;
+  depth_ = plan_->depth;
+  height_ = plan_->height;
+  const Palette& floor = kFloors[rng_.below(std::size(kFloors))];
+  const int floor_mat = shell_material("floor", floor.r, floor.g, floor.b);
+  const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
+  const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
+  const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
+  box_shell(floor_mat, wall_mat, ceiling_mat);
+  assert(!plan_->openings.empty());
+  for (const auto& o : plan_->openings) {
+    constexpr float kMouth = 0.8f, kSide = 0.1f;
+    Rect r;
+    switch (o.wall) {
+      case 0:
+        r = {o.s0 - kSide, 0, o.s1 + kSide, kMouth};
+        break;
+      case 1:
+        r = {width_ - kMouth, o.s0 - kSide, width_, o.s1 + kSide};
+        break;
+      case 2:
+        r = {o.s0 - kSide, depth_ - kMouth, o.s1 + kSide, depth_};
+        break;
+      default:
+        r = {0, o.s0 - kSide, kMouth, o.s1 + kSide};
+        break;
+    }
+    blocks_.push_back({r, 0, height_, Mode::Opening});
+  }
+  const auto& main = plan_->openings.front();
+  door_wall_ = main.wall;
+  door_s_ = (main.s0 + main.s1) / 2;
+  {
+    float x, z;
+    wall_point(door_wall_, door_s_, 0.5f, x, z);
+    scene_.agent_start =
+        Eigen::Vector2f(std::round(x / kGrid) * kGrid, std::round(z / kGrid) * kGrid);
+  }
+  const bool after = rng_.chance(0.5f);
+  int sw = place_wall("LightSwitch", main.wall, after ? main.s1 + 0.2f : main.s0 - 0.2f, 1.15f,
+                      Mode::Mounted);
+  if (sw < 0)
+    sw = place_wall("LightSwitch", main.wall, after ? main.s0 - 0.2f : main.s1 + 0.2f, 1.15f,
+                    Mode::Mounted);
+  need(sw, "the light switch");
+  if (plan_->entrance_wall >= 0) {
+    const float len = wall_length(plan_->entrance_wall);
+    place_wall("Door", plan_->entrance_wall, len / 2, 0, Mode::Mounted);  // decoration only
+  }
+  std::vector<int> outside = plan_->exterior_walls;
+  rng_.shuffle(outside);
+  const float y = config_.type == RoomType::Bathroom && !plan_->hallway ? 1.4f : 0.95f;
+  bool window = false;
+  for (int w : outside) {
+    const float wlen = wall_length(w);
+    for (int t = 0; t < 6 && !window && wlen > 1.8f; ++t)
+      window = place_wall("Window", w, rng_.range(0.9f, wlen - 0.9f), y, Mode::Mounted) >= 0;
+  }
+}
+
+// A hallway keeps its floor free: pictures on the walls, perhaps a rug and a
+// plant at a blind end.
+void Layout::hallway() {
+  for (int k = 0; k < 2; ++k) {
+    if (rng_.chance(0.6f)) place_wall_random("Painting", 20, 1.4f, Mode::Mounted);
+  }
+  if (rng_.chance(0.5f)) place_free("Rug", 20, Mode::Flat);
+  if (rng_.chance(0.5f)) place_wall_random("FloorPlant", 10);
 }
 
 int Layout::desk_corner(std::vector<int>& surfaces) {
@@ -785,6 +893,7 @@ void Layout::check(GeneratedRoom& room) {
       }
     }
   }
+  if (plan_ && plan_->hallway) return;  // a hallway has no targets of its own
   for (const auto target : targets_of(config_.type)) {
     TargetVisibility v;
     v.category = target;
@@ -803,20 +912,28 @@ Expected<GeneratedRoom> Layout::run() {
   scene_.name = room_folder_name(config_.type, config_.floorplan);
   scene_.room_type = std::string(room_type_name(config_.type));
   try {
-    shell();
-    switch (config_.type) {
-      case RoomType::Kitchen:
-        kitchen();
-        break;
-      case RoomType::LivingRoom:
-        living_room();
-        break;
-      case RoomType::Bedroom:
-        bedroom();
-        break;
-      case RoomType::Bathroom:
-        bathroom();
-        break;
+    if (plan_) {
+      apartment_shell();
+    } else {
+      shell();
+    }
+    if (plan_ && plan_->hallway) {
+      hallway();
+    } else {
+      switch (config_.type) {
+        case RoomType::Kitchen:
+          kitchen();
+          break;
+        case RoomType::LivingRoom:
+          living_room();
+          break;
+        case RoomType::Bedroom:
+          bedroom();
+          break;
+        case RoomType::Bathroom:
+          bathroom();
+          break;
+      }
     }
     statics_.reset();
     settle(room);
@@ -824,6 +941,7 @@ Expected<GeneratedRoom> Layout::run() {
   } catch (const Failure& f) {
     return Error{f.reason};
   }
+  scene_models_ = scene_.models.size();
   room.scene = std::move(scene_);
   room.object_source = std::move(source_);
   room.object_license = std::move(license_);
@@ -839,13 +957,13 @@ Expected<GeneratedRoom> Layout::run() {
 
 // Dynamic objects of a written-and-reloaded room stay within 1 cm for 1 s of
 // simulation: the settled poses are a rest state as a loader will see them.
-std::string rest_problem(const GeneratedRoom& room) {
+std::string scene_rest_problem(const Scene& scene) {
   static std::atomic<unsigned> counter{0};
   const fs::path dir = fs::temp_directory_path() / ("datnav-verify-" + std::to_string(getpid()) +
                                                     "-" + std::to_string(counter++));
   std::error_code ec;
   std::string problem;
-  if (auto written = write_scene_folder(room.scene, dir.string()); !written) {
+  if (auto written = write_scene_folder(scene, dir.string()); !written) {
     problem = written.error().message;
   } else if (auto loaded = load_scene(dir.string()); !loaded) {
     problem = loaded.error().message;
@@ -867,6 +985,33 @@ std::string rest_problem(const GeneratedRoom& room) {
 }
 
 }  // namespace
+
+namespace detail {
+
+std::string rest_problem(const Scene& scene) { return scene_rest_problem(scene); }
+
+Expected<FurnishedRoom> furnish_room(AssetPack& pack, const GenerateConfig& config,
+                                     const RoomPlan& plan, std::uint64_t key) {
+  std::string last;
+  for (int attempt = 0; attempt < config.max_attempts; ++attempt) {
+    Layout layout(pack, config, plan, mix(key ^ mix(0xA77E0000ull + std::uint64_t(attempt))));
+    Expected<GeneratedRoom> room = Error{};
+    try {
+      room = layout.run();
+    } catch (const Error& e) {
+      return Error{e.message};  // an asset could not be read: not worth retrying
+    }
+    if (room) {
+      room->attempt = attempt;
+      return FurnishedRoom{std::move(room).value(), layout.model_assets()};
+    }
+    last = room.error().message;
+  }
+  return Error{"no layout passed the checks in " + std::to_string(config.max_attempts) +
+               " attempts (last: " + last + ")"};
+}
+
+}  // namespace detail
 
 std::string_view floorplan_split(int floorplan) {
   if (floorplan <= 20) return "train";
@@ -894,7 +1039,7 @@ Expected<GeneratedRoom> generate_room(AssetPack& pack, const GenerateConfig& con
       return make_error(name, e.message);  // an asset could not be read: not worth retrying
     }
     if (room) {
-      const std::string problem = rest_problem(*room);
+      const std::string problem = scene_rest_problem(room->scene);
       if (problem.empty()) {
         room->attempt = attempt;
         return room;
@@ -908,16 +1053,37 @@ Expected<GeneratedRoom> generate_room(AssetPack& pack, const GenerateConfig& con
                               " attempts (last: " + last + ")");
 }
 
-Expected<std::string> write_room(const GeneratedRoom& room, const std::string& parent) {
+namespace detail {
+
+Expected<std::string> write_scene_atomically(const Scene& scene, const std::string& parent,
+                                             const SceneFolderExtras& extras) {
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec || !fs::is_directory(parent)) {
     return make_error(parent, "cannot create the output folder" + (ec ? ": " + ec.message() : ""));
   }
-  const fs::path final_dir = fs::path(parent) / room.scene.name;
+  const fs::path final_dir = fs::path(parent) / scene.name;
   const fs::path temp =
-      fs::path(parent) / ("." + room.scene.name + ".partial-" + std::to_string(getpid()));
+      fs::path(parent) / ("." + scene.name + ".partial-" + std::to_string(getpid()));
   fs::remove_all(temp, ec);
+  auto written = write_scene_folder(scene, temp.string(), extras);
+  if (!written) {
+    fs::remove_all(temp, ec);
+    return written.error();
+  }
+  fs::remove_all(final_dir, ec);
+  fs::rename(temp, final_dir, ec);
+  if (ec) {
+    fs::remove_all(temp, ec);
+    return make_error(final_dir.string(),
+                      "cannot move the finished room into place: " + ec.message());
+  }
+  return final_dir.string();
+}
+
+}  // namespace detail
+
+Expected<std::string> write_room(const GeneratedRoom& room, const std::string& parent) {
   nlohmann::json meta = {{"generator", "datnav gen-scenes"},
                          {"seed", room.seed},
                          {"floorplan", room.floorplan},
@@ -944,19 +1110,7 @@ Expected<std::string> write_room(const GeneratedRoom& room, const std::string& p
     attribution.push_back({{"source", source}, {"license", license}});
   SceneFolderExtras extras{room.object_source, room.object_license, meta.dump(),
                            attribution.dump()};
-  auto written = write_scene_folder(room.scene, temp.string(), extras);
-  if (!written) {
-    fs::remove_all(temp, ec);
-    return written.error();
-  }
-  fs::remove_all(final_dir, ec);
-  fs::rename(temp, final_dir, ec);
-  if (ec) {
-    fs::remove_all(temp, ec);
-    return make_error(final_dir.string(),
-                      "cannot move the finished room into place: " + ec.message());
-  }
-  return final_dir.string();
+  return detail::write_scene_atomically(room.scene, parent, extras);
 }
 
 }  // namespace datnav::scenes

@@ -1,0 +1,54 @@
+// Internal to datnav_scenes: the room generator's layout and furnishing code,
+// shared by single rooms (room_generator.cpp) and the rooms of an apartment
+// (apartment_generator.cpp).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datnav/scenes/asset_pack.h"
+#include "datnav/scenes/primitive_room.h"
+#include "datnav/scenes/room_generator.h"
+
+namespace datnav::scenes::detail {
+
+// A doorway in one wall of a room, in the room's frame: wall w (0: z = 0,
+// 1: x = width, 2: z = depth, 3: x = 0) open from s0 to s1 along it, m.
+struct WallOpening {
+  int wall = 0;
+  float s0 = 0, s1 = 0;
+};
+
+// What an apartment fixes for one of its rooms before it is furnished.
+struct RoomPlan {
+  bool hallway = false;                    // no furniture, no targets of its own
+  float width = 0, depth = 0, height = 0;  // interior, m (multiples of the grid)
+  std::vector<WallOpening> openings;       // first one: the room's main doorway
+  std::vector<int> exterior_walls;         // walls that may carry a window
+  int entrance_wall = -1;                  // wall with the flat's front door, or -1
+};
+
+struct FurnishedRoom {
+  GeneratedRoom room;                      // in the room's own frame, closed walls
+  std::vector<const Asset*> model_assets;  // per room.scene model; nullptr for the shell
+};
+
+// Lays out and furnishes one room of an apartment with the single rooms'
+// layouts (`config.type` picks kitchen, living room, bedroom or bathroom;
+// ignored for a hallway), settles it and checks it behind closed walls,
+// trying attempts 0..config.max_attempts-1 of the random stream keyed by
+// `key`. Fails when no attempt passes or an asset cannot be read.
+Expected<FurnishedRoom> furnish_room(AssetPack& pack, const GenerateConfig& config,
+                                     const RoomPlan& plan, std::uint64_t key);
+
+// "" when the dynamic objects of `scene`, written as a scene folder and loaded
+// back, stay within 1 cm for 1 s of simulation; else what moved.
+std::string rest_problem(const Scene& scene);
+
+// Writes `scene` as the folder `parent/<scene.name>`: first into a temporary
+// sibling, renamed over the final folder only when complete.
+Expected<std::string> write_scene_atomically(const Scene& scene, const std::string& parent,
+                                             const SceneFolderExtras& extras);
+
+}  // namespace datnav::scenes::detail
