@@ -50,6 +50,7 @@ endif()
 add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> DATNAV_SHARED_DIR=${DATNAV_SHARED_DIR}
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
+add_test(NAME cli_scene_regions COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_scene_regions.sh)
 
 include(sim/render_tests.cmake OPTIONAL)
 include(scenes/scenes_tests.cmake OPTIONAL)

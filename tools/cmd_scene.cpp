@@ -16,6 +16,48 @@ nlohmann::json box_json(const Eigen::AlignedBox3f& b) {
           {"max", {b.max().x(), b.max().y(), b.max().z()}}};
 }
 
+// Whether the world's navigation graph is this region (it holds the region's seed cell).
+bool in_use(const World& world, const FloorRegion& region) {
+  const int p = world.graph.position_index(region.seed.ix, region.seed.iz);
+  return p >= 0 && std::abs(world.graph.position(p).floor_y - region.seed.floor_y) <=
+                       world.protocol.body.step_height;
+}
+
+void print_regions(const World& world, const FloorSurvey& survey) {
+  std::cout << "\nfloor regions (" << survey.regions.size()
+            << "; the first is the default, --start x,z picks another)\n";
+  std::cout << "  " << std::right << std::setw(3) << "#" << std::setw(10) << "area m2"
+            << std::setw(9) << "level m" << std::setw(9) << "indoor" << std::setw(8) << "cells"
+            << "  " << std::left << std::setw(14) << "start x,z"
+            << "note\n";
+  int small = 0;
+  for (std::size_t i = 0; i < survey.regions.size(); ++i) {
+    const FloorRegion& r = survey.regions[i];
+    // Regions under 1 m^2 (cells boxed in under a table, ledges) are counted,
+    // not listed, unless in use; --json lists them all.
+    if (r.area_m2 < 1.0 && !in_use(world, r)) {
+      ++small;
+      continue;
+    }
+    std::string start = "-";
+    if (r.start) {
+      char text[48];
+      std::snprintf(text, sizeof text, "%.2f,%.2f", r.start->x(), r.start->y());
+      start = text;
+    }
+    std::string note = in_use(world, r) ? "in use" : "";
+    if (r.upper) note += std::string(note.empty() ? "" : ", ") + "upper level";
+    if (!r.start) note += std::string(note.empty() ? "" : ", ") + "lies over a lower floor";
+    std::cout << "  " << std::right << std::setw(3) << i + 1 << std::setw(10) << r.area_m2
+              << std::setw(9) << r.level_y << std::setw(9) << (r.indoor ? "yes" : "no")
+              << std::setw(8) << r.cells << "  " << std::left << std::setw(14) << start << note
+              << "\n";
+  }
+  if (small > 0)
+    std::cout << "  and " << small << " region" << (small == 1 ? "" : "s")
+              << " under 1 m2 (--json lists every region)\n";
+}
+
 void print_summary(const SceneSummary& s) {
   std::cout << std::fixed << std::setprecision(2);
   std::cout << "scene      " << s.name << "  (" << s.source << ")\n";
@@ -47,8 +89,9 @@ void print_summary(const SceneSummary& s) {
 Runner add_scene_info(CLI::App& app) {
   auto* command = app.add_subcommand(
       "scene-info",
-      "Objects by category, bounds, triangle count, reachable positions and states, and per "
-      "category the number of reachable states from which an instance is visible");
+      "Objects by category, bounds, triangle count, reachable positions and states, per "
+      "category the number of reachable states from which an instance is visible, and every "
+      "floor region (area, level, indoor or outdoor, a start for --start)");
   auto args = std::make_shared<SceneArgs>();
   auto json = std::make_shared<bool>(false);
   add_scene_args(*command, *args);
@@ -59,8 +102,11 @@ Runner add_scene_info(CLI::App& app) {
     auto world = open_world(args->path, *options);
     if (!world) return fail(world.error().message);
     const SceneSummary s = summarize(**world);
+    auto survey = survey_floor((*world)->physics, (*world)->protocol);
+    if (!survey) return fail((*world)->scene->source + ": " + survey.error().message);
     if (!*json) {
       print_summary(s);
+      print_regions(**world, *survey);
       return 0;
     }
     nlohmann::json j = {{"name", s.name},
@@ -79,6 +125,18 @@ Runner add_scene_info(CLI::App& app) {
                                  {"instances", c.instances},
                                  {"states_seeing", c.states_seeing},
                                  {"visible", c.states_seeing > 0}});
+    }
+    j["regions"] = nlohmann::json::array();
+    for (const FloorRegion& r : survey->regions) {
+      j["regions"].push_back(
+          {{"area_m2", r.area_m2},
+           {"cells", r.cells},
+           {"level_y", r.level_y},
+           {"indoor", r.indoor},
+           {"covered_fraction", r.covered},
+           {"upper_level", r.upper},
+           {"start", r.start ? nlohmann::json{r.start->x(), r.start->y()} : nlohmann::json()},
+           {"in_use", in_use(**world, r)}});
     }
     std::cout << j.dump(2) << "\n";
     return 0;

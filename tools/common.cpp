@@ -25,15 +25,25 @@ void add_scene_args(CLI::App& command, SceneArgs& args) {
                   "Metres per unit of a bare mesh file (0.01 for cm)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  command.add_option(
-      "--start", args.start,
-      "Flood-fill start x,z in metres (default: the scene's agent_start, else the largest region)");
+  command.add_option("--start", args.start,
+                     "Flood-fill start x,z in metres (default: the scene's agent_start, else the "
+                     "largest indoor region of the lowest level; scene-info lists every region "
+                     "with a start)");
+  command.add_flag("--objects-from-nodes", args.objects_from_nodes,
+                   "Bare mesh files: nodes named after a category (Chair, Fridge.001, "
+                   "IfcFurnishingElement Sofa, ...) become scene objects");
 }
 
 Expected<WorldOptions> world_options(const SceneArgs& args) {
   WorldOptions options;
   options.load.up = args.up == "z" ? UpAxis::Z : UpAxis::Y;
   options.load.unit_scale = args.unit_scale;
+  options.load.objects_from_nodes = args.objects_from_nodes;
+  if (args.objects_from_nodes && is_scene_description(args.path)) {
+    return make_error("--objects-from-nodes",
+                      "is for bare mesh files; " + args.path +
+                          " is a scene folder or scene.json, which lists its own objects");
+  }
   if (!args.start.empty()) {
     float x, z;
     char tail;

@@ -13,11 +13,13 @@ struct SceneArgs {
   std::string up = "y";
   float unit_scale = 1.0f;
   std::string start;  // "x,z"
+  bool objects_from_nodes = false;
 };
 
-// Adds SCENE plus --up, --unit-scale and --start to a subcommand.
+// Adds SCENE plus --up, --unit-scale, --start and --objects-from-nodes to a subcommand.
 void add_scene_args(CLI::App& command, SceneArgs& args);
-// Turns them into WorldOptions; fails on a malformed --start.
+// Turns them into WorldOptions; fails on a malformed --start and on
+// --objects-from-nodes with a scene folder or scene.json.
 Expected<WorldOptions> world_options(const SceneArgs& args);
 
 }  // namespace datnav::cli

@@ -158,7 +158,9 @@ Material convert_material(ImportContext& ctx, const aiMaterial& m) {
 
 // Appends the meshes of `node` and its children, transformed to the model frame.
 Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& parent,
-            const Eigen::Matrix4f& axis_and_scale, Error& error) {
+            const Eigen::Matrix4f& axis_and_scale, Error& error, int parent_node = -1) {
+  const int node_index = static_cast<int>(ctx.out.nodes.size());
+  ctx.out.nodes.push_back({node.mName.C_Str(), parent_node});
   const Eigen::Matrix4f local = parent * to_eigen(node.mTransformation);
   const Eigen::Matrix4f full = axis_and_scale * local;
   const Eigen::Matrix3f linear = full.topLeftCorner<3, 3>();
@@ -197,10 +199,14 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
       for (std::size_t i = 0; i + 2 < part.indices.size(); i += 3)
         std::swap(part.indices[i + 1], part.indices[i + 2]);
     }
-    if (!part.indices.empty()) ctx.out.model.parts.push_back(std::move(part));
+    if (!part.indices.empty()) {
+      ctx.out.model.parts.push_back(std::move(part));
+      ctx.out.part_nodes.push_back(node_index);
+    }
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c) {
-    if (Error* e = walk(ctx, *node.mChildren[c], local, axis_and_scale, error)) return e;
+    if (Error* e = walk(ctx, *node.mChildren[c], local, axis_and_scale, error, node_index))
+      return e;
   }
   return nullptr;
 }

@@ -1,11 +1,16 @@
 #include "datnav/sim/nav_graph.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <limits>
 #include <map>
+#include <optional>
 #include <queue>
+#include <set>
+#include <tuple>
 
 namespace datnav {
 namespace {
@@ -62,7 +67,169 @@ std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolCon
   return heights;
 }
 
+// The floor height NavGraph::build(start) stands on at cell (ix, iz): the
+// lowest upward surface of the column, when the capsule fits there (a start
+// under a table is refused, not put on the table top); nullopt otherwise.
+std::optional<float> start_height(const PhysicsWorld& world, const ProtocolConfig& config, int ix,
+                                  int iz, float top, float bottom) {
+  const float g = config.grid_size;
+  const auto heights = standing_heights(world, config, ix * g, iz * g, top, bottom);
+  const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
+  float lowest = std::numeric_limits<float>::infinity();
+  for (const RayHit& hit : world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g})) {
+    if (hit.normal.y() >= min_up) lowest = std::min(lowest, hit.point.y());
+  }
+  if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) return std::nullopt;
+  return heights.front();
+}
+
+// Every region of the scene, flood-filled from every (cell, floor height)
+// where the capsule stands, with what survey_floor() reports of each and the
+// order of preference.
+struct Survey {
+  std::vector<Region> regions;
+  std::vector<FloorRegion> info;
+  std::vector<std::size_t> order;
+};
+
+Survey survey_regions(const PhysicsWorld& world, const ProtocolConfig& config) {
+  Survey survey;
+  const Eigen::AlignedBox3f bounds = world.bounds();
+  const float g = config.grid_size;
+  const float top = bounds.max().y() + 1.0f;
+  const float bottom = bounds.min().y() - 1.0f;
+  // Regions are claimed per level, so a roof over the room does not hide the room.
+  std::map<std::pair<int, int>, std::vector<float>> claimed;
+  auto is_claimed = [&](int ix, int iz, float y) {
+    const auto it = claimed.find({ix, iz});
+    if (it == claimed.end()) return false;
+    return std::any_of(it->second.begin(), it->second.end(),
+                       [&](float h) { return std::abs(h - y) <= config.body.step_height; });
+  };
+  std::vector<Region>& regions = survey.regions;
+  const int x0 = static_cast<int>(std::ceil(bounds.min().x() / g));
+  const int x1 = static_cast<int>(std::floor(bounds.max().x() / g));
+  const int z0 = static_cast<int>(std::ceil(bounds.min().z() / g));
+  const int z1 = static_cast<int>(std::floor(bounds.max().z() / g));
+  for (int ix = x0; ix <= x1; ++ix) {
+    for (int iz = z0; iz <= z1; ++iz) {
+      for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
+        if (is_claimed(ix, iz, y)) continue;
+        regions.push_back(flood_fill(world, config, {ix, iz, y}));
+        for (const auto& cell : regions.back().cells)
+          claimed[{cell.ix, cell.iz}].push_back(cell.floor_y);
+      }
+    }
+  }
+  // A region lying mostly over another one is an upper level (a roof, the
+  // top of a wardrobe or ceiling slab).
+  auto is_upper = [&](const Region& r) {
+    std::size_t over = 0;
+    for (const auto& cell : r.cells) {
+      const auto& heights = claimed[{cell.ix, cell.iz}];
+      over += std::any_of(heights.begin(), heights.end(),
+                          [&](float h) { return h < cell.floor_y - config.body.step_height; });
+    }
+    return 2 * over > r.cells.size();
+  };
+  for (const Region& r : regions) {
+    FloorRegion info;
+    info.cells = static_cast<int>(r.cells.size());
+    info.area_m2 = double(info.cells) * g * g;
+    std::vector<float> heights;
+    int covered = 0;
+    for (const auto& cell : r.cells) {
+      heights.push_back(cell.floor_y);
+      // The capsule fits, so nothing is over the cell below the body's height.
+      const float x = cell.ix * g, z = cell.iz * g;
+      covered += world
+                     .ray_cast({x, cell.floor_y + config.body.height, z},
+                               {x, cell.floor_y + kIndoorCoverHeight, z})
+                     .has_value();
+    }
+    std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+    info.level_y = heights[heights.size() / 2];
+    info.covered = float(covered) / float(r.cells.size());
+    info.indoor = 2 * covered > info.cells;
+    info.upper = is_upper(r);
+    info.seed = r.cells.front();
+    survey.info.push_back(info);
+  }
+  survey.order.resize(regions.size());
+  for (std::size_t i = 0; i < regions.size(); ++i) survey.order[i] = i;
+  std::stable_sort(survey.order.begin(), survey.order.end(), [&](std::size_t a, std::size_t b) {
+    const FloorRegion& p = survey.info[a];
+    const FloorRegion& q = survey.info[b];
+    const bool p_room = p.indoor && p.area_m2 >= kMinIndoorArea;
+    const bool q_room = q.indoor && q.area_m2 >= kMinIndoorArea;
+    return std::make_tuple(p.upper, !p_room, -p.cells) <
+           std::make_tuple(q.upper, !q_room, -q.cells);
+  });
+  return survey;
+}
+
 }  // namespace
+
+Expected<FloorSurvey> survey_floor(const PhysicsWorld& world, const ProtocolConfig& config) {
+  if (const std::string problem = config.validate(); !problem.empty()) {
+    return make_error("protocol config", problem);
+  }
+  const Eigen::AlignedBox3f bounds = world.bounds();
+  if (bounds.isEmpty()) return make_error("scene", "has no collision geometry");
+  Survey survey = survey_regions(world, config);
+  if (survey.regions.empty()) {
+    return make_error("scene",
+                      "no navigable floor: no upward surface where the agent's capsule fits");
+  }
+  const float g = config.grid_size;
+  const float top = bounds.max().y() + 1.0f;
+  const float bottom = bounds.min().y() - 1.0f;
+  FloorSurvey out;
+  // A region seeded on a ledge level with another floor (a wall top flush with
+  // a roof) floods that floor again: it is listed once, where it comes first.
+  std::set<std::tuple<int, int, long>> listed;
+  auto cell_key = [](const GridPosition& c) {
+    return std::make_tuple(c.ix, c.iz, std::lround(c.floor_y * 1000.0f));
+  };
+  for (std::size_t i : survey.order) {
+    const Region& r = survey.regions[i];
+    if (std::any_of(r.cells.begin(), r.cells.end(),
+                    [&](const GridPosition& c) { return listed.count(cell_key(c)) > 0; }))
+      continue;
+    for (const auto& c : r.cells) listed.insert(cell_key(c));
+    FloorRegion info = survey.info[i];
+    // Start candidates: cells with all eight moves free (else every cell),
+    // nearest the region's centroid first, ties by (ix, iz).
+    double cx = 0, cz = 0;
+    for (const auto& cell : r.cells) cx += cell.ix, cz += cell.iz;
+    cx /= double(r.cells.size());
+    cz /= double(r.cells.size());
+    std::vector<int> candidates;
+    for (std::size_t c = 0; c < r.cells.size(); ++c) {
+      if (std::all_of(r.moves[c].begin(), r.moves[c].end(), [](int t) { return t >= 0; }))
+        candidates.push_back(static_cast<int>(c));
+    }
+    if (candidates.empty()) {
+      for (std::size_t c = 0; c < r.cells.size(); ++c) candidates.push_back(static_cast<int>(c));
+    }
+    auto key = [&](int c) {
+      const auto& cell = r.cells[c];
+      return std::make_tuple(std::hypot(cell.ix - cx, cell.iz - cz), cell.ix, cell.iz);
+    };
+    std::sort(candidates.begin(), candidates.end(), [&](int a, int b) { return key(a) < key(b); });
+    for (int c : candidates) {
+      const GridPosition& cell = r.cells[c];
+      const auto h = start_height(world, config, cell.ix, cell.iz, top, bottom);
+      if (h && std::abs(*h - cell.floor_y) <= 1e-3f) {
+        info.start = Eigen::Vector2f(cell.ix * g, cell.iz * g);
+        info.seed = cell;
+        break;
+      }
+    }
+    out.regions.push_back(info);
+  }
+  return out;
+}
 
 Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConfig& config,
                                    std::optional<Eigen::Vector2f> start) {
@@ -78,76 +245,21 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
   if (start) {
     const int ix = static_cast<int>(std::lround(start->x() / g));
     const int iz = static_cast<int>(std::lround(start->y() / g));
-    // The start stands on the lowest upward surface under it (the floor, not a
-    // table top); if the capsule does not fit there, the start is blocked.
-    const auto heights = standing_heights(world, config, ix * g, iz * g, top, bottom);
-    const auto floor_hits = world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g});
-    float lowest = std::numeric_limits<float>::infinity();
-    const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
-    for (const RayHit& hit : floor_hits) {
-      if (hit.normal.y() >= min_up) lowest = std::min(lowest, hit.point.y());
-    }
-    if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) {
+    const auto height = start_height(world, config, ix, iz, top, bottom);
+    if (!height) {
       char where[96];
       std::snprintf(where, sizeof where, "start (%.2f, %.2f)", ix * g, iz * g);
       return make_error(where,
                         "no floor there, or the agent's capsule would be inside an obstacle");
     }
-    best = flood_fill(world, config, {ix, iz, heights.front()});
+    best = flood_fill(world, config, {ix, iz, *height});
   } else {
-    // Every (cell, floor height) where the capsule stands is a seed; regions are
-    // claimed per level, so a roof over the room does not hide the room.
-    std::map<std::pair<int, int>, std::vector<float>> claimed;
-    auto is_claimed = [&](int ix, int iz, float y) {
-      const auto it = claimed.find({ix, iz});
-      if (it == claimed.end()) return false;
-      return std::any_of(it->second.begin(), it->second.end(),
-                         [&](float h) { return std::abs(h - y) <= config.body.step_height; });
-    };
-    std::vector<Region> regions;
-    const int x0 = static_cast<int>(std::ceil(bounds.min().x() / g));
-    const int x1 = static_cast<int>(std::floor(bounds.max().x() / g));
-    const int z0 = static_cast<int>(std::ceil(bounds.min().z() / g));
-    const int z1 = static_cast<int>(std::floor(bounds.max().z() / g));
-    for (int ix = x0; ix <= x1; ++ix) {
-      for (int iz = z0; iz <= z1; ++iz) {
-        for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
-          if (is_claimed(ix, iz, y)) continue;
-          regions.push_back(flood_fill(world, config, {ix, iz, y}));
-          for (const auto& cell : regions.back().cells)
-            claimed[{cell.ix, cell.iz}].push_back(cell.floor_y);
-        }
-      }
-    }
-    // A region lying mostly over another one is an upper level (a roof, the
-    // top of a wardrobe or ceiling slab): the largest region of the lowest
-    // level is the room's floor.
-    auto is_upper = [&](const Region& r) {
-      std::size_t over = 0;
-      for (const auto& cell : r.cells) {
-        const auto& heights = claimed[{cell.ix, cell.iz}];
-        over += std::any_of(heights.begin(), heights.end(),
-                            [&](float h) { return h < cell.floor_y - config.body.step_height; });
-      }
-      return 2 * over > r.cells.size();
-    };
-    std::size_t chosen = regions.size();
-    for (std::size_t i = 0; i < regions.size(); ++i) {
-      if (is_upper(regions[i])) continue;
-      if (chosen == regions.size() || regions[i].cells.size() > regions[chosen].cells.size())
-        chosen = i;
-    }
-    if (chosen == regions.size()) {  // only upper levels: take the largest
-      for (std::size_t i = 0; i < regions.size(); ++i) {
-        if (chosen == regions.size() || regions[i].cells.size() > regions[chosen].cells.size())
-          chosen = i;
-      }
-    }
-    if (chosen < regions.size()) best = std::move(regions[chosen]);
-    if (best.cells.empty()) {
+    Survey survey = survey_regions(world, config);
+    if (survey.regions.empty()) {
       return make_error("scene",
                         "no navigable floor: no upward surface where the agent's capsule fits");
     }
+    best = std::move(survey.regions[survey.order.front()]);
   }
 
   NavGraph graph;

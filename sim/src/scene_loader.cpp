@@ -1,5 +1,6 @@
 #include "datnav/sim/scene_loader.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <filesystem>
@@ -10,6 +11,7 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <vector>
 
 #include "datnav/sim/categories.h"
 #include "datnav/sim/file_io.h"
@@ -272,6 +274,80 @@ struct Parser {
   }
 };
 
+std::string lower(std::string_view text) {
+  std::string out(text);
+  for (auto& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// Known category of a lower-case, separator-free name, or "".
+std::string known_category(const std::string& name) {
+  static const std::map<std::string, std::string> kByLowerName = [] {
+    std::map<std::string, std::string> names;
+    for (std::string_view c : target_categories()) names[lower(c)] = std::string(c);
+    for (std::string_view c : non_target_categories()) names[lower(c)] = std::string(c);
+    for (const char* shell : {"floor", "wall", "ceiling", "structure"}) names.erase(shell);
+    return names;
+  }();
+  const auto it = kByLowerName.find(name);
+  return it == kByLowerName.end() ? std::string() : it->second;
+}
+
+// Splits a bare mesh into architecture and one object per node that names a
+// category (the topmost such node above a part takes it; the root node, often
+// named after the file, is never matched).
+void add_split_model(Scene& scene, ImportedModel imported, const std::string& path) {
+  const auto& nodes = imported.nodes;
+  std::vector<std::string> category(nodes.size());
+  for (std::size_t n = 0; n < nodes.size(); ++n) {
+    if (nodes[n].parent >= 0) category[n] = category_from_node_name(nodes[n].name);
+  }
+  std::vector<int> owner(nodes.size(), -1);  // node -> topmost matched node above it, or -1
+  for (std::size_t n = 0; n < nodes.size(); ++n) {
+    const int parent = nodes[n].parent;  // parents come first (depth first)
+    if (parent >= 0 && owner[parent] >= 0) {
+      owner[n] = owner[parent];
+    } else if (!category[n].empty()) {
+      owner[n] = static_cast<int>(n);
+    }
+  }
+  const int texture_offset = static_cast<int>(scene.textures.size());
+  const int material_offset = static_cast<int>(scene.materials.size());
+  for (auto& texture : imported.textures) scene.textures.push_back(std::move(texture));
+  for (auto& material : imported.materials) {
+    if (material.texture >= 0) material.texture += texture_offset;
+    scene.materials.push_back(std::move(material));
+  }
+  Model architecture;
+  architecture.source = path;
+  std::map<int, Model> objects;  // by owner node, so in depth-first order
+  for (std::size_t p = 0; p < imported.model.parts.size(); ++p) {
+    MeshPart& part = imported.model.parts[p];
+    if (part.material >= 0) part.material += material_offset;
+    const int node = owner[imported.part_nodes[p]];
+    Model& model = node < 0 ? architecture : objects[node];
+    for (const auto& v : part.positions) model.bounds.extend(v);
+    model.parts.push_back(std::move(part));
+  }
+  if (!architecture.parts.empty()) {
+    scene.models.push_back(std::move(architecture));
+    ArchitecturePiece piece;
+    piece.model = static_cast<int>(scene.models.size()) - 1;
+    scene.architecture.push_back(piece);
+  }
+  std::map<std::string, int> per_category;
+  for (auto& [node, model] : objects) {
+    model.source = path;
+    scene.models.push_back(std::move(model));
+    SceneObject object;
+    object.category = category[node];
+    object.id = object.category + "_" + std::to_string(per_category[object.category]++);
+    object.model = static_cast<int>(scene.models.size()) - 1;
+    object.is_static = true;
+    scene.objects.push_back(std::move(object));
+  }
+}
+
 std::string lower_extension(const fs::path& p) {
   std::string e = p.extension().string();
   for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -279,6 +355,39 @@ std::string lower_extension(const fs::path& p) {
 }
 
 }  // namespace
+
+std::string category_from_node_name(std::string_view name) {
+  std::vector<std::string> words;
+  std::string word;
+  auto end_word = [&] {
+    while (!word.empty() && std::isdigit(static_cast<unsigned char>(word.back()))) word.pop_back();
+    if (!word.empty()) words.push_back(lower(word));
+    word.clear();
+  };
+  for (const char c : name) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      word += c;
+    } else {
+      end_word();
+    }
+  }
+  end_word();
+  // The longest run of leading words (from `first`) that is a category.
+  auto leading = [&](std::size_t first) -> std::string {
+    for (std::size_t n = std::min<std::size_t>(words.size(), first + 4); n > first; --n) {
+      std::string joined;
+      for (std::size_t k = first; k < n; ++k) joined += words[k];
+      if (std::string found = known_category(joined); !found.empty()) return found;
+    }
+    return {};
+  };
+  if (words.empty()) return {};
+  if (words[0].size() > 3 && words[0].rfind("ifc", 0) == 0) {
+    if (std::string found = leading(1); !found.empty()) return found;
+    return known_category(words[0].substr(3));
+  }
+  return leading(0);
+}
 
 bool is_scene_description(const std::string& path) {
   return fs::is_directory(path) || lower_extension(path) == ".json";
@@ -307,6 +416,11 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
   const bool in_archive = split_archive_path(path, archive, inner);
   if (!in_archive && !fs::exists(path)) return make_error(path, "no such file or folder");
   if (!in_archive && is_scene_description(path)) {
+    if (options.objects_from_nodes) {
+      return make_error(path,
+                        "objects from node names are for bare mesh files only; a scene folder "
+                        "or scene.json lists its own objects");
+    }
     const fs::path file = fs::is_directory(path) ? fs::path(path) / "scene.json" : fs::path(path);
     if (!fs::exists(file)) return make_error(file.string(), "no scene.json in this folder");
     std::ifstream in(file, std::ios::binary);
@@ -323,10 +437,14 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
   Scene scene;
   scene.name = fs::path(path).stem().string();
   scene.source = path;
-  ArchitecturePiece piece;
-  piece.model = add_model(scene, std::move(imported->model), std::move(imported->materials),
-                          std::move(imported->textures));
-  scene.architecture.push_back(piece);
+  if (options.objects_from_nodes) {
+    add_split_model(scene, std::move(imported).value(), path);
+  } else {
+    ArchitecturePiece piece;
+    piece.model = add_model(scene, std::move(imported->model), std::move(imported->materials),
+                            std::move(imported->textures));
+    scene.architecture.push_back(piece);
+  }
   scene.from_bare_mesh = true;
   scene.compute_bounds();
   return scene;

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -316,6 +317,33 @@ TEST(MeshImport, SplitArchivePath) {
   EXPECT_EQ(archive, "/x/Scopia.sh3f");
   EXPECT_EQ(inner, "scopia/toaster/toaster.obj");
   EXPECT_FALSE(split_archive_path("/x/room.glb", archive, inner));
+}
+
+TEST(MeshImport, NodeNamesAndTheNodeOfEveryPart) {
+  const auto dir = testing::temp_folder();
+  // Two OBJ objects, each a triangle: assimp makes a child node per "o".
+  testing::write_file(dir / "named.obj",
+                      "o Chair_1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+                      "o Fridge.001\nv 2 0 0\nv 3 0 0\nv 2 1 0\nf 4 5 6\n");
+  auto imported = import_mesh((dir / "named.obj").string(), ImportOptions{});
+  ASSERT_TRUE(imported.ok()) << imported.error().message;
+  ASSERT_EQ(imported->part_nodes.size(), imported->model.parts.size());
+  ASSERT_EQ(imported->model.parts.size(), 2u);
+  ASSERT_FALSE(imported->nodes.empty());
+  EXPECT_EQ(imported->nodes[0].parent, -1);
+  std::vector<std::string> names;
+  for (std::size_t p = 0; p < imported->model.parts.size(); ++p) {
+    const int node = imported->part_nodes[p];
+    ASSERT_GE(node, 0);
+    ASSERT_LT(node, static_cast<int>(imported->nodes.size()));
+    EXPECT_GE(imported->nodes[node].parent, 0);
+    names.push_back(imported->nodes[node].name);
+    // Each part is the triangle of its own object.
+    const float x0 = imported->model.parts[p].positions[0].x();
+    EXPECT_NEAR(x0, names.back() == "Chair_1" ? 0.0f : 2.0f, 1e-6f) << names.back();
+  }
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"Chair_1", "Fridge.001"}));
 }
 
 }  // namespace

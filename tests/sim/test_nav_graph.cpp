@@ -252,5 +252,162 @@ TEST(NavGraphReal, SimpleRoomFloorIsFoundAndTheTableWalkedAround) {
   EXPECT_GE(g.position_index(cx, hz1 + 1), 0);
 }
 
+// A house of two rooms under a roof on a large terrain, built in code, every
+// number worked out by hand (capsule radius 0.2 m: a 0.25 m grid cell is free
+// when its centre is at least 0.2 m from every wall's footprint).
+//   Terrain: top at y = 0, x in [-6.1, 14.1], z in [-8.1, 12.1]: cells x, z in
+//     -6.0..14.0 and -8.0..12.0, 81 x 81 = 6561.
+//   Walls 2.5 m high standing on the terrain; outer walls 0.1 m thick around
+//     x in [0, 7.25], z in [0, 4]; a partition x in [4, 4.25] with a doorway
+//     z in [1.5, 2.5]; roof slab y in [2.5, 2.6] over the footprint
+//     x in [-0.1, 7.35], z in [-0.1, 4.1].
+//   Room A (x, z in [0, 4]): cells 0.25..3.75 in x and z, 15 x 15 = 225.
+//   Room B (x in [4.25, 7.25]): x 4.5..7.0 (11) x z 0.25..3.75 (15) = 165.
+//   Doorway: x in {4.0, 4.25} x z in {1.75, 2.0, 2.25} = 6.
+//   Indoor floor: 225 + 165 + 6 = 396 cells = 24.75 m^2, all under the roof.
+//   Terrain outside: the footprint blocks x in -0.25..7.5 (32) x z in
+//     -0.25..4.25 (19) = 608 cells except its 4 corner cells (0.212 m from the
+//     footprint's corners): 6561 - 604 = 5957 cells = 372.3125 m^2.
+//   Roof top (y 2.6): x 0..7.25 (30) x z 0..4.0 (17) = 510 cells = 31.875 m^2,
+//     396 of them over the indoor floor: an upper level, open to the sky.
+// With `closed_door`, a panel x in [4.1, 4.15], z in [1.5, 2.5], 2 m high
+// fills the doorway: the doorway's 6 cells are blocked (0.1 m from the
+// panel) and the rooms are regions of 225 (14.0625 m^2) and 165 (10.3125 m^2).
+Scene make_house_on_terrain(bool closed_door) {
+  Scene scene;
+  scene.name = "house";
+  scene.source = "<house on terrain>";
+  scene.materials.push_back(Material{});
+  auto architecture = [&](Eigen::Vector3f min, Eigen::Vector3f max) {
+    scene.models.push_back(make_box_model(max - min, (min + max) / 2, 0));
+    ArchitecturePiece piece;
+    piece.model = static_cast<int>(scene.models.size()) - 1;
+    scene.architecture.push_back(piece);
+  };
+  architecture({-6.1f, -0.2f, -8.1f}, {14.1f, 0.0f, 12.1f});  // terrain
+  architecture({-0.1f, 0.0f, -0.1f}, {0.0f, 2.5f, 4.1f});     // west wall
+  architecture({7.25f, 0.0f, -0.1f}, {7.35f, 2.5f, 4.1f});    // east wall
+  architecture({0.0f, 0.0f, -0.1f}, {7.25f, 2.5f, 0.0f});     // south wall
+  architecture({0.0f, 0.0f, 4.0f}, {7.25f, 2.5f, 4.1f});      // north wall
+  architecture({4.0f, 0.0f, 0.0f}, {4.25f, 2.5f, 1.5f});      // partition, south of the doorway
+  architecture({4.0f, 0.0f, 2.5f}, {4.25f, 2.5f, 4.0f});      // partition, north of it
+  architecture({-0.1f, 2.5f, -0.1f}, {7.35f, 2.6f, 4.1f});    // roof slab
+  if (closed_door) architecture({4.1f, 0.0f, 1.5f}, {4.15f, 2.0f, 2.5f});
+  scene.compute_bounds();
+  return scene;
+}
+
+struct HouseWorld {
+  PhysicsWorld physics;
+  ProtocolConfig config;
+};
+
+HouseWorld house_physics(bool closed_door) {
+  ProtocolConfig config;
+  auto physics = PhysicsWorld::build(make_house_on_terrain(closed_door), config.body);
+  EXPECT_TRUE(physics.ok()) << physics.error().message;
+  return {std::move(physics).value(), config};
+}
+
+TEST(NavGraphHouse, TheIndoorFloorIsChosenOverTheLargerTerrain) {
+  auto house = house_physics(false);
+  auto graph = NavGraph::build(house.physics, house.config);
+  ASSERT_TRUE(graph.ok()) << graph.error().message;
+  EXPECT_EQ(graph->position_count(), 396);
+  // Every chosen cell lies inside the house: x in (0, 7.25), z in (0, 4).
+  for (int p = 0; p < graph->position_count(); ++p) {
+    const GridPosition& cell = graph->position(p);
+    ASSERT_GT(cell.ix, 0);
+    ASSERT_LT(cell.ix, 29);
+    ASSERT_GT(cell.iz, 0);
+    ASSERT_LT(cell.iz, 16);
+  }
+  // The terrain is the larger region: "largest region of the lowest level"
+  // alone would have chosen it (a start outside fills it).
+  auto terrain = NavGraph::build(house.physics, house.config, Eigen::Vector2f(-3.0f, -3.0f));
+  ASSERT_TRUE(terrain.ok()) << terrain.error().message;
+  EXPECT_EQ(terrain->position_count(), 5957);
+}
+
+TEST(NavGraphHouse, TheSurveyListsEveryRegionWithHandComputedAreas) {
+  auto house = house_physics(false);
+  auto survey = survey_floor(house.physics, house.config);
+  ASSERT_TRUE(survey.ok()) << survey.error().message;
+  ASSERT_EQ(survey->regions.size(), 3u);
+  const FloorRegion& indoor = survey->regions[0];
+  const FloorRegion& terrain = survey->regions[1];
+  const FloorRegion& roof = survey->regions[2];
+  EXPECT_EQ(indoor.cells, 396);
+  EXPECT_DOUBLE_EQ(indoor.area_m2, 24.75);
+  EXPECT_NEAR(indoor.level_y, 0.0f, 1e-4f);
+  EXPECT_TRUE(indoor.indoor);
+  EXPECT_FLOAT_EQ(indoor.covered, 1.0f);
+  EXPECT_FALSE(indoor.upper);
+  EXPECT_EQ(terrain.cells, 5957);
+  EXPECT_DOUBLE_EQ(terrain.area_m2, 372.3125);
+  EXPECT_NEAR(terrain.level_y, 0.0f, 1e-4f);
+  EXPECT_FALSE(terrain.indoor);
+  EXPECT_FLOAT_EQ(terrain.covered, 0.0f);
+  EXPECT_FALSE(terrain.upper);
+  EXPECT_EQ(roof.cells, 510);
+  EXPECT_DOUBLE_EQ(roof.area_m2, 31.875);
+  EXPECT_NEAR(roof.level_y, 2.6f, 1e-4f);
+  EXPECT_FALSE(roof.indoor);
+  EXPECT_TRUE(roof.upper);
+  EXPECT_FALSE(roof.start.has_value()) << "the roof lies wholly over the house's floor";
+  // Each start fills exactly its own region.
+  for (const FloorRegion* region : {&indoor, &terrain}) {
+    ASSERT_TRUE(region->start.has_value());
+    auto graph = NavGraph::build(house.physics, house.config, *region->start);
+    ASSERT_TRUE(graph.ok()) << graph.error().message;
+    EXPECT_EQ(graph->position_count(), region->cells);
+    const int p = graph->position_index(static_cast<int>(std::lround(region->start->x() / 0.25f)),
+                                        static_cast<int>(std::lround(region->start->y() / 0.25f)));
+    ASSERT_GE(p, 0);
+    for (int h = 0; h < 8; ++h) EXPECT_GE(graph->move_target(p, h), 0) << "a central start";
+  }
+}
+
+TEST(NavGraphHouse, AClosedDoorSplitsTheFloorAndTheLargerRoomIsChosen) {
+  auto house = house_physics(true);
+  auto survey = survey_floor(house.physics, house.config);
+  ASSERT_TRUE(survey.ok()) << survey.error().message;
+  ASSERT_EQ(survey->regions.size(), 4u);
+  EXPECT_EQ(survey->regions[0].cells, 225);
+  EXPECT_DOUBLE_EQ(survey->regions[0].area_m2, 14.0625);
+  EXPECT_TRUE(survey->regions[0].indoor);
+  EXPECT_EQ(survey->regions[1].cells, 165);
+  EXPECT_DOUBLE_EQ(survey->regions[1].area_m2, 10.3125);
+  EXPECT_TRUE(survey->regions[1].indoor);
+  EXPECT_EQ(survey->regions[2].cells, 5957);
+  EXPECT_FALSE(survey->regions[2].indoor);
+  EXPECT_EQ(survey->regions[3].cells, 510);
+  EXPECT_TRUE(survey->regions[3].upper);
+  auto graph = NavGraph::build(house.physics, house.config);
+  ASSERT_TRUE(graph.ok()) << graph.error().message;
+  EXPECT_EQ(graph->position_count(), 225);
+  EXPECT_GE(graph->position_index(4, 4), 0) << "room A (x < 4) is the larger room";
+  // Room B is chosen with its start.
+  ASSERT_TRUE(survey->regions[1].start.has_value());
+  const Eigen::Vector2f b = *survey->regions[1].start;
+  EXPECT_GT(b.x(), 4.25f);
+  auto room_b = NavGraph::build(house.physics, house.config, b);
+  ASSERT_TRUE(room_b.ok()) << room_b.error().message;
+  EXPECT_EQ(room_b->position_count(), 165);
+}
+
+TEST(NavGraphHouse, ARoomWithoutRoofOrTerrainKeepsItsRegion) {
+  // The hand room has no ceiling: its one region is outdoor and still chosen.
+  ProtocolConfig config;
+  Scene scene = testing::make_hand_room();
+  auto physics = PhysicsWorld::build(scene, config.body);
+  ASSERT_TRUE(physics.ok()) << physics.error().message;
+  auto survey = survey_floor(*physics, config);
+  ASSERT_TRUE(survey.ok()) << survey.error().message;
+  ASSERT_FALSE(survey->regions.empty());
+  EXPECT_EQ(survey->regions[0].cells, 213);
+  EXPECT_FALSE(survey->regions[0].indoor);
+}
+
 }  // namespace
 }  // namespace datnav

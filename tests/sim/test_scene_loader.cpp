@@ -137,5 +137,111 @@ TEST_F(SceneLoader, MissingFiles) {
   EXPECT_FALSE(is_scene_description((dir_ / "cube.obj").string()));
 }
 
+TEST(CategoryFromNodeName, NamesAndSuffixes) {
+  EXPECT_EQ(category_from_node_name("Chair"), "Chair");
+  EXPECT_EQ(category_from_node_name("chair"), "Chair");
+  EXPECT_EQ(category_from_node_name("Chair_2"), "Chair");
+  EXPECT_EQ(category_from_node_name("Chair2"), "Chair");
+  EXPECT_EQ(category_from_node_name("Fridge.001"), "Fridge");
+  EXPECT_EQ(category_from_node_name("FRIDGE 3"), "Fridge");
+  EXPECT_EQ(category_from_node_name("garbage_can.004"), "GarbageCan");
+  EXPECT_EQ(category_from_node_name("Coffee Table"), "CoffeeTable");
+  EXPECT_EQ(category_from_node_name("Chair_Cushion"), "Chair");
+  EXPECT_EQ(category_from_node_name("IfcFurnishingElement_Sofa_2O2Fr$t4X7Zf8NOew3FLOH"), "Sofa");
+  EXPECT_EQ(category_from_node_name("IfcFurnishingElement/Sofa"), "Sofa");
+  EXPECT_EQ(category_from_node_name("IfcDoor_3cUkl32yn9qRSPvBJVyWYp"), "Door");
+  EXPECT_EQ(category_from_node_name("IfcFurnishingElement_Unnamed"), "");
+  // Unknown names, and the building shell, stay plain geometry.
+  EXPECT_EQ(category_from_node_name("Cube.001"), "");
+  EXPECT_EQ(category_from_node_name("Kitchen Chair"), "");
+  EXPECT_EQ(category_from_node_name("Wall_12"), "");
+  EXPECT_EQ(category_from_node_name("Floor"), "");
+  EXPECT_EQ(category_from_node_name("IfcWall"), "");
+  EXPECT_EQ(category_from_node_name(""), "");
+  EXPECT_EQ(category_from_node_name("001"), "");
+}
+
+// An OBJ box from min to max, as object `name` (vertex numbers from `first`).
+std::string obj_box(const std::string& name, Eigen::Vector3f a, Eigen::Vector3f b, int& first) {
+  std::string text = "o " + name + "\n";
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3f v((k & 1) ? b.x() : a.x(), (k & 2) ? b.y() : a.y(),
+                            (k & 4) ? b.z() : a.z());
+    text += "v " + std::to_string(v.x()) + " " + std::to_string(v.y()) + " " +
+            std::to_string(v.z()) + "\n";
+  }
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& f : faces) {
+    text += "f";
+    for (int i : f) text += " " + std::to_string(first + i);
+    text += "\n";
+  }
+  first += 8;
+  return text;
+}
+
+TEST(SceneLoaderNodes, NamedNodesBecomeObjectsWithTheirBounds) {
+  const auto dir = testing::temp_folder();
+  int v = 1;
+  std::string obj;
+  obj += obj_box("Floor", {-1, -0.1f, -1}, {5, 0, 5}, v);
+  obj += obj_box("Chair_1", {0.5f, 0, 0.5f}, {1.0f, 0.9f, 1.1f}, v);
+  obj += obj_box("Chair_2", {2.0f, 0, 0.5f}, {2.5f, 0.9f, 1.0f}, v);
+  obj += obj_box("Fridge.001", {3.0f, 0, 3.0f}, {3.7f, 1.8f, 3.6f}, v);
+  obj +=
+      obj_box("IfcFurnishingElement_Sofa_2O2FrT4X7Zf8NOew3FLOH", {0, 0, 3.5f}, {2, 0.8f, 4.4f}, v);
+  obj += obj_box("Cube.003", {4, 0, 0}, {4.5f, 0.5f, 0.5f}, v);
+  testing::write_file(dir / "house.obj", obj);
+  SceneLoadOptions options;
+  options.objects_from_nodes = true;
+  auto scene = load_scene((dir / "house.obj").string(), options);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->objects.size(), 4u);
+  struct Expected {
+    const char* id;
+    const char* category;
+    Eigen::Vector3f min, max;
+  };
+  const Expected expected[] = {{"Chair_0", "Chair", {0.5f, 0, 0.5f}, {1.0f, 0.9f, 1.1f}},
+                               {"Chair_1", "Chair", {2.0f, 0, 0.5f}, {2.5f, 0.9f, 1.0f}},
+                               {"Fridge_0", "Fridge", {3.0f, 0, 3.0f}, {3.7f, 1.8f, 3.6f}},
+                               {"Sofa_0", "Sofa", {0, 0, 3.5f}, {2, 0.8f, 4.4f}}};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const SceneObject& o = scene->objects[i];
+    EXPECT_EQ(o.id, expected[i].id);
+    EXPECT_EQ(o.category, expected[i].category);
+    EXPECT_TRUE(o.is_static);
+    EXPECT_TRUE(o.world_bounds.min().isApprox(expected[i].min, 1e-5f))
+        << o.id << " " << o.world_bounds.min().transpose();
+    EXPECT_TRUE(o.world_bounds.max().isApprox(expected[i].max, 1e-5f))
+        << o.id << " " << o.world_bounds.max().transpose();
+  }
+  // The floor and the unnamed cube stay architecture: 2 boxes, 24 triangles.
+  ASSERT_EQ(scene->architecture.size(), 1u);
+  const Model& shell = scene->models[scene->architecture[0].model];
+  EXPECT_EQ(shell.triangle_count(), 24u);
+  EXPECT_EQ(scene->triangle_count(), 6u * 12u);
+  EXPECT_TRUE(scene->bounds.min().isApprox(Eigen::Vector3f(-1, -0.1f, -1), 1e-5f));
+  // Without the option the whole file is architecture, as before.
+  auto plain = load_scene((dir / "house.obj").string());
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_TRUE(plain->objects.empty());
+  EXPECT_EQ(plain->triangle_count(), 6u * 12u);
+}
+
+TEST(SceneLoaderNodes, ObjectsFromNodesIsRefusedForSceneFolders) {
+  const auto dir = testing::temp_folder();
+  testing::write_cube_obj(dir);
+  testing::write_file(dir / "scene.json", scene_json(""));
+  SceneLoadOptions options;
+  options.objects_from_nodes = true;
+  auto scene = load_scene(dir.string(), options);
+  ASSERT_FALSE(scene.ok());
+  EXPECT_NE(scene.error().message.find("bare mesh files only"), std::string::npos)
+      << scene.error().message;
+  EXPECT_TRUE(load_scene(dir.string()).ok());
+}
+
 }  // namespace
 }  // namespace datnav

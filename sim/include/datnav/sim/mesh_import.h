@@ -46,6 +46,15 @@ struct ImportedModel {
   Model model;
   std::vector<Material> materials;
   std::vector<Texture> textures;
+  // The file's node tree (assimp's scene graph: glTF nodes, OBJ objects and
+  // groups, FBX models, ...), depth first with the root first, and for each
+  // part of `model` the node whose mesh it is (parallel to model.parts).
+  struct Node {
+    std::string name;
+    int parent = -1;  // index into nodes; -1 for the root
+  };
+  std::vector<Node> nodes;
+  std::vector<int> part_nodes;
 };
 
 // Reads a mesh file. `path` is a file, or "ARCHIVE!/inner/path" for a file

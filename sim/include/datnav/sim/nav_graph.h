@@ -22,11 +22,52 @@ struct GridPosition {
   float floor_y = 0;  // m
 };
 
+// A grid cell counts as indoor when geometry (a ceiling, a roof, an upper
+// floor) lies over it within this height above its floor, m.
+inline constexpr float kIndoorCoverHeight = 5.0f;
+// Indoor regions smaller than this (m^2; isolated cells under a table, a
+// nook) are not preferred over outdoor ones.
+inline constexpr double kMinIndoorArea = 2.0;
+
+// One connected floor region of a scene (cells joined by MoveAhead), as
+// survey_floor() finds them without a start.
+struct FloorRegion {
+  int cells = 0;        // reachable grid positions
+  double area_m2 = 0;   // cells * grid_size^2
+  float level_y = 0;    // median floor height of its cells, m
+  float covered = 0;    // fraction of cells with geometry overhead (kIndoorCoverHeight)
+  bool indoor = false;  // covered > 0.5: under a roof or ceiling
+  bool upper = false;   // lies mostly over another region (a roof, a slab, a wardrobe top)
+  GridPosition seed;    // a cell of the region (the start's when there is one)
+  // A cell (x, z in m, on the grid) from which NavGraph::build(start) fills
+  // exactly this region (a central cell with all eight moves free where
+  // possible); absent where no cell qualifies: an upper level lying wholly
+  // over another floor, or a floor laid over another surface it hides
+  // (terrain running on under a house's floor slab), since a start (x, z)
+  // stands on the lowest upward surface under it.
+  std::optional<Eigen::Vector2f> start;
+};
+
+struct FloorSurvey {
+  // In the order of preference of NavGraph::build without a start, so
+  // regions[0] is the default: lower levels before upper ones, indoor ones of
+  // at least kMinIndoorArea before the rest, then the largest; ties in the
+  // order found (x, then z).
+  std::vector<FloorRegion> regions;
+};
+
+// Every floor region of the scene, each with its area, level, indoor or
+// outdoor and a start point. Fails when there is no floor at all.
+Expected<FloorSurvey> survey_floor(const PhysicsWorld& world, const ProtocolConfig& config);
+
 class NavGraph {
  public:
   // Flood fill from `start` (x, z in m; snapped to the nearest grid cell), or,
-  // when absent, from every cell with floor and headroom, keeping the largest
-  // connected region. Fails when there is no floor or the start is blocked.
+  // when absent, from every cell with floor and headroom, keeping the region
+  // survey_floor() prefers: the largest indoor region of the lowest level,
+  // else the largest region of the lowest level. A start stands on the
+  // lowest upward surface under it. Fails when there is no floor or the start
+  // is blocked (no room for the capsule on that lowest surface).
   static Expected<NavGraph> build(const PhysicsWorld& world, const ProtocolConfig& config,
                                   std::optional<Eigen::Vector2f> start = std::nullopt);
 

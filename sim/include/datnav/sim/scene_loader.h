@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "datnav/sim/expected.h"
 #include "datnav/sim/mesh_import.h"
@@ -17,10 +18,27 @@ struct SceneLoadOptions {
   // For bare mesh files only (scene.json declares its own): up axis and scale.
   UpAxis up = UpAxis::Y;
   float unit_scale = 1.0f;
+  // Bare mesh files only: nodes whose names carry a category name
+  // (category_from_node_name) become static scene objects, each holding the
+  // meshes of its node and the node's children; everything else stays
+  // architecture. Refused for scene folders and scene.json files.
+  bool objects_from_nodes = false;
 };
 
+// The category a mesh node's name carries, or "" when it names none: matched
+// case-insensitively against categories.h after splitting the name into words
+// at anything but letters and digits and dropping numbers at the ends of
+// words ("Chair", "chair_2", "Fridge.001", "coffee table" -> CoffeeTable),
+// the longest run of leading words first. A leading IFC product type is
+// passed over for the name after it ("IfcFurnishingElement_Sofa_2O2Fr...",
+// "IfcFurnishingElement/Sofa" -> Sofa) and else stands for itself ("IfcDoor"
+// -> Door). The building shell's categories (Floor, Wall, Ceiling, Structure)
+// are not matched: those nodes stay architecture.
+std::string category_from_node_name(std::string_view name);
+
 // `path` is a folder holding scene.json, a scene.json file, or any mesh file
-// assimp reads (the whole mesh becomes static architecture with no objects).
+// assimp reads (the whole mesh becomes static architecture with no objects,
+// unless options.objects_from_nodes).
 Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& options = {});
 
 // Parses scene.json text; mesh paths are resolved against `base_dir`.
