@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "datnav/scenes/apartment_generator.h"
 #include "datnav/scenes/room_generator.h"
 #include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/sim/world.h"
@@ -25,7 +26,7 @@ namespace fs = std::filesystem;
 struct GenArgs {
   std::string out;
   std::string types = "kitchen,living_room,bedroom,bathroom";
-  std::string floorplans = "1-30";
+  std::string floorplans;  // "": every floorplan of each type
   std::uint64_t seed = 0;
   std::string pack = "auto";
   std::string assets = scenes::kSh3dFurnitureDir;
@@ -43,22 +44,33 @@ std::vector<std::string> split(const std::string& text, char sep) {
   return out;
 }
 
-Expected<std::vector<RoomType>> parse_types(const std::string& text) {
-  std::vector<RoomType> out;
+struct LibraryTypes {
+  std::vector<RoomType> rooms;
+  bool apartments = false;
+};
+
+Expected<LibraryTypes> parse_types(const std::string& text) {
+  LibraryTypes out;
   for (const auto& name : split(text, ',')) {
+    if (name == scenes::kApartmentType) {
+      out.apartments = true;
+      continue;
+    }
     const auto type = parse_room_type(name);
     if (!type) {
-      return make_error("--types", "unknown room type \"" + name +
-                                       "\" (expected kitchen, living_room, bedroom or bathroom)");
+      return make_error("--types",
+                        "unknown room type \"" + name +
+                            "\" (expected kitchen, living_room, bedroom, bathroom or apartment)");
     }
-    if (std::find(out.begin(), out.end(), *type) == out.end()) out.push_back(*type);
+    if (std::find(out.rooms.begin(), out.rooms.end(), *type) == out.rooms.end())
+      out.rooms.push_back(*type);
   }
-  if (out.empty()) return make_error("--types", "no room type given");
+  if (out.rooms.empty() && !out.apartments) return make_error("--types", "no room type given");
   return out;
 }
 
-// "1-30", "3", "1,5,21-25".
-Expected<std::vector<int>> parse_floorplans(const std::string& text) {
+// "1-30", "3", "1,5,21-25"; floorplans run from 1 to `last`.
+Expected<std::vector<int>> parse_floorplans(const std::string& text, int last) {
   std::vector<int> out;
   for (const auto& item : split(text, ',')) {
     const auto dash = item.find('-');
@@ -72,9 +84,9 @@ Expected<std::vector<int>> parse_floorplans(const std::string& text) {
       return make_error("--floorplans", "\"" + item + "\" is not a number or a range like 1-30");
     }
     const int a = std::stoi(first), b = std::stoi(second);
-    if (a < 1 || b > scenes::kFloorplansPerType || a > b) {
+    if (a < 1 || b > last || a > b) {
       return make_error("--floorplans", "\"" + item + "\" is out of range (floorplans are 1-" +
-                                            std::to_string(scenes::kFloorplansPerType) + ")");
+                                            std::to_string(last) + ")");
     }
     for (int f = a; f <= b; ++f) {
       if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
@@ -98,13 +110,19 @@ void progress(std::size_t done, std::size_t total, const std::string& last, doub
 Runner add_gen_scenes(CLI::App& app) {
   auto* command = app.add_subcommand(
       "gen-scenes",
-      "Generate the scene library: rooms of 4 types x 30 floorplans furnished with Sweet Home 3D "
-      "models (or the builtin primitive pack), settled with Bullet, written as scene folders");
+      "Generate the scene library: rooms of 4 types x 30 floorplans (and apartments of 5-8 such "
+      "rooms joined by doorways, 89 floorplans) furnished with Sweet Home 3D models (or the "
+      "builtin primitive pack), settled with Bullet, written as scene folders");
   auto args = std::make_shared<GenArgs>();
   command->add_option("--out", args->out, "Output folder (one subfolder per room)")->required();
-  command->add_option("--types", args->types, "Room types, comma separated")->capture_default_str();
-  command->add_option("--floorplans", args->floorplans, "Floorplans, e.g. 1-30 or 1,5,21-25")
+  command
+      ->add_option("--types", args->types,
+                   "Room types, comma separated (kitchen, living_room, bedroom, bathroom; "
+                   "apartment for multi-room apartments)")
       ->capture_default_str();
+  command->add_option("--floorplans", args->floorplans,
+                      "Floorplans, e.g. 1-30 or 1,5,21-25 (default: every floorplan: 1-30 of "
+                      "each room type, 1-89 of apartments)");
   command->add_option("--seed", args->seed, "Library seed")->capture_default_str();
   command
       ->add_option("--pack", args->pack,
@@ -120,8 +138,14 @@ Runner add_gen_scenes(CLI::App& app) {
   return [args]() {
     const auto types = parse_types(args->types);
     if (!types) return fail(types.error().message);
-    const auto floorplans = parse_floorplans(args->floorplans);
-    if (!floorplans) return fail(floorplans.error().message);
+    // Apartments alone number 1-89; with single rooms, floorplans are 1-30.
+    const int last =
+        types->rooms.empty() ? scenes::kApartmentFloorplans : scenes::kFloorplansPerType;
+    Expected<std::vector<int>> floorplans = std::vector<int>{};
+    if (!args->floorplans.empty()) {
+      floorplans = parse_floorplans(args->floorplans, last);
+      if (!floorplans) return fail(floorplans.error().message);
+    }
     std::unique_ptr<scenes::AssetPack> pack;
     if (args->pack == "builtin" ||
         (args->pack == "auto" && scenes::sh3d_archives(args->assets).empty())) {
@@ -145,18 +169,38 @@ Runner add_gen_scenes(CLI::App& app) {
       test.close();
       fs::remove(probe, ec);
     }
-    std::vector<scenes::GenerateConfig> jobs;
-    for (RoomType type : *types) {
-      for (int floorplan : *floorplans) {
-        scenes::GenerateConfig c;
-        c.type = type;
-        c.floorplan = floorplan;
-        c.seed = args->seed;
-        jobs.push_back(c);
+    auto every = [](int n) {
+      std::vector<int> all(static_cast<std::size_t>(n));
+      for (int f = 0; f < n; ++f) all[static_cast<std::size_t>(f)] = f + 1;
+      return all;
+    };
+    struct Job {
+      bool apartment = false;
+      scenes::GenerateConfig room;
+      scenes::ApartmentConfig flat;
+    };
+    std::vector<Job> jobs;
+    for (RoomType type : types->rooms) {
+      for (int floorplan : floorplans->empty() ? every(scenes::kFloorplansPerType) : *floorplans) {
+        Job j;
+        j.room.type = type;
+        j.room.floorplan = floorplan;
+        j.room.seed = args->seed;
+        jobs.push_back(j);
       }
     }
-    std::cout << "generating " << jobs.size() << " rooms with the " << pack->name()
-              << " asset pack into " << args->out << "\n";
+    if (types->apartments) {
+      for (int floorplan :
+           floorplans->empty() ? every(scenes::kApartmentFloorplans) : *floorplans) {
+        Job j;
+        j.apartment = true;
+        j.flat.floorplan = floorplan;
+        j.flat.seed = args->seed;
+        jobs.push_back(j);
+      }
+    }
+    std::cout << "generating " << jobs.size() << (types->apartments ? " scenes" : " rooms")
+              << " with the " << pack->name() << " asset pack into " << args->out << "\n";
     const auto start = std::chrono::steady_clock::now();
     auto elapsed = [&] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -168,20 +212,30 @@ Runner add_gen_scenes(CLI::App& app) {
     std::vector<std::string> errors;
     auto worker = [&] {
       for (std::size_t i = next++; i < jobs.size() && !failed; i = next++) {
-        auto room = scenes::generate_room(*pack, jobs[i]);
-        Expected<std::string> written =
-            room ? scenes::write_room(*room, args->out) : Expected<std::string>(room.error());
+        std::string name;
+        std::size_t triangles = 0;
+        Expected<std::string> written = std::string();
+        if (jobs[i].apartment) {
+          auto flat = scenes::generate_apartment(*pack, jobs[i].flat);
+          written = flat ? scenes::write_apartment(*flat, args->out)
+                         : Expected<std::string>(flat.error());
+          if (flat) name = flat->scene.name, triangles = flat->scene.triangle_count();
+        } else {
+          auto room = scenes::generate_room(*pack, jobs[i].room);
+          written =
+              room ? scenes::write_room(*room, args->out) : Expected<std::string>(room.error());
+          if (room) name = room->scene.name, triangles = room->scene.triangle_count();
+        }
         std::lock_guard lock(mutex);
         if (!written) {
           errors.push_back(written.error().message);
           failed = true;
           continue;
         }
-        const std::size_t triangles = room->scene.triangle_count();
         max_triangles = std::max(max_triangles, triangles);
         sum_triangles += triangles;
         ++done;
-        if (!args->quiet) progress(done, jobs.size(), room->scene.name, elapsed());
+        if (!args->quiet) progress(done, jobs.size(), name, elapsed());
       }
     };
     int threads =
@@ -196,10 +250,13 @@ Runner add_gen_scenes(CLI::App& app) {
       for (std::size_t e = 1; e < errors.size(); ++e) std::cerr << "datnav: " << errors[e] << "\n";
       return fail(errors.front());
     }
-    std::cout << std::fixed << std::setprecision(1) << "wrote " << done << " rooms in " << elapsed()
-              << " s (" << threads << " threads, pack " << pack->name()
-              << "); triangles per room: mean " << sum_triangles / std::max<std::size_t>(done, 1)
-              << ", max " << max_triangles << "\n";
+    std::cout << std::fixed << std::setprecision(1) << "wrote " << done
+              << (types->apartments ? " scenes in " : " rooms in ") << elapsed() << " s ("
+              << threads << " threads, pack " << pack->name()
+              << (types->apartments ? "); triangles per scene: mean "
+                                    : "); triangles per room: mean ")
+              << sum_triangles / std::max<std::size_t>(done, 1) << ", max " << max_triangles
+              << "\n";
     return 0;
   };
 }
@@ -232,14 +289,37 @@ Expected<RoomStats> room_stats(const fs::path& folder) {
     s.floor_area = size[0].get<double>() * size[1].get<double>();
     s.split = j["metadata"].value("split", "");
     s.pack = j["metadata"].value("pack", "");
+  } else if (!j.is_discarded() && j.contains("metadata") &&
+             j["metadata"].value("room_type", "") == scenes::kApartmentType) {
+    s.type = scenes::kApartmentType;
+    s.floor_area = j["metadata"].value("floor_area_m2", 0.0);
+    s.split = j["metadata"].value("split", "");
+    s.pack = j["metadata"].value("pack", "");
   } else {
     const Eigen::Vector3f size = w.scene->bounds.sizes();
     s.floor_area = size.x() * size.z();
   }
-  if (const auto type = parse_room_type(s.type)) {
-    for (const auto target : targets_of(*type)) {
+  // Targets: those of the room type, or of every room of an apartment.
+  std::vector<std::string> expected;
+  auto add_targets = [&](const std::string& type_name) {
+    if (const auto type = parse_room_type(type_name)) {
+      for (const auto target : targets_of(*type)) {
+        if (std::find(expected.begin(), expected.end(), target) == expected.end())
+          expected.emplace_back(target);
+      }
+    }
+  };
+  if (s.type == scenes::kApartmentType) {
+    const auto& rooms = j["metadata"].value("rooms", nlohmann::json::array());
+    for (const auto& r : rooms) {
+      if (r.is_object()) add_targets(r.value("room_type", ""));
+    }
+  } else {
+    add_targets(s.type);
+  }
+  {
+    for (const auto& category : expected) {
       ++s.targets_expected;
-      const std::string category(target);
       bool present = false;
       for (const auto& o : w.scene->objects) present = present || o.category == category;
       if (!present) {
@@ -307,11 +387,12 @@ Runner add_scene_stats(CLI::App& app) {
     }
     std::cout << std::fixed << std::setprecision(1);
     std::cout << std::left << std::setw(13) << "room type" << std::right << std::setw(6) << "rooms"
-              << std::setw(18) << "floor m2 (range)" << std::setw(16) << "positions" << std::setw(9)
+              << std::setw(20) << "floor m2 (range)" << std::setw(18) << "positions" << std::setw(9)
               << "objects" << std::setw(9) << "targets" << std::setw(20) << "triangles (max)"
               << "\n";
-    for (int t = 0; t < kNumRoomTypes; ++t) {
-      const std::string type(room_type_name(static_cast<RoomType>(t)));
+    for (int t = 0; t <= kNumRoomTypes; ++t) {
+      const std::string type(t < kNumRoomTypes ? room_type_name(static_cast<RoomType>(t))
+                                               : scenes::kApartmentType);
       std::vector<const RoomStats*> of;
       for (const auto& s : stats) {
         if (s.type == type) of.push_back(&s);
@@ -342,7 +423,7 @@ Runner add_scene_stats(CLI::App& app) {
       target_text << std::fixed << std::setprecision(1) << targets / n << "/"
                   << of.front()->targets_expected;
       std::cout << std::left << std::setw(13) << type << std::right << std::setw(6) << of.size()
-                << std::setw(18) << area_text.str() << std::setw(16) << pos_text.str()
+                << std::setw(20) << area_text.str() << std::setw(18) << pos_text.str()
                 << std::setw(9) << objects / n << std::setw(9) << target_text.str() << std::setw(20)
                 << tri_text.str() << "\n";
     }

@@ -66,5 +66,26 @@ expect_fail_out() { if "$@" >"$TMP/out" 2>&1; then echo "FAIL: $* exited 0"; fai
 expect_fail_out "$DATNAV" scene-stats "$TMP/lib1"
 grep -q "missing target: bathroom_01 GarbageCan" "$TMP/out" || { echo "FAIL: missing target not reported"; cat "$TMP/out"; failures=$((failures + 1)); }
 
+# Apartments: floorplans 1-89 alone, 1-30 beside single rooms; same seed,
+# same bytes; scene-stats counts them as their own type.
+expect_fail "apartment floorplan out of range" 'out of range (floorplans are 1-89)' \
+  "$DATNAV" gen-scenes --out "$TMP/d" --types apartment --floorplans 90 --pack builtin
+expect_fail "apartment beside rooms past 30" 'out of range (floorplans are 1-30)' \
+  "$DATNAV" gen-scenes --out "$TMP/d" --types apartment,kitchen --floorplans 40 --pack builtin
+"$DATNAV" gen-scenes --out "$TMP/apt1" --types apartment --pack builtin --floorplans 77 --seed 2 --quiet >"$TMP/apt_out" ||
+  { echo "FAIL: gen-scenes apartment"; cat "$TMP/apt_out"; failures=$((failures + 1)); }
+grep -q "wrote 1 scenes" "$TMP/apt_out" || { echo "FAIL: apartment summary"; cat "$TMP/apt_out"; failures=$((failures + 1)); }
+"$DATNAV" gen-scenes --out "$TMP/apt2" --types apartment --pack builtin --floorplans 77 --seed 2 --quiet >/dev/null
+diff -r "$TMP/apt1" "$TMP/apt2" >/dev/null || { echo "FAIL: apartment: same seed, different bytes"; failures=$((failures + 1)); }
+[ -f "$TMP/apt1/apartment_77/scene.json" ] || { echo "FAIL: apartment_77 not written"; ls -a "$TMP/apt1"; failures=$((failures + 1)); }
+python3 - "$TMP/apt1/apartment_77/scene.json" <<'PY' || { echo "FAIL: apartment metadata"; failures=$((failures + 1)); }
+import json, sys
+m = json.load(open(sys.argv[1]))["metadata"]
+assert m["room_type"] == "apartment" and m["split"] == "test", m
+assert 5 <= len(m["rooms"]) <= 8 and len(m["doorways"]) >= len(m["rooms"]) - 1, m
+PY
+"$DATNAV" scene-stats "$TMP/apt1" >"$TMP/apt_stats" || { echo "FAIL: apartment scene-stats"; cat "$TMP/apt_stats"; failures=$((failures + 1)); }
+grep -qE "^apartment +1 .* 22.0/22 " "$TMP/apt_stats" || { echo "FAIL: apartment row"; cat "$TMP/apt_stats"; failures=$((failures + 1)); }
+
 if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
 echo "all scene CLI checks passed"
