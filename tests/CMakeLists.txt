@@ -46,6 +46,13 @@ if(DATNAV_WITH_TORCH)
   include(agent/dat_tests.cmake OPTIONAL)
 endif()
 
+# datnav submit: scripts run here as Slurm would, and through a real Slurm on
+# localhost (skipped, exit 77, where its daemons cannot start).
+add_test(NAME cli_submit COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                                 bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_submit.sh)
+add_test(NAME cli_submit_slurm COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                                       bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_submit_slurm.sh)
+set_tests_properties(cli_submit_slurm PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE TIMEOUT 600)
 # End-to-end: the CLI on real files, including every bad-input exit path.
 add_test(NAME cli_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> DATNAV_SHARED_DIR=${DATNAV_SHARED_DIR}

@@ -1,6 +1,6 @@
 # The datnav CLI: thin commands that parse flags into config structs.
 add_executable(datnav main.cpp common.cpp cmd_scene.cpp cmd_misc.cpp cmd_eval.cpp
-                      cmd_cache.cpp)
+                      cmd_cache.cpp cmd_submit.cpp)
 target_link_libraries(datnav PRIVATE datnav_warnings datnav_sim datnav_scenes datnav_eval CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 target_compile_definitions(datnav PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")

@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "datnav/eval/offline.h"
+#include "datnav/eval/runner.h"
 #ifdef DATNAV_HAVE_TORCH
 #include "datnav/dat/image_encoder.h"
 #endif
@@ -69,14 +70,24 @@ Runner add_cache(CLI::App& app) {
                    "CHANNELS,GRID of the encoder's feature map (--features)")
       ->capture_default_str();
   command->add_option("--only", *only, "Only these scene ids, comma separated");
+  auto shard = std::make_shared<std::string>("0/1");
+  command
+      ->add_option("--shard", *shard,
+                   "i/N: cache every N-th scene (sorted by id) starting at i, into the same "
+                   "--out (cluster job arrays; `datnav submit cache`)")
+      ->capture_default_str();
   command->add_option("--jobs", config->jobs, "Scenes cached in parallel (one renderer each)")
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   command->add_option("--device", config->cache.egl.device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
   command->add_flag("--quiet", *quiet, "No progress bar");
-  return [config, only, features, feature_shape, quiet]() {
+  return [config, only, shard, features, feature_shape, quiet]() {
     config->scene_ids = split_commas(*only);
+    auto parsed = parse_shard(*shard);
+    if (!parsed) return fail(parsed.error().message);
+    config->shard_index = parsed->first;
+    config->shard_count = parsed->second;
     config->progress = !*quiet;
     if (!features->empty()) {
 #ifdef DATNAV_HAVE_TORCH

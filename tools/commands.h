@@ -32,6 +32,7 @@ Runner add_show(CLI::App& app);    // cmd_show.cpp: trajectory figures
 Runner add_video(CLI::App& app);   // cmd_show.cpp: episode videos
 Runner add_plot(CLI::App& app);    // cmd_show.cpp: runs tools/plot.py
 Runner add_report(CLI::App& app);  // cmd_show.cpp: runs tools/report.py
+Runner add_submit(CLI::App& app);  // cmd_submit.cpp: Slurm job arrays of eval and cache
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

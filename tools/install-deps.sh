@@ -21,6 +21,8 @@ PACKAGES=(
   # libopencv-dev); tools/plot.py and tools/report.py use matplotlib; the report test
   # opens the page in headless Chromium.
   python3-matplotlib chromium
+  # datnav submit's test runs a 4-shard evaluation through a real Slurm on localhost.
+  slurm-wlm munge
 )
 
 missing=()

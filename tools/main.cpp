@@ -53,6 +53,7 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_video);
   add(datnav::cli::add_plot);
   add(datnav::cli::add_report);
+  add(datnav::cli::add_submit);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH
   add(datnav::cli::add_dat_init);

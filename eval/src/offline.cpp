@@ -113,16 +113,20 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
   if (config.jobs < 1 || config.jobs > 64) return make_error("--jobs", "must be in 1..64");
   auto scenes = discover_scenes(config.scenes_dir);
   if (!scenes) return scenes.error();
+  if (config.shard_count < 1 || config.shard_index < 0 || config.shard_index >= config.shard_count)
+    return make_error("--shard", "must be i/N with 0 <= i < N");
   std::vector<SceneEntry> selected;
   for (const std::string& id : config.scene_ids) {
     if (std::none_of(scenes->begin(), scenes->end(),
                      [&](const SceneEntry& s) { return s.scene_id == id; }))
       return make_error(config.scenes_dir, "holds no scene \"" + id + "\" (--only)");
   }
+  int position = 0;  // among the scenes --only selects
   for (const SceneEntry& s : *scenes) {
     if (config.scene_ids.empty() || std::find(config.scene_ids.begin(), config.scene_ids.end(),
-                                              s.scene_id) != config.scene_ids.end())
-      selected.push_back(s);
+                                              s.scene_id) != config.scene_ids.end()) {
+      if (position++ % config.shard_count == config.shard_index) selected.push_back(s);
+    }
   }
   std::error_code ec;
   fs::create_directories(config.out_dir, ec);

@@ -17,6 +17,11 @@ struct CacheBuildConfig {
   std::string scenes_dir;              // scene library (folders with a scene.json)
   std::string out_dir;                 // cache: one folder per scene
   std::vector<std::string> scene_ids;  // only these (empty: every scene)
+  // Of the selected scenes (sorted by id), only every shard_count-th from
+  // shard_index: shards i/N for i in 0..N-1 cache every scene exactly once,
+  // into the same out_dir (cluster job arrays).
+  int shard_index = 0;
+  int shard_count = 1;
   StateCacheConfig cache;
   ProtocolConfig protocol;
   int jobs = 1;  // scenes cached in parallel, each with its own renderer
