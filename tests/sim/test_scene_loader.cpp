@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+
 #include "test_files.h"
 
 namespace datnav {
@@ -228,6 +230,57 @@ TEST(SceneLoaderNodes, NamedNodesBecomeObjectsWithTheirBounds) {
   ASSERT_TRUE(plain.ok()) << plain.error().message;
   EXPECT_TRUE(plain->objects.empty());
   EXPECT_EQ(plain->triangle_count(), 6u * 12u);
+}
+
+TEST(SceneLoaderNodes, GltfNodeTransformsGiveWorldBounds) {
+  // A unit cube mesh (0..1 on every axis) used by three glTF nodes: a floor
+  // slab, and a "Chair.001" node moved to (2, 0, 3) whose child "Seat" (not a
+  // category: it belongs to the chair above it) is moved up 0.5 and scaled.
+  const auto dir = testing::temp_folder();
+  std::string bin;
+  auto put = [&](const void* data, std::size_t n) {
+    bin.append(static_cast<const char*>(data), n);
+  };
+  for (int k = 0; k < 8; ++k) {
+    const float v[3] = {float(k & 1), float((k >> 1) & 1), float((k >> 2) & 1)};
+    put(v, sizeof v);
+  }
+  const std::uint16_t faces[36] = {0, 2, 3, 0, 3, 1, 4, 5, 7, 4, 7, 6, 0, 1, 5, 0, 5, 4,
+                                   2, 6, 7, 2, 7, 3, 0, 4, 6, 0, 6, 2, 1, 3, 7, 1, 7, 5};
+  put(faces, sizeof faces);
+  testing::write_file(dir / "cube.bin", bin);
+  testing::write_file(dir / "room.gltf", R"({
+    "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+    "nodes": [
+      {"name": "House", "children": [1, 2]},
+      {"name": "Floor slab", "mesh": 0, "translation": [-1, -0.1, -1], "scale": [6, 0.1, 6]},
+      {"name": "Chair.001", "translation": [2, 0, 3], "children": [3]},
+      {"name": "Seat", "mesh": 0, "translation": [0, 0.5, 0], "scale": [0.5, 0.4, 0.5]}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "buffers": [{"uri": "cube.bin", "byteLength": 168}],
+    "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 96},
+                    {"buffer": 0, "byteOffset": 96, "byteLength": 72}],
+    "accessors": [
+      {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3",
+       "min": [0, 0, 0], "max": [1, 1, 1]},
+      {"bufferView": 1, "componentType": 5123, "count": 36, "type": "SCALAR"}]})");
+  SceneLoadOptions options;
+  options.objects_from_nodes = true;
+  auto scene = load_scene((dir / "room.gltf").string(), options);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_EQ(scene->objects.size(), 1u);
+  const SceneObject& chair = scene->objects[0];
+  EXPECT_EQ(chair.id, "Chair_0");
+  EXPECT_EQ(chair.category, "Chair");
+  // x 2 + [0, 0.5], y 0.5 + [0, 0.4], z 3 + [0, 0.5].
+  EXPECT_TRUE(chair.world_bounds.min().isApprox(Eigen::Vector3f(2.0f, 0.5f, 3.0f), 1e-5f))
+      << chair.world_bounds.min().transpose();
+  EXPECT_TRUE(chair.world_bounds.max().isApprox(Eigen::Vector3f(2.5f, 0.9f, 3.5f), 1e-5f))
+      << chair.world_bounds.max().transpose();
+  ASSERT_EQ(scene->architecture.size(), 1u);
+  const Model& slab = scene->models[scene->architecture[0].model];
+  EXPECT_TRUE(slab.bounds.min().isApprox(Eigen::Vector3f(-1, -0.1f, -1), 1e-5f));
+  EXPECT_TRUE(slab.bounds.max().isApprox(Eigen::Vector3f(5, 0, 5), 1e-5f));
 }
 
 TEST(SceneLoaderNodes, ObjectsFromNodesIsRefusedForSceneFolders) {
