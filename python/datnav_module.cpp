@@ -6,7 +6,6 @@
 // Errors: every datnav Error becomes datnav.Error (a ValueError) carrying the
 // message the CLI prints; nothing here lets a C++ exception or a bad input end
 // the interpreter.
-#include <malloc.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -38,6 +37,7 @@
 #include "datnav/sim/categories.h"
 #include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/heap.h"
 #include "datnav/sim/world.h"
 
 namespace py = pybind11;
@@ -1116,10 +1116,7 @@ EnvSpec env_spec(const std::string& path, int size, bool render, bool depth, boo
 PYBIND11_MODULE(datnav, m) {
   using namespace datnav;
   using namespace datnav::python;
-  // As the CLI does (tools/main.cpp): freed memory stays in the heap instead
-  // of being returned to the kernel and faulted back in on the next step.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  keep_freed_memory();  // as the CLI does (datnav/sim/heap.h)
   register_agent_factory("python", make_python_agent);
 
   m.doc() = "datnav: object navigation benchmark (Gym-style environments, the runner, metrics)";

@@ -17,6 +17,7 @@ install(TARGETS datnav-mesh-check RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR
 add_library(datnav_sim
   src/categories.cpp
   src/file_io.cpp
+  src/heap.cpp
   src/json_checked.cpp
   src/scene.cpp
   src/protocol.cpp

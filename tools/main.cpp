@@ -1,10 +1,9 @@
 // datnav: benchmark harness for embodied object navigation.
-#include <malloc.h>
-
 #include <iostream>
 #include <map>
 
 #include "commands.h"
+#include "datnav/sim/heap.h"
 #ifdef DATNAV_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
 #include "datnav/dat/torchscript_agent.h"
@@ -12,17 +11,8 @@
 
 namespace {
 
-// glibc returns freed blocks above its (dynamic) mmap and trim thresholds to
-// the kernel and faults them back in on the next allocation: LibTorch's
-// per-step tensors then cost page faults every step (a third of the DAT
-// learner's time in bench_dat). Freed memory stays in the heap instead.
-void keep_freed_memory() {
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-}
-
 int run(int argc, char** argv) {
-  keep_freed_memory();
+  datnav::keep_freed_memory();  // datnav/sim/heap.h: no page faults per frame or step
   CLI::App app{
       "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
       "Run 'datnav COMMAND --help' for the options of a command."};

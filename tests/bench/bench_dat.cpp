@@ -1,19 +1,18 @@
 // Forward time per step of the DAT model (batch of 1 and of 8 agents) for the
 // `paper` and `cpu` presets: build/tests/bench_dat. Not run by ctest.
 #include <benchmark/benchmark.h>
-#include <malloc.h>
 
 #include <random>
 
 #include "datnav/dat/model.h"
 #include "datnav/dat/trainer.h"
+#include "datnav/sim/heap.h"
 
 namespace {
 
-// As the datnav CLI (tools/main.cpp): freed memory stays in the heap.
+// As the datnav CLI: freed memory stays in the heap (datnav/sim/heap.h).
 const bool kHeapKept = [] {
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  datnav::keep_freed_memory();
   return true;
 }();
 

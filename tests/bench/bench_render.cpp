@@ -2,11 +2,23 @@
 // triangles drawn per frame, one renderer on one core and two renderers on two
 // cores, against a bare GL loop (one draw of the same triangles, no materials).
 //
+// Own flags (before Google Benchmark's):
+//   --scene PATH       time this scene (folder, scene.json or any mesh assimp
+//                      reads) instead of the built-in bench room
+//   --up y|z           up axis of a bare mesh (default y)
+//   --pose x,z,rot,hor camera pose in --scene (default: the middle reachable
+//                      position, facing +z, looking 30 degrees down)
+//   --heap keep|glibc  keep: freed memory stays in the heap, as in every datnav
+//                      process (datnav/sim/heap.h; the default); glibc: the C
+//                      library's defaults, which return it to the kernel
+// Every benchmark reports faults_per_500: minor page faults per 500 frames.
+//
 // LP_NUM_THREADS=1 is set before the first context (unless already set), so
 // every llvmpipe renderer has one rasteriser thread besides the thread that
 // calls it. LP_NUM_THREADS=0 rasterises in the calling thread: exactly one
 // core per renderer (on this 2-core VM the faster setting, see docs/rendering.md).
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -14,12 +26,15 @@
 #include <cstdlib>
 #include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/sim/heap.h"
 #include "datnav/sim/mesh_import.h"
 #include "datnav/sim/renderer.h"
+#include "datnav/sim/world.h"
 
 namespace datnav {
 namespace {
@@ -68,7 +83,35 @@ Scene make_bench_room() {
   return scene;
 }
 
+struct Options {
+  std::string scene;  // empty: the built-in bench room
+  std::string up = "y";
+  std::string pose;
+  std::string heap = "keep";
+};
+Options& options() {
+  static Options o;
+  return o;
+}
+
+// The --scene world (loaded once), or null.
+const World* user_world() {
+  static const std::unique_ptr<World> world = []() -> std::unique_ptr<World> {
+    if (options().scene.empty()) return nullptr;
+    WorldOptions w;
+    w.load.up = options().up == "z" ? UpAxis::Z : UpAxis::Y;
+    auto opened = open_world(options().scene, w);
+    if (!opened) {
+      std::fprintf(stderr, "bench_render: %s\n", opened.error().message.c_str());
+      std::exit(1);
+    }
+    return std::move(*opened);
+  }();
+  return world.get();
+}
+
 const Scene& bench_room() {
+  if (const World* world = user_world()) return *world->scene;
   static const Scene scene = make_bench_room();
   return scene;
 }
@@ -77,8 +120,28 @@ const Scene& simple_room() {
   return scene;
 }
 
-// A pose looking across the room from near a corner.
+// A pose looking across the room from near a corner; in --scene, --pose or
+// the middle reachable position.
 CameraFrame bench_camera() {
+  if (const World* world = user_world()) {
+    AgentPose pose;
+    if (!options().pose.empty()) {
+      auto parsed = parse_pose(*world, options().pose);
+      if (!parsed) {
+        std::fprintf(stderr, "bench_render: --pose: %s\n", parsed.error().message.c_str());
+        std::exit(1);
+      }
+      pose = *parsed;
+    } else {
+      const GridPosition& p = world->graph.position(world->graph.position_count() / 2);
+      pose.ix = p.ix;
+      pose.iz = p.iz;
+      pose.floor_y = p.floor_y;
+      pose.rotation = 0;
+      pose.horizon = 30;
+    }
+    return camera_frame(pose, world->protocol);
+  }
   AgentPose pose;
   pose.ix = 4;  // x = 1.0 m
   pose.iz = 8;  // z = 2.0 m
@@ -105,6 +168,18 @@ Renderer& renderer_for(const Scene& scene, int size, int thread) {
   return *slot;
 }
 
+long minor_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_minflt;
+}
+
+// Minor page faults per 500 frames since `faults_before`.
+void report_faults(benchmark::State& state, long faults_before) {
+  state.counters["faults_per_500"] = 500.0 * double(minor_faults() - faults_before) /
+                                     double(std::max<int64_t>(state.iterations(), 1));
+}
+
 void report(benchmark::State& state, Renderer& r) {
   state.counters["fps"] =
       benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
@@ -116,13 +191,20 @@ void report(benchmark::State& state, Renderer& r) {
 void render_loop(benchmark::State& state, const Scene& scene, unsigned sensors) {
   Renderer& r = renderer_for(scene, int(state.range(0)), state.thread_index());
   const CameraFrame camera = bench_camera();
+  r.render(camera, 90.0f, sensors);
+  const long faults = minor_faults();
   for (auto _ : state) benchmark::DoNotOptimize(r.render(camera, 90.0f, sensors).width);
+  report_faults(state, faults);
   report(state, r);
 }
 
 void BM_RenderAllSensors(benchmark::State& state) { render_loop(state, bench_room(), kSensorAll); }
 void BM_RenderRgb(benchmark::State& state) { render_loop(state, bench_room(), kSensorRgb); }
 void BM_RenderDefaultRoom(benchmark::State& state) {
+  if (user_world()) {
+    state.SkipWithError("not with --scene");
+    return;
+  }
   render_loop(state, simple_room(), kSensorAll);
 }
 
@@ -132,7 +214,10 @@ void BM_BareLoop(benchmark::State& state) {
   Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index());
   const CameraFrame camera = bench_camera();
   r.render(camera, 90.0f, kSensorRgb);
+  r.render_bare(camera, 90.0f);
+  const long faults = minor_faults();
   for (auto _ : state) r.render_bare(camera, 90.0f);
+  report_faults(state, faults);
   report(state, r);
 }
 
@@ -183,6 +268,40 @@ BENCHMARK(BM_BareLoop)->Arg(224)->Threads(2)->UseRealTime();
 
 int main(int argc, char** argv) {
   setenv("LP_NUM_THREADS", "1", 0);  // before any EGL display is initialised
+  // Own flags out of argv before Google Benchmark reads it.
+  std::vector<char*> rest = {argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    std::string* target = a == "--scene"  ? &datnav::options().scene
+                          : a == "--up"   ? &datnav::options().up
+                          : a == "--pose" ? &datnav::options().pose
+                          : a == "--heap" ? &datnav::options().heap
+                                          : nullptr;
+    if (!target) {
+      rest.push_back(argv[i]);
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "bench_render: %s needs a value\n", a.c_str());
+      return 1;
+    }
+    *target = argv[++i];
+  }
+  const auto& o = datnav::options();
+  if (o.heap != "keep" && o.heap != "glibc") {
+    std::fprintf(stderr, "bench_render: --heap must be keep or glibc, not %s\n", o.heap.c_str());
+    return 1;
+  }
+  if (o.up != "y" && o.up != "z") {
+    std::fprintf(stderr, "bench_render: --up must be y or z, not %s\n", o.up.c_str());
+    return 1;
+  }
+  if (o.heap == "keep") datnav::keep_freed_memory();
+  benchmark::AddCustomContext("heap", o.heap);
+  benchmark::AddCustomContext("scene", o.scene.empty() ? "built-in bench room" : o.scene);
+  int count = static_cast<int>(rest.size());
+  argv = rest.data();
+  argc = count;
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
