@@ -47,7 +47,8 @@ void print_regions(const World& world, const FloorSurvey& survey) {
     }
     std::string note = in_use(world, r) ? "in use" : "";
     if (r.upper) note += std::string(note.empty() ? "" : ", ") + "upper level";
-    if (!r.start) note += std::string(note.empty() ? "" : ", ") + "lies over a lower floor";
+    if (!r.start)
+      note += std::string(note.empty() ? "" : ", ") + "over a lower surface: no --start";
     std::cout << "  " << std::right << std::setw(3) << i + 1 << std::setw(10) << r.area_m2
               << std::setw(9) << r.level_y << std::setw(9) << (r.indoor ? "yes" : "no")
               << std::setw(8) << r.cells << "  " << std::left << std::setw(14) << start << note
