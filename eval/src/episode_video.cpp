@@ -350,7 +350,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
 }
 
 int protocol_limit(const std::string& room_type, int max_steps) {
-  return max_steps > 0 ? max_steps : (room_type == "living_room" ? 200 : 100);
+  return max_steps > 0 ? max_steps : evaluation_step_limit(room_type);
 }
 
 }  // namespace

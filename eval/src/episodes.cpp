@@ -97,8 +97,13 @@ Expected<std::vector<Episode>> generate_episodes(const std::vector<SceneEntry>& 
   std::vector<Episode> episodes;
   WorldOptions options;
   options.protocol = config.protocol;
-  for (int t = 0; t < kNumRoomTypes; ++t) {
-    const std::string type(room_type_name(static_cast<RoomType>(t)));
+  // The single-room types in their order, then apartments (so that a library
+  // of single rooms gives the same episodes as before apartments existed).
+  std::vector<std::string> types;
+  for (int t = 0; t < kNumRoomTypes; ++t)
+    types.emplace_back(room_type_name(static_cast<RoomType>(t)));
+  types.emplace_back(kApartmentRoomType);
+  for (const std::string& type : types) {
     std::vector<const SceneEntry*> pool;
     for (const auto& s : scenes) {
       if (s.room_type == type && s.split == config.split) pool.push_back(&s);
@@ -115,7 +120,7 @@ Expected<std::vector<Episode>> generate_episodes(const std::vector<SceneEntry>& 
       auto world = open_world(s->path, options);
       if (!world) return world.error();
       Candidate c;
-      for (auto target : targets_of(static_cast<RoomType>(t))) {
+      for (auto target : targets_of_room_type(type)) {
         const std::string name(target);
         const auto goal =
             (*world)->visibility.states_seeing((*world)->physics, (*world)->graph, name);

@@ -336,7 +336,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   std::stable_sort(work.begin(), work.end(),
                    [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
   auto step_limit = [&](const Episode& e) {
-    return config.max_steps > 0 ? config.max_steps : (e.room_type == "living_room" ? 200 : 100);
+    return config.max_steps > 0 ? config.max_steps : evaluation_step_limit(e.room_type);
   };
   struct SceneBlock {
     std::size_t begin = 0, end = 0;  // in `work`

@@ -348,6 +348,7 @@ GeneratedApartment Builder::run() {
 void Builder::compose(const Plan& plan, std::vector<detail::FurnishedRoom>& rooms) {
   Scene& scene = out_.scene;
   scene.name = apartment_folder_name(config_.floorplan);
+  scene.room_type = std::string(kApartmentType);
   std::map<const Asset*, int> model_of;
   std::map<std::string, int> per_category;
   for (std::size_t k = 0; k < rooms.size(); ++k) {

@@ -89,6 +89,21 @@ std::span<const std::string_view> targets_of(RoomType type) {
   return {};
 }
 
+bool is_scene_room_type(std::string_view name) {
+  return name == kApartmentRoomType || parse_room_type(name).has_value();
+}
+
+std::span<const std::string_view> targets_of_room_type(std::string_view name) {
+  if (name == kApartmentRoomType) return kTargets;
+  if (const auto type = parse_room_type(name)) return targets_of(*type);
+  return {};
+}
+
+int evaluation_step_limit(std::string_view room_type) {
+  if (room_type == kApartmentRoomType) return 300;
+  return room_type == "living_room" ? 200 : 100;
+}
+
 std::span<const std::string_view> non_target_categories() { return kOthers; }
 
 bool is_known_category(std::string_view name) {

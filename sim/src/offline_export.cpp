@@ -1,4 +1,5 @@
 #include "datnav/sim/offline_export.h"
+#include "datnav/sim/categories.h"
 #include "datnav/sim/file_io.h"
 
 #include <cmath>
@@ -54,6 +55,18 @@ std::string thor_object_id(const CachedObject& object) {
 }
 
 std::string thor_scene_name(const std::string& room_type, int floorplan) {
+  if (room_type == kApartmentRoomType) {
+    // RoboTHOR's names: 12 train layouts and 3 val layouts with 5 furnishings
+    // each (FloorPlan_Train1_1 ... FloorPlan_Train12_5, FloorPlan_Val1_1 ...
+    // FloorPlan_Val3_5) for apartments 1-60 and 61-75; test apartments 76-89
+    // likewise as FloorPlan_Test1_1 ... FloorPlan_Test3_4.
+    if (floorplan < 1 || floorplan > 89) return "";
+    const char* set = floorplan <= 60 ? "Train" : floorplan <= 75 ? "Val" : "Test";
+    const int first = floorplan <= 60 ? 1 : floorplan <= 75 ? 61 : 76;
+    const int index = floorplan - first;
+    return std::string("FloorPlan_") + set + std::to_string(index / 5 + 1) + "_" +
+           std::to_string(index % 5 + 1);
+  }
   if (floorplan < 1 || floorplan > 99) return "";
   const int base = room_type == "kitchen"       ? 0
                    : room_type == "living_room" ? 200

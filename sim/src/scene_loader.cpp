@@ -174,8 +174,9 @@ struct Parser {
     scene.name = root.value("name", fs::path(base_dir).filename().string());
     if (root.contains("room_type")) {
       if (!root["room_type"].is_string() ||
-          !parse_room_type(root["room_type"].get<std::string>())) {
-        return fail("room_type", "must be one of kitchen, living_room, bedroom, bathroom");
+          !is_scene_room_type(root["room_type"].get<std::string>())) {
+        return fail("room_type",
+                    "must be one of kitchen, living_room, bedroom, bathroom, apartment");
       }
       scene.room_type = root["room_type"].get<std::string>();
     }

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "../sim/test_files.h"
+#include "datnav/sim/categories.h"
 #include "datnav/sim/world.h"
 #include "eval_fixture.h"
 
@@ -100,6 +101,69 @@ TEST_F(Episodes, GeneratedEpisodesAreValidAndDeterministic) {
   for (std::size_t i = 0; i < other->size(); ++i)
     differs |= !((*other)[i].start == (*episodes)[i].start);
   EXPECT_TRUE(differs);
+}
+
+TEST_F(Episodes, ApartmentsGetEpisodesOfTheirOwnSplit) {
+  // Two "apartments" (the test room relabelled; generated apartments are
+  // checked in the scenes and CLI tests): floorplan 80 is a test apartment,
+  // 10 a train one, by their metadata as gen-scenes writes it.
+  Scene room = scenes::make_primitive_room(scenes::PrimitiveRoomConfig{});
+  room.room_type = "apartment";
+  for (const auto& [floorplan, split] : {std::pair{80, "test"}, std::pair{10, "train"}}) {
+    scenes::SceneFolderExtras extras;
+    extras.metadata_json = R"({"room_type": "apartment", "floorplan": )" +
+                           std::to_string(floorplan) + R"(, "split": ")" + split + "\"}";
+    ASSERT_TRUE(scenes::write_scene_folder(
+                    room, scenes_ + "/apartment_" + std::to_string(floorplan), extras)
+                    .ok());
+  }
+  auto found = discover_scenes(scenes_);
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  ASSERT_EQ(found->size(), 5u);
+  EXPECT_EQ((*found)[0].scene_id, "apartment_10");
+  EXPECT_EQ((*found)[0].room_type, "apartment");
+  EXPECT_EQ((*found)[0].split, "train");
+  EXPECT_EQ((*found)[1].floorplan, 80);
+  EXPECT_EQ((*found)[1].split, "test");
+  EpisodeGenConfig config;
+  config.per_type = 12;
+  config.seed = 3;
+  for (const std::string split : {"test", "train"}) {
+    config.split = split;
+    auto with = generate_episodes(*found, config);
+    ASSERT_TRUE(with.ok()) << with.error().message;
+    ASSERT_EQ(with->size(), 24u) << "12 living-room and 12 apartment episodes";
+    // The living rooms' episodes come first and are those of a library
+    // without apartments.
+    auto without = generate_episodes(entries_, config);
+    ASSERT_TRUE(without.ok());
+    ASSERT_EQ(without->size(), 12u);
+    for (std::size_t i = 0; i < 12; ++i) {
+      EXPECT_EQ((*with)[i].episode_id, (*without)[i].episode_id);
+      EXPECT_EQ((*with)[i].scene_id, (*without)[i].scene_id);
+      EXPECT_EQ((*with)[i].start, (*without)[i].start);
+      EXPECT_EQ((*with)[i].object_category, (*without)[i].object_category);
+    }
+    auto world = open_world(scenes_ + (split == "test" ? "/apartment_80" : "/apartment_10"));
+    ASSERT_TRUE(world.ok()) << world.error().message;
+    for (std::size_t i = 12; i < with->size(); ++i) {
+      const Episode& e = (*with)[i];
+      char id[64];
+      std::snprintf(id, sizeof id, "%s_apartment_%04d", split.c_str(), int(i - 12));
+      EXPECT_EQ(e.episode_id, id);
+      EXPECT_EQ(e.room_type, "apartment");
+      EXPECT_EQ(e.scene_id, split == "test" ? "apartment_80" : "apartment_10");
+      EXPECT_TRUE(target_category_index(e.object_category).has_value());
+      const int s = (*world)->graph.state_of(e.start);
+      ASSERT_GE(s, 0) << e.episode_id;
+      const auto goal =
+          (*world)->visibility.states_seeing((*world)->physics, (*world)->graph, e.object_category);
+      EXPECT_EQ(shortest_path((*world)->graph, s, goal).optimal_actions, e.optimal_actions);
+    }
+  }
+  // Val: no living room nor apartment there.
+  config.split = "val";
+  EXPECT_FALSE(generate_episodes(*found, config).ok());
 }
 
 TEST_F(Episodes, BadFilesNameTheEpisode) {

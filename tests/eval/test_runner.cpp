@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -126,6 +127,31 @@ TEST_F(Runner, EachSceneIsBuiltOncePerRunWhateverTheNumberOfWorkers) {
       EXPECT_EQ(lines, first) << workers << " workers";
     }
   }
+}
+
+TEST_F(Runner, StepLimitPerRoomType) {
+  // "walk" never calls Done, so each episode runs to its room type's limit:
+  // 100 steps, 200 in living rooms (DESIGN.md), 300 in apartments.
+  auto episodes = read_episodes(*episodes_);
+  ASSERT_TRUE(episodes.ok()) << episodes.error().message;
+  std::vector<Episode> three(episodes->begin(), episodes->begin() + 3);
+  three[0].room_type = "living_room";
+  three[1].room_type = "kitchen";
+  three[2].room_type = "apartment";
+  const std::string file = (*dir_ / "limits.json.gz").string();
+  ASSERT_TRUE(write_episodes(three, file, EpisodeGenConfig{}).ok());
+  auto c = config("walk", "limits.jsonl", 1);
+  c.episodes_file = file;
+  c.render = false;
+  ASSERT_TRUE(run_evaluation(c).ok());
+  auto records = read_results({c.out});
+  ASSERT_TRUE(records.ok()) << records.error().message;
+  ASSERT_EQ(records->size(), 3u);
+  std::map<std::string, int> length;
+  for (const auto& r : *records) length[r.room_type] = r.length;
+  EXPECT_EQ(length["living_room"], 200);
+  EXPECT_EQ(length["kitchen"], 100);
+  EXPECT_EQ(length["apartment"], 300);
 }
 
 TEST_F(Runner, ResumeAfterACrashAndShardsMerge) {

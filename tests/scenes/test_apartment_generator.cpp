@@ -378,6 +378,8 @@ TEST(ApartmentGenerator, SameSeedSameBytesOtherSeedOtherApartment) {
   ASSERT_TRUE(loaded) << loaded.error().message;
   const auto j = nlohmann::json::parse(read_file(a / "scene.json"));
   EXPECT_EQ(j["metadata"]["room_type"], "apartment");
+  EXPECT_EQ(j["room_type"], "apartment") << "scene.json names its room type";
+  EXPECT_EQ(loaded->room_type, "apartment");
   EXPECT_EQ(j["metadata"]["split"], "train");
   EXPECT_GE(j["metadata"]["rooms"].size(), 5u);
   for (const auto& d : {d1, d2, d3}) fs::remove_all(d);

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 #include <string>
+#include <vector>
 
 namespace datnav {
 namespace {
@@ -40,6 +42,51 @@ TEST(Categories, RoomTypeNamesRoundTrip) {
     EXPECT_EQ(parse_room_type(room_type_name(type)), type);
   }
   EXPECT_FALSE(parse_room_type("garage").has_value());
+}
+
+TEST(Categories, ApartmentIsASceneRoomTypeWithItsRoomsTargets) {
+  EXPECT_EQ(kApartmentRoomType, "apartment");
+  EXPECT_TRUE(is_scene_room_type("apartment"));
+  for (int t = 0; t < kNumRoomTypes; ++t)
+    EXPECT_TRUE(is_scene_room_type(room_type_name(static_cast<RoomType>(t))));
+  EXPECT_FALSE(is_scene_room_type("garage"));
+  EXPECT_FALSE(is_scene_room_type("Apartment"));
+  // Not a RoomType: loops over the single-room types stay four.
+  EXPECT_FALSE(parse_room_type("apartment").has_value());
+  EXPECT_EQ(kNumRoomTypes, 4);
+  // Single rooms keep their own targets; an apartment has the union of all
+  // four types' targets, in the paper's order.
+  for (int t = 0; t < kNumRoomTypes; ++t) {
+    const auto type = static_cast<RoomType>(t);
+    const auto by_name = targets_of_room_type(room_type_name(type));
+    const auto by_type = targets_of(type);
+    EXPECT_TRUE(std::equal(by_name.begin(), by_name.end(), by_type.begin(), by_type.end()))
+        << room_type_name(type);
+  }
+  std::vector<std::string_view> union_in_order;
+  for (auto c : target_categories()) {
+    for (int t = 0; t < kNumRoomTypes; ++t) {
+      const auto of = targets_of(static_cast<RoomType>(t));
+      if (std::find(of.begin(), of.end(), c) != of.end()) {
+        union_in_order.push_back(c);
+        break;
+      }
+    }
+  }
+  const auto apartment = targets_of_room_type("apartment");
+  EXPECT_EQ(std::vector<std::string_view>(apartment.begin(), apartment.end()), union_in_order);
+  EXPECT_EQ(apartment.size(), 22u);
+  EXPECT_TRUE(targets_of_room_type("garage").empty());
+}
+
+TEST(Categories, StepLimitsPerRoomType) {
+  // DESIGN.md: 100 steps, 200 in living rooms; apartments 300.
+  EXPECT_EQ(evaluation_step_limit("kitchen"), 100);
+  EXPECT_EQ(evaluation_step_limit("living_room"), 200);
+  EXPECT_EQ(evaluation_step_limit("bedroom"), 100);
+  EXPECT_EQ(evaluation_step_limit("bathroom"), 100);
+  EXPECT_EQ(evaluation_step_limit("apartment"), 300);
+  EXPECT_EQ(evaluation_step_limit(""), 100);  // a bare mesh has no room type
 }
 
 TEST(Categories, KnownAndSuggestions) {

@@ -34,6 +34,16 @@ TEST(OfflineExport, KeysAreInTheAiThorFrame) {
   EXPECT_EQ(thor_scene_name("bedroom", 30), "FloorPlan330");
   EXPECT_EQ(thor_scene_name("bathroom", 1), "FloorPlan401");
   EXPECT_EQ(thor_scene_name("garage", 1), "");
+  // Apartments: RoboTHOR's layout_furnishing names (5 furnishings a layout).
+  EXPECT_EQ(thor_scene_name("apartment", 1), "FloorPlan_Train1_1");
+  EXPECT_EQ(thor_scene_name("apartment", 7), "FloorPlan_Train2_2");
+  EXPECT_EQ(thor_scene_name("apartment", 60), "FloorPlan_Train12_5");
+  EXPECT_EQ(thor_scene_name("apartment", 61), "FloorPlan_Val1_1");
+  EXPECT_EQ(thor_scene_name("apartment", 75), "FloorPlan_Val3_5");
+  EXPECT_EQ(thor_scene_name("apartment", 76), "FloorPlan_Test1_1");
+  EXPECT_EQ(thor_scene_name("apartment", 89), "FloorPlan_Test3_4");
+  EXPECT_EQ(thor_scene_name("apartment", 90), "");
+  EXPECT_EQ(thor_scene_name("apartment", 0), "");
   EXPECT_EQ(thor_scene_name("kitchen", 0), "");
 }
 

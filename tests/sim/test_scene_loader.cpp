@@ -53,6 +53,20 @@ TEST_F(SceneLoader, TransformsAndSharedModels) {
   EXPECT_NEAR(scene->bounds.max().x(), 4.0f, 1e-6f);
 }
 
+TEST_F(SceneLoader, AcceptsEveryRoomTypeAndApartments) {
+  for (const std::string type : {"kitchen", "living_room", "bedroom", "bathroom", "apartment"}) {
+    std::string json = scene_json(R"({"id": "a", "category": "Bowl", "mesh": "cube.obj"})");
+    json.replace(json.find("\"kitchen\""), 9, "\"" + type + "\"");
+    auto scene = load(json);
+    ASSERT_TRUE(scene.ok()) << type << ": " << scene.error().message;
+    EXPECT_EQ(scene->room_type, type);
+  }
+  auto wrong_case = load(R"({"room_type": "Apartment", "architecture": []})");
+  ASSERT_FALSE(wrong_case.ok());
+  EXPECT_NE(wrong_case.error().message.find("apartment"), std::string::npos)
+      << "the message lists apartment among the room types: " << wrong_case.error().message;
+}
+
 TEST_F(SceneLoader, AgentStartAndQuaternion) {
   auto scene = load(scene_json(
       R"({"id": "a", "category": "Bowl", "mesh": "cube.obj", "transform": {"rotation": [0, 0.7071068, 0, 0.7071068]}})",

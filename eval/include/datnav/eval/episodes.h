@@ -17,9 +17,9 @@ namespace datnav {
 struct SceneEntry {
   std::string scene_id;   // folder name
   std::string path;       // folder holding scene.json
-  std::string room_type;  // "kitchen", ...
+  std::string room_type;  // "kitchen", ..., "apartment"
   std::string split;      // "train", "val", "test" (scene.json metadata, else the floorplan number)
-  int floorplan = 0;      // 1..30, 0 when unknown
+  int floorplan = 0;      // 1..30 (apartments 1..89), 0 when unknown
 };
 
 // Split of a floorplan number per DESIGN.md: train 1-20, val odd 21-29, test even 22-30.
@@ -49,7 +49,9 @@ struct EpisodeGenConfig {
 
 // Start states uniform over reachable states (all rotations and horizons), a
 // target present and visible from some reachable state, L* >= 2. Deterministic
-// in the seed. `progress` (may be empty) is told each finished room type.
+// in the seed. per_type episodes for each room type with scenes in the split:
+// the 4 single-room types in their order, then apartments (targets:
+// targets_of_room_type), ids "<split>_<type>_<k>".
 Expected<std::vector<Episode>> generate_episodes(const std::vector<SceneEntry>& scenes,
                                                  const EpisodeGenConfig& config);
 

@@ -21,6 +21,7 @@
 
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/room_generator.h"
+#include "datnav/sim/categories.h"
 #include "datnav/sim/expected.h"
 #include "datnav/sim/scene.h"
 
@@ -32,8 +33,8 @@ inline constexpr int kApartmentFloorplans = 89;
 std::string_view apartment_split(int floorplan);
 // Folder name of an apartment, e.g. "apartment_07".
 std::string apartment_folder_name(int floorplan);
-// The room type the library writes into an apartment's metadata.
-inline constexpr std::string_view kApartmentType = "apartment";
+// The room type an apartment's scene.json and metadata carry (categories.h).
+inline constexpr std::string_view kApartmentType = kApartmentRoomType;
 
 enum class ApartmentRoomKind { Kitchen, LivingRoom, Bedroom, Bathroom, Hallway };
 // "kitchen", "living_room", "bedroom", "bathroom", "hallway".
@@ -88,9 +89,9 @@ struct GeneratedApartment {
 Expected<GeneratedApartment> generate_apartment(AssetPack& pack, const ApartmentConfig& config);
 
 // Writes the apartment as a scene folder `parent/<apartment_folder_name>`
-// (temporary folder renamed into place when complete). scene.json carries no
-// room_type (the loader knows only the 4 single-room types); its metadata
-// says "room_type": "apartment" and lists the rooms and doorways.
+// (temporary folder renamed into place when complete). scene.json's
+// room_type is "apartment", as is its metadata's, which lists the rooms and
+// doorways.
 Expected<std::string> write_apartment(const GeneratedApartment& apartment,
                                       const std::string& parent);
 
