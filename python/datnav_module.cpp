@@ -169,7 +169,7 @@ class EnvCore {
   bool started() const { return obs_ != nullptr; }
   int limit() const {
     if (spec_.max_steps > 0) return spec_.max_steps;
-    return room_ == "living_room" ? 200 : 100;
+    return evaluation_step_limit(room_);  // 100; 200 in living rooms, 300 in apartments
   }
 
   // Starts an episode at a reachable state towards a target category.

@@ -327,7 +327,8 @@ namespace {
 // and this binary as $DATNAV.
 int run_python_tool(const std::string& script, const std::vector<std::string>& arguments) {
   std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  const char* front = std::getenv("DATNAV_EXECUTABLE");  // the front end, when it started us
+  const fs::path self = front && *front ? fs::path(front) : fs::read_symlink("/proc/self/exe", ec);
   if (!ec) setenv("DATNAV", self.c_str(), 1);
   const fs::path path = fs::path(DATNAV_TOOLS_DIR) / script;
   if (!fs::is_regular_file(path, ec))

@@ -176,6 +176,8 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
   fs::create_directories(scripts / "logs", ec);
   if (ec) return fail(scripts.string() + ": cannot be created: " + ec.message());
   std::string datnav = submit.datnav;
+  if (const char* front = std::getenv("DATNAV_EXECUTABLE"); datnav.empty() && front && *front)
+    datnav = front;  // the front end (frontend.cpp), which picks the back end per command
   if (datnav.empty()) {
     datnav = fs::read_symlink("/proc/self/exe", ec).string();
     if (ec) return fail("cannot find this executable's path (/proc/self/exe); give --datnav");

@@ -234,121 +234,194 @@ std::string mesh_check_program() {
   return {};
 }
 
-// Reads `path` with assimp in a process of its own, as import_mesh() will:
-// an assimp hang or crash on a malformed file ends that process, not this
-// one. The check is a fresh program (datnav-mesh-check), not a fork of this
-// process: a fork of a multithreaded process may inherit a lock another
-// thread held (seen as a hang of the check under AddressSanitizer while
-// several workers built caches). Results are kept per (path, size,
-// modification time) for the life of the process.
-std::optional<Error> probe_in_child(const std::string& path, double time_limit_s) {
+// The key of a file's check result: its path, size and modification time.
+std::string check_key(const std::string& path) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
   const auto mtime = fs::last_write_time(path, ec).time_since_epoch().count();
-  const std::string key = path + "\n" + std::to_string(size) + "\n" + std::to_string(mtime);
-  static std::mutex mutex;
-  static std::map<std::string, std::optional<Error>> done;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    if (const auto it = done.find(key); it != done.end()) return it->second;
+  return path + "\n" + std::to_string(size) + "\n" + std::to_string(mtime);
+}
+
+// Check results for the life of the process.
+std::mutex g_checked_mutex;
+std::map<std::string, std::optional<Error>> g_checked;
+
+// Runs the check program once over `paths` (from the first) and records each
+// result it reports in `results`. Returns the index of the file it was reading
+// when it crashed or overran the time limit (that file's result is recorded
+// too), or paths.size() when it got through them all.
+std::size_t run_check_program(const std::string& program, const std::vector<std::string>& paths,
+                              std::size_t first, double time_limit_s,
+                              std::vector<std::optional<Error>>& results) {
+  const auto fail_from = [&](std::size_t from, const Error& error) {
+    for (std::size_t k = from; k < paths.size(); ++k)
+      results[k] = make_error(paths[k], error.message);
+    return paths.size();
+  };
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0)
+    return fail_from(first,
+                     Error{"cannot start the import check: " + std::string(std::strerror(errno))});
+  // What assimp prints on its way down (an ai_assert's text) comes back
+  // through the pipe into the one message of the file it was reading, not onto
+  // the user's terminal. The pipe's ends are close-on-exec; dup2 clears that.
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+  std::vector<char*> argv = {const_cast<char*>(program.c_str())};
+  for (std::size_t k = first; k < paths.size(); ++k)
+    argv.push_back(const_cast<char*>(paths[k].c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(fds[1]);
+  if (spawned != 0) {
+    close(fds[0]);
+    return fail_from(
+        first, Error{"cannot start the import check " + program + ": " + std::strerror(spawned)});
   }
+  const std::string mark = detail::kCheckMessageMark;
+  std::size_t current = first;  // the file being read (its "begin" seen, no result yet)
+  bool reading = false;
+  std::string said;     // what the program printed since the current file began
+  std::string pending;  // an unfinished line
+  bool timed_out = false;
+  auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(time_limit_s);
+  const auto take_line = [&](const std::string& line) {
+    if (line.rfind(mark, 0) != 0) {
+      said += line + "\n";
+      if (said.size() > (1u << 16)) said.erase(0, said.size() - (1u << 12));
+      return;
+    }
+    std::istringstream words(line.substr(mark.size()));
+    std::string what;
+    std::size_t k = 0;
+    words >> what >> k;
+    k += first;
+    if (k >= paths.size()) return;
+    deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(time_limit_s);
+    if (what == "begin") {
+      current = k;
+      reading = true;
+      said.clear();
+    } else if (what == "ok" || what == "fail") {
+      std::string message;
+      std::getline(words, message);
+      if (!message.empty() && message.front() == ' ') message.erase(0, 1);
+      results[k] = what == "ok" ? std::nullopt : std::optional<Error>(Error{message});
+      current = k + 1;
+      reading = false;
+    }
+  };
+  while (true) {
+    const double left =
+        std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
+    if (left <= 0) {
+      timed_out = true;
+      break;
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int ready = poll(&p, 1, static_cast<int>(std::min(left * 1000.0 + 1, 1e9)));
+    if (ready <= 0) continue;  // EINTR or the time is up (checked above)
+    char buffer[4096];
+    const ssize_t n = read(fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // the program is gone
+    pending.append(buffer, static_cast<std::size_t>(n));
+    for (std::size_t end; (end = pending.find('\n')) != std::string::npos;) {
+      take_line(pending.substr(0, end));
+      pending.erase(0, end + 1);
+    }
+  }
+  if (!pending.empty()) take_line(pending);
+  close(fds[0]);
+  if (timed_out) kill(pid, SIGKILL);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (current >= paths.size()) return paths.size();  // every file has its result
+  // The last line the program printed while reading the current file (an
+  // ai_assert's file, line and test, or a sanitizer's summary), if any.
+  while (!said.empty() && std::isspace(static_cast<unsigned char>(said.back()))) said.pop_back();
+  said = said.substr(said.find_last_of('\n') + 1);
+  if (said.size() > 200) said.resize(200);
+  const std::string& path = paths[current];
+  if (timed_out) {
+    char limit[32];
+    std::snprintf(limit, sizeof limit, "%g", time_limit_s);
+    results[current] = make_error(path, std::string("assimp did not finish reading it within ") +
+                                            limit + " s (a malformed file?); stopped");
+  } else if (WIFSIGNALED(status)) {
+    results[current] =
+        make_error(path, std::string("assimp crashed reading it (") + strsignal(WTERMSIG(status)) +
+                             (said.empty() ? "" : ": ") + said + "): a malformed file?");
+  } else {
+    results[current] = make_error(
+        path, "the import check " + program + " exited with status " +
+                  std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                  (reading ? "" : " before reading it") + (said.empty() ? "" : ": " + said));
+  }
+  return current;
+}
+
+}  // namespace
+
+// Reads files with assimp in a process of its own, as import_mesh() will: an
+// assimp hang or crash on a malformed file ends that process, not this one.
+// The check is a fresh program (datnav-mesh-check), not a fork of this
+// process: a fork of a multithreaded process may inherit a lock another
+// thread held (seen as a hang of the check under AddressSanitizer while
+// several workers built caches). One program reads every file given; when it
+// crashes or hangs on one, that file gets the error and a new one goes on
+// with the rest.
+void precheck_meshes(const std::vector<std::string>& paths, double time_limit_s) {
+  std::vector<std::string> todo;
+  std::vector<std::string> keys;
+  {
+    std::lock_guard<std::mutex> lock(g_checked_mutex);
+    std::set<std::string> seen;
+    for (const std::string& path : paths) {
+      // What import_mesh refuses before its check is left to import_mesh (a
+      // malformed PLY header would hang the check program).
+      std::error_code ec;
+      if (!fs::is_regular_file(path, ec) || !check_ply_header(path)) continue;
+      std::string key = check_key(path);
+      if (g_checked.count(key) || !seen.insert(key).second) continue;
+      todo.push_back(path);
+      keys.push_back(std::move(key));
+    }
+  }
+  if (todo.empty()) return;
   const std::string program = mesh_check_program();
-  if (program.empty()) {
-    // Not kept: the program may be built or pointed to later.
+  if (program.empty()) return;  // import_mesh says so, file by file (nothing is recorded)
+  std::vector<std::optional<Error>> results(todo.size());
+  for (std::size_t next = 0; next < todo.size();) {
+    const std::size_t stopped = run_check_program(program, todo, next, time_limit_s, results);
+    next = stopped + 1;
+  }
+  std::lock_guard<std::mutex> lock(g_checked_mutex);
+  for (std::size_t k = 0; k < todo.size(); ++k) g_checked[keys[k]] = results[k];
+}
+
+namespace {
+
+std::optional<Error> probe_in_child(const std::string& path, double time_limit_s) {
+  const std::string key = check_key(path);
+  {
+    std::lock_guard<std::mutex> lock(g_checked_mutex);
+    if (const auto it = g_checked.find(key); it != g_checked.end()) return it->second;
+  }
+  if (mesh_check_program().empty()) {
+    // Not recorded: the program may be built or pointed to later.
     return make_error(path,
                       "cannot check it: the import check program datnav-mesh-check was not found "
                       "(build it, or set DATNAV_MESH_CHECK to its path)");
   }
-  auto result = [&]() -> std::optional<Error> {
-    const auto cannot_start = [&](int error) {
-      return make_error(path,
-                        "cannot start the import check " + program + ": " + std::strerror(error));
-    };
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0) return cannot_start(errno);
-    // What assimp prints on its way down (an ai_assert's text) comes back
-    // through the pipe into this process's one message, not onto the user's
-    // terminal. The pipe's ends are close-on-exec; dup2 clears that flag.
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
-    std::vector<char*> argv = {const_cast<char*>(program.c_str()), const_cast<char*>(path.c_str()),
-                               nullptr};
-    pid_t pid = 0;
-    const int spawned = posix_spawn(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(fds[1]);
-    if (spawned != 0) {
-      close(fds[0]);
-      return cannot_start(spawned);
-    }
-    std::string message;
-    bool timed_out = false;
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(time_limit_s);
-    while (true) {
-      const double left =
-          std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
-      if (left <= 0) {
-        timed_out = true;
-        break;
-      }
-      pollfd p{fds[0], POLLIN, 0};
-      const int ready = poll(&p, 1, static_cast<int>(std::min(left * 1000.0 + 1, 1e9)));
-      if (ready < 0 && errno == EINTR) continue;
-      if (ready <= 0) continue;
-      char buffer[4096];
-      const ssize_t n = read(fds[0], buffer, sizeof buffer);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) break;  // the child is gone
-      message.append(buffer, static_cast<std::size_t>(n));
-      if (message.size() > (1u << 20)) message.erase(0, message.size() - (1u << 16));
-    }
-    close(fds[0]);
-    if (timed_out) kill(pid, SIGKILL);
-    int status = 0;
-    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    // The last line the check printed before its own message (an ai_assert's
-    // file, line and test, or a sanitizer's summary), if any.
-    const auto last_line = [&] {
-      std::string said = message.substr(0, message.find(detail::kCheckMessageMark));
-      while (!said.empty() && std::isspace(static_cast<unsigned char>(said.back())))
-        said.pop_back();
-      said = said.substr(said.find_last_of('\n') + 1);
-      if (said.size() > 200) said.resize(200);
-      return said;
-    };
-    if (timed_out) {
-      char limit[32];
-      std::snprintf(limit, sizeof limit, "%g", time_limit_s);
-      return make_error(path, std::string("assimp did not finish reading it within ") + limit +
-                                  " s (a malformed file?); stopped");
-    }
-    if (WIFSIGNALED(status)) {
-      const std::string said = last_line();
-      return make_error(path, std::string("assimp crashed reading it (") +
-                                  strsignal(WTERMSIG(status)) + (said.empty() ? "" : ": ") + said +
-                                  "): a malformed file?");
-    }
-    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      const auto mark = message.rfind(detail::kCheckMessageMark);
-      if (mark != std::string::npos && WEXITSTATUS(status) == 1) {
-        std::string own = message.substr(mark + std::strlen(detail::kCheckMessageMark));
-        while (!own.empty() && std::isspace(static_cast<unsigned char>(own.back()))) own.pop_back();
-        return Error{own};
-      }
-      const std::string said = last_line();
-      return make_error(path, "the import check " + program + " exited with status " +
-                                  std::to_string(WEXITSTATUS(status)) +
-                                  (said.empty() ? "" : ": " + said));
-    }
-    return std::nullopt;
-  }();
-  std::lock_guard<std::mutex> lock(mutex);
-  done[key] = result;
-  return result;
+  precheck_meshes({path}, time_limit_s);
+  std::lock_guard<std::mutex> lock(g_checked_mutex);
+  return g_checked[key];
 }
 
 }  // namespace

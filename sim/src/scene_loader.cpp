@@ -399,6 +399,23 @@ Expected<Scene> parse_scene_json(const std::string& json_text, const std::string
   auto parsed = parse_json_checked(json_text, file_name);
   if (!parsed) return parsed.error();
   const json& root = *parsed;
+  {
+    // Every mesh file of the scene through import_mesh's isolated check in
+    // one process first (precheck_meshes, mesh_import.h), not one per mesh.
+    std::vector<std::string> meshes;
+    for (const char* list : {"architecture", "objects"}) {
+      if (!root.is_object() || !root.contains(list) || !root[list].is_array()) continue;
+      for (const json& entry : root[list]) {
+        if (!entry.is_object() || !entry.contains("mesh") || !entry["mesh"].is_string()) continue;
+        const std::string mesh = entry["mesh"].get<std::string>();
+        std::string archive, inner;
+        if (split_archive_path(mesh, archive, inner)) continue;  // archives are not isolated
+        meshes.push_back(fs::path(mesh).is_relative() ? (fs::path(base_dir) / mesh).string()
+                                                      : mesh);
+      }
+    }
+    precheck_meshes(meshes);
+  }
   Parser parser;
   parser.file = file_name;
   parser.base_dir = base_dir;

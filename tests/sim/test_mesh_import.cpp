@@ -221,13 +221,20 @@ TEST(MeshImport, TheImportCheckIsAProgramOfItsOwn) {
   const auto dir = testing::temp_folder();
   const std::string real = std::string(DATNAV_BINARY_DIR) + "/tools/datnav-mesh-check";
   ASSERT_EQ(access(real.c_str(), X_OK), 0) << real;
-  // The real program: exit 0 on a good file, 1 and the marked message on a bad one.
+  // The real program reports each file after its begin line, and exits 0.
   testing::write_cube_obj(dir);
-  EXPECT_EQ(std::system((real + " " + (dir / "cube.obj").string() + " 2>/dev/null").c_str()), 0);
   testing::write_file(dir / "bad.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\nx\n");
+  const std::string report = (dir / "report.txt").string();
+  EXPECT_EQ(std::system((real + " " + (dir / "cube.obj").string() + " " +
+                         (dir / "bad.ply").string() + " 2>" + report)
+                            .c_str()),
+            0);
+  const std::string lines = testing::file_text(report);
   EXPECT_EQ(
-      WEXITSTATUS(std::system((real + " " + (dir / "bad.ply").string() + " 2>/dev/null").c_str())),
-      1);
+      lines.find("\036datnav:begin 0\n\036datnav:ok 0\n\036datnav:begin 1\n\036datnav:fail 1 " +
+                 (dir / "bad.ply").string() + ": "),
+      0u)
+      << lines;
   int n = 0;
   const auto check_with = [&](const std::string& script, double limit = 60) {
     const auto program = dir / ("check" + std::to_string(n) + ".sh");
@@ -243,29 +250,30 @@ TEST(MeshImport, TheImportCheckIsAProgramOfItsOwn) {
     unsetenv("DATNAV_MESH_CHECK");
     return std::make_pair(mesh.string(), imported ? std::string() : imported.error().message);
   };
+  const std::string begin = "printf '\\036datnav:begin 0\\n' >&2; ";
   // The importer really hands the file to the program, and takes its word.
   const auto seen = dir / "seen.txt";
   auto [passed, passed_error] =
       check_with("echo \"$1\" > " + seen.string() + " && exec " + real + " \"$1\"");
   EXPECT_EQ(passed_error, "");
   EXPECT_EQ(testing::file_text(seen), passed + "\n");
-  auto [trusted, trusted_error] = check_with("echo \"$1\" > " + seen.string() + "; exit 0");
-  EXPECT_EQ(trusted_error, "");  // the check passed it, so the in-process import ran
   auto [own, own_error] =
-      check_with("printf '\\036datnav:%s: its own words\\n' \"$1\" >&2; exit 1");
+      check_with(begin + "printf '\\036datnav:fail 0 %s: its own words\\n' \"$1\" >&2");
   EXPECT_EQ(own_error, own + ": its own words");
   auto [crashed, crashed_error] =
-      check_with("echo 'x.cpp(1): ai_assert failure' >&2; kill -SEGV $$");
+      check_with(begin + "echo 'x.cpp(1): ai_assert failure' >&2; kill -SEGV $$");
   EXPECT_EQ(crashed_error, crashed +
                                ": assimp crashed reading it (Segmentation fault: x.cpp(1): "
                                "ai_assert failure): a malformed file?");
-  auto [hung, hung_error] = check_with("exec sleep 30", 0.5);
+  auto [hung, hung_error] = check_with(begin + "exec sleep 30", 0.5);
   EXPECT_EQ(hung_error,
             hung + ": assimp did not finish reading it within 0.5 s (a malformed file?); stopped");
-  auto [odd, odd_error] = check_with("echo 'SUMMARY: something' >&2; exit 3");
-  EXPECT_NE(odd_error.find(odd + ": the import check "), std::string::npos) << odd_error;
-  EXPECT_NE(odd_error.find("exited with status 3: SUMMARY: something"), std::string::npos)
-      << odd_error;
+  auto [odd, odd_error] = check_with(begin + "echo 'SUMMARY: something' >&2; exit 3");
+  EXPECT_EQ(odd_error, odd + ": the import check " + (dir / "check4.sh").string() +
+                           " exited with status 3: SUMMARY: something");
+  auto [silent, silent_error] = check_with("exit 0");  // reported nothing: not a pass
+  EXPECT_NE(silent_error.find("exited with status 0 before reading it"), std::string::npos)
+      << silent_error;
   setenv("DATNAV_MESH_CHECK", (dir / "no-such-program").c_str(), 1);
   fs::copy_file(dir / "cube.obj", dir / "unchecked.obj");
   auto unstarted = import_mesh((dir / "unchecked.obj").string(), {});
@@ -273,6 +281,42 @@ TEST(MeshImport, TheImportCheckIsAProgramOfItsOwn) {
   ASSERT_FALSE(unstarted.ok());
   EXPECT_NE(unstarted.error().message.find("cannot start the import check"), std::string::npos)
       << unstarted.error().message;
+}
+
+// precheck_meshes: one program for many files; when it dies on one, that
+// file gets the crash and a new program goes on with the files after it.
+TEST(MeshImport, OneCheckProgramReadsManyFilesAndACrashCostsOnlyItsFile) {
+  const auto dir = testing::temp_folder();
+  testing::write_cube_obj(dir);
+  std::vector<std::string> files;
+  for (const char* name : {"a.obj", "crash.obj", "b.obj", "c.obj"}) {
+    fs::copy_file(dir / "cube.obj", dir / name);
+    files.push_back((dir / name).string());
+  }
+  // A stand-in that counts its starts and reads every argument as the real
+  // one does, except that it dies on a file named crash.obj.
+  const auto starts = dir / "starts.txt";
+  const auto program = dir / "check.sh";
+  testing::write_file(program, "#!/bin/sh\necho start >> " + starts.string() +
+                                   "\nk=0\nfor f in \"$@\"; do\n"
+                                   "  printf '\\036datnav:begin %d\\n' $k >&2\n"
+                                   "  case \"$f\" in *crash.obj) kill -SEGV $$;; esac\n"
+                                   "  printf '\\036datnav:ok %d\\n' $k >&2\n  k=$((k+1))\ndone\n");
+  fs::permissions(program, fs::perms::owner_all);
+  setenv("DATNAV_MESH_CHECK", program.c_str(), 1);
+  precheck_meshes(files);
+  std::vector<std::string> errors;
+  for (const std::string& f : files) {
+    auto imported = import_mesh(f, {});  // the remembered result; no new start
+    errors.push_back(imported ? "" : imported.error().message);
+  }
+  unsetenv("DATNAV_MESH_CHECK");
+  EXPECT_EQ(testing::file_text(starts), "start\nstart\n");  // once, and once after the crash
+  EXPECT_EQ(errors[0], "");
+  EXPECT_EQ(errors[1],
+            files[1] + ": assimp crashed reading it (Segmentation fault): a malformed file?");
+  EXPECT_EQ(errors[2], "");
+  EXPECT_EQ(errors[3], "");
 }
 
 TEST(MeshImport, BadFilesGiveMessagesNamingTheFile) {

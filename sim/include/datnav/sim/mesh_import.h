@@ -57,6 +57,14 @@ struct ImportedModel {
   std::vector<int> part_nodes;
 };
 
+// Runs import_mesh's isolated check (ImportOptions::isolate) for many files
+// on disk at once, in one process of the check program; a file on which it
+// crashes or hangs gets that error and a new process goes on with the rest.
+// The results are remembered for import_mesh. A scene loader calls it with
+// every mesh of a scene first: one process start (about 15 ms) per scene
+// instead of per mesh. `time_limit_s` is per file, in seconds.
+void precheck_meshes(const std::vector<std::string>& paths, double time_limit_s = 60);
+
 // Reads a mesh file. `path` is a file, or "ARCHIVE!/inner/path" for a file
 // inside a zip archive (Sweet Home 3D .sh3f / .zip): the MTL and textures it
 // refers to are read from the same archive. Fails with a message naming the

@@ -1,1 +1,0 @@
-target_sources(datnav PRIVATE cmd_scenes.cpp)
