@@ -84,10 +84,9 @@ SceneSummary summarize(const World& world) {
     s.categories.push_back(c);
   }
   if (scene.room_type) {
-    if (const auto type = parse_room_type(*scene.room_type)) {
-      for (auto target : targets_of(*type)) {
-        if (!counts.count(std::string(target))) s.missing_targets.emplace_back(target);
-      }
+    // A single room's targets, or an apartment's (the union of its rooms').
+    for (auto target : targets_of_room_type(*scene.room_type)) {
+      if (!counts.count(std::string(target))) s.missing_targets.emplace_back(target);
     }
   }
   return s;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "hand_room.h"
 
 namespace datnav {
@@ -30,6 +32,19 @@ TEST_F(WorldTest, Summary) {
   EXPECT_FALSE(s.categories[2].is_target);  // Shelf
   // A bedroom lacks 7 of its 8 targets here (only GarbageCan is present).
   EXPECT_EQ(s.missing_targets.size(), 7u);
+}
+
+// An apartment misses every one of the 22 targets it lacks (its rooms' union),
+// here all but Bowl and GarbageCan.
+TEST(World, AnApartmentListsTheTargetsOfAllItsRooms) {
+  Scene scene = testing::make_hand_room();
+  scene.room_type = "apartment";
+  auto world = make_world(std::move(scene));
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  const SceneSummary s = summarize(**world);
+  EXPECT_EQ(s.missing_targets.size(), 20u);
+  EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Bowl"), 0);
+  EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Toaster"), 1);
 }
 
 TEST_F(WorldTest, ParsePose) {
