@@ -6,27 +6,7 @@
 # The house is tests/sim/test_nav_graph.cpp's make_house_on_terrain(), written
 # as an OBJ: the areas below are worked out there by hand.
 set -u
-: "${DATNAV:?path of the datnav binary}"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAIL: $*"; }
-
-# expect_fail NAME PATTERN CMD...: non-zero exit (not a signal), stderr contains PATTERN.
-expect_fail() {
-  local name=$1 pattern=$2
-  shift 2
-  "$@" >"$work/out" 2>"$work/err"
-  local rc=$?
-  if [ $rc -eq 0 ]; then bad "$name: exit 0"; return; fi
-  if [ $rc -ge 128 ]; then bad "$name: crashed with signal $((rc - 128))"; return; fi
-  if ! grep -qF -- "$pattern" "$work/err"; then bad "$name: stderr lacks '$pattern':"; cat "$work/err"; return; fi
-  if [ "$(wc -l <"$work/err")" -gt 3 ]; then bad "$name: more than one clear message"; cat "$work/err"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh"
 
 python3 - "$work" <<'PY' || { echo "FAIL: writing the test meshes"; exit 1; }
 import sys
@@ -115,5 +95,4 @@ expect_fail "objects-from-nodes on a path" "bare mesh" "$DATNAV" path "$work/roo
 expect_fail "malformed --start" "expected x,z" "$DATNAV" scene-info "$work/house.obj" --start 1
 expect_fail "start inside a wall" "inside an obstacle" "$DATNAV" scene-info "$work/house.obj" --start 4.0,1.0
 
-echo "scene regions: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish "scene regions"

@@ -4,26 +4,7 @@
 # replayed and live videos whose frame counts follow from the records, and
 # every bad input (one message, exit 1, no file left behind).
 set -u
-: "${DATNAV:?path of the datnav binary}"
-export LP_NUM_THREADS=1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-passed=0
-failed=0
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); echo "FAIL: $*"; }
-
-# expect_fail NAME PATTERN CMD...: exit 1, stderr one line containing PATTERN.
-expect_fail() {
-  local name=$1 pattern=$2
-  shift 2
-  "$@" >"$work/out" 2>"$work/err"
-  local rc=$?
-  if [ $rc -ne 1 ]; then bad "$name: exit $rc, expected 1"; cat "$work/err"; return; fi
-  if ! grep -qF -- "$pattern" "$work/err"; then bad "$name: stderr lacks '$pattern':"; cat "$work/err"; return; fi
-  if [ "$(wc -l <"$work/err")" -ne 1 ]; then bad "$name: not one message"; cat "$work/err"; return; fi
-  ok
-}
+. "$(dirname "$0")/lib.sh"
 # no_leftovers NAME: nothing but the inputs in $work/out-dir.
 no_leftovers() {
   if [ -n "$(ls -A "$work/outdir")" ]; then bad "$1: left $(ls -A "$work/outdir")"; else ok; fi
@@ -156,5 +137,4 @@ expect_fail "video live bad agent" "walker" "$DATNAV" video --scenes "$work/lib"
   --episodes "$work/e.json.gz" --agent walker --episode "$success" --out "$work/outdir/x.mp4"
 no_leftovers "video"
 
-echo "show/video: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish show/video
