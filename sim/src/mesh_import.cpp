@@ -492,9 +492,17 @@ Expected<bool> check_ply_header(const std::string& path) {
       if (t.size() != 3 || t[2].find_first_not_of("0123456789") != std::string::npos ||
           t[2].size() > 15)
         return bad("expected \"element NAME COUNT\"");
+      // assimp reads a name that starts with a digit as the start of a number
+      // (tests/fuzz/crashes/ply/crash-3eccd2a7..., crash-d5089182...: it then
+      // asked for 57 GB for a list), so names must start like a word.
+      if (!std::isalpha(static_cast<unsigned char>(t[1][0])) && t[1][0] != '_')
+        return bad("element name \"" + t[1] + "\" must start with a letter or '_'");
       elements.push_back({t[1], std::stoull(t[2]), 0});
     } else if (t[0] == "property") {
       if (elements.empty()) return bad("property before any element");
+      const std::string& name = t.back();
+      if (!std::isalpha(static_cast<unsigned char>(name[0])) && name[0] != '_')
+        return bad("property name \"" + name + "\" must start with a letter or '_'");
       if (t.size() == 5 && t[1] == "list") {
         if (!kTypes.count(t[2]) || !kTypes.count(t[3])) return bad("unknown property type");
         elements.back().min_bytes += ascii ? 2 : kTypes.at(t[2]);

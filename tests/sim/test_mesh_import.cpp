@@ -150,6 +150,15 @@ TEST(MeshImport, MalformedPlyFilesNeverHangOrKillTheProcess) {
       // Hung assimp 5.2.5 (found by fuzz_ply): a vertical tab after end_header.
       {"vertical_tab", ply("end_header\v", "3 0 1 2\n"), "line 9: control character 0x0B"},
       {"too_many", ply("end_header", "3 0 1 2\n", 900), "declares 900 entries"},
+      // Made assimp ask for 57 GB (found by fuzz_ply): it reads a name that
+      // starts with a digit as a number.
+      {"digit_element_name",
+       "ply\nformat ascii 1.0\nelement 22222222222222vertex 3\nproperty float x\nend_header\n0\n",
+       "line 3: element name \"22222222222222vertex\" must start with a letter"},
+      {"digit_property_name",
+       "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float 7\nend_header\n0 "
+       "0\n",
+       "line 5: property name \"7\" must start with a letter"},
       // Aborted assimp 5.2.5 in TriangulateProcess (ai_assert) when it was
       // asked to triangulate inside ReadFile; refused before post-processing now.
       {"empty_face", ply("end_header", "0\n"), "mesh '' face 0 has no vertices"},
