@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "datnav/scenes/primitive_room.h"
@@ -151,13 +152,14 @@ CameraFrame bench_camera() {
 }
 
 // One renderer per (scene, size, thread), created on the thread that uses it.
-Renderer& renderer_for(const Scene& scene, int size, int thread) {
-  thread_local std::map<std::pair<const Scene*, int>, std::unique_ptr<Renderer>> cache;
+Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stages = false) {
+  thread_local std::map<std::tuple<const Scene*, int, bool>, std::unique_ptr<Renderer>> cache;
   (void)thread;
-  auto& slot = cache[{&scene, size}];
+  auto& slot = cache[{&scene, size, time_stages}];
   if (!slot) {
     RenderConfig config;
     config.width = config.height = size;
+    config.time_stages = time_stages;
     auto made = Renderer::create(scene, config);
     if (!made) {
       std::fprintf(stderr, "%s\n", made.error().message.c_str());
@@ -250,7 +252,46 @@ void BM_VersusBare(benchmark::State& state) {
   state.counters["triangles"] = double(r.stats().triangles);
 }
 
+// Where a frame's time goes (RenderConfig::time_stages: the rasteriser is
+// finished before the read-back): medians of each stage, ms.
+void BM_Stages(benchmark::State& state) {
+  Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index(), true);
+  const CameraFrame camera = bench_camera();
+  const unsigned sensors = state.range(1) ? kSensorAll : kSensorRgb;
+  r.render(camera, 90.0f, sensors);
+  std::vector<double> submit, raster, rgb, instance, depth, total;
+  using Clock = std::chrono::steady_clock;
+  for (auto _ : state) {
+    const auto t0 = Clock::now();
+    r.render(camera, 90.0f, sensors);
+    total.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    const RenderStats& s = r.stats();
+    submit.push_back(s.submit_ms);
+    raster.push_back(s.raster_ms);
+    rgb.push_back(s.read_rgb_ms);
+    instance.push_back(s.read_instance_ms);
+    depth.push_back(s.read_depth_ms);
+  }
+  auto median = [](std::vector<double>& v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  state.counters["frame_ms"] = median(total);
+  state.counters["submit_ms"] = median(submit);
+  state.counters["raster_ms"] = median(raster);
+  state.counters["rgb_ms"] = median(rgb);
+  state.counters["instance_ms"] = median(instance);
+  state.counters["depth_ms"] = median(depth);
+  state.counters["triangles"] = double(r.stats().triangles);
+  state.counters["draws"] = double(r.stats().draw_calls);
+}
+
 BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
+BENCHMARK(BM_Stages)
+    ->ArgsProduct({{128, 224, 300}, {0, 1}})
+    ->ArgNames({"px", "all_sensors"})
+    ->UseRealTime();
 BENCHMARK(BM_VersusBare)
     ->ArgsProduct({{128, 224, 300}, {0, 1}})
     ->ArgNames({"px", "all_sensors"})

@@ -184,6 +184,35 @@ TEST(Renderer, SensorsNotAskedForStayEmpty) {
   EXPECT_GT(all.rgb[(32 * 64 + 32) * 3], 100);
 }
 
+// Timing the stages changes no byte; each buffer read back has its time and
+// the others stay 0; without timing every stage time is 0.
+TEST(Renderer, StageTimesChangeNothingDrawn) {
+  const Scene scene = make_box_scene({0, 1.5f, 2}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(plain, scene, config(96));
+  RenderConfig timed_config = config(96);
+  timed_config.time_stages = true;
+  DATNAV_RENDERER(timed, scene, timed_config);
+  const Frame reference = plain.render(origin_pose(0, 30), protocol());
+  const RenderStats untimed = plain.stats();
+  EXPECT_EQ(untimed.submit_ms + untimed.raster_ms + untimed.read_rgb_ms + untimed.read_instance_ms +
+                untimed.read_depth_ms,
+            0.0);
+  const Frame& f = timed.render(origin_pose(0, 30), protocol());
+  EXPECT_EQ(f.rgb, reference.rgb);
+  EXPECT_EQ(f.depth, reference.depth);
+  EXPECT_EQ(f.instance, reference.instance);
+  const RenderStats& s = timed.stats();
+  for (const double ms :
+       {s.submit_ms, s.raster_ms, s.read_rgb_ms, s.read_instance_ms, s.read_depth_ms}) {
+    EXPECT_GT(ms, 0.0);
+    EXPECT_LT(ms, 10000.0);
+  }
+  timed.render(origin_pose(0, 30), protocol(), kSensorDepth);
+  EXPECT_EQ(timed.stats().read_rgb_ms, 0.0);
+  EXPECT_EQ(timed.stats().read_instance_ms, 0.0);
+  EXPECT_GT(timed.stats().read_depth_ms, 0.0);
+}
+
 TEST(Renderer, CullingDropsObjectsBehindTheCamera) {
   const Scene scene = make_box_scene({0, 1.5f, -2}, {0.4f, 0.4f, 0.4f});
   DATNAV_RENDERER(r, scene, config(64));

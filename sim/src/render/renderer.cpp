@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -15,6 +16,14 @@ namespace datnav {
 namespace {
 
 constexpr float kDegToRad = float(M_PI) / 180.0f;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point& since) {
+  const auto now = Clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - since).count();
+  since = now;
+  return ms;
+}
 
 struct Vertex {
   float position[3];
@@ -417,6 +426,7 @@ struct Renderer::Impl {
   // Draws the scene and reads back the requested buffers into `frame`.
   void draw(const Eigen::Matrix4f& view_proj, const CameraFrame& camera, bool ortho, int width,
             int height, unsigned sensors, float near_m, float far_m) {
+    auto stage_start = Clock::now();
     const bool ok = context.make_current();
     assert(ok && "renderer used from two threads at once");
     (void)ok;
@@ -468,10 +478,17 @@ struct Renderer::Impl {
       ++stats.draw_calls;
     }
     stats.objects_drawn = int(std::count(drawn.begin(), drawn.end(), 1));
-    read_back(width, height, sensors, ortho, near_m, far_m);
+    if (config.time_stages) {
+      stats.submit_ms = ms_since(stage_start);
+      gl.Finish();
+      stats.raster_ms = ms_since(stage_start);
+    }
+    read_back(width, height, sensors, ortho, near_m, far_m, stage_start);
   }
 
-  void read_back(int width, int height, unsigned sensors, bool ortho, float n, float f) {
+  void read_back(int width, int height, unsigned sensors, bool ortho, float n, float f,
+                 Clock::time_point stage_start) {
+    const bool timed = config.time_stages;
     const std::size_t pixels = std::size_t(width) * height;
     frame.width = width;
     frame.height = height;
@@ -480,6 +497,7 @@ struct Renderer::Impl {
       frame.rgb.resize(pixels * 3);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
       gl.ReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, frame.rgb.data());
+      if (timed) stats.read_rgb_ms = ms_since(stage_start);
     } else {
       frame.rgb.clear();
     }
@@ -487,21 +505,31 @@ struct Renderer::Impl {
       frame.instance.resize(pixels);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
       gl.ReadPixels(0, 0, width, height, GL_RED_INTEGER, GL_INT, frame.instance.data());
+      if (timed) stats.read_instance_ms = ms_since(stage_start);
     } else {
       frame.instance.clear();
     }
     if (sensors & kSensorDepth) {
       frame.depth.resize(pixels);
       gl.ReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data());
-      for (float& d : frame.depth) {
-        if (d >= 1.0f) {
-          d = 0.0f;  // nothing drawn
-        } else if (ortho) {
-          d = n + d * (f - n);
-        } else {
-          d = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
+      // Window depth in [0, 1] to metres along the view axis, 0 where nothing
+      // was drawn; branch-free so that the compiler vectorises it.
+      float* depth = frame.depth.data();
+      if (ortho) {
+        const float scale = f - n;
+        for (std::size_t i = 0; i < pixels; ++i) {
+          const float d = depth[i];
+          depth[i] = d >= 1.0f ? 0.0f : n + d * scale;
+        }
+      } else {
+        // The same operations as before it was vectorised: the same bytes.
+        for (std::size_t i = 0; i < pixels; ++i) {
+          const float d = depth[i];
+          const float metres = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
+          depth[i] = d >= 1.0f ? 0.0f : metres;
         }
       }
+      if (timed) stats.read_depth_ms = ms_since(stage_start);
     } else {
       frame.depth.clear();
     }

@@ -43,6 +43,9 @@ struct RenderConfig {
   Eigen::Vector3f light_direction{0.35f, 1.0f, 0.25f};  // towards the light, world frame
   Eigen::Vector3f clear_color{0.0f, 0.0f, 0.0f};        // background RGB in [0, 1]
   EglContextConfig egl;
+  // Finish the rasteriser after the draws and time each stage of a frame
+  // (RenderStats' *_ms); for benchmarks and profiling, a little slower.
+  bool time_stages = false;
 };
 
 // One rendered view. Rows top to bottom; buffers not requested stay empty.
@@ -62,6 +65,13 @@ struct RenderStats {
   int draw_calls = 0;
   std::size_t triangles = 0;  // submitted to GL in the last frame
   int objects_drawn = 0;      // scene objects not culled
+  // With RenderConfig::time_stages, wall time of the last frame's stages, ms
+  // (0 otherwise, and for buffers not read back):
+  double submit_ms = 0;         // clears, uniforms, culling and the draw calls issued
+  double raster_ms = 0;         // the rasteriser finishing the frame (glFinish)
+  double read_rgb_ms = 0;       // colour read back as RGB bytes
+  double read_instance_ms = 0;  // instance ids read back
+  double read_depth_ms = 0;     // depth read back and turned into metres
 };
 
 struct TopDownConfig {
