@@ -2,6 +2,12 @@
 // one after another (scenes, episodes, the state cache with features, training
 // of every row and seed, evaluation on test, the tables), each skipped when it
 // has finished before. The manifest lists every command with its wall time.
+//
+// For a cluster (`datnav submit reproduce`): --prepare-only runs the shared
+// stages (scenes, episodes, cache) and stops; --shard i/N then trains and
+// tests only the rows x seeds whose index % N == i, each shard recording its
+// stages in manifest.shard-I-of-N.json; the same command without either runs
+// what is left (the tables) and merges the shards' records into manifest.json.
 #include <fcntl.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -23,6 +29,7 @@
 
 #include "commands.h"
 #include "datnav/dat/config.h"
+#include "datnav/eval/runner.h"
 #include "datnav/sim/file_io.h"
 
 namespace datnav::cli {
@@ -100,6 +107,8 @@ struct ReproduceArgs {
   std::int64_t imitation_updates = -1, updates = -1;
   int envs = -1, rollout = -1, val_every = -1;
   bool dry_run = false;
+  bool prepare_only = false;
+  std::string shard;  // "i/N", or "" for every row and seed
 };
 
 struct Stage {
@@ -250,6 +259,16 @@ Runner add_reproduce(CLI::App& app) {
   command->add_option("--val-every", args->val_every, "Override the budget's validation interval")
       ->check(CLI::Range(1, 100000000));
   command->add_flag("--dry-run", args->dry_run, "Print the plan (every command) and stop");
+  auto* prepare = command->add_flag(
+      "--prepare-only", args->prepare_only,
+      "Run only the stages every row shares (scenes, episodes, cache) and stop: the first job "
+      "of a cluster run (datnav submit reproduce)");
+  command
+      ->add_option("--shard", args->shard,
+                   "i/N: train and test only the rows x seeds whose index % N == i, once "
+                   "--prepare-only has run (one Slurm array task each); the same command "
+                   "without --shard then writes the tables")
+      ->excludes(prepare);
 
   return [args]() -> int {
     Budget budget = budget_of(args->budget);
@@ -408,6 +427,35 @@ Runner add_reproduce(CLI::App& app) {
            out / ("table." + std::string(format == std::string("latex") ? "tex" : format))});
     }
 
+    // The stages every row shares come before the first chain; the tables after the last.
+    const auto first_chain = static_cast<std::size_t>(
+        std::find_if(plan.begin(), plan.end(), [](const Stage& st) { return st.chain >= 0; }) -
+        plan.begin());
+    std::pair<int, int> shard{0, 1};
+    if (!args->shard.empty()) {
+      auto parsed = parse_shard(args->shard);
+      if (!parsed) return fail("--shard: " + parsed.error().message);
+      shard = *parsed;
+    }
+    if (args->prepare_only) {
+      plan.resize(first_chain);
+    } else if (!args->shard.empty()) {
+      if (!args->dry_run) {
+        for (std::size_t i = 0; i < first_chain; ++i) {
+          if (!fs::exists(plan[i].done))
+            return fail(out.string() + ": the shared stage '" + plan[i].name +
+                        "' has not finished; run the same command with --prepare-only first, "
+                        "then the shards");
+        }
+      }
+      std::vector<Stage> mine;
+      for (const Stage& st : plan) {
+        if (st.chain >= 0 && (st.chain - 1) % shard.second == shard.first) mine.push_back(st);
+      }
+      plan = std::move(mine);
+    }
+    const bool partial = args->prepare_only || !args->shard.empty();
+
     if (args->dry_run) {
       for (const auto& stage : plan) {
         std::cout << quoted(stage.argv);
@@ -424,23 +472,58 @@ Runner add_reproduce(CLI::App& app) {
     if (ec) return fail(out.string() + ": cannot create the output folders: " + ec.message());
 
     // The manifest keeps what earlier invocations recorded (wall times of skipped stages).
-    nlohmann::json manifest;
-    const fs::path manifest_file = out / "manifest.json";
-    if (fs::exists(manifest_file)) {
-      std::ifstream in(manifest_file);
-      manifest = nlohmann::json::parse(in, nullptr, false);
-      if (manifest.is_discarded() || !manifest.is_object()) {
-        return fail(manifest_file.string() +
+    // A shard keeps its records in a manifest of its own (the shards run at
+    // the same time); the run without --shard merges them into manifest.json.
+    const fs::path main_manifest = out / "manifest.json";
+    const fs::path manifest_file = args->shard.empty()
+                                       ? main_manifest
+                                       : out / ("manifest.shard-" + std::to_string(shard.first) +
+                                                "-of-" + std::to_string(shard.second) + ".json");
+    // Reads a manifest of this folder, refused when it is of another reproduction.
+    auto load_manifest = [&](const fs::path& file, nlohmann::json& into) -> std::optional<int> {
+      if (!fs::exists(file)) return std::nullopt;
+      std::ifstream in(file);
+      into = nlohmann::json::parse(in, nullptr, false);
+      if (into.is_discarded() || !into.is_object()) {
+        return fail(file.string() +
                     ": not a reproduce manifest (remove it or choose another --out)");
       }
-      const auto previous = manifest.value("table", kind);
-      if (previous != kind || manifest.value("budget", args->budget) != args->budget ||
-          manifest.value("protocol", args->protocol) != args->protocol) {
-        return fail(manifest_file.string() + ": this folder holds a " + previous + " / " +
-                    manifest.value("budget", std::string("?")) + " / " +
-                    manifest.value("protocol", std::string("?")) +
+      const auto previous = into.value("table", kind);
+      if (previous != kind || into.value("budget", args->budget) != args->budget ||
+          into.value("protocol", args->protocol) != args->protocol) {
+        return fail(file.string() + ": this folder holds a " + previous + " / " +
+                    into.value("budget", std::string("?")) + " / " +
+                    into.value("protocol", std::string("?")) +
                     " reproduction; use another --out for --table " + kind + " --budget " +
                     args->budget + " --protocol " + args->protocol);
+      }
+      return std::nullopt;
+    };
+    nlohmann::json manifest;
+    if (manifest_file != main_manifest) {
+      nlohmann::json shared;
+      if (auto refused = load_manifest(main_manifest, shared)) return *refused;
+    }
+    if (auto refused = load_manifest(manifest_file, manifest)) return *refused;
+    if (!partial) {
+      // What the shards of a cluster run recorded, for the stages this folder
+      // has no record of.
+      std::vector<fs::path> shard_files;
+      for (const auto& entry : fs::directory_iterator(out, ec)) {
+        const std::string name = entry.path().filename().string();
+        if (name.rfind("manifest.shard-", 0) == 0 && entry.path().extension() == ".json")
+          shard_files.push_back(entry.path());
+      }
+      std::sort(shard_files.begin(), shard_files.end());
+      for (const fs::path& file : shard_files) {
+        nlohmann::json part;
+        if (auto refused = load_manifest(file, part)) return *refused;
+        if (!part.contains("stages") || !part["stages"].is_object()) continue;
+        if (!manifest.contains("stages")) manifest["stages"] = nlohmann::json::object();
+        for (const auto& [name, record] : part["stages"].items()) {
+          if (!manifest["stages"].contains(name) || !manifest["stages"][name].contains("wall_s"))
+            manifest["stages"][name] = record;
+        }
       }
     }
     manifest["table"] = kind;
@@ -629,6 +712,18 @@ Runner add_reproduce(CLI::App& app) {
     manifest["last_invocation_wall_s"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     if (!save_manifest()) return 1;
+    if (args->prepare_only) {
+      std::cerr << "prepared " << out.string()
+                << " (scenes, episodes, cache); now the shards (--shard i/N), then the same "
+                   "command again for the tables\n";
+      return 0;
+    }
+    if (!args->shard.empty()) {
+      std::cerr << "shard " << args->shard << ": " << plan.size()
+                << " stages done; the same command without --shard writes the tables once "
+                   "every shard has finished\n";
+      return 0;
+    }
     std::ifstream table(out / "table.md");
     std::cout << table.rdbuf();
     std::cerr << "tables: " << (out / "table.md").string()

@@ -1,5 +1,7 @@
-// submit: Slurm job arrays for eval and cache. One array task per --shard
-// i/N, and a job that waits for all of them (afterok) to merge the shards.
+// submit: Slurm job arrays for eval, cache and reproduce. One array task per
+// --shard i/N, and a job that waits for all of them (afterok) to merge the
+// shards. reproduce gets a first job as well (--prepare-only: scenes,
+// episodes, cache) that the array waits for.
 
 #include <unistd.h>
 
@@ -41,11 +43,17 @@ struct SubmitArgs {
 
 // What differs between the wrapped commands.
 struct Wrapped {
-  std::string name;                       // eval | cache
+  std::string name;                       // eval | cache | reproduce
   Runner (*add)(CLI::App&);               // its options, to check the arguments here
   std::vector<std::string> local_inputs;  // options naming inputs a node may copy
   std::string workers_option;             // its parallelism
+  bool prepare = false;                   // a --prepare-only job runs before the array
+  bool quiet = true;                      // has --quiet (no progress bars in the logs)
+  int default_workers = 1;                // workers_option's default
 };
+
+// reproduce's options, registered by the LibTorch back end (main.cpp).
+Runner (*g_add_reproduce)(CLI::App&) = nullptr;
 
 // "'...'" with every ' closed, escaped and reopened: safe in bash.
 std::string quote(const std::string& word) {
@@ -150,11 +158,18 @@ Expected<std::string> capture(const std::string& command) {
 int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::string> args) {
   const std::string what = "datnav submit " + wrapped.name;
   if (submit.shards < 1) return fail(what + ": --shards N (N >= 1) is required");
+  if (!wrapped.add)
+    return fail(what + ": needs the LibTorch build of datnav (this one was built without it)");
   args = split_equals(args);
-  for (const char* own : {"--shard", "--quiet"}) {
+  if (wrapped.prepare && submit.node_local)
+    return fail(what +
+                ": --node-local is not possible: every job of a reproduction shares its "
+                "--out folder");
+  for (const char* own : {"--shard", "--quiet", "--prepare-only", "--dry-run"}) {
     if (has(args, own))
-      return fail(what + ": " + own +
-                  " is set for each array task by submit; leave it out of the command");
+      return fail(what + ": " + own + " is set for each " +
+                  (std::string(own) == "--shard" ? "array task" : "job") +
+                  " by submit; leave it out of the command");
   }
   const std::string out = value_of(args, "--out");
   if (out.empty()) return fail(what + ": the command needs --out");
@@ -185,7 +200,7 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
   int cpus = submit.cpus_per_task;
   if (cpus == 0) {
     const std::string workers = value_of(args, wrapped.workers_option);
-    cpus = workers.empty() ? 1 : std::max(1, std::atoi(workers.c_str()));
+    cpus = workers.empty() ? wrapped.default_workers : std::max(1, std::atoi(workers.c_str()));
   }
   const std::string n = std::to_string(submit.shards);
 
@@ -215,9 +230,10 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
     task_out = quote(out);
     // Every scene is cached by exactly one task; the same command without a
     // shard finds them all complete (and says so) or caches what is missing.
+    // reproduce: the same command finds every row and seed done and writes the tables.
     merge << "\"$DATNAV\" " << wrapped.name;
     for (const std::string& a : args) merge << " " << quote(a);
-    merge << " --quiet\n";
+    merge << (wrapped.quiet ? " --quiet\n" : "\n");
   }
 
   // The array task.
@@ -259,7 +275,7 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
     task << " " << (a.rfind('\x01', 0) == 0 ? "\"" + a.substr(1) + "\"" : quote(a));
   task << " --shard \"$i/" << n << "\" --out " << task_out;
   if (wrapped.name == "eval") task << " --resume";  // a requeued task goes on where it stopped
-  task << " --quiet\n";
+  task << (wrapped.quiet ? " --quiet\n" : "\n");
 
   std::ostringstream merge_script;
   merge_script << "#!/bin/bash\n"
@@ -276,27 +292,61 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
 
   const std::string array_path = (scripts / "array.sbatch").string();
   const std::string merge_path = (scripts / "merge.sbatch").string();
+  const std::string prepare_path = (scripts / "prepare.sbatch").string();
+  std::ostringstream prepare_script;
+  if (wrapped.prepare) {
+    prepare_script << "#!/bin/bash\n"
+                   << "# Written by `" << what << "` on " << now_text() << ".\n"
+                   << "# The stages every array task shares; the array starts when it succeeded.\n"
+                   << "#SBATCH --job-name=datnav-" << wrapped.name << "-prepare\n"
+                   << "#SBATCH --chdir=" << cwd.string() << "\n"
+                   << "#SBATCH --output=" << (scripts / "logs" / "prepare.log").string() << "\n"
+                   << "#SBATCH --cpus-per-task=" << cpus << "\n";
+    if (!submit.partition.empty())
+      prepare_script << "#SBATCH --partition=" << submit.partition << "\n";
+    if (!submit.time.empty()) prepare_script << "#SBATCH --time=" << submit.time << "\n";
+    if (!submit.mem.empty()) prepare_script << "#SBATCH --mem=" << submit.mem << "\n";
+    for (const std::string& o : submit.sbatch_options) prepare_script << "#SBATCH " << o << "\n";
+    prepare_script << "set -euo pipefail\nDATNAV=" << quote(datnav) << "\n"
+                   << "export LP_NUM_THREADS=${LP_NUM_THREADS:-1}\n"
+                   << "\"$DATNAV\" " << wrapped.name;
+    for (const std::string& a : args) prepare_script << " " << quote(a);
+    prepare_script << " --prepare-only\n";
+  }
   std::ostringstream chain;
   chain << "#!/bin/bash\n"
-        << "# Submits the array and its merge job: bash " << quote((scripts / "submit.sh").string())
-        << "\nset -euo pipefail\n"
-        << "array=$(sbatch --parsable " << quote(array_path) << ")\n"
-        << "array=${array%%;*}\n"
+        << "# Submits " << (wrapped.prepare ? "the preparation, " : "")
+        << "the array and its merge job: bash " << quote((scripts / "submit.sh").string())
+        << "\nset -euo pipefail\n";
+  if (wrapped.prepare) {
+    chain << "prepare=$(sbatch --parsable " << quote(prepare_path) << ")\n"
+          << "prepare=${prepare%%;*}\n"
+          << "array=$(sbatch --parsable --dependency=afterok:$prepare " << quote(array_path)
+          << ")\n";
+  } else {
+    chain << "array=$(sbatch --parsable " << quote(array_path) << ")\n";
+  }
+  chain << "array=${array%%;*}\n"
         << "merge=$(sbatch --parsable --dependency=afterok:$array " << quote(merge_path) << ")\n"
         << "merge=${merge%%;*}\n"
-        << "echo \"submitted array job $array (" << n << " tasks) and merge job $merge; logs in "
+        << "echo \"submitted " << (wrapped.prepare ? "preparation job $prepare, " : "")
+        << "array job $array (" << n << " tasks) and merge job $merge; logs in "
         << (scripts / "logs").string() << "\"\n";
   const auto exe = fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
                    fs::perms::others_read | fs::perms::others_exec;
-  for (const auto& [path, text] :
-       {std::pair{array_path, task.str()}, std::pair{merge_path, merge_script.str()},
-        std::pair{(scripts / "submit.sh").string(), chain.str()}}) {
+  std::vector<std::pair<std::string, std::string>> files = {
+      {array_path, task.str()},
+      {merge_path, merge_script.str()},
+      {(scripts / "submit.sh").string(), chain.str()}};
+  if (wrapped.prepare) files.insert(files.begin(), {prepare_path, prepare_script.str()});
+  for (const auto& [path, text] : files) {
     if (auto written = write_script(path, text, exe); !written)
       return fail(written.error().message);
   }
   if (!submit.now) {
-    std::cout << "wrote " << array_path << " (" << n << " array tasks) and " << merge_path
-              << "\nsubmit them with: bash " << quote((scripts / "submit.sh").string()) << "\n";
+    std::cout << "wrote " << (wrapped.prepare ? prepare_path + ", " : "") << array_path << " (" << n
+              << " array tasks) and " << merge_path << "\nsubmit them with: bash "
+              << quote((scripts / "submit.sh").string()) << "\n";
     return 0;
   }
   auto submitted = capture("bash " + quote((scripts / "submit.sh").string()));
@@ -337,18 +387,25 @@ Runner add_wrapped(CLI::App& parent, const Wrapped& wrapped, const std::string& 
 
 }  // namespace
 
+void enable_submit_reproduce(Runner (*add_reproduce)(CLI::App&)) {
+  g_add_reproduce = add_reproduce;
+}
+
 Runner add_submit(CLI::App& app) {
   auto* command = app.add_subcommand(
       "submit",
-      "Write (and with --now submit) a Slurm job array for eval or cache: array task i runs the "
-      "command with --shard i/N, and a job that starts when every task succeeded merges the "
-      "shards (eval: metrics of all shards into OUT.metrics.txt and .json; cache: the same "
-      "command again, which finds every scene complete). Give the command's own options after "
+      "Write (and with --now submit) a Slurm job array for eval, cache or reproduce: array task "
+      "i runs the command with --shard i/N, and a job that starts when every task succeeded "
+      "merges the shards (eval: metrics of all shards into OUT.metrics.txt and .json; cache: "
+      "the same command again, which finds every scene complete; reproduce: the same command "
+      "again, which writes the tables). reproduce starts with a job of its own that prepares "
+      "the scenes, episodes and cache (--prepare-only). Give the command's own options after "
       "the submit options, e.g. datnav submit eval --shards 8 --time 1:00:00 --scenes lib "
       "--episodes test.json.gz --agent random --out random.jsonl");
   command->require_subcommand(1);
   static const Wrapped eval{"eval", add_eval, {"--scenes", "--cache", "--episodes"}, "--workers"};
   static const Wrapped cache{"cache", add_cache, {"--scenes"}, "--jobs"};
+  static const Wrapped reproduce{"reproduce", g_add_reproduce, {}, "--parallel", true, false, 2};
   Runner run_eval = add_wrapped(
       *command, eval,
       "Evaluate in N shards, then merge the metrics. The options below are submit's; give eval's "
@@ -357,9 +414,18 @@ Runner add_submit(CLI::App& app) {
       *command, cache,
       "Cache scenes in N shards into one --out. The options below are submit's; give cache's own "
       "options as well (datnav cache --help), all but --shard and --quiet");
+  Runner run_reproduce = add_wrapped(
+      *command, reproduce,
+      "Reproduce a table on a cluster: a preparation job (scenes, episodes, cache), then the "
+      "rows x seeds in N array tasks, then the tables. The options below are submit's; give "
+      "reproduce's own options as well (datnav reproduce --help), all but --shard, "
+      "--prepare-only and --dry-run");
   auto* eval_command = command->get_subcommand("eval");
-  return [eval_command, run_eval, run_cache]() {
-    return eval_command->parsed() ? run_eval() : run_cache();
+  auto* cache_command = command->get_subcommand("cache");
+  return [eval_command, cache_command, run_eval, run_cache, run_reproduce]() {
+    return eval_command->parsed()    ? run_eval()
+           : cache_command->parsed() ? run_cache()
+                                     : run_reproduce();
   };
 }
 

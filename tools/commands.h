@@ -32,7 +32,10 @@ Runner add_show(CLI::App& app);    // cmd_show.cpp: trajectory figures
 Runner add_video(CLI::App& app);   // cmd_show.cpp: episode videos
 Runner add_plot(CLI::App& app);    // cmd_show.cpp: runs tools/plot.py
 Runner add_report(CLI::App& app);  // cmd_show.cpp: runs tools/report.py
-Runner add_submit(CLI::App& app);  // cmd_submit.cpp: Slurm job arrays of eval and cache
+Runner add_submit(CLI::App& app);  // cmd_submit.cpp: Slurm job arrays of eval, cache, reproduce
+// Lets `datnav submit reproduce` check reproduce's options (the LibTorch back
+// end calls it before add_submit; without it submit reproduce says it needs LibTorch).
+void enable_submit_reproduce(Runner (*add_reproduce)(CLI::App&));
 
 // Prints "datnav: <message>" to stderr and returns 1.
 int fail(const std::string& message);

@@ -4,7 +4,7 @@
 //                 image encoders), which takes about a second to load;
 //   datnav-core   every command that needs no LibTorch, loaded much faster.
 // A command goes to datnav-torch when it can need LibTorch: train,
-// reproduce, dat-init, train-encoder, any argument naming a dat: or
+// reproduce (and submit reproduce), dat-init, train-encoder, any argument naming a dat: or
 // torchscript: agent, --features (cache and its Slurm submission), and the
 // top-level --help (the full list of commands). `datnav version` is answered
 // here. Without a LibTorch build only datnav-core exists.
@@ -35,6 +35,7 @@ bool needs_torch(int argc, char** argv) {
   const std::string_view command = argv[1];
   for (const char* torch_command : {"train", "reproduce", "dat-init", "train-encoder"})
     if (command == torch_command) return true;
+  if (command == "submit" && argc > 2 && std::string_view(argv[2]) == "reproduce") return true;
   for (int i = 2; i < argc; ++i) {
     std::string_view arg = argv[i];
     if (arg == "--features" || starts_with(arg, "--features=")) return true;

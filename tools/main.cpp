@@ -43,6 +43,9 @@ int run(int argc, char** argv) {
   add(datnav::cli::add_video);
   add(datnav::cli::add_plot);
   add(datnav::cli::add_report);
+#ifdef DATNAV_HAVE_TORCH
+  datnav::cli::enable_submit_reproduce(datnav::cli::add_reproduce);
+#endif
   add(datnav::cli::add_submit);
   add(datnav::cli::add_version);
 #ifdef DATNAV_HAVE_TORCH

@@ -31,6 +31,11 @@ add_test(NAME reproduce_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_reproduce.sh)
 set_tests_properties(reproduce_end_to_end PROPERTIES TIMEOUT 900)
+# datnav submit reproduce: preparation, array tasks and merge run as Slurm would.
+add_test(NAME cli_submit_reproduce
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 bash ${PROJECT_SOURCE_DIR}/tests/cli/test_submit_reproduce.sh)
+set_tests_properties(cli_submit_reproduce PROPERTIES TIMEOUT 900)
 
 # The shipped checkpoints load and beat random live on test rooms.
 add_test(NAME shipped_models_beat_random
