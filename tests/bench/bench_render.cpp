@@ -253,38 +253,54 @@ void BM_VersusBare(benchmark::State& state) {
 }
 
 // Where a frame's time goes (RenderConfig::time_stages: the rasteriser is
-// finished before the read-back): medians of each stage, ms.
+// finished before the read-back), the renderer and the bare loop alternating
+// frame by frame: medians of each stage, ms. submit includes llvmpipe's
+// vertex shading and binning (done in the draw calls), raster its
+// rasterisation and fragment shading (in its rasteriser threads).
 void BM_Stages(benchmark::State& state) {
   Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index(), true);
   const CameraFrame camera = bench_camera();
   const unsigned sensors = state.range(1) ? kSensorAll : kSensorRgb;
   r.render(camera, 90.0f, sensors);
-  std::vector<double> submit, raster, rgb, instance, depth, total;
+  struct Series {
+    std::vector<double> submit, raster, rgb, instance, depth, total;
+    void add(const RenderStats& s, double total_ms) {
+      submit.push_back(s.submit_ms);
+      raster.push_back(s.raster_ms);
+      rgb.push_back(s.read_rgb_ms);
+      instance.push_back(s.read_instance_ms);
+      depth.push_back(s.read_depth_ms);
+      total.push_back(total_ms);
+    }
+  } ours, bare;
   using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  std::size_t triangles = 0;
   for (auto _ : state) {
     const auto t0 = Clock::now();
     r.render(camera, 90.0f, sensors);
-    total.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
-    const RenderStats& s = r.stats();
-    submit.push_back(s.submit_ms);
-    raster.push_back(s.raster_ms);
-    rgb.push_back(s.read_rgb_ms);
-    instance.push_back(s.read_instance_ms);
-    depth.push_back(s.read_depth_ms);
+    const auto t1 = Clock::now();
+    ours.add(r.stats(), ms(t0, t1));
+    triangles = r.stats().triangles;
+    r.render_bare(camera, 90.0f);
+    bare.add(r.stats(), ms(t1, Clock::now()));
   }
   auto median = [](std::vector<double>& v) {
     if (v.empty()) return 0.0;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
-  state.counters["frame_ms"] = median(total);
-  state.counters["submit_ms"] = median(submit);
-  state.counters["raster_ms"] = median(raster);
-  state.counters["rgb_ms"] = median(rgb);
-  state.counters["instance_ms"] = median(instance);
-  state.counters["depth_ms"] = median(depth);
-  state.counters["triangles"] = double(r.stats().triangles);
-  state.counters["draws"] = double(r.stats().draw_calls);
+  state.counters["frame_ms"] = median(ours.total);
+  state.counters["submit_ms"] = median(ours.submit);
+  state.counters["raster_ms"] = median(ours.raster);
+  state.counters["read_ms"] = median(ours.rgb) + median(ours.instance) + median(ours.depth);
+  state.counters["bare_frame_ms"] = median(bare.total);
+  state.counters["bare_submit_ms"] = median(bare.submit);
+  state.counters["bare_raster_ms"] = median(bare.raster);
+  state.counters["bare_read_ms"] = median(bare.rgb);
+  state.counters["triangles"] = double(triangles);
 }
 
 BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();

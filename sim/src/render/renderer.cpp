@@ -638,6 +638,7 @@ TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
 void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   Impl& r = *impl_;
   const RenderConfig& c = r.config;
+  auto stage_start = Clock::now();
   r.context.make_current();
   r.gl.BindVertexArray(r.vao);
   if (!r.bare_ibo || r.bare_ranges != r.last_drawn) {
@@ -668,11 +669,19 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   r.gl.UseProgram(r.bare_program);
   r.gl.UniformMatrix4fv(r.u_bare_view_proj, 1, GL_FALSE, view_proj.data());
   r.gl.DrawElements(GL_TRIANGLES, r.bare_count, GL_UNSIGNED_INT, nullptr);
-  r.stats = {1, std::size_t(r.bare_count) / 3, 0};
+  r.stats = {};
+  r.stats.draw_calls = 1;
+  r.stats.triangles = std::size_t(r.bare_count) / 3;
+  if (c.time_stages) {
+    r.stats.submit_ms = ms_since(stage_start);
+    r.gl.Finish();
+    r.stats.raster_ms = ms_since(stage_start);
+  }
   r.frame.rgb.resize(std::size_t(r.fbo_width) * r.fbo_height * 3);
   r.gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
   r.gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
   r.gl.ReadPixels(0, 0, r.fbo_width, r.fbo_height, GL_RGB, GL_UNSIGNED_BYTE, r.frame.rgb.data());
+  if (c.time_stages) r.stats.read_rgb_ms = ms_since(stage_start);
   // The scene's index buffer is the one the VAO keeps for render().
   r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.ibo);
 }
