@@ -35,7 +35,9 @@ find_package(assimp REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+# Image and video files (imgcodecs, videoio) are read and written only by the
+# codec module that datnav_sim loads at run time (sim/CMakeLists.txt).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -5,4 +5,4 @@ target_include_directories(datnav_eval PUBLIC include)
 target_link_libraries(datnav_eval
   PUBLIC datnav_sim datnav_agent
   PRIVATE datnav_warnings nlohmann_json::nlohmann_json ZLIB::ZLIB Threads::Threads
-          opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+          opencv_core opencv_imgproc)  # files through datnav_sim's codec module

@@ -14,6 +14,20 @@ set_target_properties(datnav-mesh-check PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PR
 include(GNUInstallDirs)
 install(TARGETS datnav-mesh-check RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/datnav)
 
+# datnav's codec module (issue 13): image and video files through OpenCV's
+# imgcodecs and videoio, which pull in about 230 shared libraries (GDAL,
+# FFmpeg, ...: 300 ms of every start-up when linked). datnav_sim opens it with
+# dlopen the first time a picture or a video is encoded or decoded
+# (src/image_codec.cpp), found as datnav-mesh-check is (src/helper_files.h).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+add_library(datnav_codec MODULE src/codec_module.cpp)
+target_link_libraries(datnav_codec PRIVATE datnav_warnings opencv_core opencv_imgproc
+                                           opencv_imgcodecs opencv_videoio)
+set_target_properties(datnav_codec PROPERTIES CXX_VISIBILITY_PRESET hidden
+                                              VISIBILITY_INLINES_HIDDEN ON
+                                              LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+install(TARGETS datnav_codec LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/datnav)
+
 add_library(datnav_sim
   src/categories.cpp
   src/file_io.cpp
@@ -22,6 +36,8 @@ add_library(datnav_sim
   src/scene.cpp
   src/protocol.cpp
   src/zip_io.cpp
+  src/helper_files.cpp
+  src/image_codec.cpp
   src/mesh_import.cpp
   src/scene_loader.cpp
   src/physics.cpp
@@ -33,15 +49,20 @@ add_library(datnav_sim
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
 # Eigen (geometry types) and nlohmann-json (json_checked.h) appear in public
-# headers; Bullet, assimp and OpenCV are implementation details.
+# headers; Bullet, assimp and OpenCV are implementation details (image and
+# video files go through datnav_codec, loaded at run time).
 target_link_libraries(datnav_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE datnav_warnings datnav_mesh_read PkgConfig::BULLET assimp::assimp PkgConfig::MINIZIP
-          opencv_core opencv_imgproc opencv_imgcodecs)
-add_dependencies(datnav_sim datnav-mesh-check)  # whatever links datnav_sim can import meshes
+          opencv_core opencv_imgproc ${CMAKE_DL_LIBS})
+# Whatever links datnav_sim can import meshes and read and write pictures.
+add_dependencies(datnav_sim datnav-mesh-check datnav_codec)
 target_compile_definitions(datnav_sim PRIVATE
   DATNAV_MESH_CHECK_BUILD_PATH="$<TARGET_FILE:datnav-mesh-check>"
-  DATNAV_MESH_CHECK_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBEXECDIR}/datnav/datnav-mesh-check")
+  DATNAV_MESH_CHECK_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBEXECDIR}/datnav/datnav-mesh-check"
+  DATNAV_CODEC_FILE_NAME="$<TARGET_FILE_NAME:datnav_codec>"
+  DATNAV_CODEC_BUILD_PATH="$<TARGET_FILE:datnav_codec>"
+  DATNAV_CODEC_INSTALL_PATH="${CMAKE_INSTALL_FULL_LIBDIR}/datnav/$<TARGET_FILE_NAME:datnav_codec>")
 include(render.cmake OPTIONAL)
 # State caches and the cached environment (issue 7): HDF5's C API stays private.
 target_sources(datnav_sim PRIVATE src/hdf5_file.cpp src/state_cache.cpp src/cached_environment.cpp

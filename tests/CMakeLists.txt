@@ -64,6 +64,7 @@ include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
 include(sim/cache_tests.cmake)
 include(sim/io_tests.cmake)
+include(sim/codec_tests.cmake)  # the codec module loaded at run time (issue 13)
 include(fuzz/fuzz_tests.cmake)
 include(${PROJECT_SOURCE_DIR}/python/tests/python_tests.cmake)  # pytest of the Python module
 

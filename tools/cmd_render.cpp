@@ -2,13 +2,13 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "commands.h"
 #include "common.h"
 #include "datnav/sim/categories.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/image_codec.h"
 #include "datnav/sim/pixel_visibility.h"
 #include "datnav/sim/renderer.h"
 
@@ -31,14 +31,11 @@ Expected<bool> write_png(const std::string& path, const cv::Mat& image) {
   // Encoded in memory, then written atomically and checked (cv::imwrite does
   // not report a full disk).
   std::vector<unsigned char> bytes;
-  bool ok = false;
-  try {
-    const std::string extension = std::filesystem::path(path).extension().string();
-    ok = cv::imencode(extension.empty() ? ".png" : extension, image, bytes);
-  } catch (const cv::Exception& e) {
-    return make_error(path, std::string("cannot write PNG: ") + e.what());
-  }
-  if (!ok) return make_error(path, "cannot write PNG (unsupported extension?)");
+  const std::string extension = std::filesystem::path(path).extension().string();
+  const auto encoded =
+      encode_image(image_view(image), extension.empty() ? ".png" : extension, bytes);
+  if (!encoded) return make_error(path, "cannot write PNG: " + encoded.error().message);
+  if (!*encoded) return make_error(path, "cannot write PNG (unsupported extension?)");
   return write_file_atomic(
       path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }

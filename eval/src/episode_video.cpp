@@ -8,11 +8,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "datnav/sim/categories.h"
 #include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/image_codec.h"
 #include "figure_drawing.h"
 
 namespace datnav {
@@ -64,11 +64,12 @@ class FrameSink {
                        .string();
       // H.264 (avc1: ffmpeg's libx264, which browsers play in the report
       // page); MPEG-4 part 2 (mp4v) where that encoder is missing.
-      for (const int fourcc : {cv::VideoWriter::fourcc('a', 'v', 'c', '1'),
-                               cv::VideoWriter::fourcc('m', 'p', '4', 'v')}) {
-        if (writer_.open(temporary_, fourcc, config_.fps, cv::Size(width, height), true)) break;
+      for (const char* fourcc : {"avc1", "mp4v"}) {
+        const auto opened = writer_.open(temporary_, fourcc, config_.fps, width, height);
+        if (!opened) return make_error(config_.out, "cannot be written: " + opened.error().message);
+        if (*opened) break;
       }
-      if (!writer_.isOpened()) {
+      if (!writer_.is_open()) {
         std::error_code ec;
         fs::remove(temporary_, ec);
         return make_error(config_.out,
@@ -89,10 +90,10 @@ class FrameSink {
   }
 
   Expected<bool> add(const cv::Mat& rgb) {
-    if (writer_.isOpened()) {
+    if (writer_.is_open()) {
       cv::Mat bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      writer_.write(bgr);
+      writer_.write(image_view(bgr));
     }
     if (!config_.frames_dir.empty()) {
       char name[32];
@@ -107,7 +108,7 @@ class FrameSink {
 
   Expected<bool> finish() {
     finished_ = true;
-    if (!writer_.isOpened()) return true;
+    if (!writer_.is_open()) return true;
     writer_.release();
     std::error_code ec;
     if (fs::file_size(temporary_, ec) == 0 || ec) {
@@ -132,14 +133,14 @@ class FrameSink {
 
   void abandon() {
     std::error_code ec;
-    if (writer_.isOpened()) writer_.release();
+    if (writer_.is_open()) writer_.release();
     if (!temporary_.empty()) fs::remove(temporary_, ec);
     for (const std::string& f : written_) fs::remove(f, ec);
     if (created_dir_) fs::remove(config_.frames_dir, ec);
   }
 
   const VideoConfig& config_;
-  cv::VideoWriter writer_;
+  VideoWriter writer_;  // through the codec module (image_codec.h)
   std::string temporary_;
   std::vector<std::string> written_;
   bool created_dir_ = false;

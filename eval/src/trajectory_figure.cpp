@@ -4,11 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "datnav/agent/agent.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/image_codec.h"
 #include "datnav/sim/renderer.h"
 #include "figure_drawing.h"
 
@@ -614,11 +614,9 @@ Expected<bool> write_picture_png(const std::string& path, const Picture& picture
   cv::Mat bgr;
   cv::cvtColor(to_mat(picture), bgr, cv::COLOR_RGB2BGR);
   std::vector<unsigned char> bytes;
-  try {
-    if (!cv::imencode(".png", bgr, bytes)) return make_error(path, "cannot encode PNG");
-  } catch (const cv::Exception& e) {
-    return make_error(path, std::string("cannot encode PNG: ") + e.what());
-  }
+  const auto encoded = encode_image(image_view(bgr), ".png", bytes);
+  if (!encoded) return make_error(path, "cannot encode PNG: " + encoded.error().message);
+  if (!*encoded) return make_error(path, "cannot encode PNG");
   return write_file_atomic(
       path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }

@@ -5,7 +5,6 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
-#include <dlfcn.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -25,13 +24,13 @@
 #include <map>
 #include <memory>
 #include <mutex>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <vector>
 
+#include "datnav/sim/image_codec.h"
+#include "helper_files.h"
 #include "mesh_read.h"
 #include "zip_io.h"
 
@@ -47,40 +46,32 @@ Eigen::Matrix4f to_eigen(const aiMatrix4x4& m) {
   return out;
 }
 
-// Decodes an image file's bytes to RGBA; false when OpenCV cannot read them.
-bool decode_texture(const void* data, std::size_t size, Texture& out) {
-  const cv::Mat raw(1, static_cast<int>(size), CV_8UC1, const_cast<void*>(data));
-  cv::Mat image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-  if (image.empty()) return false;
-  if (image.depth() != CV_8U) image.convertTo(image, CV_8U, 1.0 / 256.0);
-  cv::Mat rgba;
-  switch (image.channels()) {
-    case 1:
-      cv::cvtColor(image, rgba, cv::COLOR_GRAY2RGBA);
-      break;
-    case 3:
-      cv::cvtColor(image, rgba, cv::COLOR_BGR2RGBA);
-      break;
-    case 4:
-      cv::cvtColor(image, rgba, cv::COLOR_BGRA2RGBA);
-      break;
-    default:
-      return false;
-  }
-  out.width = rgba.cols;
-  out.height = rgba.rows;
-  out.rgba.assign(rgba.datastart, rgba.dataend);
-  return true;
-}
-
 struct ImportContext {
   const aiScene* ai = nullptr;
   std::string path;       // as given, for messages
   std::string directory;  // for resolving texture paths (inside the archive or on disk)
   detail::ZipIOSystem* zip = nullptr;
   std::map<std::string, int> texture_index;  // resolved path -> texture
+  std::optional<Error> codec_missing;        // a texture needed the codec module, which is missing
   ImportedModel out;
 };
+
+// Decodes an image file's bytes to RGBA (through the codec module,
+// image_codec.h); false when OpenCV cannot read them or the module is missing
+// (remembered for import_mesh).
+bool decode_texture(ImportContext& ctx, const void* data, std::size_t size, Texture& out) {
+  RgbaImage image;
+  auto decoded = decode_image_rgba(data, size, image);
+  if (!decoded) {
+    if (!ctx.codec_missing) ctx.codec_missing = decoded.error();
+    return false;
+  }
+  if (!*decoded) return false;
+  out.width = image.width;
+  out.height = image.height;
+  out.rgba = std::move(image.rgba);
+  return true;
+}
 
 int load_texture(ImportContext& ctx, const std::string& reference) {
   if (reference.empty()) return -1;
@@ -92,7 +83,7 @@ int load_texture(ImportContext& ctx, const std::string& reference) {
   if (const aiTexture* embedded = ctx.ai->GetEmbeddedTexture(reference.c_str())) {
     texture.source = "<embedded " + reference + "> in " + ctx.path;
     if (embedded->mHeight == 0) {
-      ok = decode_texture(embedded->pcData, embedded->mWidth, texture);
+      ok = decode_texture(ctx, embedded->pcData, embedded->mWidth, texture);
     } else {
       texture.width = static_cast<int>(embedded->mWidth);
       texture.height = static_cast<int>(embedded->mHeight);
@@ -125,10 +116,11 @@ int load_texture(ImportContext& ctx, const std::string& reference) {
         ok = true;
       }
     }
-    ok = ok && decode_texture(bytes.data(), bytes.size(), texture);
+    ok = ok && decode_texture(ctx, bytes.data(), bytes.size(), texture);
   }
   // A missing or unreadable texture is not fatal: the material keeps its base
-  // colour (real model packs often reference textures they do not ship).
+  // colour (real model packs often reference textures they do not ship). A
+  // missing codec module is (import_mesh).
   const int index = ok ? static_cast<int>(ctx.out.textures.size()) : -1;
   if (ok) ctx.out.textures.push_back(std::move(texture));
   ctx.texture_index[reference] = index;
@@ -216,22 +208,9 @@ Error* walk(ImportContext& ctx, const aiNode& node, const Eigen::Matrix4f& paren
 // into (the datnav CLI, a test, the Python module), else the build tree's,
 // else the installed one. Empty when none exists.
 std::string mesh_check_program() {
-  if (const char* set = std::getenv("DATNAV_MESH_CHECK"); set && *set) return set;
-  std::vector<fs::path> candidates;
-  Dl_info info{};
-  if (dladdr(reinterpret_cast<void*>(&mesh_check_program), &info) && info.dli_fname &&
-      fs::path(info.dli_fname).is_absolute()) {
-    candidates.push_back(fs::path(info.dli_fname).parent_path() / "datnav-mesh-check");
-  }
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) candidates.push_back(self.parent_path() / "datnav-mesh-check");
-  candidates.emplace_back(DATNAV_MESH_CHECK_BUILD_PATH);
-  candidates.emplace_back(DATNAV_MESH_CHECK_INSTALL_PATH);
-  for (const fs::path& candidate : candidates) {
-    if (access(candidate.c_str(), X_OK) == 0) return candidate.string();
-  }
-  return {};
+  return detail::find_helper_file({"datnav-mesh-check", "DATNAV_MESH_CHECK",
+                                   DATNAV_MESH_CHECK_BUILD_PATH, DATNAV_MESH_CHECK_INSTALL_PATH,
+                                   X_OK});
 }
 
 // The key of a file's check result: its path, size and modification time.
@@ -575,6 +554,9 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
   ctx.ai = importer.GetScene();
   for (unsigned i = 0; i < ctx.ai->mNumMaterials; ++i) {
     ctx.out.materials.push_back(convert_material(ctx, *ctx.ai->mMaterials[i]));
+  }
+  if (ctx.codec_missing) {
+    return make_error(path, "its textures cannot be decoded: " + ctx.codec_missing->message);
   }
   Eigen::Matrix4f axis_and_scale = Eigen::Matrix4f::Identity();
   if (options.up == UpAxis::Z) {

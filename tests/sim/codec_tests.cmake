@@ -1,0 +1,23 @@
+# The codec module and its loader (issue 13); included from tests/CMakeLists.txt.
+datnav_add_test(test_helper_files sim/test_helper_files.cpp)
+target_include_directories(test_helper_files PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+datnav_add_test(test_image_codec sim/test_image_codec.cpp ${CMAKE_DL_LIBS})
+datnav_add_test(test_codec_module sim/test_codec_module.cpp ${CMAKE_DL_LIBS})
+target_include_directories(test_codec_module PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+target_compile_definitions(test_codec_module PRIVATE DATNAV_CODEC_MODULE="$<TARGET_FILE:datnav_codec>")
+add_dependencies(test_codec_module datnav_codec)
+
+# The CLI starts without OpenCV's imgcodecs and videoio (the 230 libraries
+# they pull in), and a missing module is one clear message and exit 1.
+if(TARGET datnav-core)
+  add_test(NAME codec_not_linked_at_start_up
+           COMMAND bash -c "out=$(ldd $<TARGET_FILE:datnav-core>) || exit 1; \
+             echo \"$out\" | wc -l; ! echo \"$out\" | grep -E 'libopencv_(imgcodecs|videoio)|libgdal|libavcodec'")
+  add_test(NAME codec_missing_module_cli
+           COMMAND bash -c "\
+             out=$(DATNAV_CODEC=/no/such/libdatnav_codec.so $<TARGET_FILE:datnav> \
+                   scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb 2>&1); \
+             rc=$?; echo \"$out\"; [ $rc -eq 1 ] && [ $(echo \"$out\" | wc -l) -eq 1 ] && \
+             echo \"$out\" | grep -q 'chair.glb: its textures cannot be decoded: .*set DATNAV_CODEC to its path' && \
+             $<TARGET_FILE:datnav> scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb >/dev/null")
+endif()
