@@ -97,7 +97,9 @@ bool has(const std::vector<std::string>& args, const std::string& option) {
 Expected<bool> check_arguments(const Wrapped& wrapped, std::vector<std::string> args) {
   CLI::App probe{"datnav"};
   probe.require_subcommand(1);
-  (void)wrapped.add(probe);
+  // Kept until the parse is done: it owns the config the options write into
+  // (dropping it at once was a heap-use-after-free, found by tools/sanitize.sh).
+  const Runner runner = wrapped.add(probe);
   args.insert(args.begin(), wrapped.name);
   std::reverse(args.begin(), args.end());  // CLI11 parses a reversed vector
   try {

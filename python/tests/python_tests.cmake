@@ -8,7 +8,10 @@ if(DATNAV_SANITIZE)
                   OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so
                   OUTPUT_VARIABLE ubsan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(DATNAV_PYTHON_PRELOAD "LD_PRELOAD=${asan_runtime}:${ubsan_runtime}")
+  # CPython's own objects left at exit are suppressed in its processes only.
+  set(DATNAV_PYTHON_PRELOAD
+      "LD_PRELOAD=${asan_runtime}:${ubsan_runtime}"
+      "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tools/lsan-python.supp:print_suppressions=0")
 endif()
 add_test(NAME python_module
          COMMAND ${CMAKE_COMMAND} -E env ${DATNAV_PYTHON_PRELOAD}

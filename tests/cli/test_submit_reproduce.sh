@@ -61,8 +61,9 @@ PY
 # A shard before the preparation, and bad invocations.
 expect_fail "shard before prepare" "run the same command with --prepare-only first" \
   "$DATNAV" reproduce "${R[@]}" --out "$work/fresh" --shard 0/2
-expect_fail "shard and prepare" "excludes" "$DATNAV" reproduce "${R[@]}" --out "$work/fresh" \
-  --shard 0/2 --prepare-only
+# (an option clash is CLI11's usage error: its own exit code and help line)
+"$DATNAV" reproduce "${R[@]}" --out "$work/fresh" --shard 0/2 --prepare-only >/dev/null 2>"$work/err" \
+  && bad "--shard with --prepare-only was accepted" || { grep -q "excludes" "$work/err" && ok || bad "no clash message"; }
 expect_fail "node-local" "--node-local is not possible" "$DATNAV" submit reproduce --shards 2 \
   --node-local "${R[@]}" --out "$work/x"
 expect_fail "own prepare" "--prepare-only is set for each job" "$DATNAV" submit reproduce --shards 2 "${R[@]}" \
