@@ -77,7 +77,8 @@ struct EnvSpec {
   std::uint64_t seed = 0;
   int max_steps = 0;  // 0: the protocol's limit (100; 200 in living rooms)
   std::string device = "auto";
-  std::string up = "y";  // bare meshes only
+  std::string up = "y";             // bare meshes only
+  bool objects_from_nodes = false;  // bare meshes only: SceneLoadOptions::objects_from_nodes
 };
 
 // An episode's grid start (its file stores metres; validate_against() does the same).
@@ -159,6 +160,7 @@ class EnvCore {
       } else if (spec_.up != "y") {
         raise("up \"" + spec_.up + "\"", "expected y or z");
       }
+      options.load.objects_from_nodes = spec_.objects_from_nodes;
       env_ = unwrap(open_live_environment(spec_.path, options, config));
     }
   }
@@ -1095,7 +1097,7 @@ std::string episode_repr(const Episode& e) {
 
 EnvSpec env_spec(const std::string& path, int size, bool render, bool depth, bool instance,
                  std::uint64_t seed, const py::object& max_steps, const std::string& device,
-                 const std::string& up) {
+                 const std::string& up, bool objects_from_nodes) {
   EnvSpec s;
   s.path = path;
   s.size = size;
@@ -1107,6 +1109,7 @@ EnvSpec env_spec(const std::string& path, int size, bool render, bool depth, boo
   if (!max_steps.is_none() && s.max_steps < 1) raise("max_steps", "must be positive");
   s.device = device;
   s.up = up;
+  s.objects_from_nodes = objects_from_nodes;
   return s;
 }
 
@@ -1165,14 +1168,15 @@ PYBIND11_MODULE(datnav, m) {
   py::class_<PyEnv>(m, "Env")
       .def(py::init([](const std::string& path, int size, bool render, bool depth, bool instance,
                        std::uint64_t seed, const py::object& max_steps, const std::string& device,
-                       const std::string& up, bool copy) {
-             return new PyEnv(
-                 env_spec(path, size, render, depth, instance, seed, max_steps, device, up), copy);
+                       const std::string& up, bool copy, bool objects_from_nodes) {
+             return new PyEnv(env_spec(path, size, render, depth, instance, seed, max_steps, device,
+                                       up, objects_from_nodes),
+                              copy);
            }),
            py::arg("scene_or_cache"), py::arg("size") = 300, py::arg("render") = true,
            py::arg("depth") = false, py::arg("instance") = false, py::arg("seed") = 0,
            py::arg("max_steps") = py::none(), py::arg("device") = "auto", py::arg("up") = "y",
-           py::arg("copy") = true)
+           py::arg("copy") = true, py::arg("objects_from_nodes") = false)
       .def("reset", &PyEnv::reset, py::arg("episode") = py::none(), py::arg("start") = py::none(),
            py::arg("target") = py::none())
       .def("step", &PyEnv::step, py::arg("action"))
@@ -1215,7 +1219,7 @@ PYBIND11_MODULE(datnav, m) {
              int index = 0;
              for (auto item : specs) {
                EnvSpec s = env_spec("", size, render, depth, instance, seed + index, max_steps,
-                                    device, "y");
+                                    device, "y", false);
                if (py::isinstance<py::str>(item)) {
                  s.path = item.cast<std::string>();
                } else {
@@ -1240,11 +1244,13 @@ PYBIND11_MODULE(datnav, m) {
                      s.device = value.cast<std::string>();
                    } else if (k == "up") {
                      s.up = value.cast<std::string>();
+                   } else if (k == "objects_from_nodes") {
+                     s.objects_from_nodes = value.cast<bool>();
                    } else {
                      raise("specs[" + std::to_string(index) + "]",
                            "unknown key \"" + k +
                                "\" (scene_or_cache, size, render, depth, instance, seed, "
-                               "max_steps, device, up)");
+                               "max_steps, device, up, objects_from_nodes)");
                    }
                  }
                  if (s.path.empty())

@@ -386,6 +386,39 @@ def test_env_on_a_bare_mesh(tmp_path):
         datnav.shortest_path(env, "Chair")
 
 
+def test_env_turns_named_nodes_into_objects(tmp_path):
+    """objects_from_nodes=True: an OBJ's "Chair_1" node is a Chair the agent can find."""
+    boxes = [("Floor", (0.0, -0.1, 0.0), (5.0, 0.0, 5.0)),
+             ("Chair_1", (3.0, 0.0, 3.0), (3.5, 0.9, 3.5))]
+    faces = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    lines, first = [], 1
+    for node, a, b in boxes:
+        lines.append("o " + node)
+        for k in range(8):
+            v = (b[0] if k & 1 else a[0], b[1] if k & 2 else a[1], b[2] if k & 4 else a[2])
+            lines.append("v %g %g %g" % v)
+        lines += ["f " + " ".join(str(first + i) for i in f) for f in faces]
+        first += 8
+    mesh = tmp_path / "room.obj"
+    mesh.write_text("\n".join(lines) + "\n")
+    with datnav.Env(str(mesh), size=32, device="cpu", objects_from_nodes=True) as env:
+        obs, info = env.reset(start=env.state_key(0), target="Chair")
+        path = datnav.shortest_path(env, "Chair")
+        assert len(path) > 1  # the chair is across the room
+        for action in path:
+            obs, reward, terminated, truncated, info = env.step(action)
+        assert terminated and info["success"]
+    with datnav.Env(str(mesh), size=32, device="cpu") as env:  # without it, no objects
+        env.reset(start=env.state_key(0), target="Chair")
+        with pytest.raises(datnav.Error, match="cannot be reached"):
+            datnav.shortest_path(env, "Chair")
+    with pytest.raises(datnav.Error, match="unknown key"):
+        datnav.VectorEnv([{"scene_or_cache": str(mesh), "objects_from_node": True}])
+    vec = datnav.VectorEnv([{"scene_or_cache": str(mesh), "objects_from_nodes": True}], size=32,
+                           device="cpu")
+    vec.close()
+
+
 def test_ctrl_c_stops_evaluate(data, tmp_path):
     """SIGINT during datnav.evaluate: KeyboardInterrupt, complete records only."""
     import signal
