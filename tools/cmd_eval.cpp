@@ -165,8 +165,11 @@ Runner add_table(CLI::App& app) {
   auto kind = std::make_shared<std::string>("sota");
   auto format = std::make_shared<std::string>("md");
   auto runs = std::make_shared<std::vector<std::string>>();
-  command->add_option("--kind", *kind, "sota | ablation | tamsa | structures | phase")
-      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase"}))
+  command
+      ->add_option("--kind", *kind,
+                   "sota | ablation | tamsa | structures | robothor | phase (structures and "
+                   "robothor end with the mean episode length, as the paper's do)")
+      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase"}))
       ->capture_default_str();
   command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]")->required();
   command->add_option("--format", *format, "md | latex | csv")

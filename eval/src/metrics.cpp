@@ -283,9 +283,12 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
   if (format != "md" && format != "latex" && format != "csv")
     return make_error("--format", "must be md, latex or csv");
   const bool phase = kind == "phase";
-  if (!phase && kind != "sota" && kind != "ablation" && kind != "tamsa" && kind != "structures") {
-    return make_error("--kind", "must be sota, ablation, tamsa, structures or phase");
+  if (!phase && kind != "sota" && kind != "ablation" && kind != "tamsa" && kind != "structures" &&
+      kind != "robothor") {
+    return make_error("--kind", "must be sota, ablation, tamsa, structures, robothor or phase");
   }
+  // The paper's structures and RoboTHOR tables end with the mean episode length (actions).
+  const bool with_length = kind == "structures" || kind == "robothor";
   if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
   std::vector<std::string> header;
   std::vector<std::string> groups;
@@ -293,13 +296,14 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     header = {"Method", "Path ALL",       "Path Search",     "Path Navigate",
               "SR ALL", "SR Seen Target", "Rotation Search", "Rotation Navigate"};
   } else {
-    header = {kind == "sota" ? "Method" : "Model",
+    header = {kind == "sota" || kind == "robothor" ? "Method" : "Model",
               "ALL SR",
               "ALL SPL",
               "ALL SNE",
               "L>=5 SR",
               "L>=5 SPL",
               "L>=5 SNE"};
+    if (with_length) header.push_back("Episode Length");
   }
   std::vector<std::vector<std::string>> rows;
   for (const auto& run : runs) {
@@ -320,6 +324,7 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
              100 * m.long_paths.sr,
              100 * m.long_paths.spl,
              100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt)};
+        if (with_length) v.push_back(m.all.mean_length);
       }
       for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
     }
@@ -349,7 +354,8 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     }
   } else if (format == "md") {
     o << "|";
-    for (const auto& h : header) o << " " << h << (phase || h == header[0] ? "" : " (%)") << " |";
+    for (const auto& h : header)
+      o << " " << h << (phase || h == header[0] || h == "Episode Length" ? "" : " (%)") << " |";
     o << "\n|";
     for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
     o << "\n";
@@ -362,7 +368,11 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
   } else {
     const std::size_t n = header.size();
     o << "% " << caption << "; mean +- sd over seeds.\n";
-    o << "\\begin{tabular}{c|" << (phase ? "ccc|cc|cc" : "ccc|ccc") << "}\n\\hline\n";
+    o << "\\begin{tabular}{c|"
+      << (phase         ? "ccc|cc|cc"
+          : with_length ? "ccc|ccc|c"
+                        : "ccc|ccc")
+      << "}\n\\hline\n";
     if (phase) {
       o << "\\multirow{2}{*}{Method} & \\multicolumn{3}{c|}{Path Length} & "
            "\\multicolumn{2}{c|}{Success Rate} & "
@@ -371,9 +381,11 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
            "Navigate \\\\ \\hline \\hline\n";
     } else {
       o << "\\multirow{2}{*}{" << header[0]
-        << "} & \\multicolumn{3}{c|}{ALL (\\%)} & \\multicolumn{3}{c}{$\\mathbb{L}\\ge 5$ (\\%)} "
-           "\\\\\n & SR & SPL & "
-           "SNE & SR & SPL & SNE \\\\ \\hline \\hline\n";
+        << "} & \\multicolumn{3}{c|}{ALL (\\%)} & \\multicolumn{3}{c" << (with_length ? "|" : "")
+        << "}{$\\mathbb{L}\\ge 5$ (\\%)}"
+        << (with_length ? " & \\multirow{2}{*}{Episode Length}" : "")
+        << " \\\\\n & SR & SPL & SNE & SR & SPL & SNE" << (with_length ? " &" : "")
+        << " \\\\ \\hline \\hline\n";
     }
     for (const auto& row : rows) {
       for (std::size_t c = 0; c < n; ++c) o << (c ? " & " : "") << row[c];

@@ -88,6 +88,29 @@ TEST(Metrics, TablesShowMeanAndSampleSdOverSeeds) {
   EXPECT_FALSE(parse_table_run("noequals").ok());
 }
 
+// The RoboTHOR and structures tables end with the mean episode length: the
+// hand records' L are 10, 20 and 4 actions (34 / 3 = 11.33), no percent sign.
+TEST(Metrics, RobothorAndStructuresTablesEndWithTheEpisodeLength) {
+  auto run = parse_table_run("Hand=" + kHand);
+  ASSERT_TRUE(run.ok());
+  for (const char* kind : {"robothor", "structures"}) {
+    auto md = make_table(kind, {*run}, "md");
+    ASSERT_TRUE(md.ok()) << md.error().message;
+    EXPECT_NE(md->find("| L>=5 SNE (%) | Episode Length |\n"), std::string::npos) << *md;
+    EXPECT_NE(md->find(" | 11.33 |\n"), std::string::npos) << *md;
+    auto latex = make_table(kind, {*run}, "latex");
+    ASSERT_TRUE(latex.ok());
+    EXPECT_NE(latex->find("\\begin{tabular}{c|ccc|ccc|c}"), std::string::npos) << *latex;
+    EXPECT_NE(latex->find("\\multirow{2}{*}{Episode Length}"), std::string::npos) << *latex;
+    EXPECT_NE(latex->find(" & 11.33 \\\\\n"), std::string::npos) << *latex;
+  }
+  EXPECT_NE(make_table("robothor", {*run}, "md")->find("| Method |"), std::string::npos);
+  // The other kinds keep their seven columns.
+  auto sota = make_table("sota", {*run}, "md");
+  ASSERT_TRUE(sota.ok());
+  EXPECT_EQ(sota->find("Episode Length"), std::string::npos) << *sota;
+}
+
 TEST(Metrics, MergingShardsAndBadLines) {
   // The same record twice (overlapping shards) merges; a changed one is an error.
   auto merged = read_results({kHand, kHand2});
