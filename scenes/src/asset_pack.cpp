@@ -2,6 +2,8 @@
 
 #include <meshoptimizer.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -467,25 +469,38 @@ const std::vector<Sh3dRule> kSh3dRules = {
     {"TowelRack", {"Towel rack"}, 20, 0, 0},
 };
 
-// Textures become their mean colour (the scene writer keeps base colours only).
-void fold_textures(ImportedModel& m) {
-  for (auto& material : m.materials) {
-    if (material.texture < 0 || material.texture >= static_cast<int>(m.textures.size())) continue;
-    const Texture& t = m.textures[material.texture];
-    Eigen::Vector4d sum = Eigen::Vector4d::Zero();
-    const std::size_t n = t.rgba.size() / 4;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (int c = 0; c < 4; ++c) sum[c] += t.rgba[4 * i + c];
-    }
-    if (n > 0) {
-      const Eigen::Vector4f mean = (sum / (255.0 * n)).cast<float>();
-      material.base_color = material.base_color.cwiseProduct(mean);
-      material.base_color[3] = 1.0f;
-    }
-    material.texture = -1;
+// The mean colour of a texture times a material's colour (opaque).
+Eigen::Vector4f folded_colour(const Material& material, const Texture& t) {
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  const std::size_t n = t.rgba.size() / 4;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 4; ++c) sum[c] += t.rgba[4 * i + c];
   }
-  m.textures.clear();
-  for (auto& part : m.model.parts) part.uvs.clear();
+  if (n == 0) return material.base_color;
+  Eigen::Vector4f colour =
+      material.base_color.cwiseProduct((sum / (255.0 * static_cast<double>(n))).cast<float>());
+  colour[3] = 1.0f;
+  return colour;
+}
+
+// Parts without uvs cannot show their material's texture: they get a copy of
+// the material with the texture folded into its colour (what they looked like
+// before textures were kept), instead of the bare base colour.
+void fold_textures_of_parts_without_uvs(ImportedModel& m) {
+  std::map<int, int> folded;  // textured material -> its folded copy
+  for (auto& part : m.model.parts) {
+    if (part.material < 0 || !part.uvs.empty()) continue;
+    const Material& material = m.materials[static_cast<std::size_t>(part.material)];
+    if (material.texture < 0 || material.texture >= static_cast<int>(m.textures.size())) continue;
+    auto [it, inserted] = folded.emplace(part.material, static_cast<int>(m.materials.size()));
+    if (inserted) {
+      Material copy = material;
+      copy.base_color = folded_colour(material, m.textures[material.texture]);
+      copy.texture = -1;
+      m.materials.push_back(copy);
+    }
+    part.material = it->second;
+  }
 }
 
 class Sh3dPack : public AssetPack {
@@ -543,7 +558,8 @@ class Sh3dPack : public AssetPack {
       asset->kind = k.name;
       asset->category = k.category;
       asset->geometry = std::move(imported.value());
-      fold_textures(asset->geometry);
+      fit_textures(asset->geometry, kMaxTextureSide);
+      fold_textures_of_parts_without_uvs(asset->geometry);
       simplify_model(asset->geometry.model, static_cast<std::size_t>(k.triangle_budget));
       pivot_to_base(asset->geometry.model);
       asset->source = "sweethome3d-furniture " + fs::path(e.archive).filename().string() + " #" +
@@ -571,6 +587,36 @@ const AssetKind* find_asset_kind(std::string_view name) {
       std::lower_bound(kKinds.begin(), kKinds.end(), name,
                        [](const AssetKind& k, std::string_view n) { return k.name < n; });
   return it != kKinds.end() && it->name == name ? &*it : nullptr;
+}
+
+void fold_textures(ImportedModel& m) {
+  for (auto& material : m.materials) {
+    if (material.texture < 0 || material.texture >= static_cast<int>(m.textures.size())) continue;
+    material.base_color = folded_colour(material, m.textures[material.texture]);
+    material.texture = -1;
+  }
+  m.textures.clear();
+  for (auto& part : m.model.parts) part.uvs.clear();
+}
+
+void fit_texture(Texture& texture, int max_side) {
+  const int longest = std::max(texture.width, texture.height);
+  if (longest <= max_side || texture.width <= 0 || texture.height <= 0) return;
+  const double scale = static_cast<double>(max_side) / longest;
+  const int w = std::max(1, static_cast<int>(std::lround(texture.width * scale)));
+  const int h = std::max(1, static_cast<int>(std::lround(texture.height * scale)));
+  const cv::Mat source(texture.height, texture.width, CV_8UC4, texture.rgba.data());
+  cv::Mat resized;
+  // Area averaging: each texel is the mean of the source texels it covers, so
+  // fine patterns become their local colour instead of aliasing.
+  cv::resize(source, resized, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  texture.width = w;
+  texture.height = h;
+  texture.rgba.assign(resized.data, resized.data + resized.total() * resized.elemSize());
+}
+
+void fit_textures(ImportedModel& m, int max_side) {
+  for (auto& texture : m.textures) fit_texture(texture, max_side);
 }
 
 std::unique_ptr<AssetPack> make_builtin_pack() { return std::make_unique<BuiltinPack>(); }
@@ -620,10 +666,23 @@ std::vector<std::uint32_t> simplify_part(const MeshPart& part, std::size_t targe
   const std::size_t vertices = part.positions.size();
   constexpr std::size_t stride = sizeof(Eigen::Vector3f);
   const float* xyz = part.positions.front().data();
-  // Weld by position only, so that normal and uv seams do not lock edges.
+  // Weld by position only, so that normal seams do not lock edges; a textured
+  // part is welded by position and uv, so that the simplified triangles keep
+  // their own texture coordinates (uv seams stay borders).
   std::vector<std::uint32_t> shadow(count);
-  meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count, xyz, vertices,
-                                    stride, stride);
+  if (part.uvs.size() == vertices) {
+    std::vector<float> keys;
+    keys.reserve(vertices * 5);
+    for (std::size_t v = 0; v < vertices; ++v) {
+      keys.insert(keys.end(), {part.positions[v].x(), part.positions[v].y(), part.positions[v].z(),
+                               part.uvs[v].x(), part.uvs[v].y()});
+    }
+    meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count, keys.data(),
+                                      vertices, 5 * sizeof(float), 5 * sizeof(float));
+  } else {
+    meshopt_generateShadowIndexBuffer(shadow.data(), part.indices.data(), count, xyz, vertices,
+                                      stride, stride);
+  }
   const Eigen::AlignedBox3f before = index_bounds(part.positions, part.indices, count);
   const auto keeps_shape = [&](const std::vector<std::uint32_t>& idx, std::size_t n) {
     if (n == 0) return false;

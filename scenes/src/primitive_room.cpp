@@ -1,10 +1,14 @@
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/image_codec.h"
 
 #include <assimp/material.h>
 #include <assimp/scene.h>
 
+#include <algorithm>
 #include <assimp/Exporter.hpp>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -116,8 +120,40 @@ Scene make_primitive_room(const PrimitiveRoomConfig& c) {
 
 namespace {
 
-// One model as an assimp scene (assimp owns and frees every array).
-std::unique_ptr<aiScene> to_ai_scene(const Scene& scene, const Model& model) {
+// A texture as image file bytes for a GLB: JPEG (OpenCV's default quality, 95) when it is
+// opaque, PNG when it has transparent texels. Both encoders are deterministic,
+// so the same texture gives the same bytes.
+Expected<std::vector<unsigned char>> encode_texture(const Texture& texture, std::string& format) {
+  bool opaque = true;
+  std::vector<std::uint8_t> bgra(texture.rgba.size());
+  for (std::size_t i = 0; i + 3 < texture.rgba.size(); i += 4) {
+    bgra[i] = texture.rgba[i + 2];
+    bgra[i + 1] = texture.rgba[i + 1];
+    bgra[i + 2] = texture.rgba[i];
+    bgra[i + 3] = texture.rgba[i + 3];
+    opaque = opaque && texture.rgba[i + 3] == 255;
+  }
+  std::vector<std::uint8_t> bgr;
+  ImageView view{bgra.data(), texture.width, texture.height, 4, 1, std::size_t(texture.width) * 4};
+  if (opaque) {
+    bgr.reserve(bgra.size() / 4 * 3);
+    for (std::size_t i = 0; i + 3 < bgra.size(); i += 4) {
+      bgr.insert(bgr.end(), {bgra[i], bgra[i + 1], bgra[i + 2]});
+    }
+    view = {bgr.data(), texture.width, texture.height, 3, 1, std::size_t(texture.width) * 3};
+  }
+  format = opaque ? "jpg" : "png";
+  std::vector<unsigned char> bytes;
+  auto encoded = encode_image(view, opaque ? ".jpg" : ".png", bytes);
+  if (!encoded) return encoded.error();
+  if (!*encoded) return make_error(texture.source, "the image encoder declined the texture");
+  return bytes;
+}
+
+// One model as an assimp scene (assimp owns and frees every array). A part
+// with uvs whose material has a texture gets it embedded ("*N", once per
+// texture) as its base colour and diffuse texture.
+Expected<std::unique_ptr<aiScene>> to_ai_scene(const Scene& scene, const Model& model) {
   auto ai = std::make_unique<aiScene>();
   ai->mRootNode = new aiNode("root");
   ai->mNumMeshes = static_cast<unsigned>(model.parts.size());
@@ -126,18 +162,36 @@ std::unique_ptr<aiScene> to_ai_scene(const Scene& scene, const Model& model) {
   ai->mMaterials = new aiMaterial*[ai->mNumMaterials];
   ai->mRootNode->mNumMeshes = ai->mNumMeshes;
   ai->mRootNode->mMeshes = new unsigned[ai->mNumMeshes];
+  std::vector<int> embedded;  // scene texture of each embedded texture
+  for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
+    ai->mMeshes[m] = nullptr;
+    ai->mMaterials[m] = nullptr;
+  }
   for (unsigned m = 0; m < ai->mNumMeshes; ++m) {
     const MeshPart& part = model.parts[m];
+    const Material& src = scene.materials[part.material];
+    const bool textured = src.texture >= 0 && src.texture < int(scene.textures.size()) &&
+                          scene.textures[src.texture].width > 0 &&
+                          part.uvs.size() == part.positions.size();
     auto* mesh = new aiMesh();
+    ai->mMeshes[m] = mesh;
     mesh->mPrimitiveTypes = aiPrimitiveType_TRIANGLE;
     mesh->mMaterialIndex = m;
     mesh->mNumVertices = static_cast<unsigned>(part.positions.size());
     mesh->mVertices = new aiVector3D[mesh->mNumVertices];
     mesh->mNormals = new aiVector3D[mesh->mNumVertices];
+    if (textured) {
+      mesh->mTextureCoords[0] = new aiVector3D[mesh->mNumVertices];
+      mesh->mNumUVComponents[0] = 2;
+    }
     for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
       mesh->mVertices[v] =
           aiVector3D(part.positions[v].x(), part.positions[v].y(), part.positions[v].z());
       mesh->mNormals[v] = aiVector3D(part.normals[v].x(), part.normals[v].y(), part.normals[v].z());
+      // assimp's convention, which import_mesh reads back unchanged: v = 0 at
+      // the image's bottom row (the glTF exporter writes 1 - v, its importer
+      // undoes that).
+      if (textured) mesh->mTextureCoords[0][v] = aiVector3D(part.uvs[v].x(), part.uvs[v].y(), 0);
     }
     mesh->mNumFaces = static_cast<unsigned>(part.triangle_count());
     mesh->mFaces = new aiFace[mesh->mNumFaces];
@@ -146,16 +200,37 @@ std::unique_ptr<aiScene> to_ai_scene(const Scene& scene, const Model& model) {
       mesh->mFaces[f].mIndices =
           new unsigned[3]{part.indices[3 * f], part.indices[3 * f + 1], part.indices[3 * f + 2]};
     }
-    ai->mMeshes[m] = mesh;
     ai->mRootNode->mMeshes[m] = m;
     auto* material = new aiMaterial();
-    const Material& src = scene.materials[part.material];
+    ai->mMaterials[m] = material;
     aiString name(src.name);
     material->AddProperty(&name, AI_MATKEY_NAME);
     aiColor4D colour(src.base_color[0], src.base_color[1], src.base_color[2], src.base_color[3]);
     material->AddProperty(&colour, 1, AI_MATKEY_BASE_COLOR);
     material->AddProperty(&colour, 1, AI_MATKEY_COLOR_DIFFUSE);
-    ai->mMaterials[m] = material;
+    if (textured) {
+      auto it = std::find(embedded.begin(), embedded.end(), src.texture);
+      if (it == embedded.end()) it = embedded.insert(embedded.end(), src.texture);
+      aiString reference("*" + std::to_string(it - embedded.begin()));
+      material->AddProperty(&reference, AI_MATKEY_TEXTURE(aiTextureType_BASE_COLOR, 0));
+      material->AddProperty(&reference, AI_MATKEY_TEXTURE(aiTextureType_DIFFUSE, 0));
+    }
+  }
+  if (!embedded.empty()) {
+    ai->mNumTextures = static_cast<unsigned>(embedded.size());
+    ai->mTextures = new aiTexture*[ai->mNumTextures]();
+    for (std::size_t t = 0; t < embedded.size(); ++t) {
+      std::string format;
+      auto bytes = encode_texture(scene.textures[embedded[t]], format);
+      if (!bytes) return bytes.error();
+      auto* texture = new aiTexture();
+      ai->mTextures[t] = texture;
+      texture->mWidth = static_cast<unsigned>(bytes->size());  // mHeight 0: compressed bytes
+      texture->mHeight = 0;
+      std::snprintf(texture->achFormatHint, sizeof(texture->achFormatHint), "%s", format.c_str());
+      texture->pcData = new aiTexel[(bytes->size() + sizeof(aiTexel) - 1) / sizeof(aiTexel)];
+      std::memcpy(texture->pcData, bytes->data(), bytes->size());
+    }
   }
   return ai;
 }
@@ -186,9 +261,10 @@ Expected<std::string> write_scene_folder(const Scene& scene, const std::string& 
     const std::string name = "meshes/" + std::to_string(i) + "_" +
                              fs::path(scene.models[i].source).stem().string() + ".glb";
     auto ai = to_ai_scene(scene, scene.models[i]);
+    if (!ai) return ai.error();
     Assimp::Exporter exporter;
     const fs::path out = fs::path(folder) / name;
-    if (exporter.Export(ai.get(), "glb2", out.string()) != AI_SUCCESS) {
+    if (exporter.Export(ai->get(), "glb2", out.string()) != AI_SUCCESS) {
       return make_error(out.string(),
                         std::string("assimp could not export: ") + exporter.GetErrorString());
     }

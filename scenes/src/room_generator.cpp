@@ -14,6 +14,7 @@
 #include <set>
 
 #include "datnav/scenes/primitive_room.h"
+#include "datnav/scenes/shell_textures.h"
 #include "datnav/sim/physics.h"
 #include "datnav/sim/scene_loader.h"
 #include "datnav/sim/world.h"
@@ -157,6 +158,7 @@ class Layout {
 
   // --- room parts ---
   int shell_material(const char* name, float r, float g, float b);
+  void texture_shell(int floor_mat, int wall_mat);
   void box_shell(int floor_mat, int wall_mat, int ceiling_mat);
   void shell();
   void apartment_shell();
@@ -175,6 +177,8 @@ class Layout {
   const RoomPlan* plan_ = nullptr;  // set for a room of an apartment
   std::size_t scene_models_ = 0;    // scene_.models.size() when run() finished
   Rng rng_;
+  std::map<int, float> shell_metres_;  // textured shell material -> metres one texture covers
+  std::string floor_style_, wall_style_;
   float width_ = 0, depth_ = 0, height_ = 0;
   int door_wall_ = 0;
   float door_s_ = 0;
@@ -240,8 +244,12 @@ bool Layout::free_floor_connected(const std::vector<Block>& blocks) const {
 
 int Layout::add_object(const Asset& a, const V& position, int yaw, bool is_static, int parent) {
   auto [it, inserted] = model_of_.emplace(&a, -1);
-  if (inserted) {
+  if (inserted && config_.textures) {
     it->second = add_model(scene_, a.geometry.model, a.geometry.materials, a.geometry.textures);
+  } else if (inserted) {
+    ImportedModel plain = a.geometry;
+    fold_textures(plain);
+    it->second = add_model(scene_, std::move(plain.model), std::move(plain.materials), {});
   }
   int count = 0;
   for (const auto& o : scene_.objects) count += o.category == a.category;
@@ -417,12 +425,53 @@ int Layout::shell_material(const char* name, float r, float g, float b) {
   return static_cast<int>(scene_.materials.size()) - 1;
 }
 
+// Floor and wall textures of a single room: a style by room type and a
+// texture in the material's colour (the layout's palette draw), the style and
+// the texture's key drawn from a stream of their own keyed by (seed, room
+// type, floorplan), so that the layout's draws, and with them the layout, are
+// the same with textures on and off. The material's colour moves into the
+// texture.
+void Layout::texture_shell(int floor_mat, int wall_mat) {
+  Rng look;
+  look.key = mix(mix(mix(config_.seed) ^ (0x200u + static_cast<unsigned>(config_.type))) ^
+                 static_cast<std::uint64_t>(config_.floorplan));
+  using S = ShellStyle;
+  S floor = S::Planks, wall = S::Paint;
+  const float f = look.uniform(), w = look.uniform();
+  switch (config_.type) {
+    case RoomType::Bathroom:
+      floor = f < 0.7f ? S::Tiles : S::Planks;
+      wall = w < 0.6f ? S::Tiles : S::Paint;
+      break;
+    case RoomType::Kitchen:
+      floor = f < 0.5f ? S::Tiles : S::Planks;
+      wall = w < 0.7f ? S::Paint : (w < 0.85f ? S::Tiles : S::Wallpaper);
+      break;
+    default:
+      floor = f < 0.75f ? S::Planks : S::Tiles;
+      wall = w < 0.6f ? S::Paint : S::Wallpaper;
+      break;
+  }
+  for (const auto& [material, style] : {std::pair{floor_mat, floor}, std::pair{wall_mat, wall}}) {
+    Material& m = scene_.materials[static_cast<std::size_t>(material)];
+    ShellTexture t = make_shell_texture(style, m.base_color.head<3>(), look.next());
+    m.texture = static_cast<int>(scene_.textures.size());
+    m.base_color = {1, 1, 1, 1};
+    scene_.textures.push_back(std::move(t.texture));
+    shell_metres_[material] = t.metres;
+  }
+  floor_style_ = shell_style_name(floor);
+  wall_style_ = shell_style_name(wall);
+}
+
 // Floor, ceiling and four closed walls 0.1 m thick around the interior.
 void Layout::box_shell(int floor_mat, int wall_mat, int ceiling_mat) {
   const float t = 0.1f;
   auto piece = [&](const char* name, const V& size, const V& centre, int material) {
     scene_.models.push_back(
         make_box_model(size, V::Zero(), material, std::string("shell_") + name));
+    if (const auto it = shell_metres_.find(material); it != shell_metres_.end())
+      planar_uvs(scene_.models.back().parts[0], centre, it->second);
     ArchitecturePiece a;
     a.model = static_cast<int>(scene_.models.size()) - 1;
     a.transform = Eigen::Translation3f(centre);
@@ -461,6 +510,7 @@ void Layout::shell() {
   const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
   const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
   const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
+  if (config_.textures) texture_shell(floor_mat, wall_mat);
   box_shell(floor_mat, wall_mat, ceiling_mat);
 
   // Door panel with free floor in front of it, a light switch beside it.
@@ -952,6 +1002,8 @@ Expected<GeneratedRoom> Layout::run() {
   room.width = width_;
   room.depth = depth_;
   room.height = height_;
+  room.floor_style = floor_style_;
+  room.wall_style = wall_style_;
   return room;
 }
 
@@ -1092,6 +1144,8 @@ Expected<std::string> write_room(const GeneratedRoom& room, const std::string& p
                          {"attempt", room.attempt},
                          {"interior_size_m", {room.width, room.depth}},
                          {"ceiling_height_m", room.height},
+                         {"floor_texture", room.floor_style},
+                         {"wall_texture", room.wall_style},
                          {"triangles", room.scene.triangle_count()},
                          {"reachable_positions", room.positions},
                          {"settle_steps", room.settle_steps},

@@ -1,5 +1,6 @@
 # Scene library tests (included from tests/CMakeLists.txt).
 datnav_add_test(test_asset_pack scenes/test_asset_pack.cpp)
+datnav_add_test(test_shell_textures scenes/test_shell_textures.cpp)
 datnav_add_test(test_room_generator scenes/test_room_generator.cpp)
 target_link_libraries(test_room_generator PRIVATE nlohmann_json::nlohmann_json)
 datnav_add_test(test_apartment_generator scenes/test_apartment_generator.cpp)

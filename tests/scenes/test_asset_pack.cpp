@@ -159,5 +159,93 @@ TEST(Sh3dPack, EveryKindLoadsWithinBudget) {
   EXPECT_NE((*microwave)->license.find("Creative Commons Attribution"), std::string::npos);
 }
 
+TEST(FitTexture, ShrinksToTheBudgetKeepingAspectAndColours) {
+  // 1024 x 512: left half red, right half blue.
+  Texture t;
+  t.width = 1024;
+  t.height = 512;
+  t.rgba.resize(std::size_t(t.width) * t.height * 4);
+  for (int y = 0; y < t.height; ++y) {
+    for (int x = 0; x < t.width; ++x) {
+      std::uint8_t* px = &t.rgba[(std::size_t(y) * t.width + x) * 4];
+      px[0] = x < 512 ? 200 : 0, px[1] = 10, px[2] = x < 512 ? 0 : 220, px[3] = 255;
+    }
+  }
+  fit_texture(t, kMaxTextureSide);
+  EXPECT_EQ(t.width, 256);
+  EXPECT_EQ(t.height, 128);
+  ASSERT_EQ(t.rgba.size(), 256u * 128u * 4u);
+  const std::uint8_t* left = &t.rgba[(64 * 256 + 10) * 4];
+  const std::uint8_t* right = &t.rgba[(64 * 256 + 240) * 4];
+  EXPECT_EQ(left[0], 200);
+  EXPECT_EQ(left[2], 0);
+  EXPECT_EQ(right[0], 0);
+  EXPECT_EQ(right[2], 220);
+  // Small textures are left alone.
+  Texture small;
+  small.width = 100;
+  small.height = 40;
+  small.rgba.assign(100 * 40 * 4, 7);
+  const Texture copy = small;
+  fit_texture(small, kMaxTextureSide);
+  EXPECT_EQ(small.width, 100);
+  EXPECT_EQ(small.rgba, copy.rgba);
+}
+
+TEST(FoldTextures, MeanColourTimesBaseColourAndNoUvs) {
+  ImportedModel m;
+  Texture t;
+  t.width = 2;
+  t.height = 1;
+  t.rgba = {255, 0, 0, 255, 0, 0, 255, 255};
+  m.textures.push_back(t);
+  Material mat;
+  mat.base_color = {1, 1, 0.5f, 1};
+  mat.texture = 0;
+  m.materials.push_back(mat);
+  MeshPart part;
+  part.uvs = {{0, 0}};
+  m.model.parts.push_back(part);
+  fold_textures(m);
+  EXPECT_TRUE(m.textures.empty());
+  EXPECT_EQ(m.materials[0].texture, -1);
+  EXPECT_TRUE(m.materials[0].base_color.isApprox(Eigen::Vector4f(0.5f, 0, 0.25f, 1), 1e-5f));
+  EXPECT_TRUE(m.model.parts[0].uvs.empty());
+}
+
+TEST(Sh3dPack, TexturesKeptWithinTheBudget) {
+  if (!have_sh3d()) GTEST_SKIP() << "sweethome3d-furniture is not installed";
+  auto made = make_sh3d_pack(kSh3dFurnitureDir);
+  ASSERT_TRUE(made) << made.error().message;
+  int textured = 0, real = 0, resized = 0;
+  for (const auto& kind : asset_kinds()) {
+    for (int v = 0; v < (*made)->variants(kind.name); ++v) {
+      auto a = (*made)->get(kind.name, v);
+      ASSERT_TRUE(a) << a.error().message;
+      if ((*a)->source.find("sweethome3d") == std::string::npos) continue;
+      ++real;
+      const ImportedModel& g = (*a)->geometry;
+      textured += !g.textures.empty();
+      for (const Texture& t : g.textures) {
+        SCOPED_TRACE((*a)->source + " " + t.source);
+        EXPECT_LE(std::max(t.width, t.height), kMaxTextureSide);
+        EXPECT_GT(std::min(t.width, t.height), 0);
+        EXPECT_EQ(t.rgba.size(), std::size_t(t.width) * t.height * 4);
+        resized += std::max(t.width, t.height) == kMaxTextureSide;
+      }
+      // A textured material's parts carry uvs for every vertex.
+      for (const MeshPart& part : g.model.parts) {
+        if (g.materials[part.material].texture >= 0) {
+          EXPECT_EQ(part.uvs.size(), part.positions.size()) << (*a)->source;
+        }
+      }
+    }
+  }
+  std::cout << textured << " of " << real << " models textured, " << resized
+            << " textures at the budget\n";
+  EXPECT_GT(textured, 20);
+  EXPECT_GT(resized, 0);
+}
+
 }  // namespace
 }  // namespace datnav::scenes

@@ -2,11 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <iostream>
+#include <optional>
 #include <sstream>
 
+#include "../sim/render_test_scene.h"
 #include "../sim/test_files.h"
+#include "datnav/scenes/asset_pack.h"
+#include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/renderer.h"
 #include "datnav/sim/scene_loader.h"
 #include "datnav/sim/world.h"
 
@@ -80,6 +87,193 @@ TEST(PrimitiveRoom, WrittenThroughAssimpAndLoadedBackIdentically) {
   for (const auto& f : std::filesystem::directory_iterator(dir / "room" / "meshes")) {
     EXPECT_EQ(slurp(f.path()), slurp(dir / "again" / "meshes" / f.path().filename())) << f.path();
   }
+}
+
+// A 2 x 2 m square at z = 2 facing the camera at (0, 1.5, 0) (yaw 0: forward
+// +z, right -x), textured with four quadrants: red top-left, green top-right,
+// blue bottom-left, white bottom-right as the camera sees it. uvs follow
+// assimp's convention (v = 0 at the image's bottom row).
+Scene quadrant_scene() {
+  Scene scene;
+  scene.name = "quadrants";
+  Texture t;
+  t.source = "quadrants";
+  t.width = 64;
+  t.height = 32;
+  t.rgba.resize(64 * 32 * 4);
+  for (int y = 0; y < 32; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      const bool right = x >= 32, bottom = y >= 16;
+      const std::uint8_t r = (!right && !bottom) || (right && bottom) ? 255 : 0;
+      const std::uint8_t g = right ? 255 : 0;
+      const std::uint8_t b = bottom ? 255 : 0;
+      std::uint8_t* px = &t.rgba[(y * 64 + x) * 4];
+      px[0] = r, px[1] = g, px[2] = b, px[3] = 255;
+    }
+  }
+  scene.textures.push_back(t);
+  Material m;
+  m.name = "quadrants";
+  m.base_color = {1, 1, 1, 1};
+  m.texture = 0;
+  scene.materials.push_back(m);
+  MeshPart part;
+  part.material = 0;
+  // Image left is world +x.
+  part.positions = {{1, 0.5f, 2}, {-1, 0.5f, 2}, {-1, 2.5f, 2}, {1, 2.5f, 2}};
+  part.normals.assign(4, Eigen::Vector3f(0, 0, -1));
+  part.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  part.indices = {0, 2, 1, 0, 3, 2};
+  Model model;
+  model.source = "quadrants";
+  model.parts.push_back(part);
+  scene.models.push_back(model);
+  scene.architecture.push_back({0, Eigen::Affine3f::Identity()});
+  scene.compute_bounds();
+  return scene;
+}
+
+// The channel of each quadrant's centre pixel that is brightest, as "rgbw".
+std::string quadrant_colours(const Frame& f) {
+  std::string out;
+  for (const auto& [u, v] : {std::pair{112, 112}, {187, 112}, {112, 187}, {187, 187}}) {
+    const std::uint8_t* px = &f.rgb[(std::size_t(v) * f.width + u) * 3];
+    if (px[0] > 60 && px[1] > 60 && px[2] > 60) {
+      out += 'w';
+    } else {
+      out += px[0] > px[1] && px[0] > px[2] ? 'r' : (px[1] > px[2] ? 'g' : 'b');
+    }
+  }
+  return out;
+}
+
+TEST(PrimitiveRoom, TextureAndUvsSurviveTheGlbRoundTrip) {
+  const auto dir = testing::temp_folder();
+  const Scene original = quadrant_scene();
+  auto written = scenes::write_scene_folder(original, (dir / "quad").string());
+  ASSERT_TRUE(written.ok()) << written.error().message;
+  auto loaded = load_scene((dir / "quad").string());
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_EQ(loaded->textures.size(), 1u);
+  EXPECT_EQ(loaded->textures[0].width, 64);
+  EXPECT_EQ(loaded->textures[0].height, 32);
+  const MeshPart& part = loaded->models.at(0).parts.at(0);
+  ASSERT_EQ(part.uvs.size(), part.positions.size());
+  // Same (position, uv) pairs as written, whatever order the exporter used.
+  for (std::size_t k = 0; k < part.positions.size(); ++k) {
+    bool found = false;
+    for (std::size_t j = 0; j < 4; ++j) {
+      const MeshPart& o = original.models[0].parts[0];
+      found = found || (o.positions[j].isApprox(part.positions[k], 1e-5f) &&
+                        o.uvs[j].isApprox(part.uvs[k], 1e-5f));
+    }
+    EXPECT_TRUE(found) << k;
+  }
+  ASSERT_GE(loaded->materials.at(part.material).texture, 0);
+  // 300 px at 90 deg: the square spans x in [-0.5, 0.5] tan units, i.e.
+  // pixels 75..224; the quadrants' centres are at 112 and 187.
+  RenderConfig config;
+  DATNAV_RENDERER(before, original, config);
+  EXPECT_EQ(quadrant_colours(before.render(AgentPose{}, ProtocolConfig{})), "rgbw");
+  DATNAV_RENDERER(after, *loaded, config);
+  EXPECT_EQ(quadrant_colours(after.render(AgentPose{}, ProtocolConfig{})), "rgbw");
+}
+
+// A Sweet Home 3D model in front of the camera, front towards it, with its
+// textures (`textured`) and with them folded into mean colours (`folded`).
+struct Sh3dView {
+  Scene textured, folded;
+  std::string source;
+};
+Sh3dView sh3d_view(const scenes::Asset& asset) {
+  Sh3dView view;
+  view.source = asset.source;
+  const Eigen::Vector3f size = asset.size();
+  for (bool fold : {false, true}) {
+    ImportedModel m = asset.geometry;
+    if (fold) scenes::fold_textures(m);
+    Scene& s = fold ? view.folded : view.textured;
+    s.name = "sh3d_model";
+    const int model = add_model(s, std::move(m.model), m.materials, m.textures);
+    SceneObject o;
+    o.id = "Thing_0";
+    o.category = asset.category;
+    o.model = model;
+    o.transform = Eigen::Translation3f(0, 1.5f - size.y() / 2, size.z() / 2 + size.maxCoeff()) *
+                  Eigen::AngleAxisf(float(M_PI), Eigen::Vector3f::UnitY());
+    s.objects.push_back(o);
+    s.compute_bounds();
+  }
+  return view;
+}
+
+double mean_abs_difference(const Frame& a, const Frame& b, std::vector<bool>& mask, int& pixels) {
+  double sum = 0;
+  pixels = 0;
+  for (std::size_t i = 0; i < a.instance.size(); ++i) {
+    mask[i] = a.instance[i] == 0 && b.instance[i] == 0;
+    if (!mask[i]) continue;
+    ++pixels;
+    for (int c = 0; c < 3; ++c) sum += std::abs(int(a.rgb[3 * i + c]) - int(b.rgb[3 * i + c]));
+  }
+  return pixels ? sum / (3.0 * pixels) : 0;
+}
+
+// A real Sweet Home 3D model written to a GLB and loaded back draws what
+// the model with its own textures draws, not its mean colours. The model is
+// the one whose texture shows most from the front (of variant 0 of every
+// kind 0.15 to 1 m in every dimension: largest difference between its
+// textured and folded renders).
+TEST(PrimitiveRoom, Sh3dTexturedModelRendersItsTextureThroughTheGlb) {
+  if (scenes::sh3d_archives().empty()) GTEST_SKIP() << "sweethome3d-furniture is not installed";
+  auto pack = scenes::make_sh3d_pack(scenes::kSh3dFurnitureDir);
+  ASSERT_TRUE(pack) << pack.error().message;
+  RenderConfig config;
+  std::optional<Sh3dView> view;
+  double shown = 0;
+  for (const auto& kind : scenes::asset_kinds()) {
+    auto a = (*pack)->get(kind.name, 0);
+    ASSERT_TRUE(a) << a.error().message;
+    if ((*a)->geometry.textures.empty()) continue;
+    if ((*a)->size().minCoeff() < 0.15f || (*a)->size().maxCoeff() > 1.0f) continue;
+    Sh3dView candidate = sh3d_view(**a);
+    DATNAV_RENDERER(textured, candidate.textured, config);
+    DATNAV_RENDERER(folded, candidate.folded, config);
+    std::vector<bool> mask(std::size_t(config.width) * config.height);
+    int pixels = 0;
+    const double d =
+        mean_abs_difference(textured.render(AgentPose{}, ProtocolConfig{}),
+                            folded.render(AgentPose{}, ProtocolConfig{}), mask, pixels);
+    if (pixels > 2000 && d > shown) shown = d, view = std::move(candidate);
+  }
+  ASSERT_TRUE(view) << "no textured model in the sh3d pack";
+  SCOPED_TRACE(view->source);
+  const auto dir = testing::temp_folder();
+  auto written = scenes::write_scene_folder(view->textured, (dir / "model").string());
+  ASSERT_TRUE(written.ok()) << written.error().message;
+  auto loaded = load_scene((dir / "model").string());
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  ASSERT_FALSE(loaded->textures.empty());
+  for (const Texture& t : loaded->textures)
+    EXPECT_LE(std::max(t.width, t.height), scenes::kMaxTextureSide) << t.source;
+  DATNAV_RENDERER(reference, view->textured, config);
+  const Frame expected = reference.render(AgentPose{}, ProtocolConfig{});
+  DATNAV_RENDERER(round_trip, *loaded, config);
+  const Frame got = round_trip.render(AgentPose{}, ProtocolConfig{});
+  DATNAV_RENDERER(plain, view->folded, config);
+  const Frame folded = plain.render(AgentPose{}, ProtocolConfig{});
+  std::vector<bool> mask(got.instance.size());
+  int pixels = 0;
+  // The GLB's texture draws what the model's own texture draws, pixel for
+  // pixel up to JPEG's rounding ...
+  const double to_reference = mean_abs_difference(got, expected, mask, pixels);
+  ASSERT_GT(pixels, 2000);
+  EXPECT_LT(to_reference, 3.0) << pixels << " pixels";
+  // ... and not the mean colours.
+  const double to_folded = mean_abs_difference(got, folded, mask, pixels);
+  EXPECT_GT(to_folded, 3 * to_reference + 4) << pixels << " pixels";
+  std::cout << view->source << ": " << pixels << " pixels, mean |difference| " << to_reference
+            << " to the model's own textures, " << to_folded << " to its mean colours\n";
 }
 
 TEST(PrimitiveRoom, UnwritableFolderIsAnError) {

@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/scenes/shell_textures.h"
 #include "datnav/sim/physics.h"
 #include "datnav/sim/scene_loader.h"
 #include "datnav/sim/world.h"
@@ -135,6 +137,46 @@ TEST(Generator, SameSeedSameBytesOtherSeedOtherRoom) {
   EXPECT_GT(files, 10);
   EXPECT_NE(read_file(a / "kitchen_05" / "scene.json"), read_file(c / "kitchen_05" / "scene.json"));
   for (const auto& p : {a, b, c}) fs::remove_all(p);
+}
+
+// Floors and walls are textured by default, in a style of the room type,
+// with uvs in world metres; textures off gives plain colours and the same
+// layout (the looks have an RNG stream of their own).
+TEST(Generator, TexturedShellAndTheSameLayoutWithoutTextures) {
+  auto pack = make_builtin_pack();
+  std::set<std::string> floors, walls;
+  for (int floorplan = 1; floorplan <= 6; ++floorplan) {
+    const GeneratedRoom room = generate(*pack, RoomType::Bathroom, floorplan, 3);
+    floors.insert(room.floor_style);
+    walls.insert(room.wall_style);
+    EXPECT_TRUE(room.floor_style == "tiles" || room.floor_style == "planks") << room.floor_style;
+    int textured_shell = 0;
+    for (const auto& piece : room.scene.architecture) {
+      for (const auto& part : room.scene.models[piece.model].parts) {
+        const Material& m = room.scene.materials[part.material];
+        if (m.texture < 0) continue;
+        ++textured_shell;
+        EXPECT_EQ(part.uvs.size(), part.positions.size());
+        EXPECT_EQ(room.scene.textures[m.texture].width, kShellTextureSide);
+      }
+    }
+    EXPECT_EQ(textured_shell, 5) << "floor and four walls (the ceiling stays plain)";
+    GenerateConfig c;
+    c.type = RoomType::Bathroom;
+    c.floorplan = floorplan;
+    c.seed = 3;
+    c.textures = false;
+    auto plain = generate_room(*pack, c);
+    ASSERT_TRUE(plain) << plain.error().message;
+    EXPECT_TRUE(plain->scene.textures.empty());
+    EXPECT_EQ(plain->floor_style, "");
+    ASSERT_EQ(plain->scene.objects.size(), room.scene.objects.size());
+    for (std::size_t i = 0; i < room.scene.objects.size(); ++i) {
+      EXPECT_EQ(plain->scene.objects[i].id, room.scene.objects[i].id);
+      EXPECT_TRUE(plain->scene.objects[i].transform.isApprox(room.scene.objects[i].transform));
+    }
+  }
+  EXPECT_GE(floors.size() + walls.size(), 3u) << "styles vary over floorplans";
 }
 
 // Dropped objects rest on their receptacle: no penetration, no motion when
@@ -271,8 +313,24 @@ TEST(Generator, Sh3dPackRoomsAreValid) {
                               .norm();
       EXPECT_LT(moved, 0.01f) << o.id;
     }
+    // Textured: the models' textures and the shell's come back from the GLBs.
+    EXPECT_GE(w.scene->textures.size(), 2u);
   }
+  // Same seed, same bytes, textures included, from a second pack.
+  auto other = make_sh3d_pack(kSh3dFurnitureDir);
+  ASSERT_TRUE(other) << other.error().message;
+  const fs::path again = temp_dir("sh3d_again");
+  for (RoomType type : kTypes) ASSERT_TRUE(write_room(generate(**other, type, 4), again.string()));
+  int glbs = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path rel = fs::relative(entry.path(), dir);
+    EXPECT_EQ(read_file(entry.path()), read_file(again / rel)) << rel;
+    glbs += rel.extension() == ".glb";
+  }
+  EXPECT_GT(glbs, 40);
   fs::remove_all(dir);
+  fs::remove_all(again);
 }
 
 }  // namespace

@@ -7,7 +7,8 @@
 //    fast; used for unit tests and when sweethome3d-furniture is absent);
 //  - sh3d: real models from the Debian package sweethome3d-furniture, read out
 //    of the .sh3f archives, resized to their catalogue size (cm -> m), pivot at
-//    the base, textures folded into their mean colour, and simplified with
+//    the base, textures kept (resized to at most kMaxTextureSide pixels a
+//    side), and simplified with
 //    meshoptimizer to a per-kind triangle budget. Kinds the catalogue has no
 //    model for fall back to the builtin model (the asset's source says so).
 // Every asset's model frame: metres, y-up, pivot at the base centre, front
@@ -65,6 +66,23 @@ std::unique_ptr<AssetPack> make_builtin_pack();
 // Sweet Home 3D models from the .sh3f archives of `folder`. Fails when the
 // folder holds no archive or an archive's catalogue cannot be read.
 Expected<std::unique_ptr<AssetPack>> make_sh3d_pack(const std::string& folder);
+
+// Longest side, in pixels, of a texture the sh3d pack keeps. A 300 x 300 view
+// with a 90 degree field of view shows a 0.6 m wide cabinet front from 1 m as
+// about 90 pixels, and the largest furniture close up as 300: 256 texels keep
+// every pattern those views can show, and make a texture a few tens of KB in a
+// GLB (most of the catalogue's textures are 128 to 512 pixels, a few up to
+// 2048).
+inline constexpr int kMaxTextureSide = 256;
+
+// Resizes `texture` (area averaging, aspect kept) so that its longest side is
+// at most `max_side` pixels; smaller textures are left as they are.
+void fit_texture(Texture& texture, int max_side);
+// fit_texture() on every texture of `m`.
+void fit_textures(ImportedModel& m, int max_side);
+// Folds every texture of `m` into its material's colour (base colour times the
+// texture's mean), then drops the textures and uvs: the untextured look.
+void fold_textures(ImportedModel& m);
 
 // Simplifies every part of `model` with meshoptimizer so that the whole model
 // has at most about `max_triangles` triangles (borders kept where possible,

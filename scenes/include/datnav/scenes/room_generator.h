@@ -36,6 +36,11 @@ struct GenerateConfig {
   int floorplan = 1;  // 1..30
   std::uint64_t seed = 0;
   int max_attempts = 40;
+  // Textured rooms: furniture keeps its models' textures and the floor and
+  // walls get procedural ones (shell_textures.h). Off: every texture is folded
+  // into its mean colour and the shell is plain colours (the look of the
+  // library before textures).
+  bool textures = true;
 };
 
 struct TargetVisibility {
@@ -54,6 +59,7 @@ struct GeneratedRoom {
   std::uint64_t seed = 0;
   int attempt = 0;                         // 0-based attempt that passed the checks
   float width = 0, depth = 0, height = 0;  // interior, m
+  std::string floor_style, wall_style;     // shell_style_name(), or "" for plain colours
   int positions = 0;                       // reachable grid positions
   std::vector<TargetVisibility> targets;   // every target of the room type
   int settle_steps = 0;                    // simulated physics steps
