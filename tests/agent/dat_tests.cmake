@@ -20,26 +20,34 @@ target_compile_options(test_dat_modules PRIVATE ${TORCH_CXX_FLAGS})
 add_executable(bench_dat ${CMAKE_CURRENT_LIST_DIR}/../bench/bench_dat.cpp)
 target_link_libraries(bench_dat PRIVATE datnav_warnings datnav_dat benchmark::benchmark)
 
+# The end-to-end runs below train real models: 15 minutes at most, three times
+# that in the sanitizer build (train_cli_end_to_end took 712 s under ASan with
+# untextured rooms and ran past 900 s with textured ones while CI shared the cores).
+set(DATNAV_E2E_TIMEOUT 900)
+if(DATNAV_SANITIZE)
+  set(DATNAV_E2E_TIMEOUT 2700)
+endif()
+
 # datnav train end to end: loss falls, the trained agent beats random, Ctrl-C / resume.
 add_test(NAME train_cli_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${CMAKE_CURRENT_LIST_DIR}/test_train_cli.sh)
-set_tests_properties(train_cli_end_to_end PROPERTIES TIMEOUT 900)
+set_tests_properties(train_cli_end_to_end PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
 
 # datnav reproduce end to end on a tiny budget (stages, selection on val, table, kill + rerun).
 add_test(NAME reproduce_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_reproduce.sh)
-set_tests_properties(reproduce_end_to_end PROPERTIES TIMEOUT 900)
+set_tests_properties(reproduce_end_to_end PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
 # datnav submit reproduce: preparation, array tasks and merge run as Slurm would.
 add_test(NAME cli_submit_reproduce
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_submit_reproduce.sh)
-set_tests_properties(cli_submit_reproduce PROPERTIES TIMEOUT 900)
+set_tests_properties(cli_submit_reproduce PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
 
 # The shipped checkpoints load and beat random live on test rooms.
 add_test(NAME shipped_models_beat_random
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  MODELS=${PROJECT_SOURCE_DIR}/models
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_shipped_models.sh)
-set_tests_properties(shipped_models_beat_random PROPERTIES TIMEOUT 900)
+set_tests_properties(shipped_models_beat_random PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
