@@ -279,17 +279,25 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
   if (wrapped.name == "eval") task << " --resume";  // a requeued task goes on where it stopped
   task << (wrapped.quiet ? " --quiet\n" : "\n");
 
+  // The lines every job script but the array starts with.
+  auto job_header = [&](std::ostream& o, const std::string& purpose, const std::string& suffix,
+                        int job_cpus, bool with_mem) {
+    o << "#!/bin/bash\n"
+      << "# Written by `" << what << "` on " << now_text() << ".\n"
+      << "# " << purpose << "\n"
+      << "#SBATCH --job-name=datnav-" << wrapped.name << "-" << suffix << "\n"
+      << "#SBATCH --chdir=" << cwd.string() << "\n"
+      << "#SBATCH --output=" << (scripts / "logs" / (suffix + ".log")).string() << "\n"
+      << "#SBATCH --cpus-per-task=" << job_cpus << "\n";
+    if (!submit.partition.empty()) o << "#SBATCH --partition=" << submit.partition << "\n";
+    if (!submit.time.empty()) o << "#SBATCH --time=" << submit.time << "\n";
+    if (with_mem && !submit.mem.empty()) o << "#SBATCH --mem=" << submit.mem << "\n";
+    for (const std::string& line : submit.sbatch_options) o << "#SBATCH " << line << "\n";
+  };
   std::ostringstream merge_script;
-  merge_script << "#!/bin/bash\n"
-               << "# Written by `" << what << "` on " << now_text() << ".\n"
-               << "# Runs after every task of the array succeeded (sbatch --dependency=afterok).\n"
-               << "#SBATCH --job-name=datnav-" << wrapped.name << "-merge\n"
-               << "#SBATCH --chdir=" << cwd.string() << "\n"
-               << "#SBATCH --output=" << (scripts / "logs" / "merge.log").string() << "\n"
-               << "#SBATCH --cpus-per-task=" << (wrapped.name == "eval" ? 1 : cpus) << "\n";
-  if (!submit.partition.empty()) merge_script << "#SBATCH --partition=" << submit.partition << "\n";
-  if (!submit.time.empty()) merge_script << "#SBATCH --time=" << submit.time << "\n";
-  for (const std::string& o : submit.sbatch_options) merge_script << "#SBATCH " << o << "\n";
+  job_header(merge_script,
+             "Runs after every task of the array succeeded (sbatch --dependency=afterok).", "merge",
+             wrapped.name == "eval" ? 1 : cpus, false);
   merge_script << "set -euo pipefail\nDATNAV=" << quote(datnav) << "\n" << merge.str();
 
   const std::string array_path = (scripts / "array.sbatch").string();
@@ -297,18 +305,9 @@ int submit(const Wrapped& wrapped, const SubmitArgs& submit, std::vector<std::st
   const std::string prepare_path = (scripts / "prepare.sbatch").string();
   std::ostringstream prepare_script;
   if (wrapped.prepare) {
-    prepare_script << "#!/bin/bash\n"
-                   << "# Written by `" << what << "` on " << now_text() << ".\n"
-                   << "# The stages every array task shares; the array starts when it succeeded.\n"
-                   << "#SBATCH --job-name=datnav-" << wrapped.name << "-prepare\n"
-                   << "#SBATCH --chdir=" << cwd.string() << "\n"
-                   << "#SBATCH --output=" << (scripts / "logs" / "prepare.log").string() << "\n"
-                   << "#SBATCH --cpus-per-task=" << cpus << "\n";
-    if (!submit.partition.empty())
-      prepare_script << "#SBATCH --partition=" << submit.partition << "\n";
-    if (!submit.time.empty()) prepare_script << "#SBATCH --time=" << submit.time << "\n";
-    if (!submit.mem.empty()) prepare_script << "#SBATCH --mem=" << submit.mem << "\n";
-    for (const std::string& o : submit.sbatch_options) prepare_script << "#SBATCH " << o << "\n";
+    job_header(prepare_script,
+               "The stages every array task shares; the array starts when it succeeded.", "prepare",
+               cpus, true);
     prepare_script << "set -euo pipefail\nDATNAV=" << quote(datnav) << "\n"
                    << "export LP_NUM_THREADS=${LP_NUM_THREADS:-1}\n"
                    << "\"$DATNAV\" " << wrapped.name;
