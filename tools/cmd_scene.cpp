@@ -63,6 +63,7 @@ void print_summary(const SceneSummary& s) {
   std::cout << std::fixed << std::setprecision(2);
   std::cout << "scene      " << s.name << "  (" << s.source << ")\n";
   if (!s.room_type.empty()) std::cout << "room type  " << s.room_type << "\n";
+  std::cout << "targets    " << s.target_set << " (" << s.target_count << " categories)\n";
   const Eigen::Vector3f size = s.bounds.sizes();
   std::cout << "bounds     x " << s.bounds.min().x() << ".." << s.bounds.max().x() << "  y "
             << s.bounds.min().y() << ".." << s.bounds.max().y() << "  z " << s.bounds.min().z()
@@ -113,6 +114,7 @@ Runner add_scene_info(CLI::App& app) {
     nlohmann::json j = {{"name", s.name},
                         {"source", s.source},
                         {"room_type", s.room_type},
+                        {"target_set", s.target_set},
                         {"triangles", s.triangles},
                         {"bounds", box_json(s.bounds)},
                         {"objects", s.objects},

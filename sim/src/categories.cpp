@@ -14,6 +14,15 @@ constexpr std::array<std::string_view, kNumTargetCategories> kTargets = {
     "LightSwitch", "Microwave",   "Pan",        "Plate",      "Pot",    "RemoteControl",
     "Sink",        "StoveBurner", "Television", "Toaster"};
 
+// RoboTHOR's ObjectNav targets (AI2-THOR's names), alphabetical.
+constexpr std::array<std::string_view, 13> kRobothor = {
+    "AlarmClock", "Apple", "BaseballBat",   "BasketBall",  "Bowl",       "GarbageCan", "HousePlant",
+    "Laptop",     "Mug",   "RemoteControl", "SprayBottle", "Television", "Vase"};
+
+constexpr TargetSet kAi2thorSet{"ai2thor", kTargets};
+constexpr TargetSet kRobothorSet{"robothor", kRobothor};
+constexpr std::array<const TargetSet*, 2> kSets = {&kAi2thorSet, &kRobothorSet};
+
 constexpr std::array<std::string_view, 15> kKitchen = {
     "Bowl",       "CellPhone", "Chair",       "CoffeeMachine", "Fridge",
     "GarbageCan", "Kettle",    "LightSwitch", "Microwave",     "Pan",
@@ -25,17 +34,19 @@ constexpr std::array<std::string_view, 8> kBedroom = {
     "AlarmClock", "Book", "CellPhone", "Chair", "DeskLamp", "GarbageCan", "Laptop", "LightSwitch"};
 constexpr std::array<std::string_view, 3> kBathroom = {"GarbageCan", "LightSwitch", "Sink"};
 
-// Structure, furniture and distractors: what real rooms hold besides targets.
-constexpr std::array<std::string_view, 52> kOthers = {
-    "Floor",    "Wall",    "Ceiling",     "Door",           "Window",    "Structure",
-    "ArmChair", "Bathtub", "Bed",         "Bench",          "Cabinet",   "CoffeeTable",
-    "Counter",  "Desk",    "DiningTable", "Dishwasher",     "Dresser",   "NightStand",
-    "Oven",     "Shelf",   "ShowerStall", "SideTable",      "Sofa",      "Stool",
-    "TVStand",  "Toilet",  "Vanity",      "WashingMachine", "Bottle",    "Box",
-    "Candle",   "Clock",   "Cup",         "Curtains",       "Fork",      "Knife",
-    "Mirror",   "Mug",     "Painting",    "Pillow",         "Plant",     "Radiator",
-    "Rug",      "Spoon",   "Statue",      "Towel",          "TowelRack", "ToiletPaper",
-    "Vase",     "Lamp",    "Speaker",     "Decor"};
+// Structure, furniture and distractors: what real rooms hold besides targets
+// (none of them a target in any set). "Plant" is the older name of a house
+// plant, kept so that scenes written before issue 14 still load.
+constexpr std::array<std::string_view, 50> kOthers = {
+    "Floor",    "Wall",     "Ceiling",     "Door",           "Window",      "Structure",
+    "ArmChair", "Bathtub",  "Bed",         "Bench",          "Cabinet",     "CoffeeTable",
+    "Counter",  "Desk",     "DiningTable", "Dishwasher",     "Dresser",     "NightStand",
+    "Oven",     "Shelf",    "ShowerStall", "SideTable",      "Sofa",        "Stool",
+    "TVStand",  "Toilet",   "Vanity",      "WashingMachine", "Bottle",      "Box",
+    "Candle",   "Clock",    "Cup",         "Curtains",       "Fork",        "Knife",
+    "Mirror",   "Painting", "Pillow",      "Plant",          "Radiator",    "Rug",
+    "Spoon",    "Statue",   "Towel",       "TowelRack",      "ToiletPaper", "Lamp",
+    "Speaker",  "Decor"};
 
 constexpr std::array<std::string_view, kNumRoomTypes> kRoomNames = {"kitchen", "living_room",
                                                                     "bedroom", "bathroom"};
@@ -67,12 +78,45 @@ std::optional<RoomType> parse_room_type(std::string_view name) {
   return std::nullopt;
 }
 
+std::optional<int> TargetSet::index(std::string_view category) const {
+  const auto it = std::find(categories.begin(), categories.end(), category);
+  if (it == categories.end()) return std::nullopt;
+  return static_cast<int>(it - categories.begin());
+}
+
+const TargetSet& ai2thor_target_set() { return kAi2thorSet; }
+const TargetSet& robothor_target_set() { return kRobothorSet; }
+std::span<const TargetSet* const> target_sets() { return kSets; }
+
+const TargetSet* find_target_set(std::string_view name) {
+  for (const TargetSet* set : kSets) {
+    if (set->name == name) return set;
+  }
+  return nullptr;
+}
+
+std::string target_set_names() {
+  std::string out;
+  for (const TargetSet* set : kSets) {
+    if (!out.empty()) out += ", ";
+    out += set->name;
+  }
+  return out;
+}
+
+const TargetSet& target_set_of_room_type(std::string_view room_type) {
+  return room_type == kApartmentRoomType ? kRobothorSet : kAi2thorSet;
+}
+
 std::span<const std::string_view> target_categories() { return kTargets; }
 
-std::optional<int> target_category_index(std::string_view name) {
-  const auto it = std::find(kTargets.begin(), kTargets.end(), name);
-  if (it == kTargets.end()) return std::nullopt;
-  return static_cast<int>(it - kTargets.begin());
+std::optional<int> target_category_index(std::string_view name) { return kAi2thorSet.index(name); }
+
+bool is_target_in_any_set(std::string_view name) {
+  for (const TargetSet* set : kSets) {
+    if (set->contains(name)) return true;
+  }
+  return false;
 }
 
 std::span<const std::string_view> targets_of(RoomType type) {
@@ -94,7 +138,7 @@ bool is_scene_room_type(std::string_view name) {
 }
 
 std::span<const std::string_view> targets_of_room_type(std::string_view name) {
-  if (name == kApartmentRoomType) return kTargets;
+  if (name == kApartmentRoomType) return kRobothor;
   if (const auto type = parse_room_type(name)) return targets_of(*type);
   return {};
 }
@@ -107,7 +151,7 @@ int evaluation_step_limit(std::string_view room_type) {
 std::span<const std::string_view> non_target_categories() { return kOthers; }
 
 bool is_known_category(std::string_view name) {
-  return target_category_index(name).has_value() ||
+  return is_target_in_any_set(name) ||
          std::find(kOthers.begin(), kOthers.end(), name) != kOthers.end();
 }
 
@@ -121,7 +165,9 @@ std::string suggest_category(std::string_view name) {
       best = candidate;
     }
   };
-  for (auto c : kTargets) consider(c);
+  for (const TargetSet* set : kSets) {
+    for (auto c : set->categories) consider(c);
+  }
   for (auto c : kOthers) consider(c);
   return std::string(best);
 }

@@ -10,6 +10,11 @@ std::size_t Model::triangle_count() const {
   return n;
 }
 
+const TargetSet& Scene::targets() const {
+  if (const TargetSet* set = find_target_set(target_set)) return *set;
+  return target_set_of_room_type(room_type.value_or(""));
+}
+
 std::size_t Scene::triangle_count() const {
   std::size_t n = 0;
   for (const auto& piece : architecture) n += models[piece.model].triangle_count();

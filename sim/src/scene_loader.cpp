@@ -164,8 +164,8 @@ struct Parser {
 
   bool parse(const json& root) {
     if (!check_keys(root, "top level",
-                    {"format", "name", "room_type", "up_axis", "unit_scale", "architecture",
-                     "objects", "agent_start", "attribution", "metadata"})) {
+                    {"format", "name", "room_type", "target_set", "up_axis", "unit_scale",
+                     "architecture", "objects", "agent_start", "attribution", "metadata"})) {
       return false;
     }
     if (root.contains("format") && root["format"] != "datnav-scene/1") {
@@ -179,6 +179,13 @@ struct Parser {
                     "must be one of kitchen, living_room, bedroom, bathroom, apartment");
       }
       scene.room_type = root["room_type"].get<std::string>();
+    }
+    if (root.contains("target_set")) {
+      if (!root["target_set"].is_string() ||
+          !find_target_set(root["target_set"].get<std::string>())) {
+        return fail("target_set", "must be one of " + target_set_names());
+      }
+      scene.target_set = root["target_set"].get<std::string>();
     }
     if (root.contains("up_axis") && !read_up(root["up_axis"], "up_axis", default_up)) return false;
     if (root.contains("unit_scale")) {

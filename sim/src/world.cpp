@@ -67,6 +67,8 @@ SceneSummary summarize(const World& world) {
   s.name = scene.name;
   s.source = scene.source;
   s.room_type = scene.room_type.value_or("");
+  s.target_set = std::string(scene.targets().name);
+  s.target_count = scene.targets().size();
   s.triangles = scene.triangle_count();
   s.bounds = scene.bounds;
   s.objects = static_cast<int>(scene.objects.size());
@@ -78,13 +80,13 @@ SceneSummary summarize(const World& world) {
     CategorySummary c;
     c.category = category;
     c.instances = n;
-    c.is_target = target_category_index(category).has_value();
+    c.is_target = scene.targets().contains(category);
     const auto goal = world.visibility.states_seeing(world.physics, world.graph, category);
     c.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
     s.categories.push_back(c);
   }
   if (scene.room_type) {
-    // A single room's targets, or an apartment's (the union of its rooms').
+    // A single room's targets, or an apartment's (its whole target set).
     for (auto target : targets_of_room_type(*scene.room_type)) {
       if (!counts.count(std::string(target))) s.missing_targets.emplace_back(target);
     }

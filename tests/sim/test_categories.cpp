@@ -54,29 +54,60 @@ TEST(Categories, ApartmentIsASceneRoomTypeWithItsRoomsTargets) {
   // Not a RoomType: loops over the single-room types stay four.
   EXPECT_FALSE(parse_room_type("apartment").has_value());
   EXPECT_EQ(kNumRoomTypes, 4);
-  // Single rooms keep their own targets; an apartment has the union of all
-  // four types' targets, in the paper's order.
+  // Single rooms keep their own targets; an apartment has every target of
+  // RoboTHOR's set, its default set.
   for (int t = 0; t < kNumRoomTypes; ++t) {
     const auto type = static_cast<RoomType>(t);
     const auto by_name = targets_of_room_type(room_type_name(type));
     const auto by_type = targets_of(type);
     EXPECT_TRUE(std::equal(by_name.begin(), by_name.end(), by_type.begin(), by_type.end()))
         << room_type_name(type);
-  }
-  std::vector<std::string_view> union_in_order;
-  for (auto c : target_categories()) {
-    for (int t = 0; t < kNumRoomTypes; ++t) {
-      const auto of = targets_of(static_cast<RoomType>(t));
-      if (std::find(of.begin(), of.end(), c) != of.end()) {
-        union_in_order.push_back(c);
-        break;
-      }
-    }
+    EXPECT_EQ(&target_set_of_room_type(room_type_name(type)), &ai2thor_target_set());
   }
   const auto apartment = targets_of_room_type("apartment");
-  EXPECT_EQ(std::vector<std::string_view>(apartment.begin(), apartment.end()), union_in_order);
-  EXPECT_EQ(apartment.size(), 22u);
+  const auto robothor = robothor_target_set().categories;
+  EXPECT_TRUE(std::equal(apartment.begin(), apartment.end(), robothor.begin(), robothor.end()));
+  EXPECT_EQ(&target_set_of_room_type("apartment"), &robothor_target_set());
+  EXPECT_EQ(&target_set_of_room_type(""), &ai2thor_target_set());
   EXPECT_TRUE(targets_of_room_type("garage").empty());
+}
+
+TEST(Categories, TargetSetsAreTheDatPapersAndRobothors) {
+  const TargetSet& thor = ai2thor_target_set();
+  EXPECT_EQ(thor.name, "ai2thor");
+  ASSERT_EQ(thor.size(), 22);
+  EXPECT_TRUE(std::equal(thor.categories.begin(), thor.categories.end(),
+                         target_categories().begin(), target_categories().end()));
+  // RoboTHOR's 13 ObjectNav targets, AI2-THOR's names, alphabetical.
+  const std::vector<std::string_view> robothor = {
+      "AlarmClock",  "Apple",      "BaseballBat", "BasketBall", "Bowl",
+      "GarbageCan",  "HousePlant", "Laptop",      "Mug",        "RemoteControl",
+      "SprayBottle", "Television", "Vase"};
+  const TargetSet& robo = robothor_target_set();
+  EXPECT_EQ(robo.name, "robothor");
+  EXPECT_EQ(std::vector<std::string_view>(robo.categories.begin(), robo.categories.end()),
+            robothor);
+  EXPECT_EQ(robo.index("Apple"), 1);
+  EXPECT_EQ(robo.index("Vase"), 12);
+  EXPECT_EQ(robo[6], "HousePlant");
+  EXPECT_FALSE(robo.index("Toaster").has_value());
+  EXPECT_EQ(thor.index("Toaster"), 21);
+  EXPECT_FALSE(thor.contains("Apple"));
+  // Lookup by name, and every set listed once.
+  EXPECT_EQ(find_target_set("robothor"), &robo);
+  EXPECT_EQ(find_target_set("ai2thor"), &thor);
+  EXPECT_EQ(find_target_set("RoboTHOR"), nullptr);
+  EXPECT_EQ(find_target_set(""), nullptr);
+  EXPECT_EQ(target_set_names(), "ai2thor, robothor");
+  ASSERT_EQ(target_sets().size(), 2u);
+  // The new categories are known scene categories and targets of some set.
+  for (auto c :
+       {"Apple", "BaseballBat", "BasketBall", "SprayBottle", "HousePlant", "Mug", "Vase"}) {
+    EXPECT_TRUE(is_known_category(c)) << c;
+    EXPECT_TRUE(is_target_in_any_set(c)) << c;
+  }
+  EXPECT_TRUE(is_known_category("Plant"));  // scenes from before the RoboTHOR set
+  EXPECT_FALSE(is_target_in_any_set("Plant"));
 }
 
 TEST(Categories, StepLimitsPerRoomType) {
@@ -96,7 +127,8 @@ TEST(Categories, KnownAndSuggestions) {
   EXPECT_EQ(suggest_category("Toastr"), "Toaster");
   EXPECT_EQ(suggest_category("television"), "Television");
   EXPECT_EQ(suggest_category("Xylophone"), "");
-  for (auto c : non_target_categories()) EXPECT_FALSE(target_category_index(c).has_value()) << c;
+  EXPECT_EQ(suggest_category("Baseballbat"), "BaseballBat");
+  for (auto c : non_target_categories()) EXPECT_FALSE(is_target_in_any_set(c)) << c;
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "datnav/sim/categories.h"
+
 namespace datnav {
 
 // Decoded texture image, 8-bit RGBA, rows top to bottom.
@@ -44,6 +46,8 @@ struct Model {
   std::string source;  // path the model was read from
   std::vector<MeshPart> parts;
   Eigen::AlignedBox3f bounds;  // in the model frame, metres
+  // The target set episodes in this scene ask for (see target_set).
+  const TargetSet& targets() const;
   std::size_t triangle_count() const;
 };
 
@@ -67,6 +71,9 @@ struct Scene {
   std::string name;
   std::string source;                    // scene.json or mesh file it came from
   std::optional<std::string> room_type;  // "kitchen", ... (absent for bare meshes)
+  // Name of the scene's target set (categories.h): scene.json's "target_set";
+  // empty: the room type's default (robothor for apartments, else ai2thor).
+  std::string target_set;
   std::vector<Texture> textures;
   std::vector<Material> materials;
   std::vector<Model> models;
@@ -78,6 +85,8 @@ struct Scene {
   // Loaded from a bare mesh file: make_world() moves it so its floor is y = 0.
   bool from_bare_mesh = false;
 
+  // The target set episodes in this scene ask for (see target_set).
+  const TargetSet& targets() const;
   std::size_t triangle_count() const;  // architecture + objects, as placed
   // Index of the object with this id, or -1.
   int find_object(const std::string& id) const;

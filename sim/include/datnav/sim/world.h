@@ -53,7 +53,9 @@ struct CategorySummary {
 struct SceneSummary {
   std::string name;
   std::string source;
-  std::string room_type;  // "" for bare meshes
+  std::string room_type;   // "" for bare meshes
+  std::string target_set;  // name of the scene's target set (categories.h)
+  int target_count = 0;    // categories in that set
   std::size_t triangles = 0;
   Eigen::AlignedBox3f bounds;
   int objects = 0;
