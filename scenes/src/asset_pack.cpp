@@ -21,7 +21,10 @@ namespace fs = std::filesystem;
 // for the largest furniture, so that a room stays under 15k).
 const std::vector<AssetKind> kKinds = [] {
   std::vector<AssetKind> k = {{"AlarmClock", "AlarmClock", 400},
+                              {"Apple", "Apple", 200},
                               {"ArmChair", "ArmChair", 900},
+                              {"BaseballBat", "BaseballBat", 200},
+                              {"BasketBall", "BasketBall", 300},
                               {"Bathtub", "Bathtub", 900},
                               {"BathroomSink", "Sink", 900},
                               {"Bed", "Bed", 1500},
@@ -40,7 +43,7 @@ const std::vector<AssetKind> kKinds = [] {
                               {"Door", "Door", 100},
                               {"Dresser", "Dresser", 700},
                               {"FloorLamp", "FloorLamp", 500},
-                              {"FloorPlant", "Plant", 700},
+                              {"FloorPlant", "HousePlant", 700},
                               {"Fridge", "Fridge", 1000},
                               {"GarbageCan", "GarbageCan", 300},
                               {"Kettle", "Kettle", 300},
@@ -59,8 +62,9 @@ const std::vector<AssetKind> kKinds = [] {
                               {"Rug", "Rug", 60},
                               {"Shelf", "Shelf", 700},
                               {"ShowerStall", "ShowerStall", 800},
-                              {"SmallPlant", "Plant", 300},
+                              {"SmallPlant", "HousePlant", 300},
                               {"Sofa", "Sofa", 1500},
+                              {"SprayBottle", "SprayBottle", 250},
                               {"Stool", "Stool", 400},
                               {"TVStand", "TVStand", 500},
                               {"Television", "Television", 400},
@@ -68,6 +72,7 @@ const std::vector<AssetKind> kKinds = [] {
                               {"Toilet", "Toilet", 900},
                               {"ToiletPaper", "ToiletPaper", 150},
                               {"TowelRack", "TowelRack", 200},
+                              {"Vase", "Vase", 300},
                               {"Window", "Window", 100}};
   std::sort(k.begin(), k.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
   return k;
@@ -132,6 +137,30 @@ struct Shape {
       }
     }
     m.model.parts.push_back(std::move(p));
+  }
+  // Ball of radius r resting on `base`: `rings` frusta between latitudes, the
+  // lowest ring cut flat `flat` radians above the bottom pole so that the ball
+  // has a facet to rest on, and the top closed a little below the top pole.
+  void ball(float r, const Eigen::Vector3f& base, int material, int rings, float flat = 0.35f,
+            int segments = 12) {
+    const float lo = -float(M_PI) / 2 + flat, hi = float(M_PI) / 2 - 0.2f;
+    const float y0 = r * std::sin(lo);
+    for (int k = 0; k < rings; ++k) {
+      const float a = lo + (hi - lo) * static_cast<float>(k) / static_cast<float>(rings);
+      const float b = lo + (hi - lo) * static_cast<float>(k + 1) / static_cast<float>(rings);
+      const float ya = r * std::sin(a), yb = r * std::sin(b);
+      cyl(r * std::cos(a), r * std::cos(b), yb - ya, base + Eigen::Vector3f(0, ya - y0, 0),
+          material, segments);
+    }
+  }
+  // Leans everything towards -z (the back) by `degrees`: z -= y tan(angle).
+  void lean_back(float degrees) {
+    const float t = std::tan(degrees * float(M_PI) / 180.0f);
+    for (auto& part : m.model.parts) {
+      for (auto& p : part.positions) p.z() -= t * p.y();
+      for (auto& n : part.normals)
+        n = Eigen::Vector3f(n.x(), n.y() + t * n.z(), n.z()).normalized();
+    }
   }
 };
 
@@ -310,6 +339,48 @@ ImportedModel builtin_geometry(std::string_view kind, int variant) {
   } else if (kind == "FloorPlant") {
     s.cyl(0.16f, 0.2f, 0.35f, V(0, 0, 0), s.mat(0.55f, 0.3f, 0.2f), 12);
     s.cyl(0.3f, 0.15f, 0.8f, V(0, 0.35f, 0), s.mat(0.12f, 0.45f, 0.18f), 12);
+  } else if (kind == "Vase") {
+    // A bellied ceramic vase, or a tall cylindrical one.
+    const int m = variant ? s.mat(0.72f, 0.42f, 0.28f) : s.mat(0.22f, 0.36f, 0.62f);
+    if (variant) {
+      s.cyl(0.065f, 0.075f, 0.28f, V(0, 0, 0), m, 12);
+      s.cyl(0.075f, 0.085f, 0.02f, V(0, 0.28f, 0), m, 12);
+    } else {
+      s.cyl(0.06f, 0.1f, 0.1f, V(0, 0, 0), m, 12);
+      s.cyl(0.1f, 0.045f, 0.13f, V(0, 0.1f, 0), m, 12);
+      s.cyl(0.045f, 0.06f, 0.05f, V(0, 0.23f, 0), m, 12);
+    }
+  } else if (kind == "Apple") {
+    // About 8 cm across, red or green, with a stem.
+    const int m = variant ? s.mat(0.5f, 0.72f, 0.22f) : s.mat(0.72f, 0.1f, 0.08f);
+    s.ball(0.04f, V(0, 0, 0), m, 5);
+    const float top =
+        0.04f * (std::sin(float(M_PI) / 2 - 0.2f) - std::sin(-float(M_PI) / 2 + 0.35f));
+    s.cyl(0.003f, 0.002f, 0.015f, V(0, top, 0), s.mat(0.35f, 0.22f, 0.1f), 6);
+  } else if (kind == "BasketBall") {
+    // A size-7 ball (24 cm), orange with two dark seams.
+    const int m = variant ? s.mat(0.75f, 0.33f, 0.12f) : s.mat(0.88f, 0.42f, 0.12f);
+    s.ball(0.12f, V(0, 0, 0), m, 7, 0.25f, 16);
+    const float mid = 0.12f * (0 - std::sin(-float(M_PI) / 2 + 0.25f));
+    s.box(V(0.242f, 0.008f, 0.008f), V(0, mid - 0.004f, 0), dark());
+    s.box(V(0.008f, 0.008f, 0.242f), V(0, mid - 0.004f, 0), dark());
+  } else if (kind == "BaseballBat") {
+    // An 84 cm bat standing on its barrel, leaning back against the wall.
+    const int m = variant ? s.mat(0.6f, 0.62f, 0.66f) : s.mat(0.78f, 0.6f, 0.38f);
+    s.cyl(0.028f, 0.033f, 0.03f, V(0, 0, 0), m, 10);
+    s.cyl(0.033f, 0.033f, 0.3f, V(0, 0.03f, 0), m, 10);
+    s.cyl(0.033f, 0.013f, 0.32f, V(0, 0.33f, 0), m, 10);
+    s.cyl(0.013f, 0.013f, 0.175f, V(0, 0.65f, 0), variant ? dark() : m, 8);
+    s.cyl(0.022f, 0.022f, 0.015f, V(0, 0.825f, 0), variant ? dark() : m, 8);
+    s.lean_back(12.0f);
+  } else if (kind == "SprayBottle") {
+    // A 27 cm cleaner bottle with a trigger head.
+    const int m = variant ? s.mat(0.25f, 0.6f, 0.3f) : s.mat(0.25f, 0.45f, 0.8f);
+    s.cyl(0.04f, 0.04f, 0.17f, V(0, 0, 0), m, 12);
+    s.cyl(0.04f, 0.015f, 0.03f, V(0, 0.17f, 0), m, 12);
+    const int head = white();
+    s.box(V(0.03f, 0.05f, 0.07f), V(0, 0.2f, 0.01f), head);
+    s.box(V(0.015f, 0.04f, 0.012f), V(0, 0.17f, 0.035f), head);
   } else if (kind == "Rug") {
     s.box(V(variant ? 2.0f : 1.6f, 0.01f, variant ? 1.4f : 1.1f), V(0, 0, 0),
           s.mat(0.6f, 0.25f + 0.2f * v, 0.2f));
@@ -424,9 +495,12 @@ struct Sh3dRule {
 
 const std::vector<Sh3dRule> kSh3dRules = {
     {"AlarmClock", {"Clock"}, 0, 20, 0},
+    // No Apple: the catalogue's "Apples" (Scopia) is a 26 cm heap of several;
+    // no BaseballBat ("Table tennis bat" is a paddle): both use the builtin model.
     {"ArmChair", {"Armchair"}, 0, 110, 110},
     {"Bathtub", {"Bath"}},
     {"BathroomSink", {"Washbasin"}, 80, 100, 0},
+    {"BasketBall", {"Basketball"}},
     {"Bed", {"Bed"}, 0, 0, 210},
     {"Book", {"Book"}},
     {"Bottle", {"Milk", "Beer bottle", "Yogurt bottle"}},
@@ -460,6 +534,7 @@ const std::vector<Sh3dRule> kSh3dRules = {
     {"ShowerStall", {"Shower stall"}},
     {"SmallPlant", {"Little plant", "Cactus", "Succulent plant"}},
     {"Sofa", {"Sofa", "Couch", "Sofa 2 seats"}, 0, 0, 230},
+    {"SprayBottle", {"Spray bottle"}},
     {"Stool", {"Stool"}},
     {"TVStand", {"TV stand"}},
     {"Television", {"TV", "TV 16:9"}},
@@ -467,6 +542,7 @@ const std::vector<Sh3dRule> kSh3dRules = {
     {"Toilet", {"Toilets unit"}},
     {"ToiletPaper", {"Toilet paper dispenser"}},
     {"TowelRack", {"Towel rack"}, 20, 0, 0},
+    {"Vase", {"Vase"}, 0, 55, 0},  // table vases (30-51 cm), not the 87 cm one with flowers
 };
 
 // The mean colour of a texture times a material's colour (opaque).

@@ -79,6 +79,40 @@ TEST(BuiltinPack, RealisticSizes) {
   EXPECT_LT((*pack->get("CellPhone", 0))->size().maxCoeff(), 0.2f);
 }
 
+// Every RoboTHOR target has a kind; the plants are HousePlants (AI2-THOR's
+// name) and the new small objects have their real sizes.
+TEST(BuiltinPack, RobothorTargetsHaveKindsOfRealSizes) {
+  for (auto target : robothor_target_set().categories) {
+    bool found = false;
+    for (const auto& k : asset_kinds()) found = found || k.category == target;
+    EXPECT_TRUE(found) << target;
+  }
+  EXPECT_EQ(find_asset_kind("FloorPlant")->category, "HousePlant");
+  EXPECT_EQ(find_asset_kind("SmallPlant")->category, "HousePlant");
+  auto pack = make_builtin_pack();
+  struct Expect {
+    const char* kind;
+    float lo, hi;  // m, the largest side
+  };
+  for (const Expect& e : {Expect{"Apple", 0.06f, 0.11f}, Expect{"BasketBall", 0.22f, 0.26f},
+                          Expect{"BaseballBat", 0.8f, 0.9f}, Expect{"SprayBottle", 0.2f, 0.32f},
+                          Expect{"Vase", 0.2f, 0.55f}}) {
+    for (int v = 0; v < 2; ++v) {
+      auto a = pack->get(e.kind, v);
+      ASSERT_TRUE(a) << a.error().message;
+      const Eigen::Vector3f size = (*a)->size();
+      EXPECT_GE(size.maxCoeff(), e.lo) << e.kind << " " << size.transpose();
+      EXPECT_LE(size.maxCoeff(), e.hi) << e.kind << " " << size.transpose();
+    }
+  }
+  // The bat stands upright (leaning back against a wall), the ball is round.
+  const Eigen::Vector3f bat = (*pack->get("BaseballBat", 0))->size();
+  EXPECT_GT(bat.y(), 3 * bat.z());
+  const Eigen::Vector3f ball = (*pack->get("BasketBall", 0))->size();
+  EXPECT_NEAR(ball.x(), ball.y(), 0.02f);
+  EXPECT_NEAR(ball.z(), ball.y(), 0.02f);
+}
+
 TEST(Simplify, ReachesBudgetAndKeepsBounds) {
   // A finely tessellated sphere-ish blob: 48 x 24 quads.
   Model m;
@@ -157,6 +191,28 @@ TEST(Sh3dPack, EveryKindLoadsWithinBudget) {
   EXPECT_NEAR((*microwave)->size().z(), 0.358f, 0.01f);
   EXPECT_NE((*microwave)->source.find("BlendSwap-CC-BY.sh3f #48"), std::string::npos);
   EXPECT_NE((*microwave)->license.find("Creative Commons Attribution"), std::string::npos);
+  // RoboTHOR's new targets: the catalogue's basketball, spray bottle and vases
+  // at their catalogue sizes; apple and baseball bat are builtin models.
+  const auto real_model = [&](const char* kind, const char* name) {
+    auto a = pack.get(kind, 0);
+    EXPECT_TRUE(a) << kind;
+    if (!a) return Eigen::Vector3f(0, 0, 0);
+    EXPECT_NE((*a)->source.find(name), std::string::npos) << (*a)->source;
+    return Eigen::Vector3f((*a)->size());
+  };
+  EXPECT_NEAR(real_model("BasketBall", "\"Basketball\"").y(), 0.238f, 0.01f);
+  EXPECT_NEAR(real_model("SprayBottle", "\"Spray bottle\"").y(), 0.30f, 0.01f);
+  for (int v = 0; v < pack.variants("Vase"); ++v) {
+    auto vase = pack.get("Vase", v);
+    ASSERT_TRUE(vase);
+    EXPECT_NE((*vase)->source.find("\"Vase\""), std::string::npos) << (*vase)->source;
+    EXPECT_LE((*vase)->size().y(), 0.55f);
+  }
+  for (const char* kind : {"Apple", "BaseballBat"}) {
+    auto a = pack.get(kind, 0);
+    ASSERT_TRUE(a);
+    EXPECT_NE((*a)->source.find("datnav builtin"), std::string::npos) << (*a)->source;
+  }
 }
 
 TEST(FitTexture, ShrinksToTheBudgetKeepingAspectAndColours) {
