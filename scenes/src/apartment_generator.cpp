@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "datnav/scenes/shell_textures.h"
 #include "datnav/sim/random.h"
 #include "datnav/sim/world.h"
 #include "room_furnishing.h"
@@ -213,6 +214,8 @@ Plan make_plan(Draw& draw) {
     if (rect.z1 == plan.cells_z - 1) p.exterior_walls.push_back(2);
     if (rect.x0 == 1) p.exterior_walls.push_back(3);
     if (p.hallway) p.entrance_wall = 3;
+    p.primary = std::find(plan.kinds.begin(), plan.kinds.end(), plan.kinds[k]) ==
+                plan.kinds.begin() + static_cast<long>(k);
     plan.rooms.push_back(p);
   }
   return plan;
@@ -242,8 +245,12 @@ int copy_model(const Scene& from, int model, Scene& to) {
   return add_model(to, std::move(m), std::move(materials), std::move(textures));
 }
 
-void add_box(Scene& scene, const std::string& name, const V& size, const V& centre, int material) {
+// A box of the shell; `metres` > 0 gives it planar uvs in world metres for a
+// texture one copy of which covers that many metres.
+void add_box(Scene& scene, const std::string& name, const V& size, const V& centre, int material,
+             float metres) {
   scene.models.push_back(make_box_model(size, V::Zero(), material, name));
+  if (metres > 0) planar_uvs(scene.models.back().parts[0], centre, metres);
   ArchitecturePiece a;
   a.model = static_cast<int>(scene.models.size()) - 1;
   a.transform = Eigen::Translation3f(centre);
@@ -251,14 +258,15 @@ void add_box(Scene& scene, const std::string& name, const V& size, const V& cent
 }
 
 // Floor, ceiling and the room's half of every wall around it (kHalfWall
-// thick), with each doorway cut through floor to kDoorHeight.
+// thick), with each doorway cut through floor to kDoorHeight. `material` and
+// `metres`: floor, wall, ceiling (metres as for add_box).
 void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, const V& origin,
-                    int floor_mat, int wall_mat, int ceiling_mat) {
+                    const int (&material)[3], const float (&metres)[3]) {
   const float w = p.width, d = p.depth, h = p.height, t = kHalfWall;
   add_box(scene, name + "_floor", V(w + 2 * t, kSlab, d + 2 * t),
-          origin + V(w / 2, -kSlab / 2, d / 2), floor_mat);
+          origin + V(w / 2, -kSlab / 2, d / 2), material[0], metres[0]);
   add_box(scene, name + "_ceiling", V(w + 2 * t, kSlab, d + 2 * t),
-          origin + V(w / 2, h + kSlab / 2, d / 2), ceiling_mat);
+          origin + V(w / 2, h + kSlab / 2, d / 2), material[2], metres[2]);
   for (int wall = 0; wall < 4; ++wall) {
     // Along-wall span: x for walls 0 and 2 (corners included), z for 1 and 3.
     const bool along_x = wall % 2 == 0;
@@ -288,7 +296,7 @@ void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, co
       }
       char label[64];
       std::snprintf(label, sizeof label, "_wall%d_%s%.2f", wall, what, s0);
-      add_box(scene, name + label, size, origin + centre, wall_mat);
+      add_box(scene, name + label, size, origin + centre, material[1], metres[1]);
     };
     float s = lo;
     for (const auto& [g0, g1] : gaps) {
@@ -333,7 +341,10 @@ GeneratedApartment Builder::run() {
     c.floorplan = config_.floorplan;
     c.seed = config_.seed;
     c.max_attempts = config_.room_max_attempts;
-    auto room = detail::furnish_room(pack_, c, plan.rooms[k], mix(key_ ^ mix(0x300 + k)));
+    c.textures = config_.textures;
+    RoomPlan p = plan.rooms[k];
+    p.look_key = mix(key_ ^ mix(0x400 + k));
+    auto room = detail::furnish_room(pack_, c, p, mix(key_ ^ mix(0x300 + k)));
     if (!room) {
       throw Failure{std::string(apartment_room_kind_name(plan.kinds[k])) + " " + std::to_string(k) +
                     ": " + room.error().message};
@@ -355,13 +366,21 @@ void Builder::compose(const Plan& plan, std::vector<detail::FurnishedRoom>& room
     const Scene& local = rooms[k].room.scene;
     const CellRect& rect = plan.rects[k];
     const V origin(static_cast<float>(rect.x0) * kCell, 0, static_cast<float>(rect.z0) * kCell);
-    // The room's own shell materials (floor, wall, ceiling: the first three).
-    const int base = static_cast<int>(scene.materials.size());
-    for (int m = 0; m < 3; ++m)
-      scene.materials.push_back(local.materials[static_cast<std::size_t>(m)]);
+    // The room's own shell materials (floor, wall, ceiling: the first three)
+    // with their textures.
+    int shell[3];
+    for (int m = 0; m < 3; ++m) {
+      Material mat = local.materials[static_cast<std::size_t>(m)];
+      if (mat.texture >= 0) {
+        scene.textures.push_back(local.textures[static_cast<std::size_t>(mat.texture)]);
+        mat.texture = static_cast<int>(scene.textures.size()) - 1;
+      }
+      shell[m] = static_cast<int>(scene.materials.size());
+      scene.materials.push_back(mat);
+    }
     const std::string name =
         std::string(apartment_room_kind_name(plan.kinds[k])) + "_" + std::to_string(k);
-    add_room_shell(scene, "shell_" + name, plan.rooms[k], origin, base, base + 1, base + 2);
+    add_room_shell(scene, "shell_" + name, plan.rooms[k], origin, shell, rooms[k].shell_metres);
     const int first = static_cast<int>(scene.objects.size());
     for (std::size_t j = 0; j < local.objects.size(); ++j) {
       SceneObject o = local.objects[j];
@@ -387,6 +406,8 @@ void Builder::compose(const Plan& plan, std::vector<detail::FurnishedRoom>& room
                   origin.z() + plan.rooms[k].depth};
     r.attempt = rooms[k].room.attempt;
     r.targets = rooms[k].room.targets;
+    r.floor_style = rooms[k].room.floor_style;
+    r.wall_style = rooms[k].room.wall_style;
     out_.rooms.push_back(r);
     out_.settle_steps += rooms[k].room.settle_steps;
     out_.max_settle_displacement =
@@ -445,6 +466,19 @@ void Builder::check(const Plan& plan) {
                                 : w.graph.position_index(across, mid) >= 0;
       if (!ok) throw Failure{"a doorway is blocked"};
     }
+  }
+  // Every target of the apartment's set, seen from the whole apartment (the
+  // rooms checked theirs from inside; this also counts views through doorways).
+  for (const auto target : target_set_of_room_type(kApartmentType).categories) {
+    TargetVisibility v;
+    v.category = target;
+    for (const auto& o : out_.scene.objects) v.instances += o.category == target;
+    if (v.instances == 0) throw Failure{"no " + v.category};
+    const auto goal = w.visibility.states_seeing(w.physics, w.graph, v.category);
+    v.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
+    if (v.states_seeing == 0)
+      throw Failure{v.category + " is not visible from any reachable state"};
+    out_.targets.push_back(v);
   }
 }
 
@@ -508,18 +542,20 @@ Expected<std::string> write_apartment(const GeneratedApartment& apartment,
                                       const std::string& parent) {
   auto rect = [](const FloorRect& r) { return nlohmann::json{r.x0, r.z0, r.x1, r.z1}; };
   nlohmann::json rooms = nlohmann::json::array();
-  std::map<std::string, int> instances;
   for (const auto& r : apartment.rooms) {
     nlohmann::json targets = nlohmann::json::object();
-    for (const auto& t : r.targets) {
+    for (const auto& t : r.targets)
       targets[t.category] = {{"instances", t.instances}, {"states_seeing", t.states_seeing}};
-      instances[t.category] += t.instances;
-    }
     rooms.push_back({{"room_type", apartment_room_kind_name(r.kind)},
                      {"interior_m", rect(r.interior)},
                      {"attempt", r.attempt},
+                     {"floor_texture", r.floor_style},
+                     {"wall_texture", r.wall_style},
                      {"targets", targets}});
   }
+  nlohmann::json targets = nlohmann::json::object();
+  for (const auto& t : apartment.targets)
+    targets[t.category] = {{"instances", t.instances}, {"states_seeing", t.states_seeing}};
   nlohmann::json doorways = nlohmann::json::array();
   for (const auto& d : apartment.doorways)
     doorways.push_back({{"rooms", {d.room_a, d.room_b}}, {"opening_m", rect(d.opening)}});
@@ -536,7 +572,8 @@ Expected<std::string> write_apartment(const GeneratedApartment& apartment,
                          {"doorway_height_m", apartment.doorway_height},
                          {"rooms", rooms},
                          {"doorways", doorways},
-                         {"target_instances", instances},
+                         {"target_set", target_set_of_room_type(kApartmentType).name},
+                         {"targets", targets},
                          {"triangles", apartment.scene.triangle_count()},
                          {"reachable_positions", apartment.positions},
                          {"settle_steps", apartment.settle_steps},

@@ -27,11 +27,24 @@ struct RoomPlan {
   std::vector<WallOpening> openings;       // first one: the room's main doorway
   std::vector<int> exterior_walls;         // walls that may carry a window
   int entrance_wall = -1;                  // wall with the flat's front door, or -1
+  // The apartment's first room of its type: it must hold the RoboTHOR targets
+  // (categories.h, robothor set) that apartments keep in rooms of that type
+  // besides those its layout always has: kitchen Apple, Mug, SprayBottle;
+  // living room HousePlant, Vase; bedroom BaseballBat, BasketBall. With
+  // AlarmClock, Bowl, GarbageCan, Laptop, RemoteControl and Television from
+  // the single-room layouts, an apartment holds all 13. Later rooms of the
+  // type get each of them with probability 0.5; bathrooms a SprayBottle with
+  // probability 0.6.
+  bool primary = false;
+  std::uint64_t look_key = 0;  // random stream of the floor and wall textures
 };
 
 struct FurnishedRoom {
   GeneratedRoom room;                      // in the room's own frame, closed walls
   std::vector<const Asset*> model_assets;  // per room.scene model; nullptr for the shell
+  // Floor, wall, ceiling (room.scene's materials 0-2): metres one copy of the
+  // material's texture covers, 0 when plain.
+  float shell_metres[3] = {0, 0, 0};
 };
 
 // Lays out and furnishes one room of an apartment with the single rooms'

@@ -103,6 +103,12 @@ class Layout {
   }
 
   Expected<GeneratedRoom> run();
+  // Metres one copy of the texture of shell material `material` covers, or 0
+  // when it is plain.
+  float shell_metres(int material) const {
+    const auto it = shell_metres_.find(material);
+    return it == shell_metres_.end() ? 0.0f : it->second;
+  }
 
  private:
   // --- placement primitives ---
@@ -167,6 +173,7 @@ class Layout {
   void living_room();
   void bedroom();
   void bathroom();
+  void robothor_objects();
   int desk_corner(std::vector<int>& surfaces);
   void build_physics();
   void settle(GeneratedRoom& room);
@@ -190,6 +197,11 @@ class Layout {
   std::map<std::string, int> variants_;
   std::optional<PhysicsWorld> statics_;  // static geometry, for dropping small objects
   std::vector<Block> small_;             // footprints of small objects, by surface height
+  // Set by the room-type layouts for robothor_objects(): where small objects
+  // may go (kitchen: counters and table; living room: tables and shelf;
+  // bedroom: night stands and desk; bathroom: sink and toilet) and the counters.
+  std::vector<int> surfaces_, counters_;
+  std::vector<std::string> required_;  // RoboTHOR targets check() must find visible
 };
 
 const Asset* Layout::asset(const std::string& kind, int variant) {
@@ -425,20 +437,22 @@ int Layout::shell_material(const char* name, float r, float g, float b) {
   return static_cast<int>(scene_.materials.size()) - 1;
 }
 
-// Floor and wall textures of a single room: a style by room type and a
-// texture in the material's colour (the layout's palette draw), the style and
-// the texture's key drawn from a stream of their own keyed by (seed, room
-// type, floorplan), so that the layout's draws, and with them the layout, are
-// the same with textures on and off. The material's colour moves into the
-// texture.
+// Floor and wall textures of a room: a style by room type and a texture in
+// the material's colour (the layout's palette draw), the style and the
+// texture's key drawn from a stream of their own, keyed by (seed, room type,
+// floorplan) for a single room and by the plan's look_key for a room of an
+// apartment, so that the layout's draws, and with them the layout, are the
+// same with textures on and off. The material's colour moves into the
+// texture. A hallway takes the living rooms' and bedrooms' styles.
 void Layout::texture_shell(int floor_mat, int wall_mat) {
   Rng look;
-  look.key = mix(mix(mix(config_.seed) ^ (0x200u + static_cast<unsigned>(config_.type))) ^
-                 static_cast<std::uint64_t>(config_.floorplan));
+  look.key = plan_ ? plan_->look_key
+                   : mix(mix(mix(config_.seed) ^ (0x200u + static_cast<unsigned>(config_.type))) ^
+                         static_cast<std::uint64_t>(config_.floorplan));
   using S = ShellStyle;
   S floor = S::Planks, wall = S::Paint;
   const float f = look.uniform(), w = look.uniform();
-  switch (config_.type) {
+  switch (plan_ && plan_->hallway ? RoomType::LivingRoom : config_.type) {
     case RoomType::Bathroom:
       floor = f < 0.7f ? S::Tiles : S::Planks;
       wall = w < 0.6f ? S::Tiles : S::Paint;
@@ -553,6 +567,7 @@ void Layout::apartment_shell() {
   const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
   const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
   const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
+  if (config_.textures) texture_shell(floor_mat, wall_mat);
   box_shell(floor_mat, wall_mat, ceiling_mat);
   assert(!plan_->openings.empty());
   for (const auto& o : plan_->openings) {
@@ -740,6 +755,8 @@ void Layout::kitchen() {
   for (const char* kind : {"Mug", "Bottle", "SmallPlant", "Mug"}) {
     if (rng_.chance(0.6f)) place_on(kind, tops, false, 10);
   }
+  surfaces_ = tops;
+  counters_ = counters;
 }
 
 void Layout::living_room() {
@@ -795,6 +812,7 @@ void Layout::living_room() {
   for (const char* kind : {"Mug", "SmallPlant", "Bottle"}) {
     if (rng_.chance(0.5f)) place_on(kind, surfaces, false, 10);
   }
+  surfaces_ = book_places;
 }
 
 void Layout::bedroom() {
@@ -842,6 +860,7 @@ void Layout::bedroom() {
   for (const char* kind : {"Mug", "Bottle", "Book"}) {
     if (rng_.chance(0.5f)) place_on(kind, surfaces, false, 10);
   }
+  surfaces_ = surfaces;
 }
 
 void Layout::bathroom() {
@@ -875,6 +894,54 @@ void Layout::bathroom() {
   need(place_wall_random("GarbageCan", 80), "the garbage can");
   if (rng_.chance(0.8f)) place_wall_random("TowelRack", 20, 1.0f, Mode::Mounted);
   if (rng_.chance(0.3f)) place_free("Rug", 10, Mode::Flat);
+  surfaces_ = {sink, toilet};
+}
+
+// The RoboTHOR targets of an apartment's room that its single-room layout
+// does not always hold (robothor_targets_of), placed after that layout so
+// that its draws stay as they were: small ones on the surfaces the layout
+// used (dropped and settled with the rest), balls and bats on the floor by a
+// wall. Every placement here is static floor furniture or a small object on a
+// receptacle present when the statics were built, so the statics' object
+// indices stay those of the scene.
+void Layout::robothor_objects() {
+  const bool primary = plan_->primary;
+  const auto count = [&](std::string_view category) {
+    int n = 0;
+    for (const auto& o : scene_.objects) n += o.category == category;
+    return n;
+  };
+  // `place` unless the room already holds `category`; in a primary room it
+  // must succeed, elsewhere it is tried with probability `chance`.
+  const auto add = [&](std::string_view category, float chance, const auto& place) {
+    if (count(category) == 0 && (primary || rng_.chance(chance))) {
+      const int object = place();
+      if (primary) need(object, "a " + std::string(category));
+    }
+    if (primary) required_.emplace_back(category);
+  };
+  switch (config_.type) {
+    case RoomType::Kitchen:
+      add("Apple", 0.5f, [&] { return place_on("Apple", surfaces_); });
+      add("Mug", 0.5f, [&] { return place_on("Mug", surfaces_); });
+      add("SprayBottle", 0.5f, [&] { return place_on("SprayBottle", counters_); });
+      if (rng_.chance(0.4f)) place_on("Apple", surfaces_, false, 10);
+      break;
+    case RoomType::LivingRoom:
+      add("HousePlant", 0.5f, [&] {
+        const int plant = place_wall_random("FloorPlant", 40);
+        return plant >= 0 ? plant : place_on("SmallPlant", surfaces_);
+      });
+      add("Vase", 0.5f, [&] { return place_on("Vase", surfaces_); });
+      break;
+    case RoomType::Bedroom:
+      add("BasketBall", 0.5f, [&] { return place_wall_random("BasketBall", 60); });
+      add("BaseballBat", 0.5f, [&] { return place_wall_random("BaseballBat", 60); });
+      break;
+    case RoomType::Bathroom:
+      if (rng_.chance(0.6f)) place_on("SprayBottle", surfaces_, false, 20);
+      break;
+  }
 }
 
 void Layout::settle(GeneratedRoom& room) {
@@ -944,7 +1011,12 @@ void Layout::check(GeneratedRoom& room) {
     }
   }
   if (plan_ && plan_->hallway) return;  // a hallway has no targets of its own
-  for (const auto target : targets_of(config_.type)) {
+  std::vector<std::string_view> targets(targets_of(config_.type).begin(),
+                                        targets_of(config_.type).end());
+  for (const auto& r : required_) {
+    if (std::find(targets.begin(), targets.end(), r) == targets.end()) targets.push_back(r);
+  }
+  for (const auto target : targets) {
     TargetVisibility v;
     v.category = target;
     for (const auto& o : scene_.objects) v.instances += o.category == target;
@@ -984,6 +1056,7 @@ Expected<GeneratedRoom> Layout::run() {
           bathroom();
           break;
       }
+      if (plan_) robothor_objects();
     }
     statics_.reset();
     settle(room);
@@ -1055,7 +1128,9 @@ Expected<FurnishedRoom> furnish_room(AssetPack& pack, const GenerateConfig& conf
     }
     if (room) {
       room->attempt = attempt;
-      return FurnishedRoom{std::move(room).value(), layout.model_assets()};
+      FurnishedRoom out{std::move(room).value(), layout.model_assets()};
+      for (int m = 0; m < 3; ++m) out.shell_metres[m] = layout.shell_metres(m);
+      return out;
     }
     last = room.error().message;
   }

@@ -11,6 +11,8 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/scenes/shell_textures.h"
+#include "datnav/sim/categories.h"
 #include "datnav/sim/motion.h"
 #include "datnav/sim/physics.h"
 #include "datnav/sim/scene_loader.h"
@@ -107,6 +109,96 @@ TEST_F(Apartments, RoomsOfEveryRequiredKind) {
     // Object ids are unique across the rooms.
     std::set<std::string> ids;
     for (const auto& o : a.scene.objects) EXPECT_TRUE(ids.insert(o.id).second) << o.id;
+  }
+}
+
+// Every RoboTHOR target (the apartments' target set) is in every apartment
+// and visible from a reachable state of the whole apartment, by the
+// simulator's own summary; the generator's record agrees.
+TEST_F(Apartments, EveryRobothorTargetPresentAndVisible) {
+  for (const auto& a : apartments_) {
+    SCOPED_TRACE(a.scene.name);
+    auto world = make_world(a.scene, WorldOptions{});
+    ASSERT_TRUE(world) << world.error().message;
+    const SceneSummary summary = summarize(**world);
+    EXPECT_EQ(summary.target_set, "robothor");
+    EXPECT_TRUE(summary.missing_targets.empty());
+    std::map<std::string, CategorySummary> by_category;
+    for (const auto& c : summary.categories) by_category[c.category] = c;
+    ASSERT_EQ(a.targets.size(), robothor_target_set().categories.size());
+    for (std::size_t i = 0; i < a.targets.size(); ++i) {
+      const std::string category(robothor_target_set().categories[i]);
+      const CategorySummary& c = by_category[category];
+      EXPECT_TRUE(c.is_target) << category;
+      EXPECT_GE(c.instances, 1) << category;
+      EXPECT_GT(c.states_seeing, 0) << category;
+      EXPECT_EQ(a.targets[i].category, category);
+      EXPECT_EQ(a.targets[i].instances, c.instances) << category;
+      EXPECT_EQ(a.targets[i].states_seeing, c.states_seeing) << category;
+    }
+    // Where they are: the small ones on a receptacle, balls and bats on the floor.
+    for (const auto& o : a.scene.objects) {
+      if (o.category == "Apple" || o.category == "SprayBottle" || o.category == "Vase") {
+        EXPECT_GE(o.parent, 0) << o.id;
+        EXPECT_GT(o.world_bounds.min().y(), 0.3f) << o.id;
+      }
+      if (o.category == "BasketBall" || o.category == "BaseballBat") {
+        EXPECT_LT(o.world_bounds.min().y(), 0.01f) << o.id;
+      }
+    }
+  }
+}
+
+// Every room, the hallway too, has its own textured floor and walls (uvs in
+// world metres), styles recorded per room; textures off gives plain shells
+// and the same layout.
+TEST(ApartmentGenerator, TexturedRoomsAndTheSameLayoutWithoutTextures) {
+  auto pack = make_builtin_pack();
+  ApartmentConfig c;
+  c.floorplan = 3;
+  auto textured = generate_apartment(*pack, c);
+  ASSERT_TRUE(textured) << textured.error().message;
+  std::set<std::string> styles;
+  for (const auto& r : textured->rooms) {
+    EXPECT_FALSE(r.floor_style.empty()) << apartment_room_kind_name(r.kind);
+    EXPECT_FALSE(r.wall_style.empty()) << apartment_room_kind_name(r.kind);
+    styles.insert(r.floor_style + "/" + r.wall_style);
+  }
+  EXPECT_GE(styles.size(), 2u) << "rooms differ";
+  // Shell pieces: every floor and wall piece textured, ceilings plain.
+  std::set<int> shell_textures;
+  int floors = 0, walls = 0;
+  for (const auto& piece : textured->scene.architecture) {
+    const Model& m = textured->scene.models[static_cast<std::size_t>(piece.model)];
+    const bool ceiling = m.source.find("_ceiling") != std::string::npos;
+    for (const auto& part : m.parts) {
+      const Material& mat = textured->scene.materials[static_cast<std::size_t>(part.material)];
+      if (ceiling) {
+        EXPECT_LT(mat.texture, 0) << m.source;
+        continue;
+      }
+      ASSERT_GE(mat.texture, 0) << m.source;
+      EXPECT_EQ(part.uvs.size(), part.positions.size()) << m.source;
+      EXPECT_EQ(textured->scene.textures[static_cast<std::size_t>(mat.texture)].width,
+                kShellTextureSide);
+      shell_textures.insert(mat.texture);
+      floors += m.source.find("_floor") != std::string::npos;
+      walls += m.source.find("_wall") != std::string::npos;
+    }
+  }
+  EXPECT_EQ(floors, static_cast<int>(textured->rooms.size()));
+  EXPECT_GE(walls, 4 * static_cast<int>(textured->rooms.size()));
+  EXPECT_EQ(shell_textures.size(), 2 * textured->rooms.size()) << "a floor and a wall each";
+  c.textures = false;
+  auto plain = generate_apartment(*pack, c);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_TRUE(plain->scene.textures.empty());
+  for (const auto& r : plain->rooms) EXPECT_EQ(r.floor_style, "");
+  ASSERT_EQ(plain->scene.objects.size(), textured->scene.objects.size());
+  for (std::size_t i = 0; i < plain->scene.objects.size(); ++i) {
+    EXPECT_EQ(plain->scene.objects[i].id, textured->scene.objects[i].id);
+    EXPECT_TRUE(
+        plain->scene.objects[i].transform.isApprox(textured->scene.objects[i].transform, 1e-5f));
   }
 }
 
@@ -382,6 +474,11 @@ TEST(ApartmentGenerator, SameSeedSameBytesOtherSeedOtherApartment) {
   EXPECT_EQ(loaded->room_type, "apartment");
   EXPECT_EQ(j["metadata"]["split"], "train");
   EXPECT_GE(j["metadata"]["rooms"].size(), 5u);
+  EXPECT_EQ(j["metadata"]["target_set"], "robothor");
+  EXPECT_EQ(j["metadata"]["targets"].size(), 13u);
+  for (const auto& r : j["metadata"]["rooms"]) EXPECT_NE(r["floor_texture"], "") << r.dump();
+  // Textures written once per use into the GLBs: the folder holds the shell's.
+  EXPECT_FALSE(loaded->textures.empty());
   for (const auto& d : {d1, d2, d3}) fs::remove_all(d);
 }
 

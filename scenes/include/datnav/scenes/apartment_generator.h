@@ -10,8 +10,12 @@
 // may open onto its neighbour in the row as well. Each room is furnished by
 // the single-room generator's layouts (room_generator.h) behind closed walls,
 // settled with Bullet, then moved into place; the apartment is kept only when
-// every free floor cell of every room is reachable from the hallway and its
-// settled objects stay at rest once written and loaded back.
+// every free floor cell of every room is reachable from the hallway, every
+// RoboTHOR target (the apartment's target set) is present and visible from a
+// reachable state, and its settled objects stay at rest once written and
+// loaded back. The first kitchen, living room and bedroom hold the RoboTHOR
+// targets the single-room layouts lack (Apple, Mug, SprayBottle; HousePlant,
+// Vase; BaseballBat, BasketBall).
 #pragma once
 
 #include <cstdint>
@@ -49,8 +53,11 @@ struct FloorRect {
 struct ApartmentRoom {
   ApartmentRoomKind kind = ApartmentRoomKind::Hallway;
   FloorRect interior;
-  int attempt = 0;                        // furnishing attempt that passed its checks
-  std::vector<TargetVisibility> targets;  // every target of its room type (none in hallways)
+  int attempt = 0;  // furnishing attempt that passed its checks
+  // Every target of its room type and the RoboTHOR targets the room must hold
+  // (none in hallways), each visible from inside the room.
+  std::vector<TargetVisibility> targets;
+  std::string floor_style, wall_style;  // shell_style_name(), or "" for plain colours
 };
 
 struct ApartmentDoorway {
@@ -63,6 +70,9 @@ struct ApartmentConfig {
   std::uint64_t seed = 0;
   int max_attempts = 6;        // plans tried before giving up
   int room_max_attempts = 40;  // furnishing attempts per room
+  // Furniture keeps its textures and every room (the hallway too) gets its own
+  // floor and wall textures (GenerateConfig::textures); off: plain colours.
+  bool textures = true;
 };
 
 struct GeneratedApartment {
@@ -77,6 +87,9 @@ struct GeneratedApartment {
   float width = 0, depth = 0, height = 0;  // outer size of the plan and ceiling height, m
   std::vector<ApartmentRoom> rooms;
   std::vector<ApartmentDoorway> doorways;
+  // Every target of the apartment's set (robothor, categories.h), with its
+  // instances and the reachable states of the whole apartment seeing one.
+  std::vector<TargetVisibility> targets;
   float doorway_height = 0;  // m
   int positions = 0;         // reachable grid positions of the whole apartment
   int settle_steps = 0;
