@@ -32,6 +32,7 @@ struct GenArgs {
   std::string assets = scenes::kSh3dFurnitureDir;
   int jobs = 0;
   bool quiet = false;
+  std::string textures = "on";
 };
 
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -134,6 +135,13 @@ Runner add_gen_scenes(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--jobs", args->jobs, "Worker threads (0: one per core)")
       ->check(CLI::Range(0, 256));
+  command
+      ->add_option("--textures", args->textures,
+                   "on: furniture keeps its models' textures and floors and walls get procedural "
+                   "ones (every room of an apartment its own); off: plain colours, the look of "
+                   "the library before textures (the same layouts)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   command->add_flag("--quiet", args->quiet, "No progress bar");
   return [args]() {
     const auto types = parse_types(args->types);
@@ -186,6 +194,7 @@ Runner add_gen_scenes(CLI::App& app) {
         j.room.type = type;
         j.room.floorplan = floorplan;
         j.room.seed = args->seed;
+        j.room.textures = args->textures == "on";
         jobs.push_back(j);
       }
     }
@@ -196,6 +205,7 @@ Runner add_gen_scenes(CLI::App& app) {
         j.apartment = true;
         j.flat.floorplan = floorplan;
         j.flat.seed = args->seed;
+        j.flat.textures = args->textures == "on";
         jobs.push_back(j);
       }
     }
@@ -299,23 +309,13 @@ Expected<RoomStats> room_stats(const fs::path& folder) {
     const Eigen::Vector3f size = w.scene->bounds.sizes();
     s.floor_area = size.x() * size.z();
   }
-  // Targets: those of the room type, or of every room of an apartment.
+  // Targets: those of the room type, or an apartment's whole target set
+  // (robothor unless its scene.json names another).
   std::vector<std::string> expected;
-  auto add_targets = [&](const std::string& type_name) {
-    if (const auto type = parse_room_type(type_name)) {
-      for (const auto target : targets_of(*type)) {
-        if (std::find(expected.begin(), expected.end(), target) == expected.end())
-          expected.emplace_back(target);
-      }
-    }
-  };
   if (s.type == scenes::kApartmentType) {
-    const auto& rooms = j["metadata"].value("rooms", nlohmann::json::array());
-    for (const auto& r : rooms) {
-      if (r.is_object()) add_targets(r.value("room_type", ""));
-    }
-  } else {
-    add_targets(s.type);
+    for (const auto target : w.scene->targets().categories) expected.emplace_back(target);
+  } else if (const auto type = parse_room_type(s.type)) {
+    for (const auto target : targets_of(*type)) expected.emplace_back(target);
   }
   {
     for (const auto& category : expected) {

@@ -85,7 +85,40 @@ assert m["room_type"] == "apartment" and m["split"] == "test", m
 assert 5 <= len(m["rooms"]) <= 8 and len(m["doorways"]) >= len(m["rooms"]) - 1, m
 PY
 "$DATNAV" scene-stats "$TMP/apt1" >"$TMP/apt_stats" || { echo "FAIL: apartment scene-stats"; cat "$TMP/apt_stats"; failures=$((failures + 1)); }
-grep -qE "^apartment +1 .* 22.0/22 " "$TMP/apt_stats" || { echo "FAIL: apartment row"; cat "$TMP/apt_stats"; failures=$((failures + 1)); }
+grep -qE "^apartment +1 .* 13.0/13 " "$TMP/apt_stats" || { echo "FAIL: apartment row (RoboTHOR's 13 targets)"; cat "$TMP/apt_stats"; failures=$((failures + 1)); }
+
+# --textures on (the default) | off: plain shells and no embedded images with
+# off, the same layouts either way, for single rooms and apartments alike.
+expect_fail "bad --textures" '--textures' \
+  "$DATNAV" gen-scenes --out "$TMP/e" --pack builtin --floorplans 1 --textures maybe
+"$DATNAV" gen-scenes --help | grep -q -- "--textures" || { echo "FAIL: --textures not in --help"; failures=$((failures + 1)); }
+"$DATNAV" gen-scenes --out "$TMP/plain" --pack builtin --types kitchen,bathroom --floorplans 1 --seed 3 --quiet --textures off >/dev/null &&
+  "$DATNAV" gen-scenes --out "$TMP/plain" --pack builtin --types apartment --floorplans 77 --seed 2 --quiet --textures off >/dev/null ||
+  { echo "FAIL: gen-scenes --textures off"; failures=$((failures + 1)); }
+python3 - "$TMP" <<'PY' || { echo "FAIL: --textures on/off"; failures=$((failures + 1)); }
+import glob, json, os, struct, sys
+tmp = sys.argv[1]
+def images(folder):  # embedded images over the folder's GLBs
+    n = 0
+    for path in glob.glob(os.path.join(folder, "**", "*.glb"), recursive=True):
+        data = open(path, "rb").read()
+        length, kind = struct.unpack_from("<II", data, 12)
+        n += len(json.loads(data[20:20 + length]).get("images", []))
+    return n
+for on, off in [("lib2/kitchen_01", "plain/kitchen_01"), ("lib2/bathroom_01", "plain/bathroom_01"),
+                ("apt1/apartment_77", "plain/apartment_77")]:
+    a = json.load(open(os.path.join(tmp, on, "scene.json")))
+    b = json.load(open(os.path.join(tmp, off, "scene.json")))
+    rooms_a = a["metadata"].get("rooms", [a["metadata"]])
+    rooms_b = b["metadata"].get("rooms", [b["metadata"]])
+    assert all(r["floor_texture"] and r["wall_texture"] for r in rooms_a), (on, rooms_a)
+    assert all(r["floor_texture"] == "" and r["wall_texture"] == "" for r in rooms_b), (off, rooms_b)
+    assert images(os.path.join(tmp, on)) >= 2 * len(rooms_a), on
+    assert images(os.path.join(tmp, off)) == 0, off
+    pose = lambda d: [(o["id"], [round(x, 4) for k in ("position", "rotation") for x in o["transform"][k]])
+                      for o in d["objects"]]
+    assert pose(a) == pose(b), on + ": another layout without textures"
+PY
 
 if [ "$failures" -ne 0 ]; then echo "$failures failure(s)"; exit 1; fi
 echo "all scene CLI checks passed"
