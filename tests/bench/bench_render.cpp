@@ -11,6 +11,15 @@
 //   --heap keep|glibc  keep: freed memory stays in the heap, as in every datnav
 //                      process (datnav/sim/heap.h; the default); glibc: the C
 //                      library's defaults, which return it to the kernel
+//   --no-textures      drop the scene's textures (materials keep their base
+//                      colour): the renderer without texture lookups, which
+//                      the bare loop does not do either
+//   --hash-frames N    instead of timing: render every Nth grid state of --scene
+//                      (all headings, both horizons) at 128, 224 and 300 px with
+//                      RGB only, depth only, instance only and all sensors, check
+//                      that each buffer is the same whatever else was asked for,
+//                      and print a hash of the bytes per size (the same hashes
+//                      before and after a renderer change: the same images)
 // Every benchmark reports faults_per_500: minor page faults per 500 frames.
 //
 // LP_NUM_THREADS=1 is set before the first context (unless already set), so
@@ -24,6 +33,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <string>
@@ -89,6 +99,8 @@ struct Options {
   std::string up = "y";
   std::string pose;
   std::string heap = "keep";
+  std::string hash_every;  // --hash-frames N
+  bool no_textures = false;
 };
 Options& options() {
   static Options o;
@@ -111,9 +123,17 @@ const World* user_world() {
   return world.get();
 }
 
+// The scene to time: --scene's or the built-in room, without textures with --no-textures.
 const Scene& bench_room() {
-  if (const World* world = user_world()) return *world->scene;
-  static const Scene scene = make_bench_room();
+  static const Scene scene = [] {
+    const World* world = user_world();
+    Scene s = world ? *world->scene : make_bench_room();
+    if (options().no_textures) {
+      for (Material& m : s.materials) m.texture = -1;
+      s.textures.clear();
+    }
+    return s;
+  }();
   return scene;
 }
 const Scene& simple_room() {
@@ -168,6 +188,55 @@ Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stage
     slot = std::make_unique<Renderer>(std::move(*made));
   }
   return *slot;
+}
+
+// FNV-1a 64 over a buffer's bytes.
+std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+// --hash-frames: see the flags above. Returns the exit status.
+int hash_frames(int every) {
+  const World* world = user_world();
+  if (!world) {
+    std::fprintf(stderr, "bench_render: --hash-frames needs --scene\n");
+    return 1;
+  }
+  int mismatches = 0;
+  for (int size : {128, 224, 300}) {
+    Renderer& r = renderer_for(bench_room(), size, 0);
+    std::uint64_t h_rgb = 14695981039346656037ull, h_depth = h_rgb, h_instance = h_rgb;
+    int frames = 0;
+    for (int p = 0; p < world->graph.position_count(); p += every) {
+      for (int rotation = 0; rotation < 360; rotation += world->protocol.rotate_step_deg) {
+        for (int horizon = world->protocol.horizon_min_deg;
+             horizon <= world->protocol.horizon_max_deg; horizon += world->protocol.look_step_deg) {
+          AgentPose pose;
+          pose.ix = world->graph.position(p).ix;
+          pose.iz = world->graph.position(p).iz;
+          pose.floor_y = world->graph.position(p).floor_y;
+          pose.rotation = rotation;
+          pose.horizon = horizon;
+          const Frame all = r.render(pose, world->protocol, kSensorAll);
+          mismatches += r.render(pose, world->protocol, kSensorRgb).rgb != all.rgb;
+          mismatches += r.render(pose, world->protocol, kSensorDepth).depth != all.depth;
+          mismatches += r.render(pose, world->protocol, kSensorInstance).instance != all.instance;
+          h_rgb = fnv1a(h_rgb, all.rgb.data(), all.rgb.size());
+          h_depth = fnv1a(h_depth, all.depth.data(), all.depth.size() * sizeof(float));
+          h_instance = fnv1a(h_instance, all.instance.data(), all.instance.size() * 4);
+          ++frames;
+        }
+      }
+    }
+    std::printf("%d px, %d frames: rgb %016llx depth %016llx instance %016llx\n", size, frames,
+                (unsigned long long)h_rgb, (unsigned long long)h_depth,
+                (unsigned long long)h_instance);
+  }
+  if (mismatches)
+    std::printf("%d buffers differ between RGB/depth/instance-only and all sensors\n", mismatches);
+  return mismatches ? 1 : 0;
 }
 
 long minor_faults() {
@@ -252,9 +321,19 @@ void BM_VersusBare(benchmark::State& state) {
   state.counters["triangles"] = double(r.stats().triangles);
 }
 
+// CPU time of every thread of the process (the caller's and llvmpipe's
+// rasteriser threads; waiting does not count), ms.
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+
 // Where a frame's time goes (RenderConfig::time_stages: the rasteriser is
 // finished before the read-back), the renderer and the bare loop alternating
-// frame by frame: medians of each stage, ms. submit includes llvmpipe's
+// frame by frame: medians of each stage, ms, and of the CPU time of all the
+// process's threads (cpu_ms, bare_cpu_ms: less disturbed by other processes
+// than wall time, since time spent preempted does not count). submit includes llvmpipe's
 // vertex shading and binning (done in the draw calls), raster its
 // rasterisation and fragment shading (in its rasteriser threads).
 void BM_Stages(benchmark::State& state) {
@@ -263,8 +342,9 @@ void BM_Stages(benchmark::State& state) {
   const unsigned sensors = state.range(1) ? kSensorAll : kSensorRgb;
   r.render(camera, 90.0f, sensors);
   struct Series {
-    std::vector<double> submit, raster, rgb, instance, depth, total;
-    void add(const RenderStats& s, double total_ms) {
+    std::vector<double> submit, raster, rgb, instance, depth, total, cpu;
+    void add(const RenderStats& s, double total_ms, double cpu_ms) {
+      cpu.push_back(cpu_ms);
       submit.push_back(s.submit_ms);
       raster.push_back(s.raster_ms);
       rgb.push_back(s.read_rgb_ms);
@@ -279,13 +359,16 @@ void BM_Stages(benchmark::State& state) {
   };
   std::size_t triangles = 0;
   for (auto _ : state) {
+    const double c0 = process_cpu_ms();
     const auto t0 = Clock::now();
     r.render(camera, 90.0f, sensors);
     const auto t1 = Clock::now();
-    ours.add(r.stats(), ms(t0, t1));
+    const double c1 = process_cpu_ms();
+    ours.add(r.stats(), ms(t0, t1), c1 - c0);
     triangles = r.stats().triangles;
     r.render_bare(camera, 90.0f);
-    bare.add(r.stats(), ms(t1, Clock::now()));
+    const auto t2 = Clock::now();
+    bare.add(r.stats(), ms(t1, t2), process_cpu_ms() - c1);
   }
   auto median = [](std::vector<double>& v) {
     if (v.empty()) return 0.0;
@@ -295,8 +378,13 @@ void BM_Stages(benchmark::State& state) {
   state.counters["frame_ms"] = median(ours.total);
   state.counters["submit_ms"] = median(ours.submit);
   state.counters["raster_ms"] = median(ours.raster);
+  state.counters["read_rgb_ms"] = median(ours.rgb);
+  state.counters["read_instance_ms"] = median(ours.instance);
+  state.counters["read_depth_ms"] = median(ours.depth);
   state.counters["read_ms"] = median(ours.rgb) + median(ours.instance) + median(ours.depth);
+  state.counters["cpu_ms"] = median(ours.cpu);
   state.counters["bare_frame_ms"] = median(bare.total);
+  state.counters["bare_cpu_ms"] = median(bare.cpu);
   state.counters["bare_submit_ms"] = median(bare.submit);
   state.counters["bare_raster_ms"] = median(bare.raster);
   state.counters["bare_read_ms"] = median(bare.rgb);
@@ -329,11 +417,16 @@ int main(int argc, char** argv) {
   std::vector<char*> rest = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    std::string* target = a == "--scene"  ? &datnav::options().scene
-                          : a == "--up"   ? &datnav::options().up
-                          : a == "--pose" ? &datnav::options().pose
-                          : a == "--heap" ? &datnav::options().heap
-                                          : nullptr;
+    std::string* target = a == "--scene"         ? &datnav::options().scene
+                          : a == "--up"          ? &datnav::options().up
+                          : a == "--pose"        ? &datnav::options().pose
+                          : a == "--heap"        ? &datnav::options().heap
+                          : a == "--hash-frames" ? &datnav::options().hash_every
+                                                 : nullptr;
+    if (a == "--no-textures") {
+      datnav::options().no_textures = true;
+      continue;
+    }
     if (!target) {
       rest.push_back(argv[i]);
       continue;
@@ -354,8 +447,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   if (o.heap == "keep") datnav::keep_freed_memory();
+  if (!o.hash_every.empty()) {
+    const int every = std::atoi(o.hash_every.c_str());
+    if (every < 1) {
+      std::fprintf(stderr, "bench_render: --hash-frames needs a positive step\n");
+      return 1;
+    }
+    return datnav::hash_frames(every);
+  }
   benchmark::AddCustomContext("heap", o.heap);
   benchmark::AddCustomContext("scene", o.scene.empty() ? "built-in bench room" : o.scene);
+  benchmark::AddCustomContext("textures", o.no_textures ? "dropped" : "kept");
   int count = static_cast<int>(rest.size());
   argv = rest.data();
   argc = count;
