@@ -184,6 +184,70 @@ TEST(Renderer, SensorsNotAskedForStayEmpty) {
   EXPECT_GT(all.rgb[(32 * 64 + 32) * 3], 100);
 }
 
+// Two textured boxes side by side in front of the camera (yaw 0: +z ahead, the
+// world's -x on the image's right): "Opaque" at x = +0.3 (image left) with an
+// opaque texture, "CutOut" at x = -0.3 (image right) whose texture is
+// transparent in its upper half (uv v < 0.5, image rows above the middle).
+// The opaque one is drawn without a discard (its own shader variant), the
+// cut-out one with it; each sensor reads the same bytes whatever else is asked.
+TEST(Renderer, OpaqueAndCutOutTextures) {
+  Scene scene = make_box_scene({0.3f, 1.5f, 2}, {0.4f, 0.4f, 0.4f});
+  auto texture = [](bool cut_out) {
+    Texture t;
+    t.source = cut_out ? "<cut-out>" : "<opaque>";
+    t.width = t.height = 4;
+    for (int v = 0; v < 4; ++v)
+      for (int u = 0; u < 4; ++u) {
+        const std::uint8_t alpha = cut_out && v < 2 ? 0 : 255;
+        t.rgba.insert(t.rgba.end(), {0, 255, 0, alpha});  // green
+      }
+    return t;
+  };
+  scene.textures = {texture(false), texture(true)};
+  for (int t = 0; t < 2; ++t) {
+    Material m;
+    m.base_color = {1, 1, 1, 1};
+    m.texture = t;
+    scene.materials.push_back(m);
+  }
+  scene.models[1].parts[0].material = 2;  // the box of make_box_scene: opaque texture
+  scene.models.push_back(scene.models[1]);
+  scene.models.back().parts[0].material = 3;
+  for (int model : {1, 2}) {
+    MeshPart& part = scene.models[model].parts[0];
+    part.uvs.clear();
+    for (const Eigen::Vector3f& p : part.positions)  // planar: u from x, v from y (top: 0)
+      part.uvs.emplace_back(0.5f - p.x() / 0.4f, 0.5f + p.y() / 0.4f);
+  }
+  scene.objects[0].id = "Opaque";
+  SceneObject cut_out = scene.objects[0];
+  cut_out.id = "CutOut";
+  cut_out.model = 2;
+  cut_out.transform = Eigen::Translation3f(-0.3f, 1.5f, 2) * Eigen::Affine3f::Identity();
+  scene.objects.push_back(cut_out);
+  scene.compute_bounds();
+  DATNAV_RENDERER(r, scene, config(200));
+  const Frame all = r.render(origin_pose(), protocol());
+  // The near faces (z = 1.8) span columns 73..94 (box 0: world x 0.1..0.5,
+  // right -0.5..-0.1) and 105..126 (box 1), rows 89..110: column 83 sees the
+  // opaque box, column 116 the cut-out one.
+  for (int v : {92, 107}) {
+    EXPECT_EQ(all.instance_at(83, v), 0) << v;
+    const std::uint8_t* px = &all.rgb[(v * 200 + 83) * 3];
+    EXPECT_EQ(px[0], 0);
+    EXPECT_GT(px[1], 100);  // green texture, lit
+    EXPECT_EQ(px[2], 0);
+  }
+  EXPECT_EQ(all.instance_at(116, 107), 1);  // lower half: opaque texels
+  EXPECT_GT(all.rgb[(107 * 200 + 116) * 3 + 1], 100);
+  EXPECT_EQ(all.instance_at(116, 92), kInstanceBackground);  // upper half cut out
+  EXPECT_EQ(all.depth_at(116, 92), 0.0f);
+  EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorRgb).rgb, all.rgb);
+  EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorDepth).depth, all.depth);
+  EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorInstance).instance, all.instance);
+  EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorRgb | kSensorDepth).rgb, all.rgb);
+}
+
 // Timing the stages changes no byte; each buffer read back has its time and
 // the others stay 0; without timing every stage time is 0.
 TEST(Renderer, StageTimesChangeNothingDrawn) {

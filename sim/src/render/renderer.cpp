@@ -4,6 +4,7 @@
 #include "datnav/sim/renderer.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <chrono>
 #include <cmath>
@@ -25,6 +26,54 @@ double ms_since(Clock::time_point& since) {
   return ms;
 }
 
+// The read-back loops run once a frame over every pixel: vectorised (GCC's -O2
+// does not, and -O2 builds are the default) and with an AVX2 clone picked at
+// load time where the CPU has it. Both give the same bytes as scalar code
+// (the same IEEE operations on each pixel).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define DATNAV_PIXEL_LOOP \
+  __attribute__((optimize("tree-vectorize"), target_clones("avx2", "default")))
+#elif defined(__x86_64__) && defined(__clang__)
+#define DATNAV_PIXEL_LOOP __attribute__((target_clones("avx2", "default")))
+#else
+#define DATNAV_PIXEL_LOOP
+#endif
+
+// RGBA rows to RGB rows (glReadPixels' own RGBA -> RGB conversion on llvmpipe
+// is a generic per-pixel path, several times slower than reading RGBA).
+DATNAV_PIXEL_LOOP void rgba_to_rgb(const std::uint8_t* rgba, std::uint8_t* rgb,
+                                   std::size_t pixels) {
+  for (std::size_t i = 0; i < pixels; ++i) {
+    rgb[3 * i + 0] = rgba[4 * i + 0];
+    rgb[3 * i + 1] = rgba[4 * i + 1];
+    rgb[3 * i + 2] = rgba[4 * i + 2];
+  }
+}
+
+// Window depth in [0, 1] to metres along the view axis, 0 where nothing was
+// drawn (d = 1). The division is never by zero (its divisor lies in [2n, 2f]);
+// the mask instead of a branch lets it be vectorised.
+DATNAV_PIXEL_LOOP void perspective_depth_to_metres(float* depth, std::size_t pixels, float n,
+                                                   float f) {
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const float d = depth[i];
+    const float metres = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
+    const std::uint32_t keep = 0u - std::uint32_t(d < 1.0f);
+    depth[i] = std::bit_cast<float>(std::bit_cast<std::uint32_t>(metres) & keep);
+  }
+}
+
+DATNAV_PIXEL_LOOP void orthographic_depth_to_metres(float* depth, std::size_t pixels, float n,
+                                                    float f) {
+  const float scale = f - n;
+  for (std::size_t i = 0; i < pixels; ++i) {
+    const float d = depth[i];
+    const float metres = n + d * scale;
+    const std::uint32_t keep = 0u - std::uint32_t(d < 1.0f);
+    depth[i] = std::bit_cast<float>(std::bit_cast<std::uint32_t>(metres) & keep);
+  }
+}
+
 struct Vertex {
   float position[3];
   float normal[3];
@@ -34,10 +83,15 @@ struct Vertex {
 };
 static_assert(sizeof(Vertex) == 40);
 
-// Two variants (untextured: 3 + 1 varyings; TEXTURED: 6 + 1), since llvmpipe's
-// cost per triangle grows with the varyings. Lighting per vertex: normals turned towards the viewer
-// (meshes from the wild have inconsistent winding; all vertices of a flat face agree), ambient +
-// directional + hemispheric light. Texture alpha below 0.5 is a cut-out.
+// Program variants (Impl::Variant), since llvmpipe's cost per triangle and per
+// fragment grows with the varyings and outputs: untextured (colour: 3
+// varyings), TEXTURED (colour + uv: 5), CUTOUT (textures with alpha: alpha
+// too, and a discard, which costs llvmpipe its early depth test), INSTANCE
+// (the flat instance id and the second colour attachment; left out when the
+// frame reads no instance mask). Lighting per vertex: normals turned towards
+// the viewer (meshes from the wild have inconsistent winding; all vertices of
+// a flat face agree), ambient + directional + hemispheric light. Texture alpha
+// below 0.5 is a cut-out. Every variant computes the same colour, depth and id.
 const char* kVertexShader = R"(
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
@@ -50,13 +104,17 @@ uniform vec3 u_view_dir;
 uniform int u_orthographic;
 uniform vec3 u_light_dir;
 uniform float u_ambient;
-#ifdef TEXTURED
+#ifdef CUTOUT
 out vec4 v_color;
-out vec2 v_uv;
 #else
 out vec3 v_color;
 #endif
+#ifdef TEXTURED
+out vec2 v_uv;
+#endif
+#ifdef INSTANCE
 flat out int v_instance;
+#endif
 void main() {
   gl_Position = u_view_proj * vec4(a_position, 1.0);
   vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - a_position;
@@ -64,37 +122,49 @@ void main() {
   float directional = max(dot(n, u_light_dir), 0.0);
   float hemispheric = 0.5 + 0.5 * n.y;
   float light = u_ambient + (1.0 - u_ambient) * (0.6 * directional + 0.4 * hemispheric);
-#ifdef TEXTURED
+#ifdef CUTOUT
   v_color = vec4(a_color.rgb * light, a_color.a);
-  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
 #else
   v_color = a_color.rgb * light;
 #endif
+#ifdef TEXTURED
+  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
+#endif
+#ifdef INSTANCE
   v_instance = a_instance;
+#endif
 }
 )";
 
 const char* kFragmentShader = R"(
-flat in int v_instance;
 layout(location = 0) out vec4 o_color;
+#ifdef INSTANCE
+flat in int v_instance;
 layout(location = 1) out int o_instance;
+#endif
+#ifdef CUTOUT
+in vec4 v_color;
+#else
+in vec3 v_color;
+#endif
 #ifdef TEXTURED
 uniform sampler2D u_texture;
-in vec4 v_color;
 in vec2 v_uv;
+#endif
 void main() {
+#if defined(CUTOUT)
   vec4 c = v_color * texture(u_texture, v_uv);
   if (c.a < 0.5) discard;
   o_color = vec4(c.rgb, 1.0);
-  o_instance = v_instance;
-}
+#elif defined(TEXTURED)
+  o_color = vec4(v_color * texture(u_texture, v_uv).rgb, 1.0);
 #else
-in vec3 v_color;
-void main() {
   o_color = vec4(v_color, 1.0);
-  o_instance = v_instance;
-}
 #endif
+#ifdef INSTANCE
+  o_instance = v_instance;
+#endif
+}
 )";
 
 const char* kBareVertexShader = R"(
@@ -116,7 +186,8 @@ struct Item {
 };
 
 struct Group {
-  int texture = -1;  // Scene::textures index or -1
+  int texture = -1;     // Scene::textures index or -1
+  bool cutout = false;  // texture or vertex alpha below 1 somewhere: the CUTOUT variant
   GLuint gl_texture = 0;
   std::vector<Item> items;
 };
@@ -187,13 +258,16 @@ struct Renderer::Impl {
   const Scene* scene = nullptr;
   std::size_t scene_triangles = 0;
   GLuint vao = 0, vbo = 0, ibo = 0;
-  // programs[0]: untextured, programs[1]: textured.
+  // Shader variants, indexed by Variant bits (untextured CUTOUT is unused).
+  enum Variant { kTextured = 1, kCutout = 2, kInstance = 4, kVariants = 8 };
   struct Program {
     GLuint id = 0;
     GLint view_proj = -1, eye = -1, view_dir = -1, orthographic = -1, light_dir = -1, ambient = -1,
           texture = -1;
+    int uniforms_frame = -1;  // frame whose uniforms it holds
   };
-  Program programs[2];
+  Program programs[kVariants];
+  int frame_serial = 0;
   GLuint bare_program = 0;
   GLint u_bare_view_proj = -1;
   GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
@@ -211,7 +285,7 @@ struct Renderer::Impl {
   std::vector<Vertex> vertices;  // CPU copy of the vertex buffer
   Frame frame;
   RenderStats stats;
-  std::vector<float> depth_scratch;
+  std::vector<std::uint8_t> rgba_scratch;  // RGB read back as RGBA
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   std::vector<std::uint32_t> indices;  // CPU copy, for the bare loop's index buffer
@@ -324,7 +398,14 @@ struct Renderer::Impl {
     }
     for (auto& [t, index] : group_of) {
       index = int(groups.size());
-      groups.push_back(Group{t, 0, {}});
+      Group g;
+      g.texture = t;
+      // Opaque textures (every texel's alpha 1) never cut out: no discard.
+      if (t >= 0) {
+        const std::vector<std::uint8_t>& rgba = scene->textures[t].rgba;
+        for (std::size_t i = 3; i < rgba.size() && !g.cutout; i += 4) g.cutout = rgba[i] < 255;
+      }
+      groups.push_back(std::move(g));
     }
     vertices.clear();
     indices.clear();
@@ -352,6 +433,7 @@ struct Renderer::Impl {
               v.uv[1] = part.uvs[k].y();
             }
             for (int c = 0; c < 4; ++c) v.color[c] = unorm8(color[c]);
+            if (v.color[3] < 255) g.cutout = true;
             v.instance = o.object >= 0 ? o.object : kInstanceArchitecture;
             vertices.push_back(v);
             item.box.extend(p);
@@ -436,24 +518,19 @@ struct Renderer::Impl {
     gl.Viewport(0, 0, width, height);
     // Attachments no sensor reads are not written (less fill work on llvmpipe).
     set_draw_mask(((sensors & kSensorRgb) ? 1 : 0) | ((sensors & kSensorInstance) ? 2 : 0));
+    const bool draw_rgb = sensors & kSensorRgb, draw_instance = sensors & kSensorInstance;
     const float clear[] = {config.clear_color.x(), config.clear_color.y(), config.clear_color.z(),
                            1.0f};
     const GLint clear_instance[] = {kInstanceBackground, 0, 0, 0};
     const float clear_depth = 1.0f;
-    gl.ClearBufferfv(GL_COLOR, 0, clear);
-    gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
+    // Buffers no sensor reads are neither drawn nor cleared.
+    if (draw_rgb) gl.ClearBufferfv(GL_COLOR, 0, clear);
+    if (draw_instance) gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
     gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
     const Eigen::Vector3f light = config.light_direction.normalized();
-    for (const Program& p : programs) {
-      gl.UseProgram(p.id);
-      gl.UniformMatrix4fv(p.view_proj, 1, GL_FALSE, view_proj.data());
-      gl.Uniform3fv(p.eye, 1, camera.position.data());
-      gl.Uniform3fv(p.view_dir, 1, camera.forward.data());
-      gl.Uniform1i(p.orthographic, ortho ? 1 : 0);
-      gl.Uniform3fv(p.light_dir, 1, light.data());
-      gl.Uniform1f(p.ambient, config.ambient);
-    }
-    int bound = 1;  // programs[1] is in use after the loop
+    ++frame_serial;
+    const int instance_bit = draw_instance ? kInstance : 0;
+    int bound = -1;
     gl.BindVertexArray(vao);
     stats = {};
     drawn.assign(scene->objects.size(), 0);
@@ -470,9 +547,22 @@ struct Renderer::Impl {
         if (item.object >= 0) drawn[item.object] = 1;
       }
       if (counts.empty()) continue;
-      const int textured = g.texture >= 0 ? 1 : 0;
-      if (textured != bound) gl.UseProgram(programs[bound = textured].id);
-      if (textured) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+      const int variant =
+          (g.texture >= 0 ? kTextured | (g.cutout ? kCutout : 0) : 0) | instance_bit;
+      if (variant != bound) {
+        Program& p = programs[bound = variant];
+        gl.UseProgram(p.id);
+        if (p.uniforms_frame != frame_serial) {  // uniforms set once a frame, where used
+          p.uniforms_frame = frame_serial;
+          gl.UniformMatrix4fv(p.view_proj, 1, GL_FALSE, view_proj.data());
+          gl.Uniform3fv(p.eye, 1, camera.position.data());
+          gl.Uniform3fv(p.view_dir, 1, camera.forward.data());
+          gl.Uniform1i(p.orthographic, ortho ? 1 : 0);
+          gl.Uniform3fv(p.light_dir, 1, light.data());
+          gl.Uniform1f(p.ambient, config.ambient);
+        }
+      }
+      if (g.texture >= 0) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
       gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
                            GLsizei(counts.size()));
       ++stats.draw_calls;
@@ -495,8 +585,10 @@ struct Renderer::Impl {
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
     if (sensors & kSensorRgb) {
       frame.rgb.resize(pixels * 3);
+      rgba_scratch.resize(pixels * 4);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
-      gl.ReadPixels(0, 0, width, height, GL_RGB, GL_UNSIGNED_BYTE, frame.rgb.data());
+      gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba_scratch.data());
+      rgba_to_rgb(rgba_scratch.data(), frame.rgb.data(), pixels);
       if (timed) stats.read_rgb_ms = ms_since(stage_start);
     } else {
       frame.rgb.clear();
@@ -512,23 +604,10 @@ struct Renderer::Impl {
     if (sensors & kSensorDepth) {
       frame.depth.resize(pixels);
       gl.ReadPixels(0, 0, width, height, GL_DEPTH_COMPONENT, GL_FLOAT, frame.depth.data());
-      // Window depth in [0, 1] to metres along the view axis, 0 where nothing
-      // was drawn; branch-free so that the compiler vectorises it.
-      float* depth = frame.depth.data();
-      if (ortho) {
-        const float scale = f - n;
-        for (std::size_t i = 0; i < pixels; ++i) {
-          const float d = depth[i];
-          depth[i] = d >= 1.0f ? 0.0f : n + d * scale;
-        }
-      } else {
-        // The same operations as before it was vectorised: the same bytes.
-        for (std::size_t i = 0; i < pixels; ++i) {
-          const float d = depth[i];
-          const float metres = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
-          depth[i] = d >= 1.0f ? 0.0f : metres;
-        }
-      }
+      if (ortho)
+        orthographic_depth_to_metres(frame.depth.data(), pixels, n, f);
+      else
+        perspective_depth_to_metres(frame.depth.data(), pixels, n, f);
       if (timed) stats.read_depth_ms = ms_since(stage_start);
     } else {
       frame.depth.clear();
@@ -551,11 +630,14 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
   if (const std::string missing = impl->gl.load(impl->context); !missing.empty())
     return make_error("renderer", "OpenGL entry point " + missing + " not found");
   Impl& r = *impl;
-  for (int textured = 0; textured < 2; ++textured) {
-    Impl::Program& p = r.programs[textured];
-    const char* header =
-        textured ? "#version 330 core\n#define TEXTURED 1\n" : "#version 330 core\n";
-    if (auto e = r.compile(header, kVertexShader, kFragmentShader, p.id); !e.empty())
+  for (int variant = 0; variant < Impl::kVariants; ++variant) {
+    if ((variant & Impl::kCutout) && !(variant & Impl::kTextured)) continue;
+    Impl::Program& p = r.programs[variant];
+    std::string header = "#version 330 core\n";
+    if (variant & Impl::kTextured) header += "#define TEXTURED 1\n";
+    if (variant & Impl::kCutout) header += "#define CUTOUT 1\n";
+    if (variant & Impl::kInstance) header += "#define INSTANCE 1\n";
+    if (auto e = r.compile(header.c_str(), kVertexShader, kFragmentShader, p.id); !e.empty())
       return make_error("renderer", e);
     p.view_proj = r.gl.GetUniformLocation(p.id, "u_view_proj");
     p.eye = r.gl.GetUniformLocation(p.id, "u_eye");
