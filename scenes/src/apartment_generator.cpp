@@ -259,7 +259,8 @@ void add_box(Scene& scene, const std::string& name, const V& size, const V& cent
 
 // Floor, ceiling and the room's half of every wall around it (kHalfWall
 // thick), with each doorway cut through floor to kDoorHeight. `material` and
-// `metres`: floor, wall, ceiling (metres as for add_box).
+// `metres`: floor, wall, ceiling (metres as for add_box). The wall pieces of
+// a room are one model (one mesh file, its texture embedded once).
 void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, const V& origin,
                     const int (&material)[3], const float (&metres)[3]) {
   const float w = p.width, d = p.depth, h = p.height, t = kHalfWall;
@@ -267,6 +268,8 @@ void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, co
           origin + V(w / 2, -kSlab / 2, d / 2), material[0], metres[0]);
   add_box(scene, name + "_ceiling", V(w + 2 * t, kSlab, d + 2 * t),
           origin + V(w / 2, h + kSlab / 2, d / 2), material[2], metres[2]);
+  MeshPart walls;
+  walls.material = material[1];
   for (int wall = 0; wall < 4; ++wall) {
     // Along-wall span: x for walls 0 and 2 (corners included), z for 1 and 3.
     const bool along_x = wall % 2 == 0;
@@ -276,7 +279,7 @@ void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, co
       if (o.wall == wall) gaps.emplace_back(o.s0, o.s1);
     }
     std::sort(gaps.begin(), gaps.end());
-    auto piece = [&](float s0, float s1, float y0, float y1, const char* what) {
+    auto piece = [&](float s0, float s1, float y0, float y1) {
       if (s1 - s0 < 1e-4f || y1 - y0 < 1e-4f) return;
       const float s = (s0 + s1) / 2, len = s1 - s0, y = (y0 + y1) / 2, hy = y1 - y0;
       V size, centre;
@@ -294,18 +297,30 @@ void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, co
           size = V(t, hy, len), centre = V(-t / 2, y, s);
           break;
       }
-      char label[64];
-      std::snprintf(label, sizeof label, "_wall%d_%s%.2f", wall, what, s0);
-      add_box(scene, name + label, size, origin + centre, material[1], metres[1]);
+      MeshPart box = std::move(make_box_model(size, centre, material[1]).parts[0]);
+      const auto base = static_cast<std::uint32_t>(walls.positions.size());
+      walls.positions.insert(walls.positions.end(), box.positions.begin(), box.positions.end());
+      walls.normals.insert(walls.normals.end(), box.normals.begin(), box.normals.end());
+      for (const auto index : box.indices) walls.indices.push_back(base + index);
     };
     float s = lo;
     for (const auto& [g0, g1] : gaps) {
-      piece(s, g0, 0, h, "");
-      piece(g0, g1, kDoorHeight, h, "lintel");
+      piece(s, g0, 0, h);
+      piece(g0, g1, kDoorHeight, h);  // the lintel
       s = g1;
     }
-    piece(s, hi, 0, h, "");
+    piece(s, hi, 0, h);
   }
+  if (metres[1] > 0) planar_uvs(walls, origin, metres[1]);
+  Model model;
+  model.source = name + "_walls";
+  model.parts.push_back(std::move(walls));
+  for (const auto& q : model.parts[0].positions) model.bounds.extend(q);
+  scene.models.push_back(std::move(model));
+  ArchitecturePiece a;
+  a.model = static_cast<int>(scene.models.size()) - 1;
+  a.transform = Eigen::Translation3f(origin);
+  scene.architecture.push_back(a);
 }
 
 struct Failure {

@@ -187,7 +187,7 @@ TEST(ApartmentGenerator, TexturedRoomsAndTheSameLayoutWithoutTextures) {
     }
   }
   EXPECT_EQ(floors, static_cast<int>(textured->rooms.size()));
-  EXPECT_GE(walls, 4 * static_cast<int>(textured->rooms.size()));
+  EXPECT_EQ(walls, static_cast<int>(textured->rooms.size())) << "one wall model a room";
   EXPECT_EQ(shell_textures.size(), 2 * textured->rooms.size()) << "a floor and a wall each";
   c.textures = false;
   auto plain = generate_apartment(*pack, c);
