@@ -53,12 +53,13 @@ Region flood_fill(const PhysicsWorld& world, const ProtocolConfig& config,
   return region;
 }
 
-// Floor heights at a grid cell where the capsule fits, lowest first.
+// Floor heights where the capsule fits among a column's ray hits (sorted by
+// fraction, top down), lowest first.
 std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolConfig& config,
-                                    float x, float z, float top, float bottom) {
+                                    const std::vector<RayHit>& column) {
   std::vector<float> heights;
   const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
-  for (const RayHit& hit : world.ray_cast_all({x, top, z}, {x, bottom, z})) {
+  for (const RayHit& hit : column) {
     if (hit.normal.y() < min_up) continue;  // walls and undersides (ceilings, slabs) are not floor
     if (!heights.empty() && std::abs(heights.back() - hit.point.y()) < 1e-3f) continue;
     if (world.capsule_fits(hit.point)) heights.push_back(hit.point.y());
@@ -67,16 +68,24 @@ std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolCon
   return heights;
 }
 
+// Floor heights at a grid cell where the capsule fits, lowest first.
+std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolConfig& config,
+                                    float x, float z, float top, float bottom) {
+  return standing_heights(world, config, world.ray_cast_all({x, top, z}, {x, bottom, z}));
+}
+
 // The floor height NavGraph::build(start) stands on at cell (ix, iz): the
 // lowest upward surface of the column, when the capsule fits there (a start
 // under a table is refused, not put on the table top); nullopt otherwise.
 std::optional<float> start_height(const PhysicsWorld& world, const ProtocolConfig& config, int ix,
                                   int iz, float top, float bottom) {
   const float g = config.grid_size;
-  const auto heights = standing_heights(world, config, ix * g, iz * g, top, bottom);
+  const std::vector<RayHit> column =
+      world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g});
+  const auto heights = standing_heights(world, config, column);
   const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
   float lowest = std::numeric_limits<float>::infinity();
-  for (const RayHit& hit : world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g})) {
+  for (const RayHit& hit : column) {
     if (hit.normal.y() >= min_up) lowest = std::min(lowest, hit.point.y());
   }
   if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) return std::nullopt;

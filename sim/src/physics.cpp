@@ -5,7 +5,12 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <mutex>
+#include <unordered_map>
 
 namespace datnav {
 namespace {
@@ -13,14 +18,46 @@ namespace {
 btVector3 bt(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
 Eigen::Vector3f eig(const btVector3& v) { return {float(v.x()), float(v.y()), float(v.z())}; }
 
+// Whether any contact penetrates; once one does, the other objects are
+// skipped (the answer cannot change).
 struct PenetrationCallback : btCollisionWorld::ContactResultCallback {
   bool touching = false;
+  bool needsCollision(btBroadphaseProxy* proxy) const override {
+    return !touching && btCollisionWorld::ContactResultCallback::needsCollision(proxy);
+  }
   btScalar addSingleResult(btManifoldPoint& point, const btCollisionObjectWrapper*, int, int,
                            const btCollisionObjectWrapper*, int, int) override {
     if (point.getDistance() < 0) touching = true;
     return 0;
   }
 };
+
+// Whether a sweep hits anything at all: the first hit sets the closest
+// fraction to 0, at which Bullet stops visiting further objects. Bullet
+// reports a first hit exactly when its closest-hit callback would report
+// one, so the answer is the same, without searching the rest for a closer one.
+struct AnyConvexHit : btCollisionWorld::ConvexResultCallback {
+  btScalar addSingleResult(btCollisionWorld::LocalConvexResult&, bool) override {
+    m_closestHitFraction = 0;
+    return 0;
+  }
+};
+
+// A capsule sweep's end points, bit for bit.
+using SweepKey = std::array<std::uint32_t, 6>;
+struct SweepKeyHash {
+  std::size_t operator()(const SweepKey& k) const {
+    std::uint64_t h = 14695981039346656037ull;
+    for (std::uint32_t v : k) h = (h ^ v) * 1099511628211ull;
+    return std::size_t(h);
+  }
+};
+SweepKey sweep_key(const Eigen::Vector3f& from, const Eigen::Vector3f& to) {
+  SweepKey k;
+  std::memcpy(k.data(), from.data(), 3 * sizeof(float));
+  std::memcpy(k.data() + 3, to.data(), 3 * sizeof(float));
+  return k;
+}
 
 }  // namespace
 
@@ -42,6 +79,12 @@ struct PhysicsWorld::Impl {
   btCollisionObject capsule_object;
   float capsule_centre_height = 0;  // above the floor point, m
   Eigen::AlignedBox3f bounds;
+  // Sweep results already computed (the same grid moves are tested by
+  // survey_floor() and again by NavGraph::build(), and by every episode's
+  // MoveAhead); cleared when simulate() moves the dynamic objects.
+  std::mutex sweeps_mutex;
+  std::unordered_map<SweepKey, bool, SweepKeyHash> sweeps;
+  static constexpr std::size_t kMaxSweeps = 1 << 18;  // then it starts again
 
   ~Impl() {
     for (auto& b : bodies) world.removeRigidBody(b.get());
@@ -162,14 +205,23 @@ bool PhysicsWorld::capsule_fits(const Eigen::Vector3f& floor) const {
 
 bool PhysicsWorld::capsule_sweep_free(const Eigen::Vector3f& from,
                                       const Eigen::Vector3f& to) const {
+  const SweepKey key = sweep_key(from, to);
+  {
+    std::lock_guard<std::mutex> lock(impl_->sweeps_mutex);
+    if (const auto it = impl_->sweeps.find(key); it != impl_->sweeps.end()) return it->second;
+  }
   const Eigen::Vector3f lift(0, impl_->capsule_centre_height, 0);
   btTransform a = btTransform::getIdentity();
   btTransform b = btTransform::getIdentity();
   a.setOrigin(bt(from + lift));
   b.setOrigin(bt(to + lift));
-  btCollisionWorld::ClosestConvexResultCallback callback(a.getOrigin(), b.getOrigin());
+  AnyConvexHit callback;
   impl_->world.convexSweepTest(impl_->capsule.get(), a, b, callback, 0);
-  return !callback.hasHit();
+  const bool free = !callback.hasHit();
+  std::lock_guard<std::mutex> lock(impl_->sweeps_mutex);
+  if (impl_->sweeps.size() >= Impl::kMaxSweeps) impl_->sweeps.clear();
+  impl_->sweeps.emplace(key, free);
+  return free;
 }
 
 std::optional<RayHit> PhysicsWorld::ray_cast(const Eigen::Vector3f& from,
@@ -206,6 +258,10 @@ std::vector<RayHit> PhysicsWorld::ray_cast_all(const Eigen::Vector3f& from,
 }
 
 void PhysicsWorld::simulate(float seconds, float time_step) {
+  {
+    std::lock_guard<std::mutex> lock(impl_->sweeps_mutex);
+    impl_->sweeps.clear();
+  }
   const int steps = std::max(1, static_cast<int>(std::lround(seconds / time_step)));
   for (int i = 0; i < steps; ++i) impl_->world.stepSimulation(time_step, 0, time_step);
 }
