@@ -11,6 +11,7 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/scenes/shell_textures.h"
 #include "datnav/sim/categories.h"
 #include "datnav/sim/motion.h"
@@ -200,6 +201,37 @@ TEST(ApartmentGenerator, TexturedRoomsAndTheSameLayoutWithoutTextures) {
     EXPECT_TRUE(
         plain->scene.objects[i].transform.isApprox(textured->scene.objects[i].transform, 1e-5f));
   }
+}
+
+// With the Sweet Home 3D pack: the 13 targets (11 of them real models) are
+// there and seen, and the textured shells are written and load back.
+TEST(ApartmentGenerator, Sh3dApartmentHoldsEveryRobothorTarget) {
+  if (sh3d_archives().empty()) GTEST_SKIP() << "sweethome3d-furniture is not installed";
+  auto pack = make_sh3d_pack(kSh3dFurnitureDir);
+  ASSERT_TRUE(pack) << pack.error().message;
+  ApartmentConfig c;
+  c.floorplan = 61;
+  auto a = generate_apartment(**pack, c);
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_EQ(a->targets.size(), 13u);
+  for (const auto& t : a->targets) EXPECT_GT(t.states_seeing, 0) << t.category;
+  std::set<std::string> real;
+  for (std::size_t i = 0; i < a->scene.objects.size(); ++i) {
+    const std::string& category = a->scene.objects[i].category;
+    if (robothor_target_set().contains(category) &&
+        a->object_source[i].find("sweethome3d-furniture") == 0)
+      real.insert(category);
+  }
+  EXPECT_GE(real.size(), 11u) << "all but Apple and BaseballBat";
+  EXPECT_FALSE(real.count("Apple") || real.count("BaseballBat"));
+  const fs::path dir = temp_dir("sh3d");
+  auto written = write_apartment(*a, dir.string());
+  ASSERT_TRUE(written) << written.error().message;
+  auto world = open_world(*written);
+  ASSERT_TRUE(world) << world.error().message;
+  EXPECT_TRUE(summarize(**world).missing_targets.empty());
+  EXPECT_GE((*world)->scene->textures.size(), 2 * a->rooms.size());
+  fs::remove_all(dir);
 }
 
 // The wall between two rooms, probed with the agent's own capsule and
