@@ -68,28 +68,50 @@ std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolCon
   return heights;
 }
 
-// Floor heights at a grid cell where the capsule fits, lowest first.
-std::vector<float> standing_heights(const PhysicsWorld& world, const ProtocolConfig& config,
-                                    float x, float z, float top, float bottom) {
-  return standing_heights(world, config, world.ray_cast_all({x, top, z}, {x, bottom, z}));
+// A grid cell's column: every ray hit from `top` down to `bottom`, and the
+// floor heights where the capsule fits, lowest first.
+struct Column {
+  std::vector<RayHit> hits;
+  std::vector<float> heights;
+};
+
+Column cast_column(const PhysicsWorld& world, const ProtocolConfig& config, int ix, int iz,
+                   float top, float bottom) {
+  const float g = config.grid_size;
+  Column column;
+  column.hits = world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g});
+  column.heights = standing_heights(world, config, column.hits);
+  return column;
 }
 
-// The floor height NavGraph::build(start) stands on at cell (ix, iz): the
-// lowest upward surface of the column, when the capsule fits there (a start
-// under a table is refused, not put on the table top); nullopt otherwise.
-std::optional<float> start_height(const PhysicsWorld& world, const ProtocolConfig& config, int ix,
-                                  int iz, float top, float bottom) {
-  const float g = config.grid_size;
-  const std::vector<RayHit> column =
-      world.ray_cast_all({ix * g, top, iz * g}, {ix * g, bottom, iz * g});
-  const auto heights = standing_heights(world, config, column);
+// Columns cast once in one survey: survey_regions() casts every column of the
+// bounds, and survey_floor() looks for starts in the same ones.
+struct Columns {
+  const PhysicsWorld& world;
+  const ProtocolConfig& config;
+  float top, bottom;
+  std::map<std::pair<int, int>, Column> cast;
+  const Column& at(int ix, int iz) {
+    auto it = cast.find({ix, iz});
+    if (it == cast.end())
+      it = cast.emplace(std::make_pair(ix, iz), cast_column(world, config, ix, iz, top, bottom))
+               .first;
+    return it->second;
+  }
+};
+
+// The floor height NavGraph::build(start) stands on at a cell with this
+// column: the lowest upward surface of the column, when the capsule fits there
+// (a start under a table is refused, not put on the table top); nullopt otherwise.
+std::optional<float> start_height(const ProtocolConfig& config, const Column& column) {
   const float min_up = std::cos(config.max_floor_slope_deg * float(M_PI) / 180.0f);
   float lowest = std::numeric_limits<float>::infinity();
-  for (const RayHit& hit : column) {
+  for (const RayHit& hit : column.hits) {
     if (hit.normal.y() >= min_up) lowest = std::min(lowest, hit.point.y());
   }
-  if (heights.empty() || std::abs(heights.front() - lowest) > 1e-3f) return std::nullopt;
-  return heights.front();
+  if (column.heights.empty() || std::abs(column.heights.front() - lowest) > 1e-3f)
+    return std::nullopt;
+  return column.heights.front();
 }
 
 // Every region of the scene, flood-filled from every (cell, floor height)
@@ -101,12 +123,10 @@ struct Survey {
   std::vector<std::size_t> order;
 };
 
-Survey survey_regions(const PhysicsWorld& world, const ProtocolConfig& config) {
+Survey survey_regions(const PhysicsWorld& world, const ProtocolConfig& config, Columns& columns) {
   Survey survey;
   const Eigen::AlignedBox3f bounds = world.bounds();
   const float g = config.grid_size;
-  const float top = bounds.max().y() + 1.0f;
-  const float bottom = bounds.min().y() - 1.0f;
   // Regions are claimed per level, so a roof over the room does not hide the room.
   std::map<std::pair<int, int>, std::vector<float>> claimed;
   auto is_claimed = [&](int ix, int iz, float y) {
@@ -122,7 +142,7 @@ Survey survey_regions(const PhysicsWorld& world, const ProtocolConfig& config) {
   const int z1 = static_cast<int>(std::floor(bounds.max().z() / g));
   for (int ix = x0; ix <= x1; ++ix) {
     for (int iz = z0; iz <= z1; ++iz) {
-      for (float y : standing_heights(world, config, ix * g, iz * g, top, bottom)) {
+      for (float y : columns.at(ix, iz).heights) {
         if (is_claimed(ix, iz, y)) continue;
         regions.push_back(flood_fill(world, config, {ix, iz, y}));
         for (const auto& cell : regions.back().cells)
@@ -185,14 +205,13 @@ Expected<FloorSurvey> survey_floor(const PhysicsWorld& world, const ProtocolConf
   }
   const Eigen::AlignedBox3f bounds = world.bounds();
   if (bounds.isEmpty()) return make_error("scene", "has no collision geometry");
-  Survey survey = survey_regions(world, config);
+  Columns columns{world, config, bounds.max().y() + 1.0f, bounds.min().y() - 1.0f, {}};
+  Survey survey = survey_regions(world, config, columns);
   if (survey.regions.empty()) {
     return make_error("scene",
                       "no navigable floor: no upward surface where the agent's capsule fits");
   }
   const float g = config.grid_size;
-  const float top = bounds.max().y() + 1.0f;
-  const float bottom = bounds.min().y() - 1.0f;
   FloorSurvey out;
   // A region seeded on a ledge level with another floor (a wall top flush with
   // a roof) floods that floor again: it is listed once, where it comes first.
@@ -228,7 +247,7 @@ Expected<FloorSurvey> survey_floor(const PhysicsWorld& world, const ProtocolConf
     std::sort(candidates.begin(), candidates.end(), [&](int a, int b) { return key(a) < key(b); });
     for (int c : candidates) {
       const GridPosition& cell = r.cells[c];
-      const auto h = start_height(world, config, cell.ix, cell.iz, top, bottom);
+      const auto h = start_height(config, columns.at(cell.ix, cell.iz));
       if (h && std::abs(*h - cell.floor_y) <= 1e-3f) {
         info.start = Eigen::Vector2f(cell.ix * g, cell.iz * g);
         info.seed = cell;
@@ -254,7 +273,7 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
   if (start) {
     const int ix = static_cast<int>(std::lround(start->x() / g));
     const int iz = static_cast<int>(std::lround(start->y() / g));
-    const auto height = start_height(world, config, ix, iz, top, bottom);
+    const auto height = start_height(config, cast_column(world, config, ix, iz, top, bottom));
     if (!height) {
       char where[96];
       std::snprintf(where, sizeof where, "start (%.2f, %.2f)", ix * g, iz * g);
@@ -263,7 +282,8 @@ Expected<NavGraph> NavGraph::build(const PhysicsWorld& world, const ProtocolConf
     }
     best = flood_fill(world, config, {ix, iz, *height});
   } else {
-    Survey survey = survey_regions(world, config);
+    Columns columns{world, config, top, bottom, {}};
+    Survey survey = survey_regions(world, config, columns);
     if (survey.regions.empty()) {
       return make_error("scene",
                         "no navigable floor: no upward surface where the agent's capsule fits");

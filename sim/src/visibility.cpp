@@ -50,6 +50,47 @@ std::vector<Eigen::Vector3f> surface_samples(const Scene& scene, int object, int
   return points;
 }
 
+// What the ray from a camera position to each surface sample of one object
+// hit: 1 the object, 0 something else or nothing, -1 not cast yet. The ray
+// depends only on the camera position and the sample, so every heading and
+// horizon at a grid position shares it (states_seeing).
+using SampleRays = std::vector<std::int8_t>;
+
+// is_visible() for one object's samples, casting only the rays `rays` does not
+// know yet (every ray when it is null).
+bool visible_from(const PhysicsWorld& world, const CameraFrame& cam, const ProtocolConfig& protocol,
+                  const VisibilityConfig& config, const std::vector<Eigen::Vector3f>& samples,
+                  const Eigen::Vector3f& centre, float radius, int object, SampleRays* rays) {
+  const float max_distance = protocol.visibility_distance;
+  if ((centre - cam.position).norm() - radius > max_distance) return false;
+  const float half_v = 0.5f * protocol.vertical_fov_deg * kDegToRad;
+  const float half_h = std::atan(protocol.aspect * std::tan(half_v));
+  const float margin = config.frustum_margin_deg * kDegToRad;
+  const float tan_v = std::tan(half_v - margin);
+  const float tan_h = std::tan(half_h - margin);
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const Eigen::Vector3f& p = samples[k];
+    const Eigen::Vector3f d = p - cam.position;
+    const float depth = d.dot(cam.forward);
+    if (depth <= 1e-3f) continue;
+    if (std::abs(d.dot(cam.right)) > depth * tan_h || std::abs(d.dot(cam.up)) > depth * tan_v)
+      continue;
+    if (rays && (*rays)[k] >= 0) {
+      if ((*rays)[k] == 1) return true;
+      continue;
+    }
+    // Rays stop at the success radius, so a hit on the object is within it.
+    const float length = d.norm();
+    const Eigen::Vector3f end =
+        cam.position + d * (std::min(length + 0.02f, max_distance) / length);
+    const auto hit = world.ray_cast(cam.position, end);
+    const bool seen = hit && hit->object == object;
+    if (rays) (*rays)[k] = seen ? 1 : 0;
+    if (seen) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 CameraFrame camera_frame(const AgentPose& pose, const ProtocolConfig& config) {
@@ -77,28 +118,8 @@ VisibilityOracle::VisibilityOracle(const Scene& scene, const ProtocolConfig& pro
 
 bool VisibilityOracle::is_visible(const PhysicsWorld& world, const AgentPose& pose,
                                   int object) const {
-  const CameraFrame cam = camera_frame(pose, protocol_);
-  const float max_distance = protocol_.visibility_distance;
-  if ((centre_[object] - cam.position).norm() - radius_[object] > max_distance) return false;
-  const float half_v = 0.5f * protocol_.vertical_fov_deg * kDegToRad;
-  const float half_h = std::atan(protocol_.aspect * std::tan(half_v));
-  const float margin = config_.frustum_margin_deg * kDegToRad;
-  const float tan_v = std::tan(half_v - margin);
-  const float tan_h = std::tan(half_h - margin);
-  for (const Eigen::Vector3f& p : samples_[object]) {
-    const Eigen::Vector3f d = p - cam.position;
-    const float depth = d.dot(cam.forward);
-    if (depth <= 1e-3f) continue;
-    if (std::abs(d.dot(cam.right)) > depth * tan_h || std::abs(d.dot(cam.up)) > depth * tan_v)
-      continue;
-    // Rays stop at the success radius, so a hit on the object is within it.
-    const float length = d.norm();
-    const Eigen::Vector3f end =
-        cam.position + d * (std::min(length + 0.02f, max_distance) / length);
-    const auto hit = world.ray_cast(cam.position, end);
-    if (hit && hit->object == object) return true;
-  }
-  return false;
+  return visible_from(world, camera_frame(pose, protocol_), protocol_, config_, samples_[object],
+                      centre_[object], radius_[object], object, nullptr);
 }
 
 std::vector<int> VisibilityOracle::visible_objects(const PhysicsWorld& world,
@@ -129,11 +150,15 @@ std::vector<std::uint8_t> VisibilityOracle::states_seeing(const PhysicsWorld& wo
         near.push_back(o);
     }
     if (near.empty()) continue;
+    std::vector<SampleRays> rays(near.size());
+    for (std::size_t i = 0; i < near.size(); ++i) rays[i].assign(samples_[near[i]].size(), -1);
     for (int k = 0; k < per_position; ++k) {
       const int state = p * per_position + k;
-      const AgentPose pose = graph.pose(state);
-      for (int o : near) {
-        if (is_visible(world, pose, o)) {
+      const CameraFrame cam = camera_frame(graph.pose(state), protocol_);
+      for (std::size_t i = 0; i < near.size(); ++i) {
+        const int o = near[i];
+        if (visible_from(world, cam, protocol_, config_, samples_[o], centre_[o], radius_[o], o,
+                         &rays[i])) {
           goal[state] = 1;
           break;
         }
