@@ -40,6 +40,24 @@ class NavGraphTest : public ::testing::Test {
   std::unique_ptr<World> world_;
 };
 
+// PhysicsWorld keeps capsule sweep results, so a second flood fill on the same
+// world (survey_floor() after NavGraph::build(), as scene-info does) answers
+// from them: the graph must be the one a fresh world gives, move for move.
+TEST_F(NavGraphTest, AGraphBuiltAgainIsTheSame) {
+  ASSERT_TRUE(survey_floor(world_->physics, world_->protocol).ok());
+  auto again = NavGraph::build(world_->physics, world_->protocol, world_->scene->agent_start);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  const NavGraph& first = world_->graph;
+  ASSERT_EQ(again->state_count(), first.state_count());
+  for (int p = 0; p < first.position_count(); ++p) {
+    EXPECT_EQ(again->position(p).ix, first.position(p).ix);
+    EXPECT_EQ(again->position(p).iz, first.position(p).iz);
+    EXPECT_EQ(again->position(p).floor_y, first.position(p).floor_y);
+  }
+  for (int s = 0; s < first.state_count(); ++s)
+    ASSERT_EQ(again->next(s, Action::MoveAhead), first.next(s, Action::MoveAhead)) << s;
+}
+
 // Independent model of the hand room: a cell is free when its centre is at
 // least 0.2 m from every footprint and the walls; a move is free when the
 // densely sampled segment keeps 0.2 m from every footprint.
