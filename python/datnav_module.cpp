@@ -123,17 +123,22 @@ Action parse_action_object(const py::handle& action) {
   return static_cast<Action>(value);
 }
 
-int parse_target(const py::handle& target) {
+// A target of the environment's target set, by name or row.
+int parse_target(const py::handle& target, const TargetSet& set) {
+  const std::string last = std::to_string(set.size() - 1);
   if (py::isinstance<py::str>(target)) {
     const std::string name = target.cast<std::string>();
-    if (auto t = target_category_index(name)) return *t;
+    if (auto t = set.index(name)) return *t;
     const std::string guess = suggest_category(name);
-    raise("target \"" + name + "\"", "not one of the 22 target categories" +
-                                         (guess.empty() ? "" : " (did you mean " + guess + "?)"));
+    raise("target \"" + name + "\"",
+          "not one of the " + std::to_string(set.size()) + " categories of the " +
+              std::string(set.name) + " target set" +
+              (guess.empty() || !set.contains(guess) ? "" : " (did you mean " + guess + "?)"));
   }
-  const long value = index_value(target, "target", "expected a category name or index 0..21");
-  if (value < 0 || value >= kNumTargetCategories)
-    raise("target " + std::to_string(value), "out of range; expected 0..21 or a category name");
+  const long value = index_value(target, "target", "expected a category name or index 0.." + last);
+  if (value < 0 || value >= set.size())
+    raise("target " + std::to_string(value),
+          "out of range; expected 0.." + last + " or a category name");
   return static_cast<int>(value);
 }
 
@@ -192,14 +197,16 @@ class EnvCore {
   // keyed by (seed, reset count), so the same seed gives the same episodes.
   void reset_random() {
     if (candidates_.empty()) {
+      const TargetSet& set = env_->target_set();
       std::vector<int> pool;
-      if (auto type = parse_room_type(env_->room_type())) {
-        for (auto name : targets_of(*type)) pool.push_back(*target_category_index(name));
-      } else {
-        for (int c = 0; c < kNumTargetCategories; ++c) pool.push_back(c);
+      for (auto name : targets_of_room_type(env_->room_type())) {
+        if (auto t = set.index(name)) pool.push_back(*t);
+      }
+      if (pool.empty()) {
+        for (int c = 0; c < set.size(); ++c) pool.push_back(c);
       }
       for (int c : pool) {
-        const auto& goal = env_->goal_states(std::string(target_categories()[c]));
+        const auto& goal = env_->goal_states(std::string(set[c]));
         std::vector<int> distance = distances_to_goal(*env_, goal);
         std::vector<int> starts;
         for (int s = 0; s < static_cast<int>(distance.size()); ++s)
@@ -255,9 +262,11 @@ class EnvCore {
 struct ObsLayout {
   bool rgb = false, depth = false, instance = false, features = false;
   int width = 0, height = 0, feature_count = 0;
+  int rows = 0;  // detector rows: the size of the scene's target set
 
   static ObsLayout of(const Observation& o) {
     ObsLayout l;
+    l.rows = static_cast<int>(o.detections.size());
     l.rgb = o.rgb != nullptr;
     l.depth = o.depth != nullptr;
     l.instance = o.instance != nullptr;
@@ -287,7 +296,7 @@ struct ObsArrays {
     return tail;
   }
   ObsArrays(const ObsLayout& l, int batch)
-      : detections(shape(batch, {kNumTargetCategories, kDetectionColumns})),
+      : detections(shape(batch, {l.rows, kDetectionColumns})),
         pose(shape(batch, {4})),
         target(shape(batch, {})),
         step(shape(batch, {})),
@@ -351,8 +360,8 @@ void write_observation(const Observation& o, const ObsLayout& l, const ObsArrays
   if (p.features && o.features)
     std::memcpy(p.features + std::size_t(b) * l.feature_count, o.features,
                 std::size_t(l.feature_count) * sizeof(float));
-  float* det = p.detections + std::size_t(b) * kNumTargetCategories * kDetectionColumns;
-  for (int c = 0; c < kNumTargetCategories; ++c) {
+  float* det = p.detections + std::size_t(b) * l.rows * kDetectionColumns;
+  for (int c = 0; c < l.rows && c < static_cast<int>(o.detections.size()); ++c) {
     const Detection& d = o.detections[c];
     det[c * kDetectionColumns + 0] = d.confidence;
     for (int k = 0; k < 4; ++k) det[c * kDetectionColumns + 1 + k] = d.box[k];
@@ -381,7 +390,7 @@ py::dict step_info(EnvCore& core) {
   info["state_index"] = env.state();
   info["step"] = core.steps();
   info["episode_id"] = core.episode_id();
-  info["target_name"] = std::string(target_categories()[core.target()]);
+  info["target_name"] = std::string(env.target_set()[core.target()]);
   return info;
 }
 
@@ -443,16 +452,20 @@ class PyEnv {
         raise("episode " + e.episode_id, "its start " + state_key(start_pose, c.env().protocol()) +
                                              " is not a reachable state of " +
                                              c.env().scene_name());
-      const int t = *target_category_index(e.object_category);
+      const auto t = c.env().target_set().index(e.object_category);
+      if (!t)
+        raise("episode " + e.episode_id,
+              "its target " + e.object_category + " is not in " + c.env().scene_name() + "'s " +
+                  std::string(c.env().target_set().name) + " target set");
       py::gil_scoped_release release;
-      c.reset_to(state, t, episode_frame_key(c.spec().seed, e.episode_id), e.episode_id,
+      c.reset_to(state, *t, episode_frame_key(c.spec().seed, e.episode_id), e.episode_id,
                  e.room_type);
     } else if (!start.is_none() || !target.is_none()) {
       if (start.is_none() || target.is_none())
         raise("reset", "start= and target= go together (or give episode=, or neither)");
       int state = -1;
       parse_start(c.env(), start, state);
-      const int t = parse_target(target);
+      const int t = parse_target(target, c.env().target_set());
       const std::uint64_t key = keyed_random(c.spec().seed, "datnav.python.frame.start", resets_);
       py::gil_scoped_release release;
       c.reset_to(state, t, key, "start-" + std::to_string(resets_), "");
@@ -1031,7 +1044,7 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
 
 py::list shortest_path(PyEnv& py_env, const py::object& target, const py::object& start) {
   EnvironmentInterface& env = py_env.core().env();
-  const int t = parse_target(target);
+  const int t = parse_target(target, env.target_set());
   int state = -1;
   if (!start.is_none()) {
     parse_start(env, start, state);
@@ -1039,7 +1052,7 @@ py::list shortest_path(PyEnv& py_env, const py::object& target, const py::object
     if (!py_env.core().started()) raise("shortest_path", "give start= or reset() the env first");
     state = env.state();
   }
-  const std::string category(target_categories()[t]);
+  const std::string category(env.target_set()[t]);
   std::vector<int> distance;
   {
     py::gil_scoped_release release;
@@ -1136,8 +1149,15 @@ PYBIND11_MODULE(datnav, m) {
   py::list actions, categories;
   for (Action a : kAllActions) actions.append(std::string(action_name(a)));
   for (auto c : target_categories()) categories.append(std::string(c));
+  py::dict sets;
+  for (const TargetSet* set : target_sets()) {
+    py::list names;
+    for (auto c : set->categories) names.append(std::string(c));
+    sets[py::str(std::string(set->name))] = names;
+  }
   m.attr("ACTIONS") = actions;
   m.attr("CATEGORIES") = categories;
+  m.attr("TARGET_SETS") = sets;
   m.attr("REWARD_SUCCESS") = kRewardSuccess;
   m.attr("REWARD_STEP") = kRewardStep;
   m.attr("REWARD_MOVE") = kRewardMove;
@@ -1184,6 +1204,17 @@ PYBIND11_MODULE(datnav, m) {
       .def_property_readonly("closed", &PyEnv::closed)
       .def_property_readonly("scene_name", [](PyEnv& e) { return e.core().env().scene_name(); })
       .def_property_readonly("room_type", [](PyEnv& e) { return e.core().env().room_type(); })
+      .def_property_readonly(
+          "target_set", [](PyEnv& e) { return std::string(e.core().env().target_set().name); },
+          "Name of the scene's target set: 'ai2thor' (22 rows) or 'robothor' (13)")
+      .def_property_readonly(
+          "categories",
+          [](PyEnv& e) {
+            py::list names;
+            for (auto c : e.core().env().target_set().categories) names.append(std::string(c));
+            return names;
+          },
+          "The target set's categories in row order (detections rows, target indices)")
       .def_property_readonly("state_count", [](PyEnv& e) { return e.core().env().state_count(); })
       .def_property_readonly("max_steps", [](PyEnv& e) { return e.core().limit(); })
       .def_property_readonly("state",
@@ -1203,7 +1234,8 @@ PYBIND11_MODULE(datnav, m) {
       .def(
           "goal_states",
           [](PyEnv& e, const py::object& target) {
-            const std::string c(target_categories()[parse_target(target)]);
+            const TargetSet& set = e.core().env().target_set();
+            const std::string c(set[parse_target(target, set)]);
             const auto& goal = e.core().env().goal_states(c);
             return py::array_t<std::uint8_t>(static_cast<py::ssize_t>(goal.size()), goal.data());
           },

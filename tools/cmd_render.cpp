@@ -198,7 +198,7 @@ Runner add_topdown(CLI::App& app) {
     };
     for (int o = 0; o < int(w.scene->objects.size()); ++o) {
       const SceneObject& obj = w.scene->objects[o];
-      const bool target = target_category_index(obj.category).has_value();
+      const bool target = w.scene->targets().contains(obj.category);
       const cv::Scalar colour = target ? cv::Scalar(0, 140, 255) : cv::Scalar(255, 120, 40);
       const auto& b = obj.world_bounds;
       cv::rectangle(image, to_pixel(b.min().x(), b.min().z()), to_pixel(b.max().x(), b.max().z()),

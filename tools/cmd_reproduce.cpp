@@ -46,7 +46,7 @@ struct Row {
 };
 
 std::vector<Row> rows_of(const std::string& table) {
-  if (table == "sota" || table == "phase") {
+  if (table == "sota" || table == "phase" || table == "robothor") {
     return {{"Random", ""}, {"Baseline", "ablation-1"}, {"DAT", "dat"}};
   }
   if (table == "ablation") {
@@ -203,8 +203,12 @@ Runner add_reproduce(CLI::App& app) {
       "table (md, LaTeX, CSV: mean +- std over seeds) with a manifest of every command. "
       "Rerunning the command skips finished work and resumes the rest; Ctrl-C stops cleanly");
   auto args = std::make_shared<ReproduceArgs>();
-  command->add_option("--table", args->table, "sota | ablation | tamsa | structures | phase")
-      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase"}))
+  command
+      ->add_option("--table", args->table,
+                   "sota | ablation | tamsa | structures | phase | robothor (the supplementary "
+                   "RoboTHOR table: Random, Baseline and DAT on apartments, floorplans 1-89 "
+                   "unless --types/--floorplans say otherwise)")
+      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase", "robothor"}))
       ->capture_default_str();
   command->add_option("--seeds", args->seeds, "Training seeds per row (1..N)")
       ->check(CLI::Range(1, 100))
@@ -270,7 +274,11 @@ Runner add_reproduce(CLI::App& app) {
                    "without --shard then writes the tables")
       ->excludes(prepare);
 
-  return [args]() -> int {
+  return [args, command]() -> int {
+    if (args->table == "robothor") {  // RoboTHOR's apartments: 60 train, 15 val, 14 test
+      if (command->count("--types") == 0) args->types = "apartment";
+      if (command->count("--floorplans") == 0) args->floorplans = "1-89";
+    }
     Budget budget = budget_of(args->budget);
     if (args->imitation_updates >= 0) budget.imitation_updates = args->imitation_updates;
     if (args->updates >= 0) budget.updates = args->updates;
@@ -382,6 +390,13 @@ Runner add_reproduce(CLI::App& app) {
                                             "--size",
                                             std::to_string(args->size),
                                             "--quiet"};
+          if (args->table == "robothor") {
+            // Apartment paths are about 2.5 times a single room's (docs/apartments.md):
+            // training episodes get a third of their 300-step limit, as single
+            // rooms get 30 of 100.
+            train.push_back("--episode-steps");
+            train.push_back("100");
+          }
           if (imitate) {
             train.push_back("--imitation-updates");
             train.push_back(std::to_string(budget.imitation_updates));

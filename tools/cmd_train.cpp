@@ -225,6 +225,19 @@ Runner add_train(CLI::App& app) {
     if (train_scenes.empty()) {
       return fail(args->scenes + ": no scene of the train split (floorplans 1-20)");
     }
+    // The model's target set is the training scenes' (their room types'): one
+    // set per run, since the detector rows and the target one-hot follow it.
+    for (const auto& s : *library) {
+      if (s.split != "train") continue;
+      const std::string set(target_set_of_room_type(s.room_type).name);
+      if (config.target_set.empty()) {
+        config.target_set = set;
+      } else if (config.target_set != set) {
+        return fail(args->scenes + ": the train split mixes target sets (" + config.target_set +
+                    " and " + set + ", from " + s.scene_id +
+                    "); train on single rooms or on apartments, not both");
+      }
+    }
 
     // On a cache built with the model's encoder (datnav cache --features SPEC),
     // its features replace the images and the encoder.

@@ -177,7 +177,8 @@ class FrameComposer {
       cv::Mat view;
       cv::resize(rgb, view, cv::Size(size_, size_), 0, 0, cv::INTER_LINEAR);
       const double sx = double(size_) / obs.width, sy = double(size_) / obs.height;
-      for (int c = 0; c < kNumTargetCategories; ++c) {
+      const TargetSet& targets = world_.scene->targets();
+      for (int c = 0; c < static_cast<int>(obs.detections.size()) && c < targets.size(); ++c) {
         const Detection& d = obs.detections[c];
         if (!d.present) continue;
         const bool is_target = c == target;
@@ -186,7 +187,7 @@ class FrameComposer {
         const cv::Point b(int(d.box[2] * sx) - 1, int(d.box[3] * sy) - 1);
         cv::rectangle(view, a, b, colour, is_target ? strokes_.line : strokes_.thin, cv::LINE_AA);
         char label[64];
-        std::snprintf(label, sizeof label, "%s %.2f", std::string(target_categories()[c]).c_str(),
+        std::snprintf(label, sizeof label, "%s %.2f", std::string(targets[c]).c_str(),
                       d.confidence);
         const cv::Point text(a.x + 2, std::max(a.y - 3, strokes_.text_height - 4));
         cv::putText(view, label, text, cv::FONT_HERSHEY_SIMPLEX, strokes_.font * 0.8,
@@ -360,11 +361,13 @@ Expected<VideoSummary> write_replay_video(std::unique_ptr<World> world, const Ep
                                           const VideoConfig& config, const std::string& where) {
   auto path = episode_path(*world, record, where);
   if (!path) return path.error();
-  const auto target = target_category_index(record.object_category);
+  const TargetSet& targets = world->scene->targets();
+  const auto target = targets.index(record.object_category);
   if (!target)
-    return make_error(where, "target " + record.object_category + " is not a target category");
-  EpisodeSpec spec{record.episode_id, record.scene_id,        record.room_type,
-                   *target,           record.object_category, record.seed};
+    return make_error(where, "target " + record.object_category + " is not in the scene's " +
+                                 std::string(targets.name) + " target set");
+  EpisodeSpec spec{record.episode_id,      record.scene_id, record.room_type,         *target,
+                   record.object_category, record.seed,     std::string(targets.name)};
   Source source;
   source.replay = &*path;
   source.record = &record;
@@ -376,11 +379,16 @@ Expected<VideoSummary> write_replay_video(std::unique_ptr<World> world, const Ep
 Expected<VideoSummary> write_live_video(std::unique_ptr<World> world, const Episode& episode,
                                         Agent& agent, std::uint64_t seed, int max_steps,
                                         const VideoConfig& config) {
-  const auto target = target_category_index(episode.object_category);
-  if (!target) return make_error(episode.episode_id, "has no target category");
-  EpisodeSpec spec{episode.episode_id,      episode.scene_id,
-                   episode.room_type,       *target,
-                   episode.object_category, seed};
+  const TargetSet& targets = world->scene->targets();
+  const auto target = targets.index(episode.object_category);
+  if (!target)
+    return make_error(episode.episode_id, "target " + episode.object_category +
+                                              " is not in the scene's " +
+                                              std::string(targets.name) + " target set");
+  EpisodeSpec spec{episode.episode_id,       episode.scene_id,
+                   episode.room_type,        *target,
+                   episode.object_category,  seed,
+                   std::string(targets.name)};
   Source source;
   source.agent = &agent;
   return play(std::move(world), spec, episode.start, protocol_limit(episode.room_type, max_steps),

@@ -194,9 +194,23 @@ Expected<std::string> write_episodes(const std::vector<Episode>& episodes, const
          {"info",
           {{"geodesic_distance", e.geodesic_distance}, {"optimal_actions", e.optimal_actions}}}});
   }
+  // The target set(s) of the episodes' room types: one set gives its own rows
+  // (single rooms: the 22 of ai2thor, as before target sets); several give
+  // their union, each category numbered once in the order of target_sets().
+  std::vector<const TargetSet*> used;
+  for (const auto& e : episodes) {
+    const TargetSet* set = &target_set_of_room_type(e.room_type);
+    if (std::find(used.begin(), used.end(), set) == used.end()) used.push_back(set);
+  }
+  if (used.empty()) used.push_back(&ai2thor_target_set());
   json categories = json::object();
-  for (int i = 0; i < kNumTargetCategories; ++i)
-    categories[std::string(target_categories()[i])] = i;
+  int next_id = 0;
+  for (const TargetSet* set : target_sets()) {
+    if (std::find(used.begin(), used.end(), set) == used.end()) continue;
+    for (auto c : set->categories) {
+      if (!categories.contains(std::string(c))) categories[std::string(c)] = next_id++;
+    }
+  }
   root["category_to_task_category_id"] = categories;
   root["datnav"] = {{"format", "datnav-episodes/1"},
                     {"split", config.split},
@@ -275,7 +289,7 @@ Expected<std::vector<Episode>> read_episodes(const std::string& file) {
             number(j["info"]["geodesic_distance"], "info.geodesic_distance", e.geodesic_distance);
         if (!g) return g.error();
       }
-      if (!target_category_index(e.object_category)) {
+      if (!is_target_in_any_set(e.object_category)) {
         return make_error(file, where + ": unknown target category \"" + e.object_category + "\"");
       }
       if (!std::isfinite(e.start_x) || !std::isfinite(e.start_z))

@@ -321,6 +321,10 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
     const CacheEntry& e = (*entries)[i];
     auto cache = read_state_cache(e.dir);
     if (!cache) return cache.error();
+    if (&cache->targets() != &ai2thor_target_set())
+      return make_error(e.dir, "its target set is " + cache->target_set +
+                                   "; export-offline writes the DAT code's AI2-THOR format, whose "
+                                   "targets are the 22 of ai2thor (leave this scene out)");
     std::string folder = thor_scene_name(e.room_type, e.floorplan);
     if (folder.empty() || folders.count(folder)) folder = e.scene_id;
     folders.insert(folder);

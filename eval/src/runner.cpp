@@ -275,6 +275,19 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   std::map<std::string, std::string> scene_path;  // scene id -> scene folder or cache folder
   auto episodes = read_episodes(config.episodes_file);
   if (!episodes) return episodes.error();
+  // An agent trained on one target set cannot take another's rows: refuse the
+  // run before any episode (each scene's own set is checked again when built).
+  if (const std::string trained = (*agent_check)->target_set(); !trained.empty()) {
+    for (const Episode& e : *episodes) {
+      const TargetSet& set = target_set_of_room_type(e.room_type);
+      if (set.name != trained)
+        return make_error(config.agent, "was trained on the " + trained +
+                                            " target set but episode " + e.episode_id + " (" +
+                                            e.room_type + ", " + e.scene_id + ") uses " +
+                                            std::string(set.name) + " (" +
+                                            std::to_string(set.size()) + " categories)");
+    }
+  }
   if (cached) {
     auto cache = discover_cache(config.cache_dir);
     if (!cache) return cache.error();
@@ -421,13 +434,33 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
         loaded_scene = e.scene_id;
         ++scenes_built;
       }
+      const TargetSet& targets = env->target_set();
+      const auto target = targets.index(e.object_category);
+      const std::string trained = agent->target_set();
+      if (!target || (!trained.empty() && trained != targets.name)) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        failure = make_error(
+            config.episodes_file,
+            "episode " + e.episode_id + ": " +
+                (!target ? "target " + e.object_category + " is not in scene " + e.scene_id +
+                               "'s target set " + std::string(targets.name)
+                         : "scene " + e.scene_id + " uses the " + std::string(targets.name) +
+                               " target set but " + config.agent + " was trained on " + trained));
+        failed = true;
+        return;
+      }
       auto& distance = distances[e.object_category];
       if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
       Planner planner(*env, distance);
       if (agent->privileged()) agent->attach(&planner);
-      EpisodeSpec spec{e.episode_id,      e.scene_id,
-                       e.room_type,       *target_category_index(e.object_category),
-                       e.object_category, config.seed};
+      EpisodeSpec spec;
+      spec.episode_id = e.episode_id;
+      spec.scene_id = e.scene_id;
+      spec.room_type = e.room_type;
+      spec.target = *target;
+      spec.target_name = e.object_category;
+      spec.target_set = std::string(targets.name);
+      spec.seed = config.seed;
       agent->reset(spec);
       const Observation* obs =
           &env->reset(e.start, spec.target, episode_key(config.seed, e.episode_id));

@@ -103,6 +103,43 @@ def test_env_api(data):
     assert np.array_equal(view["rgb"], env.reset(episode=e)[0]["rgb"])
 
 
+def test_env_rows_follow_the_scenes_target_set(data, tmp_path):
+    """A scene whose scene.json names RoboTHOR's set: 13 detector rows in its order."""
+    import shutil
+    room = tmp_path / "living_room_22"
+    shutil.copytree(data["scenes"] / "living_room_22", room)
+    meta = json.loads((room / "scene.json").read_text())
+    meta["target_set"] = "robothor"
+    (room / "scene.json").write_text(json.dumps(meta))
+    assert datnav.TARGET_SETS["ai2thor"] == datnav.CATEGORIES
+    assert len(datnav.TARGET_SETS["robothor"]) == 13
+    env = datnav.Env(str(room), size=data["size"], device="cpu")
+    assert env.target_set == "robothor"
+    assert env.categories == datnav.TARGET_SETS["robothor"]
+    # Laptop and Television are RoboTHOR targets in this living room.
+    path = datnav.shortest_path(env, "Television", start=env.state_key(0))
+    assert path[-1] == 5
+    obs, info = env.reset(start=env.state_key(0), target="Laptop")
+    assert obs["detections"].shape == (13, 5)
+    assert int(obs["target"]) == env.categories.index("Laptop") == 7
+    assert info["target_name"] == "Laptop"
+    # The same room with the paper's set: the Laptop row is 11 of 22.
+    thor = datnav.Env(str(data["scenes"] / "living_room_22"), size=data["size"], device="cpu")
+    assert thor.target_set == "ai2thor"
+    obs22, _ = thor.reset(start=thor.state_key(0), target="Laptop")
+    assert obs22["detections"].shape == (22, 5) and int(obs22["target"]) == 11
+    # Each present row is the same detection, moved to the set's row.
+    for name in env.categories:
+        if name in thor.categories:
+            assert np.array_equal(obs["detections"][env.categories.index(name)],
+                                  obs22["detections"][thor.categories.index(name)]), name
+    # A category of the other set is refused with the set's size.
+    with pytest.raises(datnav.Error, match="not one of the 13 categories of the robothor"):
+        env.reset(start=env.state_key(0), target="Toaster")
+    with pytest.raises(datnav.Error, match="expected 0..12"):
+        env.reset(start=env.state_key(0), target=13)
+
+
 def test_vector_env_equals_single_envs(data):
     specs = [str(data["cache"] / "living_room_22"), str(data["cache"] / "living_room_24"),
              {"scene_or_cache": str(data["cache"] / "living_room_22"), "seed": 11}]

@@ -7,8 +7,6 @@
 namespace datnav {
 namespace {
 
-constexpr int kCategories = kNumTargetCategories;
-
 class CachedEnvironment final : public EnvironmentInterface {
  public:
   CachedEnvironment(StateCache cache, const EnvironmentConfig& config,
@@ -23,8 +21,11 @@ class CachedEnvironment final : public EnvironmentInterface {
     pose_ = start_;
     frame_key_ = frame_key;
     observation_ = Observation{};
+    const TargetSet& targets = cache_.targets();
     observation_.target = target;
-    observation_.target_name = std::string(target_categories()[target]);
+    observation_.target_name =
+        target >= 0 && target < targets.size() ? std::string(targets[target]) : std::string();
+    observation_.detections.assign(static_cast<std::size_t>(targets.size()), Detection{});
     truth_ = StepTruth{};
     observe();
     return observation_;
@@ -72,13 +73,14 @@ class CachedEnvironment final : public EnvironmentInterface {
   const ProtocolConfig& protocol() const override { return cache_.protocol; }
   const std::string& scene_name() const override { return cache_.scene_name; }
   const std::string& room_type() const override { return cache_.info.room_type; }
+  const TargetSet& target_set() const override { return cache_.targets(); }
 
  private:
   // The live Environment::observe() by lookup.
   void observe() {
     Observation& o = observation_;
     o.pose = relative_pose(start_, pose_, cache_.protocol);
-    truth_.target_visible = (cache_.ray_targets[state_] >> o.target) & 1u;
+    truth_.target_visible = o.target >= 0 && ((cache_.ray_targets[state_] >> o.target) & 1u);
     truth_.detector_sees = false;
     if (!config_.render) return;
     const int size = cache_.render_size;
@@ -95,10 +97,11 @@ class CachedEnvironment final : public EnvironmentInterface {
         o.rgb = nullptr;  // unreadable chunk: no image rather than a throw in the step loop
       }
     }
-    Detections clean{};
-    const std::size_t row = std::size_t(state_) * kCategories;
+    const int rows = cache_.target_count();
+    Detections clean(static_cast<std::size_t>(rows));
+    const std::size_t row = std::size_t(state_) * rows;
     const int min_pixels = std::max(config_.detector.min_pixels, 1);
-    for (int c = 0; c < kCategories; ++c) {
+    for (int c = 0; c < rows; ++c) {
       const int pixels = cache_.det_pixels[row + c];
       if (cache_.det_object[row + c] < 0 || pixels < min_pixels) continue;
       Detection& d = clean[c];
@@ -111,7 +114,8 @@ class CachedEnvironment final : public EnvironmentInterface {
     o.detections = apply_detection_noise(clean, size, size,
                                          frame_key_ * 4096 + static_cast<std::uint64_t>(o.step),
                                          config_.detector);
-    truth_.detector_sees = o.detections[o.target].confidence > config_.detector_seen_confidence;
+    truth_.detector_sees = o.target >= 0 && o.target < rows &&
+                           o.detections[o.target].confidence > config_.detector_seen_confidence;
   }
 
   StateCache cache_;

@@ -69,17 +69,21 @@ void Environment::observe() {
   o.depth = config_.depth ? &frame.depth : nullptr;
   o.instance = config_.instance_to_agent ? &frame.instance : nullptr;
   o.detections = detector_->detect(frame, frame_key_ * 4096 + static_cast<std::uint64_t>(o.step));
-  truth_.detector_sees = o.detections[o.target].confidence > config_.detector_seen_confidence;
+  truth_.detector_sees = o.target >= 0 && o.target < static_cast<int>(o.detections.size()) &&
+                         o.detections[o.target].confidence > config_.detector_seen_confidence;
 }
 
 const Observation& Environment::reset(const AgentPose& start, int target, std::uint64_t frame_key) {
   start_ = pose_ = start;
   frame_key_ = frame_key;
   observation_ = Observation{};
-  observation_.target = target;
-  observation_.target_name = std::string(target_categories()[target]);
-  target_objects_.clear();
   const Scene& scene = *world_->scene;
+  const TargetSet& targets = scene.targets();
+  observation_.target = target;
+  observation_.target_name =
+      target >= 0 && target < targets.size() ? std::string(targets[target]) : std::string();
+  observation_.detections.assign(static_cast<std::size_t>(targets.size()), Detection{});
+  target_objects_.clear();
   for (int i = 0; i < static_cast<int>(scene.objects.size()); ++i) {
     if (scene.objects[i].category == observation_.target_name) target_objects_.push_back(i);
   }

@@ -149,17 +149,18 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
     if (!w) return w.error();
     add("visible_object_map_1.5.json");
   }
-  // optimal_action.json: state -> {category: action index} for every one of the
-  // 22 categories, kOptimalActionAbsent where the target is absent or cannot be
-  // reached (the original codes index it by any target and raise KeyError on a
-  // missing one).
+  // optimal_action.json: state -> {category: action index} for every category
+  // of the cache's target set (the 22 of ai2thor), kOptimalActionAbsent where the target is absent
+  // or cannot be reached (the original codes index it by any target and raise KeyError on a missing
+  // one).
   {
     json map = json::object();
-    const auto categories = target_categories();
+    const TargetSet& categories = cache.targets();
+    const int rows = categories.size();
     for (int s = 0; s < n; ++s) {
       json row = json::object();
-      for (int c = 0; c < kNumTargetCategories; ++c) {
-        const std::size_t k = std::size_t(s) * kNumTargetCategories + c;
+      for (int c = 0; c < rows; ++c) {
+        const std::size_t k = std::size_t(s) * rows + c;
         // An action index 0..5 or -1: a small signed number, not a character.
         const int a = cache.optimal_action[k];  // NOLINT(bugprone-signed-char-misuse)
         row[std::string(categories[c])] = a >= 0 ? a : kOptimalActionAbsent;
@@ -178,8 +179,9 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
     std::vector<float> rows;
     for (int s = 0; s < n; ++s) {
       rows.clear();
-      for (int c = 0; c < kNumTargetCategories; ++c) {
-        const std::size_t k = std::size_t(s) * kNumTargetCategories + c;
+      const int categories = cache.target_count();
+      for (int c = 0; c < categories; ++c) {
+        const std::size_t k = std::size_t(s) * categories + c;
         if (cache.det_object[k] < 0) continue;
         const std::size_t at = rows.size();
         rows.resize(at + kDetectionFeatureColumns, 0.0f);

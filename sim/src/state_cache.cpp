@@ -26,8 +26,6 @@ namespace fs = std::filesystem;
 using hdf5::File;
 using nlohmann::json;
 
-constexpr int kCategories = kNumTargetCategories;
-
 json protocol_json(const ProtocolConfig& p) {
   return {{"grid_size", p.grid_size},
           {"rotate_step_deg", p.rotate_step_deg},
@@ -134,6 +132,11 @@ Expected<bool> write_json(const fs::path& path, const json& j) {
 
 }  // namespace
 
+const TargetSet& StateCache::targets() const {
+  const TargetSet* set = find_target_set(target_set);
+  return set ? *set : ai2thor_target_set();
+}
+
 int StateCache::state_index(const AgentPose& pose) const {
   const int cx = pose.ix - min_ix, cz = pose.iz - min_iz;
   if (cx < 0 || cz < 0 || cx >= span_x || cz >= span_z) return -1;
@@ -184,9 +187,12 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
     renderer.emplace(std::move(created).value());
   }
   const Detector detector(scene, DetectorConfig{});  // noise-free, min_pixels 1
+  const TargetSet& targets = scene.targets();
+  const int rows = targets.size();
+  static_assert(sizeof(std::uint32_t) * 8 >= 22, "ray_targets holds one bit per row");
   std::vector<int> target_of(objects, -1);
   for (int o = 0; o < objects; ++o) {
-    if (auto t = target_category_index(scene.objects[o].category)) target_of[o] = *t;
+    if (auto t = targets.index(scene.objects[o].category)) target_of[o] = *t;
   }
 
   std::optional<File> images;
@@ -205,10 +211,10 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
   std::vector<std::int32_t> ray_offsets{0}, ray_objects, pixel_offsets, pixel_objects;
   if (renderer) pixel_offsets.push_back(0);
   std::vector<std::uint32_t> ray_targets(n, 0);
-  std::vector<std::int16_t> det_object(std::size_t(n) * kCategories, -1);
-  std::vector<std::int32_t> det_pixels(std::size_t(n) * kCategories, 0);
-  std::vector<std::int16_t> det_box(std::size_t(n) * kCategories * 4, 0);
-  std::vector<float> det_confidence(std::size_t(n) * kCategories, 0.0f);
+  std::vector<std::int16_t> det_object(std::size_t(n) * rows, -1);
+  std::vector<std::int32_t> det_pixels(std::size_t(n) * rows, 0);
+  std::vector<std::int16_t> det_box(std::size_t(n) * rows * 4, 0);
+  std::vector<float> det_confidence(std::size_t(n) * rows, 0.0f);
   std::vector<float> feature_rows;
   int feature_size = 0;
   std::vector<std::int32_t> ix(n), iz(n), rotation(n), horizon(n);
@@ -245,9 +251,9 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
       for (int o : pixel_visible_objects(frame, objects, pixel_config)) pixel_objects.push_back(o);
       pixel_offsets.push_back(static_cast<std::int32_t>(pixel_objects.size()));
       const Detections d = detector.detect(frame, 0);
-      for (int c = 0; c < kCategories; ++c) {
+      for (int c = 0; c < rows; ++c) {
         if (!d[c].present) continue;
-        const std::size_t k = std::size_t(s) * kCategories + c;
+        const std::size_t k = std::size_t(s) * rows + c;
         det_object[k] = static_cast<std::int16_t>(d[c].object);
         det_pixels[k] = d[c].pixels;
         det_confidence[k] = d[c].confidence;
@@ -280,9 +286,9 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
   }
 
   // Optimal actions towards every target category (the runner's oracle rule).
-  std::vector<std::int8_t> optimal(std::size_t(n) * kCategories, -1);
-  std::vector<std::int16_t> distance(std::size_t(n) * kCategories, -1);
-  for (int c = 0; c < kCategories; ++c) {
+  std::vector<std::int8_t> optimal(std::size_t(n) * rows, -1);
+  std::vector<std::int16_t> distance(std::size_t(n) * rows, -1);
+  for (int c = 0; c < rows; ++c) {
     std::vector<std::uint8_t> goal(n, 0);
     bool any = false;
     for (int s = 0; s < n; ++s) {
@@ -292,7 +298,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
     if (!any) continue;
     const std::vector<int> d = distances_to_goal(graph, goal);
     for (int s = 0; s < n; ++s) {
-      const std::size_t k = std::size_t(s) * kCategories + c;
+      const std::size_t k = std::size_t(s) * rows + c;
       if (d[s] < 0) continue;
       distance[k] = static_cast<std::int16_t>(std::min(d[s], 32767));
       if (d[s] == 0) {
@@ -314,7 +320,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
   {
     auto file = File::create((partial / "states.h5").string());
     if (!file) return file.error();
-    const hsize_t N = hsize_t(n), C = kCategories;
+    const hsize_t N = hsize_t(n), C = hsize_t(rows);
     std::vector<Expected<bool>> results;
     results.push_back(file->set_attribute("format", kStateCacheFormat));
     results.push_back(file->write("ix", {N}, ix.data()));
@@ -387,6 +393,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
         {"scene_id", info.scene_id},
         {"scene_name", scene.name},
         {"room_type", info.room_type},
+        {"target_set", std::string(targets.name)},
         {"split", info.split},
         {"floorplan", info.floorplan},
         {"source", scene.source},
@@ -445,6 +452,12 @@ Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std
   c.info.split = r.text(meta, "", "split");
   c.info.floorplan = r.integer(meta, "", "floorplan", std::numeric_limits<int>::min(),
                                std::numeric_limits<int>::max());
+  if (meta.is_object() && meta.contains("target_set")) {
+    c.target_set = r.text(meta, "", "target_set");
+    if (!r.error() && !find_target_set(c.target_set))
+      r.fail("target_set",
+             "\"" + c.target_set + "\" is not a target set (" + target_set_names() + ")");
+  }
   c.scene_name = r.text(meta, "", "scene_name");
   c.datnav_version = r.text(meta, "", "datnav_version");
   if (const json* p = r.member(meta, "", "protocol")) c.protocol = protocol_from_json(r, *p);
@@ -462,7 +475,7 @@ Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std
       CachedObject obj;
       obj.id = r.text(o, at, "id");
       obj.category = r.text(o, at, "category");
-      const auto t = target_category_index(obj.category);
+      const auto t = c.targets().index(obj.category);
       obj.target = t ? *t : -1;
       if (const json* centre = r.member(o, at, "centre")) {
         if (!centre->is_array() || centre->size() != 3) {
@@ -521,7 +534,7 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
   if (*format != kStateCacheFormat)
     return make_error(states_path,
                       "format \"" + *format + "\", expected \"" + kStateCacheFormat + "\"");
-  const hsize_t N = hsize_t(n), C = kCategories;
+  const hsize_t N = hsize_t(n), C = hsize_t(c.target_count());
   auto ix = file->read<std::int32_t>("ix", {N});
   auto iz = file->read<std::int32_t>("iz", {N});
   auto rotation = file->read<std::int32_t>("rotation", {N});

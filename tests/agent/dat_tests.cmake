@@ -51,3 +51,11 @@ add_test(NAME shipped_models_beat_random
                  MODELS=${PROJECT_SOURCE_DIR}/models
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_shipped_models.sh)
 set_tests_properties(shipped_models_beat_random PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
+
+# The target set on apartments: RoboTHOR's 13 in scene-info, episodes, training
+# and evaluation; a 22-category model, a mixed train split and an export refused.
+add_test(NAME cli_apartment_targets
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 MODELS=${PROJECT_SOURCE_DIR}/models
+                 bash ${PROJECT_SOURCE_DIR}/tests/cli/test_apartment_targets.sh)
+set_tests_properties(cli_apartment_targets PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})

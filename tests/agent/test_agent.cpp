@@ -23,7 +23,7 @@ TEST(Agent, FactoryKnowsItsAgents) {
 TEST(Agent, RandomIsDeterministicPerEpisodeAndUniform) {
   auto a = std::move(make_agent("random")).value();
   auto b = std::move(make_agent("random")).value();
-  EpisodeSpec e1{"test_kitchen_0001", "k", "kitchen", 0, "AlarmClock", 7};
+  EpisodeSpec e1{"test_kitchen_0001", "k", "kitchen", 0, "AlarmClock", 7, "ai2thor"};
   EpisodeSpec e2 = e1;
   e2.episode_id = "test_kitchen_0002";
   Observation o;
@@ -53,7 +53,7 @@ TEST(Agent, WalkNeverCallsDoneAndRepeatsPerEpisode) {
   auto b = std::move(make_agent("walk")).value();
   EXPECT_EQ(a->name(), "walk");
   EXPECT_FALSE(a->privileged());
-  EpisodeSpec e{"test_kitchen_0001", "k", "kitchen", 0, "AlarmClock", 7};
+  EpisodeSpec e{"test_kitchen_0001", "k", "kitchen", 0, "AlarmClock", 7, "ai2thor"};
   a->reset(e);
   b->reset(e);
   Observation o;

@@ -32,6 +32,7 @@ class DatAgentTest : public ::testing::Test {
     o.target = 4;
     o.target_name = "Chair";
     o.pose = {x, z, 45 * step, 0};
+    o.detections.resize(22);  // the ai2thor set's rows, as a single room gives
     auto& t = o.detections[4];
     t.present = target_confidence > 0;
     t.confidence = target_confidence;

@@ -101,6 +101,32 @@ TEST(DatConfig, TextRoundTripAndRefusals) {
   EXPECT_NE(b.error().message.find("lstm_hidden"), std::string::npos);
 }
 
+TEST(DatConfig, TargetSetSizesTheCategoriesAndOldCheckpointsAreAi2thor) {
+  DatConfig c;
+  EXPECT_EQ(c.target_set, "ai2thor");
+  EXPECT_EQ(c.num_categories(), 22);
+  c.target_set = "robothor";
+  EXPECT_EQ(c.num_categories(), 13);
+  const auto text = config_to_text(c);
+  EXPECT_NE(text.find("target_set=robothor\n"), std::string::npos);
+  auto back = config_from_text(text);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->target_set, "robothor");
+  // A checkpoint's config from before target sets: no key, the paper's 22.
+  std::string old = text;
+  old.erase(old.find("target_set="), std::string("target_set=robothor\n").size());
+  auto legacy = config_from_text(old);
+  ASSERT_TRUE(legacy.ok()) << legacy.error().message;
+  EXPECT_EQ(legacy->target_set, "ai2thor");
+  EXPECT_EQ(legacy->num_categories(), 22);
+  c.target_set = "mp3d";
+  auto bad = validate_config(c);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("unknown target_set 'mp3d' (expected ai2thor, robothor)"),
+            std::string::npos)
+      << bad.error().message;
+}
+
 TEST(DatConfig, ValidationNamesTheField) {
   DatConfig c;
   c.image_attention_heads = 7;

@@ -13,6 +13,9 @@
 namespace datnav::dat {
 namespace {
 
+// Rows of the default (ai2thor) target set, which these models use.
+constexpr int kCategories22 = 22;
+
 // A batch of three agents: one still searching (empty TOMG), one with two
 // nodes, one with a full TOMG; different targets and previous actions.
 std::vector<StepInput> make_inputs(const DatConfig& c, std::uint32_t seed) {
@@ -25,7 +28,7 @@ std::vector<StepInput> make_inputs(const DatConfig& c, std::uint32_t seed) {
     auto& in = batch[i];
     in.image.resize(c.image_dim());
     for (auto& v : in.image) v = u(rng);
-    in.objects.resize(kNumCategories * c.object_dim());
+    in.objects.resize(kCategories22 * c.object_dim());
     for (auto& v : in.objects) v = u(rng);  // confidences both sides of 0.6
     in.target = targets[i];
     in.previous_action = static_cast<int>((i + seed) % 7) - 1;  // -1: the first step
@@ -66,6 +69,40 @@ TEST(DatModel, ShapesInEveryVariant) {
       }
     }
   }
+}
+
+TEST(DatModel, ARobothorModelHasThirteenRowsInEveryVariantAndSavesItsSet) {
+  for (const auto& variant : variant_names()) {
+    auto c = cpu(variant);
+    c.target_set = "robothor";
+    auto model = DatModel::create(c, 1);
+    ASSERT_TRUE(model.ok()) << variant;
+    model->reset(3);
+    const int search = c.associate ? 13 * c.object_embed + 13 * c.image_attention_out + 10
+                                   : c.baseline_image_channels * 49 + 13 * c.object_embed + 10;
+    EXPECT_EQ(model->dims().search, search) << variant;
+    std::vector<StepInput> inputs = make_inputs(c, 3);
+    for (auto& in : inputs) {
+      in.objects.resize(std::size_t(13) * c.object_dim());
+      in.target = std::min(in.target, 12);
+    }
+    const auto out = model->step(inputs);
+    ASSERT_EQ(out.size(), 3u) << variant;
+    for (const auto& o : out) {
+      for (float l : o.logits) EXPECT_TRUE(std::isfinite(l)) << variant;
+      EXPECT_TRUE(std::isfinite(o.value)) << variant;
+    }
+  }
+  auto c = cpu("dat");
+  c.target_set = "robothor";
+  auto model = DatModel::create(c, 1);
+  ASSERT_TRUE(model.ok());
+  const auto dir = testing::temp_folder();
+  const std::string path = (dir / "robothor.pt").string();
+  ASSERT_TRUE(model->save(path).ok());
+  auto loaded = DatModel::load(path);
+  ASSERT_TRUE(loaded.ok()) << loaded.error().message;
+  EXPECT_EQ(loaded->config().target_set, "robothor");
 }
 
 TEST(DatModel, PaperPresetShapes) {

@@ -13,6 +13,9 @@
 namespace datnav::dat {
 namespace {
 
+// Rows of the default (ai2thor) target set, which these models use.
+constexpr int kCategories22 = 22;
+
 DatConfig small_config() {
   auto c = preset_config("cpu");
   EXPECT_TRUE(c.ok());
@@ -54,7 +57,7 @@ TEST(DatModules, CirclePaddingKernelByHand) {
   h = zero->kernel(y, {3}).flatten();
   EXPECT_TRUE(torch::equal(h, torch::tensor({210.0f, 321.0f, 32.0f, 0.0f, 0.0f}))) << h;
   // Y~ = H^T Y = 213 + 642 + 396.
-  const auto one_hot = torch::zeros({1, kNumCategories});
+  const auto one_hot = torch::zeros({1, kCategories22});
   const auto aggregated = circle->kernel(y, {3}).transpose(1, 2).matmul(y);
   EXPECT_FLOAT_EQ(aggregated.item<float>(), 1251.0f);
   // NT = ReLU(w * 1251 + b) + 1251 (mean over one implicit node).
@@ -68,7 +71,7 @@ TEST(DatModules, CirclePaddedTamsaIgnoresTheNumberOfEmptySlots) {
   torch::manual_seed(3);
   Tamsa tamsa(c);
   const auto y = torch::randn({1, 27, c.nav_hidden});
-  const auto one_hot = torch::one_hot(torch::tensor({4}), kNumCategories).to(torch::kFloat);
+  const auto one_hot = torch::one_hot(torch::tensor({4}), kCategories22).to(torch::kFloat);
   auto long_out = tamsa->forward(y, {3}, one_hot);
   auto short_out = tamsa->forward(y.narrow(1, 0, 5).contiguous(), {3}, one_hot);
   EXPECT_TRUE(torch::allclose(long_out, short_out, 1e-5, 1e-6));
@@ -90,7 +93,7 @@ TEST(DatModules, NavigationIsExactlyZeroWhileTheTomgIsEmpty) {
     StepBatch batch;
     batch.tomg = torch::randn({2, c.tomg_length, kEgoValues});  // junk in the empty slots
     batch.tomg_valid = {0, 4};
-    const auto one_hot = torch::one_hot(torch::tensor({1, 2}), kNumCategories).to(torch::kFloat);
+    const auto one_hot = torch::one_hot(torch::tensor({1, 2}), kCategories22).to(torch::kFloat);
     const auto nt = nav->forward(batch, one_hot);
     ASSERT_EQ(nt.sizes(), (std::vector<std::int64_t>{2, c.nav_hidden}));
     EXPECT_EQ(nt[0].abs().sum().item<float>(), 0.0f) << static_cast<int>(aggregator);
@@ -105,15 +108,15 @@ TEST(DatModules, SearchAssociationIsADistributionOverTheRows) {
   search->eval();
   StepBatch batch;
   batch.image = torch::randn({2, c.image_channels, c.image_grid, c.image_grid});
-  batch.objects = torch::rand({2, kNumCategories, c.object_dim()});
+  batch.objects = torch::rand({2, kCategories22, c.object_dim()});
   batch.previous_action = torch::zeros({2, kNumActions});
-  const auto one_hot = torch::one_hot(torch::tensor({0, 7}), kNumCategories).to(torch::kFloat);
+  const auto one_hot = torch::one_hot(torch::tensor({0, 7}), kCategories22).to(torch::kFloat);
   const auto g = search->association(batch, one_hot);
-  ASSERT_EQ(g.sizes(), (std::vector<std::int64_t>{2, kNumCategories}));
+  ASSERT_EQ(g.sizes(), (std::vector<std::int64_t>{2, kCategories22}));
   EXPECT_TRUE(torch::allclose(g.sum(1), torch::ones({2}), 1e-5, 1e-5));
   // At initialisation the intrinsic attention is uniform (1/22 for every row).
   const auto intrinsic = one_hot.matmul(torch::softmax(search->intrinsic, 0).t());
-  EXPECT_TRUE(torch::allclose(intrinsic, torch::full({2, kNumCategories}, 1.0 / 22), 1e-6));
+  EXPECT_TRUE(torch::allclose(intrinsic, torch::full({2, kCategories22}, 1.0 / 22), 1e-6));
   const auto st = search->forward(batch, one_hot);
   EXPECT_EQ(st.size(1), search->output_dim());
 }

@@ -60,7 +60,8 @@ TEST(TorchScriptAgent, TheInputsArriveAsDocumented) {
   obs.width = W;
   obs.height = H;
   obs.rgb = &rgb;
-  obs.target = 7;  // FloorLamp
+  obs.target = 7;            // FloorLamp
+  obs.detections.resize(22);  // the ai2thor set's rows, as a single room gives
   obs.detections[7].present = true;
   obs.detections[7].confidence = 0.5f;
   obs.detections[7].box = {4, 3, 20, 15};  // -> 0.1, 0.1, 0.5, 0.5

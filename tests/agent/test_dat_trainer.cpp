@@ -10,6 +10,9 @@
 namespace datnav::dat {
 namespace {
 
+// Rows of the default (ai2thor) target set, which these models use.
+constexpr int kCategories22 = 22;
+
 std::vector<StepInput> samples(const DatConfig& c, int n, std::uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(0, 1);
@@ -18,9 +21,9 @@ std::vector<StepInput> samples(const DatConfig& c, int n, std::uint32_t seed) {
     auto& in = out[i];
     in.image.resize(c.image_dim());
     for (auto& v : in.image) v = u(rng);
-    in.objects.resize(kNumCategories * c.object_dim());
+    in.objects.resize(kCategories22 * c.object_dim());
     for (auto& v : in.objects) v = u(rng);
-    in.target = i % kNumCategories;
+    in.target = i % kCategories22;
     in.tomg.assign(c.tomg_length * kEgoValues, 0.0f);
   }
   return out;

@@ -14,6 +14,9 @@
 namespace datnav::dat {
 namespace {
 
+// Rows of the default (ai2thor) target set, which these models use.
+constexpr int kCategories22 = 22;
+
 namespace fs = std::filesystem;
 
 EnvironmentConfig hand_env_config() {
@@ -216,7 +219,7 @@ TEST(DatTraining, StopAndResumeContinueExactly) {
   StepInput in;
   const auto& c = mx->config();
   in.image.assign(static_cast<std::size_t>(c.image_dim()), 0.3f);
-  in.objects.assign(static_cast<std::size_t>(kNumCategories * c.object_dim()), 0.1f);
+  in.objects.assign(static_cast<std::size_t>(kCategories22 * c.object_dim()), 0.1f);
   in.tomg.assign(static_cast<std::size_t>(c.tomg_length * kEgoValues), 0.0f);
   in.target = *target_category_index("GarbageCan");
   mx->reset(1);

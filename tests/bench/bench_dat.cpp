@@ -27,7 +27,7 @@ std::vector<StepInput> inputs(const datnav::dat::DatConfig& c, int batch) {
     auto& in = out[i];
     in.image.resize(c.image_dim());
     for (auto& v : in.image) v = u(rng);
-    in.objects.resize(datnav::dat::kNumCategories * c.object_dim());
+    in.objects.resize(datnav::dat::DatConfig{}.num_categories() * c.object_dim());
     for (auto& v : in.objects) v = u(rng);
     in.target = i % 22;
     in.previous_action = i % 6;

@@ -115,6 +115,19 @@ for f in table.md table.csv; do
   cmp -s "$work/a/$f" "$work/b/$f" || bad "$f after a kill and rerun differs from the uninterrupted run"
 done
 
+# The RoboTHOR table: apartments 1-89 (60 train, 15 val, 14 test) by default,
+# Random / Baseline / DAT, the robothor table layout; --types still wins.
+"$DATNAV" reproduce --table robothor --out "$work/r" --dry-run >"$work/r.plan" 2>&1 \
+  || bad "reproduce --table robothor --dry-run failed"
+grep -q "gen-scenes --out $work/r/scenes --types apartment --floorplans 1-89 " "$work/r.plan" \
+  || bad "the robothor plan does not generate apartments 1-89"
+grep -q "table --kind robothor" "$work/r.plan" || bad "the robothor plan has no robothor table"
+grep -q "train .*--variant ablation-1 .*--episode-steps 100" "$work/r.plan" || bad "the robothor plan has no baseline with 100-step episodes"
+"$DATNAV" reproduce --table robothor --types bathroom --floorplans 1,2 --out "$work/r2" --dry-run \
+  >"$work/r2.plan" 2>&1 || bad "reproduce --table robothor --types bathroom --dry-run failed"
+grep -q -- "--types bathroom --floorplans 1,2 " "$work/r2.plan" || bad "--types did not win"
+[ -e "$work/r" ] && bad "a dry run wrote $work/r"
+
 if [ "$failed" -ne 0 ]; then
   echo "$failed check(s) failed"
   exit 1

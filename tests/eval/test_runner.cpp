@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "../sim/test_files.h"
+#include "datnav/agent/agent.h"
 #include "datnav/eval/metrics.h"
 #include "datnav/sim/file_io.h"
 #include "eval_fixture.h"
@@ -355,6 +356,32 @@ TEST_F(Runner, BadInput) {
 // episode_frame_key() is the key the runner resets each episode with: replaying
 // a record's actions on an environment reset with it gives the detector's
 // first sight the record holds (with detector noise, so the key matters).
+// An agent trained on RoboTHOR's target set (as a DAT checkpoint trained on
+// apartments says it is): it must never be handed a single room's 22 rows.
+class RobothorOnlyAgent final : public Agent {
+ public:
+  void reset(const EpisodeSpec&) override {}
+  Action act(const Observation&) override { return Action::Done; }
+  std::string name() const override { return "robothor-only"; }
+  std::string target_set() const override { return "robothor"; }
+};
+
+TEST_F(Runner, AnAgentOfAnotherTargetSetIsRefusedBeforeAnyEpisode) {
+  register_agent_factory("robothor-only",
+                         [](const std::string&) -> Expected<std::unique_ptr<Agent>> {
+                           return std::unique_ptr<Agent>(new RobothorOnlyAgent);
+                         });
+  auto c = config("robothor-only:x", "robothor_only.jsonl", 2);
+  auto summary = run_evaluation(c);
+  ASSERT_FALSE(summary.ok());
+  const std::string& m = summary.error().message;
+  EXPECT_NE(m.find("robothor-only:x: was trained on the robothor target set but episode "),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("uses ai2thor (22 categories)"), std::string::npos) << m;
+  EXPECT_FALSE(std::filesystem::exists(c.out));  // nothing started, nothing written
+}
+
 TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
   auto c = config("random", "keyed.jsonl", 2);
   c.environment.detector.miss_rate = 0.4f;

@@ -58,6 +58,32 @@ TEST(Detector, OracleTakesTheLargestInstancePerCategory) {
   EXPECT_EQ(present, 2);  // the shelf is not a target category
 }
 
+TEST(Detector, RowsFollowTheScenesTargetSet) {
+  // The same objects and frame in an apartment: RoboTHOR's 13 rows. Bowl is
+  // row 4 there (AlarmClock, Apple, BaseballBat, BasketBall, Bowl, ...); Sink is
+  // no RoboTHOR target, so only the bowl is detected.
+  Scene scene = four_objects();
+  scene.room_type = "apartment";
+  const Detector detector(scene);
+  EXPECT_EQ(detector.rows(), 13);
+  const Detections d = detector.detect(hand_frame(), 0);
+  ASSERT_EQ(d.size(), 13u);
+  ASSERT_TRUE(d[4].present);
+  EXPECT_EQ(d[4].object, 1);
+  EXPECT_EQ(d[4].pixels, 9);
+  EXPECT_EQ(d[4].box, (std::array<float, 4>{5, 2, 8, 5}));
+  int present = 0;
+  for (const auto& det : d) present += det.present;
+  EXPECT_EQ(present, 1);
+  // scene.json's target_set overrides the room type: the 22 rows again.
+  scene.target_set = "ai2thor";
+  const Detections thor = Detector(scene).detect(hand_frame(), 0);
+  ASSERT_EQ(thor.size(), 22u);
+  EXPECT_TRUE(thor[row("Sink")].present);
+  // A single room (and a bare mesh) keeps the paper's 22.
+  EXPECT_EQ(Detector(four_objects()).rows(), 22);
+}
+
 TEST(Detector, ConfidenceGrowsWithVisibleArea) {
   DetectorConfig config;
   config.area_scale = 0.05f;

@@ -249,6 +249,83 @@ TEST_F(StateCacheTest, CacheJsonFieldsAreRangeCheckedNamingTheField) {
       << overflow.error().message;
 }
 
+TEST_F(StateCacheTest, AnApartmentsCacheHasRobothorsRowsWithTheSameTablesPerCategory) {
+  // The hand room as an apartment: the same geometry, so each category's
+  // column must equal the ai2thor cache's, at RoboTHOR's row.
+  Scene scene = testing::make_hand_room();
+  scene.room_type = "apartment";
+  auto world = make_world(std::move(scene));
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  const fs::path dir = testing::temp_folder();
+  StateCacheConfig config;
+  config.render_size = kSize;
+  config.image_size = 0;
+  config.egl.device = "cpu";
+  auto written = write_state_cache(**world, (dir / "apartment").string(),
+                                   {"apartment", "apartment", "test", 76}, config);
+  ASSERT_TRUE(written.ok()) << written.error().message;
+  auto read_back = read_state_cache((dir / "apartment").string());
+  ASSERT_TRUE(read_back.ok()) << read_back.error().message;
+  const StateCache& robo = *read_back;
+  const StateCache thor = read();
+  EXPECT_EQ(thor.target_set, "ai2thor");
+  EXPECT_EQ(thor.target_count(), 22);
+  EXPECT_EQ(robo.target_set, "robothor");
+  ASSERT_EQ(robo.target_count(), 13);
+  const std::size_t n = std::size_t(robo.state_count());
+  ASSERT_EQ(n, std::size_t(thor.state_count()));
+  EXPECT_EQ(robo.det_object.size(), n * 13);
+  EXPECT_EQ(robo.optimal_action.size(), n * 13);
+  EXPECT_EQ(robo.det_box.size(), n * 13 * 4);
+  // Objects 1 Bowl (robothor row 4) and 2 GarbageCan (row 5); the shelf is none.
+  EXPECT_EQ(robo.objects[0].target, -1);
+  EXPECT_EQ(robo.objects[1].target, 4);
+  EXPECT_EQ(robo.objects[2].target, 5);
+  const TargetSet& set = robothor_target_set();
+  for (int k = 0; k < 13; ++k) {
+    const auto t = target_category_index(set[k]);  // its ai2thor column, if any
+    for (std::size_t s = 0; s < n; s += 41) {
+      const std::size_t i = s * 13 + k;
+      if (!t) {  // not an ai2thor target: absent from this room as well
+        EXPECT_EQ(robo.det_object[i], -1) << set[k];
+        EXPECT_EQ(robo.optimal_action[i], -1) << set[k];
+        continue;
+      }
+      const std::size_t j = s * 22 + std::size_t(*t);
+      EXPECT_EQ(robo.det_object[i], thor.det_object[j]) << set[k] << " " << s;
+      EXPECT_EQ(robo.det_pixels[i], thor.det_pixels[j]);
+      EXPECT_EQ(robo.det_confidence[i], thor.det_confidence[j]);
+      EXPECT_EQ(robo.optimal_action[i], thor.optimal_action[j]) << set[k] << " " << s;
+      EXPECT_EQ(robo.distance[i], thor.distance[j]);
+      EXPECT_EQ((robo.ray_targets[s] >> k) & 1u, (thor.ray_targets[s] >> *t) & 1u);
+    }
+  }
+  // The cached environment serves 13 rows and RoboTHOR's names.
+  EnvironmentConfig ec;
+  ec.render_config.width = ec.render_config.height = kSize;
+  auto env = make_cached_environment(robo, ec);
+  ASSERT_TRUE(env.ok()) << env.error().message;
+  EXPECT_EQ((*env)->target_set().name, "robothor");
+  const Observation& o = (*env)->reset(robo.poses[0], 4, 1);
+  EXPECT_EQ(o.target_name, "Bowl");
+  EXPECT_EQ(o.detections.size(), 13u);
+
+  // A cache.json from before target sets has no "target_set": ai2thor.
+  std::ifstream in(*dir_ / "hand_room" / "cache.json");
+  nlohmann::json meta = nlohmann::json::parse(in);
+  meta.erase("target_set");
+  auto old = parse_state_cache_meta(meta.dump(), "old/cache.json");
+  ASSERT_TRUE(old.ok()) << old.error().message;
+  EXPECT_EQ(old->cache.target_set, "ai2thor");
+  EXPECT_EQ(old->cache.objects[1].target, *target_category_index("Bowl"));
+  meta["target_set"] = "habitat";
+  auto bad = parse_state_cache_meta(meta.dump(), "bad/cache.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("bad/cache.json: target_set: \"habitat\" is not a target set"),
+            std::string::npos)
+      << bad.error().message;
+}
+
 TEST_F(StateCacheTest, AFullDiskIsAnErrorNamingTheFileNotACrash) {
   const fs::path dir = testing::temp_folder();
   // Small limits fill images.h5 (rows written while rendering), larger ones states.h5.

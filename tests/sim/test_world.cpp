@@ -36,15 +36,21 @@ TEST_F(WorldTest, Summary) {
 
 // An apartment misses every one of the 22 targets it lacks (its rooms' union),
 // here all but Bowl and GarbageCan.
-TEST(World, AnApartmentListsTheTargetsOfAllItsRooms) {
+TEST(World, AnApartmentListsTheTargetsOfItsRobothorSet) {
   Scene scene = testing::make_hand_room();
   scene.room_type = "apartment";
   auto world = make_world(std::move(scene));
   ASSERT_TRUE(world.ok()) << world.error().message;
   const SceneSummary s = summarize(**world);
-  EXPECT_EQ(s.missing_targets.size(), 20u);
+  EXPECT_EQ(s.target_set, "robothor");
+  EXPECT_EQ(s.target_count, 13);
+  // RoboTHOR's 13 less the room's Bowl and GarbageCan.
+  EXPECT_EQ(s.missing_targets.size(), 11u);
   EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Bowl"), 0);
-  EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Toaster"), 1);
+  EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Apple"), 1);
+  EXPECT_EQ(std::count(s.missing_targets.begin(), s.missing_targets.end(), "Toaster"), 0);
+  // Only the set's categories count as targets: the shelf is none.
+  for (const auto& c : s.categories) EXPECT_EQ(c.is_target, c.category != "Shelf") << c.category;
 }
 
 TEST_F(WorldTest, ParsePose) {

@@ -1,5 +1,7 @@
 #include "datnav/dat/config.h"
 
+#include "datnav/sim/categories.h"
+
 #include <charconv>
 #include <functional>
 #include <map>
@@ -109,6 +111,7 @@ const EnumNames<Structure> kStructureNames{
 
 const std::map<std::string, Field>& fields() {
   static const std::map<std::string, Field> table = {
+      DATNAV_STRING(target_set),
       DATNAV_INT(image_channels),
       DATNAV_INT(image_grid),
       DATNAV_INT(object_appearance),
@@ -282,14 +285,20 @@ Expected<DatConfig> config_from_text(const std::string& text) {
     seen.insert(key);
   }
   for (const auto& [name, field] : fields()) {
-    // image_size came later: checkpoints written before it leave it unknown (0).
-    if (!seen.count(name) && name != "image_size") {
+    // image_size and target_set came later: checkpoints written before them
+    // leave the image size unknown (0) and have the ai2thor set.
+    if (!seen.count(name) && name != "image_size" && name != "target_set") {
       return make_error("config", "missing key '" + name + "'");
     }
   }
   auto valid = validate_config(config);
   if (!valid) return valid.error();
   return config;
+}
+
+int DatConfig::num_categories() const {
+  const TargetSet* set = find_target_set(target_set);
+  return set ? set->size() : ai2thor_target_set().size();
 }
 
 Expected<bool> validate_config(const DatConfig& c) {
@@ -322,6 +331,9 @@ Expected<bool> validate_config(const DatConfig& c) {
                                     "' (expected cell-colour, cnn:FILE, builtin:NAME or "
                                     "torchscript:FILE)");
   }
+  if (!find_target_set(c.target_set))
+    return make_error("config", "unknown target_set '" + c.target_set + "' (expected " +
+                                    target_set_names() + ")");
   if (c.object_appearance < 0) return make_error("config", "object_appearance must be >= 0");
   if (c.image_size < 0) return make_error("config", "image_size must be >= 0");
   if (c.association_hidden % c.association_heads != 0) {

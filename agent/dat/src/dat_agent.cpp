@@ -11,7 +11,7 @@ InputBuilder::InputBuilder(const DatConfig& config, ImageEncoder* encoder)
       tomg_(config.tomg_length, config.tomg_confidence, config.tomg_keep) {}
 
 void InputBuilder::reset(int target) {
-  target_ = std::clamp(target, 0, kNumCategories - 1);
+  target_ = std::clamp(target, 0, config_->num_categories() - 1);
   tomg_.clear();
   previous_action_ = -1;
 }
@@ -32,7 +32,8 @@ StepInput InputBuilder::build(const Observation& obs) {
 StepInput InputBuilder::build(const Observation& obs, std::vector<float> image) {
   const DatConfig& c = *config_;
   StepInput in;
-  in.target = std::clamp(obs.target >= 0 ? obs.target : target_, 0, kNumCategories - 1);
+  const int categories = c.num_categories();
+  in.target = std::clamp(obs.target >= 0 ? obs.target : target_, 0, categories - 1);
   in.previous_action = previous_action_;
   in.image = std::move(image);
 
@@ -41,10 +42,13 @@ StepInput InputBuilder::build(const Observation& obs, std::vector<float> image) 
   const float w = obs.width > 0 ? static_cast<float>(obs.width) : 1.0f;
   const float h = obs.height > 0 ? static_cast<float>(obs.height) : 1.0f;
   const int row = c.object_dim();
-  in.objects.assign(static_cast<std::size_t>(kNumCategories) * row, 0.0f);
-  for (int q = 0; q < kNumCategories; ++q) {
-    const auto& d = obs.detections[static_cast<std::size_t>(q)];
+  in.objects.assign(static_cast<std::size_t>(categories) * row, 0.0f);
+  const int rows = std::min(categories, static_cast<int>(obs.detections.size()));
+  for (int q = 0; q < categories; ++q) {
     float* out = in.objects.data() + static_cast<std::size_t>(q) * row + c.object_appearance;
+    out[5] = q == in.target ? 1.0f : 0.0f;
+    if (q >= rows) continue;  // no such row (not rendered): absent
+    const auto& d = obs.detections[static_cast<std::size_t>(q)];
     if (d.present) {
       out[0] = d.box[0] / w;
       out[1] = d.box[1] / h;
@@ -52,7 +56,6 @@ StepInput InputBuilder::build(const Observation& obs, std::vector<float> image) 
       out[3] = d.box[3] / h;
       out[4] = d.confidence;
     }
-    out[5] = q == in.target ? 1.0f : 0.0f;
   }
 
   // The TOMG: the target row and the pose relative to the start.
@@ -119,6 +122,8 @@ StepInput DatAgent::make_input(const Observation& obs) { return inputs_.build(ob
 std::string DatAgent::image_features_spec() const { return encoder_->spec(); }
 
 int DatAgent::image_size() const { return model_.config().image_size; }
+
+std::string DatAgent::target_set() const { return model_.config().target_set; }
 
 Action DatAgent::act(const Observation& obs) {
   input_ = inputs_.build(obs);

@@ -48,11 +48,12 @@ struct DatModel::Impl {
     const auto b = static_cast<std::int64_t>(inputs.size());
     const int grid = config.image_grid, length = config.tomg_length;
     const std::size_t image = static_cast<std::size_t>(config.image_dim()),
-                      objects = static_cast<std::size_t>(kNumCategories) * config.object_dim(),
+                      objects =
+                          static_cast<std::size_t>(config.num_categories()) * config.object_dim(),
                       tomg = static_cast<std::size_t>(length) * kEgoValues;
     StepBatch out;
     out.image = torch::empty({b, config.image_channels, grid, grid});
-    out.objects = torch::empty({b, kNumCategories, config.object_dim()});
+    out.objects = torch::empty({b, config.num_categories(), config.object_dim()});
     out.target = torch::empty({b}, torch::kInt64);
     out.previous_action = torch::zeros({b, kNumActions});
     out.tomg = torch::empty({b, length, kEgoValues});
@@ -67,7 +68,7 @@ struct DatModel::Impl {
       assert(in.image.size() == image);
       assert(in.objects.size() == objects);
       assert(in.tomg.size() == tomg);
-      assert(in.target >= 0 && in.target < kNumCategories);
+      assert(in.target >= 0 && in.target < config.num_categories());
       assert(in.tomg_valid >= 0 && in.tomg_valid <= length);
       const auto row = static_cast<std::size_t>(i);
       std::memcpy(image_out + row * image, in.image.data(), image * sizeof(float));

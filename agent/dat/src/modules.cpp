@@ -74,7 +74,7 @@ TamsaImpl::TamsaImpl(const DatConfig& config)
       register_parameter("scale_weights", torch::full({static_cast<std::int64_t>(dilations.size())},
                                                       1.0 / static_cast<double>(dilations.size())));
   if (target_aware) {
-    gate1 = register_module("gate1", nn::Linear(kNumCategories, channels));
+    gate1 = register_module("gate1", nn::Linear(config.num_categories(), channels));
     gate2 = register_module("gate2", nn::Linear(channels, channels));
   }
   out = register_module("out", nn::Linear(implicit_nodes * channels, channels));
@@ -123,7 +123,7 @@ NavigationImpl::NavigationImpl(const DatConfig& c) : config(c) {
   dropout = register_module("dropout", nn::Dropout(c.nav_dropout));
   if (c.structure == Structure::PartiallySeparated) {
     separated = register_module(
-        "separated", nn::Linear(c.image_channels + kNumCategories * c.object_dim(), hidden));
+        "separated", nn::Linear(c.image_channels + c.num_categories() * c.object_dim(), hidden));
     return;
   }
   fc1 = register_module("fc1", nn::Linear(kEgoValues, 16));
@@ -205,10 +205,11 @@ SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
         nn::Conv2d(nn::Conv2dOptions(c.image_channels, c.baseline_image_channels, 1)));
     return;
   }
-  intrinsic = register_parameter(
-      "intrinsic", torch::full({kNumCategories, kNumCategories}, 1.0 / kNumCategories));
+  const int categories = c.num_categories();
+  intrinsic =
+      register_parameter("intrinsic", torch::full({categories, categories}, 1.0 / categories));
   mixing = register_parameter("mixing", torch::full({2}, 0.5));
-  target1 = register_module("target1", nn::Linear(kNumCategories, 32));
+  target1 = register_module("target1", nn::Linear(categories, 32));
   target2 = register_module("target2", nn::Linear(32, c.target_embed));
   query =
       register_module("query", nn::Linear(c.image_channels + c.target_embed, c.association_hidden));
@@ -217,7 +218,7 @@ SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
   head_mix = register_module("head_mix",
                              nn::Linear(nn::LinearOptions(c.association_heads, 1).bias(false)));
   attention_dropout = register_module("attention_dropout", nn::Dropout(c.attention_dropout));
-  semantic = register_parameter("semantic", torch::randn({kNumCategories, c.semantic_embed}) /
+  semantic = register_parameter("semantic", torch::randn({categories, c.semantic_embed}) /
                                                 std::sqrt(static_cast<double>(c.semantic_embed)));
   image_q = register_module("image_q", nn::Linear(c.semantic_embed, c.image_attention_hidden));
   // No key bias: it adds the same q.b to every cell's score, which the softmax ignores.
@@ -229,12 +230,12 @@ SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
 }
 
 int SearchImpl::output_dim() const {
-  const int objects = kNumCategories * config.object_embed;
+  const int objects = config.num_categories() * config.object_embed;
   if (!config.associate) {
     return config.baseline_image_channels * config.image_grid * config.image_grid + objects +
            config.action_embed;
   }
-  return objects + kNumCategories * config.image_attention_out + config.action_embed;
+  return objects + config.num_categories() * config.image_attention_out + config.action_embed;
 }
 
 torch::Tensor SearchImpl::association(const StepBatch& batch, const torch::Tensor& target_one_hot) {
@@ -252,7 +253,8 @@ torch::Tensor SearchImpl::association(const StepBatch& batch, const torch::Tenso
   // Per head, the query against each object row: [B, 22, heads] (a broadcast
   // product and a sum; an einsum here cost more than the rest of the step).
   auto scores =
-      (k.view({b, kNumCategories, heads, head_dim}) * q.view({b, 1, heads, head_dim})).sum(-1) /
+      (k.view({b, config.num_categories(), heads, head_dim}) * q.view({b, 1, heads, head_dim}))
+          .sum(-1) /
       std::sqrt(static_cast<double>(head_dim));
   scores = attention_dropout(scores);
   const auto adaptive_g = torch::softmax(head_mix(scores).squeeze(-1), 1);
@@ -270,7 +272,7 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   }
   const auto g = association(batch, target_one_hot);  // [B, 22]
   // S^ = S G (eq. 1), G scaled by 22 so that a uniform association leaves S as it is.
-  const auto objects_hat = objects * (g * kNumCategories).unsqueeze(-1);
+  const auto objects_hat = objects * (g * config.num_categories()).unsqueeze(-1);
   // Image attention (eq. 2-4): query D = G-weighted semantics, key/value = image cells.
   const int heads = config.image_attention_heads, hidden = config.image_attention_hidden;
   const int head_dim = hidden / heads;
@@ -283,7 +285,7 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   const auto attention =
       torch::softmax(q.matmul(k.transpose(2, 3)) / std::sqrt(static_cast<double>(hidden)), -1);
   const auto image_hat =
-      image_o(attention.matmul(v).transpose(1, 2).reshape({b, kNumCategories, hidden}));
+      image_o(attention.matmul(v).transpose(1, 2).reshape({b, config.num_categories(), hidden}));
   return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
 }
 
@@ -328,7 +330,7 @@ std::tuple<torch::Tensor, torch::Tensor> DatNetImpl::zero_state(int batch) const
 
 torch::Tensor DatNetImpl::lstm_input(const StepBatch& batch, torch::Tensor* navigation_out) {
   const auto target_one_hot =
-      torch::one_hot(batch.target, kNumCategories).to(batch.objects.dtype());
+      torch::one_hot(batch.target, config.num_categories()).to(batch.objects.dtype());
   auto st = search(batch, target_one_hot);
   torch::Tensor x = st;
   if (navigation) {

@@ -40,9 +40,10 @@ struct TorchScriptAgent::Impl {
     }
     const float w = obs.width > 0 ? static_cast<float>(obs.width) : 1.0f;
     const float h = obs.height > 0 ? static_cast<float>(obs.height) : 1.0f;
-    auto detections = torch::zeros({kNumTargetCategories, kDetectionValues});
+    const auto rows = static_cast<std::int64_t>(obs.detections.size());
+    auto detections = torch::zeros({rows, kDetectionValues});
     auto d = detections.accessor<float, 2>();
-    for (int q = 0; q < kNumTargetCategories; ++q) {
+    for (int q = 0; q < rows; ++q) {
       const auto& det = obs.detections[static_cast<std::size_t>(q)];
       if (!det.present) continue;
       d[q][0] = det.box[0] / w;
@@ -117,6 +118,7 @@ Expected<std::unique_ptr<TorchScriptAgent>> TorchScriptAgent::load(const std::st
   probe.width = probe.height = 300;
   probe.rgb = &black;
   probe.target = 0;
+  probe.detections.resize(static_cast<std::size_t>(ai2thor_target_set().size()));
   if (auto problem = impl->call_reset(); !problem.empty()) return make_error(file, problem);
   if (auto problem = impl->run(probe); !problem.empty()) {
     return make_error(file, "TorchScript agent " + problem + " (on a black 300 x 300 image; " +
@@ -129,7 +131,7 @@ Expected<std::unique_ptr<TorchScriptAgent>> TorchScriptAgent::load(const std::st
 
 void TorchScriptAgent::reset(const EpisodeSpec& episode) {
   impl_->previous_action = -1;
-  impl_->episode_target = std::clamp(episode.target, 0, kNumTargetCategories - 1);
+  impl_->episode_target = std::max(episode.target, 0);
   impl_->failed_this_episode = false;
   impl_->logits.clear();
   if (auto problem = impl_->call_reset(); !problem.empty()) {

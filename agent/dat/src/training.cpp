@@ -47,27 +47,35 @@ struct Slot {
   std::uint64_t episodes = 0;  // started in this update (keys the next start)
 };
 
-Expected<bool> load_scene(Slot& slot, const std::string& scene, const EnvironmentOpener& open) {
+Expected<bool> load_scene(Slot& slot, const std::string& scene, const EnvironmentOpener& open,
+                          const DatConfig& config) {
   if (slot.scene == scene && slot.env) return true;
   slot.env.reset();
   auto env = open(scene);
   if (!env) return env.error();
+  const TargetSet& set = (*env)->target_set();
+  if (set.name != config.target_set)
+    return make_error(scene, "uses the " + std::string(set.name) + " target set (" +
+                                 std::to_string(set.size()) + " categories) but the model's is " +
+                                 config.target_set +
+                                 " (set target_set in the model config, or "
+                                 "train on scenes of one set)");
   slot.env = std::move(env).value();
   slot.scene = scene;
   slot.targets.clear();
   slot.distance.clear();
   slot.goals.clear();
+  // The room type's targets (a single room's, or an apartment's whole set);
+  // a scene without a room type: every category of its set.
   std::vector<std::string_view> names;
-  const auto type = parse_room_type(slot.env->room_type());
-  if (type) {
-    for (auto name : targets_of(*type)) names.push_back(name);
-  } else {
-    for (auto name : target_categories()) names.push_back(name);
+  for (auto name : targets_of_room_type(slot.env->room_type())) {
+    if (set.contains(name)) names.push_back(name);
   }
+  if (names.empty()) names.assign(set.categories.begin(), set.categories.end());
   for (auto name : names) {
     const auto& goal = slot.env->goal_states(std::string(name));
     if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
-    slot.targets.push_back(*target_category_index(name));
+    slot.targets.push_back(*set.index(name));
     slot.distance.push_back(distances_to_goal(*slot.env, goal));
     auto& goals = slot.goals.emplace_back();
     for (std::size_t s = 0; s < goal.size(); ++s) {
@@ -249,6 +257,10 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   auto dat_config = variant_config(config.preset, config.variant);
   if (!dat_config) return dat_config.error();
   if (!config.image_encoder.empty()) dat_config->image_encoder = config.image_encoder;
+  if (!config.target_set.empty()) dat_config->target_set = config.target_set;
+  if (!find_target_set(dat_config->target_set))
+    return make_error("target_set", "'" + dat_config->target_set + "' is not a target set (" +
+                                        target_set_names() + ")");
   dat_config->image_size = config.environment.render_config.width;
   const std::int64_t imitation =
       dat_config->pretrain || config.warm_start ? config.imitation_updates : 0;
@@ -337,7 +349,7 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     const auto epoch = static_cast<std::uint64_t>(update / config.scene_switch_updates);
     for (std::size_t b = 0; b < slots.size(); ++b) {
       const auto index = pick(config.seed, "scene/" + std::to_string(b), epoch, scenes.size());
-      auto loaded = load_scene(slots[b], scenes[index], open);
+      auto loaded = load_scene(slots[b], scenes[index], open, c);
       if (!loaded) return loaded.error();
     }
     return true;

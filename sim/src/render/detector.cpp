@@ -26,15 +26,16 @@ struct Stream {
 
 }  // namespace
 
-Detector::Detector(const Scene& scene, const DetectorConfig& config) : config_(config) {
+Detector::Detector(const Scene& scene, const DetectorConfig& config)
+    : config_(config), rows_(scene.targets().size()) {
   for (const auto& o : scene.objects) {
-    const auto index = target_category_index(o.category);
+    const auto index = scene.targets().index(o.category);
     category_of_.push_back(index ? *index : -1);
   }
 }
 
 Detections Detector::detect(const Frame& frame, std::uint64_t frame_key) const {
-  Detections out{};
+  Detections out(static_cast<std::size_t>(rows_));
   const int objects = int(category_of_.size());
   const auto counts = count_object_pixels(frame, objects, 0.0f);
   for (int o = 0; o < objects; ++o) {
@@ -47,7 +48,7 @@ Detections Detector::detect(const Frame& frame, std::uint64_t frame_key) const {
     d.pixels = counts[o].pixels;
     d.box = {float(counts[o].x0), float(counts[o].y0), float(counts[o].x1), float(counts[o].y1)};
   }
-  for (int c = 0; c < kNumTargetCategories; ++c) {
+  for (int c = 0; c < rows_; ++c) {
     if (out[c].present)
       out[c].confidence =
           clean_detection_confidence(out[c].pixels, frame.width, frame.height, config_);
@@ -63,9 +64,9 @@ float clean_detection_confidence(int pixels, int width, int height, const Detect
 Detections apply_detection_noise(Detections out, int width, int height, std::uint64_t frame_key,
                                  const DetectorConfig& config) {
   const std::uint64_t base = splitmix(config.seed ^ splitmix(frame_key));
-  for (int c = 0; c < kNumTargetCategories; ++c) {
+  for (std::size_t c = 0; c < out.size(); ++c) {
     Detection& d = out[c];
-    Stream rng{splitmix(base + std::uint64_t(c))};
+    Stream rng{splitmix(base + c)};
     if (d.present) {
       if (config.miss_rate > 0 && rng.uniform() < config.miss_rate) {
         d = Detection{};

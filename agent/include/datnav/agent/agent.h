@@ -1,11 +1,10 @@
 // The Agent interface and the built-in agents (no LibTorch here).
 //
 // An agent sees only an Observation (environment.h): images, the detector's
-// 22 rows, its pose relative to the episode start, whether its last action
-// succeeded and the target category. The one exception is explicit: an agent
-// that declares itself privileged (the oracle upper bound) is handed a
-// PrivilegedView with the ground-truth planner; the runner records which
-// agents used it.
+// rows (one per category of the scene's target set), its pose relative to the episode start,
+// whether its last action succeeded and the target category. The one exception is explicit: an
+// agent that declares itself privileged (the oracle upper bound) is handed a PrivilegedView with
+// the ground-truth planner; the runner records which agents used it.
 #pragma once
 
 #include <cstdint>
@@ -22,9 +21,10 @@ struct EpisodeSpec {
   std::string episode_id;
   std::string scene_id;
   std::string room_type;
-  int target = -1;  // target category index
+  int target = -1;  // row of the target in the scene's target set
   std::string target_name;
   std::uint64_t seed = 0;  // the run's seed; agents key their RNG on (seed, episode_id)
+  std::string target_set;  // name of the scene's target set (categories.h)
 };
 
 // Ground truth for privileged agents only.
@@ -54,6 +54,9 @@ class Agent {
   // Side of the square images (pixels) this agent was trained on; 0 when it
   // does not say (the runner then renders at the run's size).
   virtual int image_size() const { return 0; }
+  // Name of the target set (categories.h) this agent was trained on, whose
+  // rows and indices it expects; "" when it works with any set.
+  virtual std::string target_set() const { return ""; }
 };
 
 // "random" (uniform over the 6 actions, the paper's Random row), "oracle",

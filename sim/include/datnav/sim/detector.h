@@ -1,7 +1,8 @@
 // A detector model standing in for DETR in the paper: from the instance mask,
 // per target category (categories.h order) the best box and a confidence.
 //
-// Model (docs/rendering.md): for each of the 22 categories, the instance with
+// Model (docs/rendering.md): for each category of the scene's target set
+// (Scene::targets(), categories.h: 22 rows for ai2thor, 13 for robothor), the instance with
 // most mask pixels gives the box (its pixel bounding box, xyxy, exclusive max)
 // and the clean confidence c = 1 - exp(-a / area_scale), a = its pixel share
 // of the image. Noise, when enabled, jitters boxes and confidences, drops true
@@ -12,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "datnav/sim/categories.h"
 #include "datnav/sim/renderer.h"
@@ -39,28 +41,32 @@ struct Detection {
   int pixels = 0;                        // mask pixels of that object
 };
 
-using Detections = std::array<Detection, kNumTargetCategories>;
+// One row per category of the target set, in the set's order.
+using Detections = std::vector<Detection>;
 
 // The two stages of Detector::detect(), exposed so that a state cache can store
 // the noise-free rows once and re-apply the seeded noise at run time
 // (cached_environment.h) with exactly the live arithmetic.
 // Clean confidence of an instance covering `pixels` of a width x height image.
 float clean_detection_confidence(int pixels, int width, int height, const DetectorConfig& config);
-// The noise of `config` applied to noise-free rows of a width x height frame,
+// The noise of `config` applied to noise-free rows (any number) of a width x height frame,
 // keyed by `frame_key` (the same key Detector::detect() takes).
 Detections apply_detection_noise(Detections clean, int width, int height, std::uint64_t frame_key,
                                  const DetectorConfig& config);
 
 class Detector {
  public:
+  // Rows are the categories of scene.targets().
   Detector(const Scene& scene, const DetectorConfig& config = {});
   // `frame` needs the instance buffer; `frame_key` identifies the frame for the
   // RNG (e.g. episode * 4096 + step).
   Detections detect(const Frame& frame, std::uint64_t frame_key) const;
   const DetectorConfig& config() const { return config_; }
+  int rows() const { return rows_; }  // detect() returns this many rows
 
  private:
   DetectorConfig config_;
+  int rows_ = 0;
   std::vector<int> category_of_;  // object -> target category index, or -1
 };
 

@@ -42,10 +42,12 @@ struct Observation {
   const float* features = nullptr;
   int feature_count = 0;
   const std::string* features_spec = nullptr;  // the encoder spec of `features`
-  Detections detections{};  // the detector's 22 rows (all absent when not rendered)
+  // The detector's rows, one per category of the scene's target set (22 for
+  // ai2thor, 13 for robothor); all absent when not rendered.
+  Detections detections;
   RelativePose pose;
   bool last_action_success = true;
-  int target = -1;  // target category index (categories.h)
+  int target = -1;  // row of the target category in the scene's target set
   std::string target_name;
 };
 
@@ -81,7 +83,7 @@ class EnvironmentInterface {
  public:
   virtual ~EnvironmentInterface() = default;
   // Starts an episode at `start` (a reachable grid state) towards `target` (a
-  // target category index, categories.h); `frame_key` seeds the detector's
+  // row of target_set(), 0 .. target_set().size() - 1); `frame_key` seeds the detector's
   // noise. Returns the first observation, valid until the next call.
   virtual const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key) = 0;
   // One action; never throws. The observation is valid until the next call.
@@ -103,6 +105,8 @@ class EnvironmentInterface {
   virtual const ProtocolConfig& protocol() const = 0;
   virtual const std::string& scene_name() const = 0;
   virtual const std::string& room_type() const = 0;  // "" when unknown
+  // The scene's target set (categories.h): what `target` and the detector rows index.
+  virtual const TargetSet& target_set() const = 0;
 };
 
 // Fewest actions (Done excluded) from every state of `env` to the goal set, by
@@ -142,6 +146,7 @@ class Environment : public EnvironmentInterface {
     static const std::string kNone;
     return world_->scene->room_type ? *world_->scene->room_type : kNone;
   }
+  const TargetSet& target_set() const override { return world_->scene->targets(); }
 
  private:
   Environment() = default;

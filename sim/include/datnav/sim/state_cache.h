@@ -75,13 +75,14 @@ Expected<bool> write_state_cache(const World& world, const std::string& dir,
 struct CachedObject {
   std::string id;                   // datnav object id, e.g. "Toaster_0"
   std::string category;             // scene category
-  int target = -1;                  // target category index, or -1
+  int target = -1;                  // row in the cache's target set, or -1
   Eigen::Vector3f centre{0, 0, 0};  // world bounding-box centre, m
 };
 
 // A scene's cache read back: metadata and every per-state table (images and
 // features stay on disk; see StateImageReader). Arrays are indexed by state
-// (N = poses.size()), "[N, 22]" tables by state * 22 + category.
+// (N = poses.size()), "[N, C]" tables by state * C + row, C the size of the
+// cache's target set (the scene's: 22 for ai2thor, 13 for robothor).
 struct StateCache {
   std::string dir;
   CacheSceneInfo info;
@@ -92,6 +93,9 @@ struct StateCache {
   int image_size = 0;    // 0: no images
   int feature_size = 0;  // 0: no features
   std::string features_spec;
+  // Name of the target set the rows follow (cache.json "target_set"; caches
+  // written before target sets have none and are "ai2thor").
+  std::string target_set = "ai2thor";
   std::vector<CachedObject> objects;
 
   std::vector<AgentPose> poses;           // [N] (floor_y filled)
@@ -99,20 +103,23 @@ struct StateCache {
   // Visible objects per state, CSR: objects[offsets[s] .. offsets[s + 1]).
   std::vector<std::int32_t> ray_offsets, ray_objects;      // geometric (ray) test
   std::vector<std::int32_t> pixel_offsets, pixel_objects;  // pixel test (empty when not rendered)
-  std::vector<std::uint32_t> ray_targets;  // [N] bit c: a category-c target is ray-visible
+  std::vector<std::uint32_t> ray_targets;  // [N] bit c: a row-c target is ray-visible
   // Noise-free detector rows at render_size (min_pixels 1, default area_scale).
-  std::vector<std::int16_t> det_object;  // [N, 22] object index, -1 when absent
-  std::vector<std::int32_t> det_pixels;  // [N, 22] mask pixels, 0 when absent
-  std::vector<std::int16_t> det_box;     // [N, 22, 4] x0, y0, x1, y1 (pixels, max exclusive)
-  std::vector<float> det_confidence;     // [N, 22] clean confidence (DetectorConfig defaults)
+  std::vector<std::int16_t> det_object;  // [N, C] object index, -1 when absent
+  std::vector<std::int32_t> det_pixels;  // [N, C] mask pixels, 0 when absent
+  std::vector<std::int16_t> det_box;     // [N, C, 4] x0, y0, x1, y1 (pixels, max exclusive)
+  std::vector<float> det_confidence;     // [N, C] clean confidence (DetectorConfig defaults)
   // Towards each target category: the first action of a shortest path to a
   // state where it is ray-visible (Done there; the runner's oracle rule: ties
   // broken by kAllActions order), -1 when it cannot be reached or is absent;
   // and the number of actions, Done excluded (-1 likewise).
-  std::vector<std::int8_t> optimal_action;  // [N, 22]
-  std::vector<std::int16_t> distance;       // [N, 22]
+  std::vector<std::int8_t> optimal_action;  // [N, C]
+  std::vector<std::int16_t> distance;       // [N, C]
 
   int state_count() const { return static_cast<int>(poses.size()); }
+  // The target set named by target_set (checked by the reader).
+  const TargetSet& targets() const;
+  int target_count() const { return targets().size(); }  // C
   int next(int state, Action action) const {
     return transitions[std::size_t(state) * kNumActions + static_cast<int>(action)];
   }

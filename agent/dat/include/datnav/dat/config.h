@@ -14,8 +14,7 @@
 
 namespace datnav::dat {
 
-inline constexpr int kNumCategories = 22;  // detector rows and targets
-inline constexpr int kNumActions = 6;      // MoveAhead ... Done
+inline constexpr int kNumActions = 6;  // MoveAhead ... Done
 inline constexpr int kNodeValues = 9;  // a TOMG node: box 4, confidence, x, z, rotation, horizon
 inline constexpr int kEgoValues = 11;  // an egocentric node (paper eq. 5)
 
@@ -42,6 +41,11 @@ enum class Structure {
 
 struct DatConfig {
   // --- inputs ---
+  // The target set (datnav/sim/categories.h) the model's detector rows and
+  // target one-hot follow: "ai2thor" (22 rows, the paper's) or "robothor" (13,
+  // apartments). Checkpoints written before target sets have none: ai2thor.
+  std::string target_set = "ai2thor";
+  int num_categories() const;   // rows of target_set (22 for an unknown name)
   int image_channels = 512;     // image feature map channels (ResNet18: 512)
   int image_grid = 7;           // image feature map is image_channels x grid x grid
   int object_appearance = 256;  // appearance embedding per detector row (DETR: 256)

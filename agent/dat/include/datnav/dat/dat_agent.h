@@ -69,6 +69,7 @@ class DatAgent final : public Agent {
   bool needs_images() const override { return true; }
   std::string image_features_spec() const override;
   int image_size() const override;
+  std::string target_set() const override;  // the model config's
 
   // What the model saw at the last step (for tests and trajectory pictures).
   const Tomg& memory() const { return inputs_.memory(); }

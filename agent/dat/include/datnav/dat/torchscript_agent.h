@@ -6,11 +6,11 @@
 //   rgb             float [1, 3, H, W], RGB in [0, 1], rows top to bottom, at the
 //                   render size (300 x 300 by default); [1, 3, 1, 1] zeros when
 //                   nothing is rendered
-//   detections      float [22, 6], one row per target category (categories.h
-//                   order): box x0 / W, y0 / H, x1 / W, y1 / H (normalised,
-//                   exclusive max), confidence in [0, 1], present (1 or 0);
-//                   absent rows are all zero
-//   target          int64 [1], the target category index 0..21
+//   detections      float [K, 6], one row per category of the scene's target
+//                   set (categories.h: K = 22 for ai2thor, 13 for robothor): box x0 / W, y0 / H, x1
+//                   / W, y1 / H (normalised, exclusive max), confidence in [0, 1], present (1 or
+//                   0); absent rows are all zero
+//   target          int64 [1], the target's row 0..K-1
 //   pose            float [4], relative to the episode start (environment.h
 //                   RelativePose): x (m, to the left), z (m, ahead), rotation
 //                   (deg), horizon (deg, positive looks down)

@@ -28,6 +28,9 @@ struct TrainConfig {
   std::string preset = "cpu";   // DatConfig preset (config.h)
   std::string variant = "dat";  // DatConfig variant
   std::string image_encoder;    // encoder spec; empty: the preset's
+  // Target set of a fresh model (categories.h): "ai2thor" (22) or "robothor"
+  // (13); empty: ai2thor. Every training scene must use it.
+  std::string target_set;
   std::uint64_t seed = 1;
 
   int envs = 8;                           // environments stepped together (the A2C batch)
