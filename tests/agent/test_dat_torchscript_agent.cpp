@@ -60,7 +60,7 @@ TEST(TorchScriptAgent, TheInputsArriveAsDocumented) {
   obs.width = W;
   obs.height = H;
   obs.rgb = &rgb;
-  obs.target = 7;            // FloorLamp
+  obs.target = 7;             // FloorLamp
   obs.detections.resize(22);  // the ai2thor set's rows, as a single room gives
   obs.detections[7].present = true;
   obs.detections[7].confidence = 0.5f;
