@@ -101,6 +101,9 @@ Runner add_scene_info(CLI::App& app) {
   return [args, json]() {
     auto options = world_options(*args);
     if (!options) return fail(options.error().message);
+    // Nothing here renders: texture images are not decoded (the codec module
+    // and its OpenCV libraries stay unloaded; every figure is the same).
+    options->load.decode_textures = false;
     auto world = open_world(args->path, *options);
     if (!world) return fail(world.error().message);
     const SceneSummary s = summarize(**world);

@@ -97,6 +97,7 @@ Expected<std::vector<Episode>> generate_episodes(const std::vector<SceneEntry>& 
   std::vector<Episode> episodes;
   WorldOptions options;
   options.protocol = config.protocol;
+  options.load.decode_textures = false;  // episodes depend on geometry only
   // The single-room types in their order, then apartments (so that a library
   // of single rooms gives the same episodes as before apartments existed).
   std::vector<std::string> types;

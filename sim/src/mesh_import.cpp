@@ -53,6 +53,7 @@ struct ImportContext {
   detail::ZipIOSystem* zip = nullptr;
   std::map<std::string, int> texture_index;  // resolved path -> texture
   std::optional<Error> codec_missing;        // a texture needed the codec module, which is missing
+  bool decode_textures = true;               // ImportOptions::decode_textures
   ImportedModel out;
 };
 
@@ -143,7 +144,7 @@ Material convert_material(ImportContext& ctx, const aiMaterial& m) {
   aiString texture;
   if (m.GetTexture(aiTextureType_BASE_COLOR, 0, &texture) == AI_SUCCESS ||
       m.GetTexture(aiTextureType_DIFFUSE, 0, &texture) == AI_SUCCESS) {
-    material.texture = load_texture(ctx, texture.C_Str());
+    if (ctx.decode_textures) material.texture = load_texture(ctx, texture.C_Str());
   }
   return material;
 }
@@ -528,6 +529,7 @@ Expected<ImportedModel> import_mesh(const std::string& path, const ImportOptions
   Assimp::Importer importer;
   ImportContext ctx;
   ctx.path = path;
+  ctx.decode_textures = options.decode_textures;
   std::string archive, inner;
   std::string file_to_read = path;
   if (split_archive_path(path, archive, inner)) {

@@ -30,6 +30,7 @@ struct Parser {
   Scene scene;
   UpAxis default_up = UpAxis::Y;
   float default_scale = 1.0f;
+  bool decode_textures = true;
   std::map<std::tuple<std::string, int, float, bool>, int> model_cache;
   std::optional<Error> error;
 
@@ -131,6 +132,7 @@ struct Parser {
     options.up = default_up;
     options.unit_scale = default_scale;
     options.pivot_at_base = pivot_at_base;
+    options.decode_textures = decode_textures;
     if (entry.contains("up_axis") && !read_up(entry["up_axis"], where + ".up_axis", options.up))
       return -1;
     if (entry.contains("unit_scale")) {
@@ -402,7 +404,7 @@ bool is_scene_description(const std::string& path) {
 }
 
 Expected<Scene> parse_scene_json(const std::string& json_text, const std::string& file_name,
-                                 const std::string& base_dir) {
+                                 const std::string& base_dir, bool decode_textures) {
   auto parsed = parse_json_checked(json_text, file_name);
   if (!parsed) return parsed.error();
   const json& root = *parsed;
@@ -426,6 +428,7 @@ Expected<Scene> parse_scene_json(const std::string& json_text, const std::string
   Parser parser;
   parser.file = file_name;
   parser.base_dir = base_dir;
+  parser.decode_textures = decode_textures;
   try {
     parser.parse(root);
   } catch (const json::exception& e) {
@@ -452,11 +455,13 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
     if (!in) return make_error(file.string(), "cannot be read: " + describe_errno(errno));
     std::stringstream text;
     text << in.rdbuf();
-    return parse_scene_json(text.str(), file.string(), file.parent_path().string());
+    return parse_scene_json(text.str(), file.string(), file.parent_path().string(),
+                            options.decode_textures);
   }
   ImportOptions import_options;
   import_options.up = options.up;
   import_options.unit_scale = options.unit_scale;
+  import_options.decode_textures = options.decode_textures;
   auto imported = import_mesh(path, import_options);
   if (!imported) return imported.error();
   Scene scene;

@@ -8,7 +8,8 @@ target_compile_definitions(test_codec_module PRIVATE DATNAV_CODEC_MODULE="$<TARG
 add_dependencies(test_codec_module datnav_codec)
 
 # The CLI starts without OpenCV's imgcodecs and videoio (the 230 libraries
-# they pull in), and a missing module is one clear message and exit 1.
+# they pull in), and a missing module is one clear message and exit 1 for a
+# command that renders textures; scene-info decodes none and never needs it.
 if(TARGET datnav-core)
   add_test(NAME codec_not_linked_at_start_up
            COMMAND bash -c "out=$(ldd $<TARGET_FILE:datnav-core>) || exit 1; \
@@ -16,8 +17,9 @@ if(TARGET datnav-core)
   add_test(NAME codec_missing_module_cli
            COMMAND bash -c "\
              out=$(DATNAV_CODEC=/no/such/libdatnav_codec.so $<TARGET_FILE:datnav> \
-                   scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb 2>&1); \
+                   render ${DATNAV_SHARED_DIR}/assets/chair.glb --pose 0,0,0,0 2>&1); \
              rc=$?; echo \"$out\"; [ $rc -eq 1 ] && [ $(echo \"$out\" | wc -l) -eq 1 ] && \
              echo \"$out\" | grep -q 'chair.glb: its textures cannot be decoded: .*set DATNAV_CODEC to its path' && \
-             $<TARGET_FILE:datnav> scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb >/dev/null")
+             DATNAV_CODEC=/no/such/libdatnav_codec.so $<TARGET_FILE:datnav> \
+                   scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb >/dev/null")
 endif()

@@ -65,6 +65,27 @@ TEST(MeshImport, ChairMatchesDocumentedSizeAndKeepsEmbeddedTexture) {
   EXPECT_NEAR(placed->model.bounds.center().z(), 0.0f, 1e-5f);
 }
 
+TEST(MeshImport, WithoutTextureDecodingTheGeometryIsTheSame) {
+  auto with = import_mesh(shared_asset("chair.glb"), {});
+  ImportOptions options;
+  options.decode_textures = false;
+  auto without = import_mesh(shared_asset("chair.glb"), options);
+  ASSERT_TRUE(with.ok() && without.ok());
+  ASSERT_FALSE(with->textures.empty());
+  EXPECT_TRUE(without->textures.empty());
+  ASSERT_EQ(without->materials.size(), with->materials.size());
+  for (std::size_t i = 0; i < with->materials.size(); ++i) {
+    EXPECT_EQ(without->materials[i].texture, -1);
+    EXPECT_EQ(without->materials[i].base_color, with->materials[i].base_color);
+  }
+  ASSERT_EQ(without->model.parts.size(), with->model.parts.size());
+  for (std::size_t p = 0; p < with->model.parts.size(); ++p) {
+    EXPECT_EQ(without->model.parts[p].positions, with->model.parts[p].positions);
+    EXPECT_EQ(without->model.parts[p].indices, with->model.parts[p].indices);
+  }
+  EXPECT_TRUE(without->model.bounds.isApprox(with->model.bounds));
+}
+
 TEST(MeshImport, KitchenCounterSize) {
   auto counter = import_mesh(shared_asset("kitchen_counter.glb"), {});
   ASSERT_TRUE(counter.ok()) << counter.error().message;

@@ -33,6 +33,10 @@ struct ImportOptions {
   // naming the file.
   bool isolate = true;
   double time_limit_s = 60;
+  // Off: no texture image is decoded (the codec module is never loaded) and
+  // every material keeps its base colour. Geometry, objects and everything
+  // physics and visibility use are the same; for commands that never render.
+  bool decode_textures = true;
 };
 
 // Checks a PLY file's header before assimp sees it (magic, format, known

@@ -23,6 +23,8 @@ struct SceneLoadOptions {
   // meshes of its node and the node's children; everything else stays
   // architecture. Refused for scene folders and scene.json files.
   bool objects_from_nodes = false;
+  // ImportOptions::decode_textures for every mesh of the scene.
+  bool decode_textures = true;
 };
 
 // The category a mesh node's name carries, or "" when it names none: matched
@@ -43,7 +45,7 @@ Expected<Scene> load_scene(const std::string& path, const SceneLoadOptions& opti
 
 // Parses scene.json text; mesh paths are resolved against `base_dir`.
 Expected<Scene> parse_scene_json(const std::string& json_text, const std::string& file_name,
-                                 const std::string& base_dir);
+                                 const std::string& base_dir, bool decode_textures = true);
 
 // True when `path` names a scene folder or a .json file rather than a mesh.
 bool is_scene_description(const std::string& path);
