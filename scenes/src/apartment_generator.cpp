@@ -485,15 +485,9 @@ void Builder::check(const Plan& plan) {
   // Every target of the apartment's set, seen from the whole apartment (the
   // rooms checked theirs from inside; this also counts views through doorways).
   for (const auto target : target_set_of_room_type(kApartmentType).categories) {
-    TargetVisibility v;
-    v.category = target;
-    for (const auto& o : out_.scene.objects) v.instances += o.category == target;
-    if (v.instances == 0) throw Failure{"no " + v.category};
-    const auto goal = w.visibility.states_seeing(w.physics, w.graph, v.category);
-    v.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
-    if (v.states_seeing == 0)
-      throw Failure{v.category + " is not visible from any reachable state"};
-    out_.targets.push_back(v);
+    auto v = detail::target_visibility(w, out_.scene, target);
+    if (!v) throw Failure{v.error().message};
+    out_.targets.push_back(*v);
   }
 }
 

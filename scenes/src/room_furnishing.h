@@ -5,11 +5,14 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/room_generator.h"
+#include "datnav/sim/expected.h"
+#include "datnav/sim/world.h"
 
 namespace datnav::scenes::detail {
 
@@ -54,6 +57,12 @@ struct FurnishedRoom {
 // `key`. Fails when no attempt passes or an asset cannot be read.
 Expected<FurnishedRoom> furnish_room(AssetPack& pack, const GenerateConfig& config,
                                      const RoomPlan& plan, std::uint64_t key);
+
+// How `target` is seen in `world`, whose scene is `scene`: its instances and
+// the reachable states from which one is visible. An Error says why it fails
+// the room check (no instance, or none visible from any reachable state).
+Expected<TargetVisibility> target_visibility(const World& world, const Scene& scene,
+                                             std::string_view target);
 
 // "" when the dynamic objects of `scene`, written as a scene folder and loaded
 // back, stay within 1 cm for 1 s of simulation; else what moved.

@@ -1017,15 +1017,9 @@ void Layout::check(GeneratedRoom& room) {
     if (std::find(targets.begin(), targets.end(), r) == targets.end()) targets.push_back(r);
   }
   for (const auto target : targets) {
-    TargetVisibility v;
-    v.category = target;
-    for (const auto& o : scene_.objects) v.instances += o.category == target;
-    if (v.instances == 0) throw Failure{"no " + v.category};
-    const auto goal = w.visibility.states_seeing(w.physics, w.graph, v.category);
-    v.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
-    if (v.states_seeing == 0)
-      throw Failure{v.category + " is not visible from any reachable state"};
-    room.targets.push_back(v);
+    auto v = detail::target_visibility(w, scene_, target);
+    if (!v) throw Failure{v.error().message};
+    room.targets.push_back(*v);
   }
 }
 
@@ -1114,6 +1108,18 @@ std::string scene_rest_problem(const Scene& scene) {
 namespace detail {
 
 std::string rest_problem(const Scene& scene) { return scene_rest_problem(scene); }
+
+Expected<TargetVisibility> target_visibility(const World& world, const Scene& scene,
+                                             std::string_view target) {
+  TargetVisibility v;
+  v.category = std::string(target);
+  for (const auto& o : scene.objects) v.instances += o.category == target;
+  if (v.instances == 0) return Error{"no " + v.category};
+  const auto goal = world.visibility.states_seeing(world.physics, world.graph, v.category);
+  v.states_seeing = static_cast<int>(std::count(goal.begin(), goal.end(), 1));
+  if (v.states_seeing == 0) return Error{v.category + " is not visible from any reachable state"};
+  return v;
+}
 
 Expected<FurnishedRoom> furnish_room(AssetPack& pack, const GenerateConfig& config,
                                      const RoomPlan& plan, std::uint64_t key) {
