@@ -1,6 +1,8 @@
 // Renderer throughput on llvmpipe: frames per second at 128, 224 and 300 px,
 // triangles drawn per frame, one renderer on one core and two renderers on two
-// cores, against a bare GL loop (one draw of the same triangles, no materials).
+// cores, against two bare GL loops over the same triangles (Renderer::render_bare):
+// "bare" (one draw, constant colour, no materials, no textures) and "bare_tex"
+// (one draw and one bind per texture, the texel as colour, no lighting).
 //
 // Own flags (before Google Benchmark's):
 //   --scene PATH       time this scene (folder, scene.json or any mesh assimp
@@ -279,46 +281,61 @@ void BM_RenderDefaultRoom(benchmark::State& state) {
   render_loop(state, simple_room(), kSensorAll);
 }
 
-// The reference: the triangles of the culled frame in one draw, constant
-// colour, RGB read back.
+// The references: the triangles of the culled frame in one draw, constant
+// colour (textured = 0), or in one draw per texture with its texels
+// (textured = 1), RGB read back.
 void BM_BareLoop(benchmark::State& state) {
   Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index());
   const CameraFrame camera = bench_camera();
+  const Renderer::BareLoop loop =
+      state.range(1) ? Renderer::BareLoop::kTextured : Renderer::BareLoop::kUntextured;
   r.render(camera, 90.0f, kSensorRgb);
-  r.render_bare(camera, 90.0f);
+  r.render_bare(camera, 90.0f, loop);
   const long faults = minor_faults();
-  for (auto _ : state) r.render_bare(camera, 90.0f);
+  for (auto _ : state) r.render_bare(camera, 90.0f, loop);
   report_faults(state, faults);
   report(state, r);
 }
 
-// Renderer and bare loop alternating frame by frame, so that load from other
-// processes hits both alike: medians of each and their ratio (1 = as fast as bare).
+// Renderer and both bare loops alternating frame by frame, so that load from
+// other processes hits all alike: medians of each and their ratios (1 = as
+// fast as that bare loop): bare_over_ours against the untextured bare loop,
+// bare_tex_over_ours against the textured one (the same as bare_over_ours on
+// a scene without textures, where both loops draw alike).
 void BM_VersusBare(benchmark::State& state) {
   Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index());
   const CameraFrame camera = bench_camera();
   const unsigned sensors = state.range(1) ? kSensorAll : kSensorRgb;
-  std::vector<double> ours, bare;
+  std::vector<double> ours, bare, bare_tex;
   using Clock = std::chrono::steady_clock;
+  int bare_tex_draws = 0;
   for (auto _ : state) {
     const auto t0 = Clock::now();
     r.render(camera, 90.0f, sensors);
     const auto t1 = Clock::now();
-    r.render_bare(camera, 90.0f);
+    r.render_bare(camera, 90.0f, Renderer::BareLoop::kUntextured);
     const auto t2 = Clock::now();
+    r.render_bare(camera, 90.0f, Renderer::BareLoop::kTextured);
+    const auto t3 = Clock::now();
+    bare_tex_draws = r.stats().draw_calls;
     ours.push_back(std::chrono::duration<double>(t1 - t0).count());
     bare.push_back(std::chrono::duration<double>(t2 - t1).count());
+    bare_tex.push_back(std::chrono::duration<double>(t3 - t2).count());
   }
   auto median = [](std::vector<double>& v) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];
   };
-  const double m_ours = median(ours), m_bare = median(bare);
+  const double m_ours = median(ours), m_bare = median(bare), m_bare_tex = median(bare_tex);
   r.render(camera, 90.0f, sensors);
   state.counters["fps"] = 1.0 / m_ours;
   state.counters["bare_fps"] = 1.0 / m_bare;
+  state.counters["bare_tex_fps"] = 1.0 / m_bare_tex;
   state.counters["bare_over_ours"] = m_bare / m_ours;
+  state.counters["bare_tex_over_ours"] = m_bare_tex / m_ours;
   state.counters["triangles"] = double(r.stats().triangles);
+  state.counters["draws"] = double(r.stats().draw_calls);
+  state.counters["bare_tex_draws"] = double(bare_tex_draws);
 }
 
 // CPU time of every thread of the process (the caller's and llvmpipe's
@@ -330,12 +347,14 @@ double process_cpu_ms() {
 }
 
 // Where a frame's time goes (RenderConfig::time_stages: the rasteriser is
-// finished before the read-back), the renderer and the bare loop alternating
+// finished before the read-back), the renderer and both bare loops alternating
 // frame by frame: medians of each stage, ms, and of the CPU time of all the
-// process's threads (cpu_ms, bare_cpu_ms: less disturbed by other processes
-// than wall time, since time spent preempted does not count). submit includes llvmpipe's
-// vertex shading and binning (done in the draw calls), raster its
-// rasterisation and fragment shading (in its rasteriser threads).
+// process's threads (cpu_ms, bare_cpu_ms, bare_tex_cpu_ms: less disturbed by
+// other processes than wall time, since time spent preempted does not count),
+// and the ratios of those CPU times (bare_over_ours_cpu, bare_tex_over_ours_cpu).
+// submit includes llvmpipe's vertex shading and binning (done in the draw
+// calls), raster its rasterisation and fragment shading (in its rasteriser
+// threads).
 void BM_Stages(benchmark::State& state) {
   Renderer& r = renderer_for(bench_room(), int(state.range(0)), state.thread_index(), true);
   const CameraFrame camera = bench_camera();
@@ -352,7 +371,7 @@ void BM_Stages(benchmark::State& state) {
       depth.push_back(s.read_depth_ms);
       total.push_back(total_ms);
     }
-  } ours, bare;
+  } ours, bare, bare_tex;
   using Clock = std::chrono::steady_clock;
   auto ms = [](Clock::time_point a, Clock::time_point b) {
     return std::chrono::duration<double, std::milli>(b - a).count();
@@ -366,9 +385,13 @@ void BM_Stages(benchmark::State& state) {
     const double c1 = process_cpu_ms();
     ours.add(r.stats(), ms(t0, t1), c1 - c0);
     triangles = r.stats().triangles;
-    r.render_bare(camera, 90.0f);
+    r.render_bare(camera, 90.0f, Renderer::BareLoop::kUntextured);
     const auto t2 = Clock::now();
-    bare.add(r.stats(), ms(t1, t2), process_cpu_ms() - c1);
+    const double c2 = process_cpu_ms();
+    bare.add(r.stats(), ms(t1, t2), c2 - c1);
+    r.render_bare(camera, 90.0f, Renderer::BareLoop::kTextured);
+    const auto t3 = Clock::now();
+    bare_tex.add(r.stats(), ms(t2, t3), process_cpu_ms() - c2);
   }
   auto median = [](std::vector<double>& v) {
     if (v.empty()) return 0.0;
@@ -388,6 +411,14 @@ void BM_Stages(benchmark::State& state) {
   state.counters["bare_submit_ms"] = median(bare.submit);
   state.counters["bare_raster_ms"] = median(bare.raster);
   state.counters["bare_read_ms"] = median(bare.rgb);
+  state.counters["bare_tex_frame_ms"] = median(bare_tex.total);
+  state.counters["bare_tex_cpu_ms"] = median(bare_tex.cpu);
+  state.counters["bare_tex_submit_ms"] = median(bare_tex.submit);
+  state.counters["bare_tex_raster_ms"] = median(bare_tex.raster);
+  state.counters["bare_tex_read_ms"] = median(bare_tex.rgb);
+  const double cpu_ms = median(ours.cpu);
+  state.counters["bare_over_ours_cpu"] = median(bare.cpu) / cpu_ms;
+  state.counters["bare_tex_over_ours_cpu"] = median(bare_tex.cpu) / cpu_ms;
   state.counters["triangles"] = double(triangles);
 }
 
@@ -401,12 +432,15 @@ BENCHMARK(BM_VersusBare)
     ->ArgNames({"px", "all_sensors"})
     ->UseRealTime();
 BENCHMARK(BM_RenderRgb)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
-BENCHMARK(BM_BareLoop)->Arg(128)->Arg(224)->Arg(300)->UseRealTime();
+BENCHMARK(BM_BareLoop)
+    ->ArgsProduct({{128, 224, 300}, {0, 1}})
+    ->ArgNames({"px", "textured"})
+    ->UseRealTime();
 BENCHMARK(BM_RenderDefaultRoom)->Arg(224)->UseRealTime();
 // Two renderers on two threads. Google Benchmark reports the time per frame of
 // both together (wall time / frames of both) and fps summed over them.
 BENCHMARK(BM_RenderAllSensors)->Arg(128)->Arg(224)->Arg(300)->Threads(2)->UseRealTime();
-BENCHMARK(BM_BareLoop)->Arg(224)->Threads(2)->UseRealTime();
+BENCHMARK(BM_BareLoop)->Args({224, 0})->Threads(2)->UseRealTime();
 
 }  // namespace
 }  // namespace datnav

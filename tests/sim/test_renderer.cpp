@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <thread>
 
@@ -246,6 +247,30 @@ TEST(Renderer, OpaqueAndCutOutTextures) {
   EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorDepth).depth, all.depth);
   EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorInstance).instance, all.instance);
   EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorRgb | kSensorDepth).rgb, all.rgb);
+
+  // The bare loops over the same triangles: untextured, everything the
+  // constant grey in one draw; textured, one draw per texture group (floor,
+  // opaque, cut-out) with the bare texel, unlit, and the cut-out still cut out.
+  const Frame& bare = r.render(origin_pose(), protocol(), kSensorRgb);
+  const CameraFrame camera = camera_frame(origin_pose(), protocol());
+  auto pixel = [&](int u, int v) {
+    const std::uint8_t* px = &bare.rgb[(v * 200 + u) * 3];
+    return std::array<int, 3>{px[0], px[1], px[2]};
+  };
+  r.render_bare(camera, protocol().vertical_fov_deg, Renderer::BareLoop::kUntextured);
+  EXPECT_EQ(r.stats().draw_calls, 1);
+  EXPECT_EQ(r.stats().triangles, 36u);
+  EXPECT_EQ(pixel(83, 92), (std::array<int, 3>{204, 204, 204}));
+  EXPECT_EQ(pixel(116, 92), (std::array<int, 3>{204, 204, 204}));
+  r.render_bare(camera, protocol().vertical_fov_deg, Renderer::BareLoop::kTextured);
+  EXPECT_EQ(r.stats().draw_calls, 3);
+  EXPECT_EQ(r.stats().triangles, 36u);
+  EXPECT_EQ(pixel(83, 92), (std::array<int, 3>{0, 255, 0}));
+  EXPECT_EQ(pixel(116, 107), (std::array<int, 3>{0, 255, 0}));
+  EXPECT_EQ(pixel(116, 92), (std::array<int, 3>{0, 0, 0}));        // cut out: background
+  EXPECT_EQ(pixel(20, 190), (std::array<int, 3>{204, 204, 204}));  // untextured floor
+  // The renderer draws as before after either bare loop.
+  EXPECT_EQ(r.render(origin_pose(), protocol()).rgb, all.rgb);
 }
 
 // Timing the stages changes no byte; each buffer read back has its time and

@@ -176,6 +176,32 @@ const char* kBareFragmentShader = R"(
 layout(location = 0) out vec4 o_color;
 void main() { o_color = vec4(0.8, 0.8, 0.8, 1.0); }
 )";
+// The textured bare loop's shaders: position and uv in, the texel out (the
+// CUTOUT define adds the alpha test the scene's textures with alpha need).
+const char* kBareTexturedVertexShader = R"(
+layout(location = 0) in vec3 a_position;
+layout(location = 2) in vec2 a_uv;
+uniform mat4 u_view_proj;
+out vec2 v_uv;
+void main() {
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
+}
+)";
+const char* kBareTexturedFragmentShader = R"(
+layout(location = 0) out vec4 o_color;
+uniform sampler2D u_texture;
+in vec2 v_uv;
+void main() {
+#ifdef CUTOUT
+  vec4 c = texture(u_texture, v_uv);
+  if (c.a < 0.5) discard;
+  o_color = c;
+#else
+  o_color = texture(u_texture, v_uv);
+#endif
+}
+)";
 
 // A contiguous index range of one object (or architecture piece) and texture.
 struct Item {
@@ -268,8 +294,12 @@ struct Renderer::Impl {
   };
   Program programs[kVariants];
   int frame_serial = 0;
-  GLuint bare_program = 0;
-  GLint u_bare_view_proj = -1;
+  // The bare loops' programs: constant colour, and texel only (opaque, cut-out).
+  struct BareProgram {
+    GLuint id = 0;
+    GLint view_proj = -1;
+  };
+  BareProgram bare_program, bare_textured[2];
   GLuint fbo = 0, rb_color = 0, rb_instance = 0, rb_depth = 0;
   int fbo_width = 0, fbo_height = 0;
   int draw_mask = 3;  // bit 0: colour attachment written, bit 1: instance attachment
@@ -289,8 +319,22 @@ struct Renderer::Impl {
   std::vector<GLsizei> counts;
   std::vector<const void*> offsets;
   std::vector<std::uint32_t> indices;  // CPU copy, for the bare loop's index buffer
-  std::vector<std::pair<std::size_t, GLsizei>> last_drawn;  // (offset bytes, count)
-  std::vector<std::pair<std::size_t, GLsizei>> bare_ranges;
+  // The index ranges the last frame drew, in drawing order (for the bare loops).
+  struct DrawnRange {
+    int group = 0;
+    std::size_t offset_bytes = 0;
+    GLsizei count = 0;
+    bool operator==(const DrawnRange&) const = default;
+  };
+  std::vector<DrawnRange> last_drawn, bare_ranges;
+  // The bare loops' index buffer: bare_ranges concatenated, so the untextured
+  // loop draws it whole and the textured one one segment per group.
+  struct BareSegment {
+    int group = 0;
+    std::size_t offset_bytes = 0;  // in bare_ibo
+    GLsizei count = 0;
+  };
+  std::vector<BareSegment> bare_segments;
   GLuint bare_ibo = 0;
   GLsizei bare_count = 0;
   std::vector<char> drawn;
@@ -535,14 +579,15 @@ struct Renderer::Impl {
     stats = {};
     drawn.assign(scene->objects.size(), 0);
     last_drawn.clear();
-    for (const Group& g : groups) {
+    for (int gi = 0; gi < int(groups.size()); ++gi) {
+      const Group& g = groups[gi];
       counts.clear();
       offsets.clear();
       for (const Item& item : g.items) {
         if (config.cull && box_outside(view_proj, item.box)) continue;
         counts.push_back(item.count);
         offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
-        last_drawn.emplace_back(item.offset_bytes, item.count);
+        last_drawn.push_back({gi, item.offset_bytes, item.count});
         stats.triangles += std::size_t(item.count) / 3;
         if (item.object >= 0) drawn[item.object] = 1;
       }
@@ -649,11 +694,21 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
     r.gl.UseProgram(p.id);
     if (p.texture >= 0) r.gl.Uniform1i(p.texture, 0);
   }
-  if (auto e =
-          r.compile("#version 330 core\n", kBareVertexShader, kBareFragmentShader, r.bare_program);
+  if (auto e = r.compile("#version 330 core\n", kBareVertexShader, kBareFragmentShader,
+                         r.bare_program.id);
       !e.empty())
     return make_error("renderer", e);
-  r.u_bare_view_proj = r.gl.GetUniformLocation(r.bare_program, "u_view_proj");
+  r.bare_program.view_proj = r.gl.GetUniformLocation(r.bare_program.id, "u_view_proj");
+  for (int cutout = 0; cutout < 2; ++cutout) {
+    Impl::BareProgram& p = r.bare_textured[cutout];
+    const char* header = cutout ? "#version 330 core\n#define CUTOUT 1\n" : "#version 330 core\n";
+    if (auto e = r.compile(header, kBareTexturedVertexShader, kBareTexturedFragmentShader, p.id);
+        !e.empty())
+      return make_error("renderer", e);
+    p.view_proj = r.gl.GetUniformLocation(p.id, "u_view_proj");
+    r.gl.UseProgram(p.id);
+    r.gl.Uniform1i(r.gl.GetUniformLocation(p.id, "u_texture"), 0);
+  }
   r.gl.ActiveTexture(GL_TEXTURE0);
   r.gl.Enable(GL_DEPTH_TEST);
   r.gl.DepthFunc(GL_LESS);
@@ -717,18 +772,23 @@ TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
   return map;
 }
 
-void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
+void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg, BareLoop loop) {
   Impl& r = *impl_;
   const RenderConfig& c = r.config;
   auto stage_start = Clock::now();
   r.context.make_current();
   r.gl.BindVertexArray(r.vao);
   if (!r.bare_ibo || r.bare_ranges != r.last_drawn) {
-    // The last frame's index ranges, concatenated so that one draw covers them.
+    // The last frame's index ranges, concatenated so that one draw covers them
+    // (or, textured, one draw each group's run of them).
     std::vector<std::uint32_t> merged;
-    for (const auto& [offset, count] : r.last_drawn) {
-      const auto* first = r.indices.data() + offset / sizeof(std::uint32_t);
-      merged.insert(merged.end(), first, first + count);
+    r.bare_segments.clear();
+    for (const Impl::DrawnRange& d : r.last_drawn) {
+      if (r.bare_segments.empty() || r.bare_segments.back().group != d.group)
+        r.bare_segments.push_back({d.group, merged.size() * sizeof(std::uint32_t), 0});
+      const auto* first = r.indices.data() + d.offset_bytes / sizeof(std::uint32_t);
+      merged.insert(merged.end(), first, first + d.count);
+      r.bare_segments.back().count += d.count;
     }
     if (!r.bare_ibo) r.gl.GenBuffers(1, &r.bare_ibo);
     r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.bare_ibo);
@@ -748,12 +808,33 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg) {
   const Eigen::Matrix4f view_proj =
       perspective(vertical_fov_deg, float(c.width) / float(c.height), c.near_m, c.far_m) *
       view_matrix(camera);
-  r.gl.UseProgram(r.bare_program);
-  r.gl.UniformMatrix4fv(r.u_bare_view_proj, 1, GL_FALSE, view_proj.data());
-  r.gl.DrawElements(GL_TRIANGLES, r.bare_count, GL_UNSIGNED_INT, nullptr);
   r.stats = {};
-  r.stats.draw_calls = 1;
   r.stats.triangles = std::size_t(r.bare_count) / 3;
+  if (loop == BareLoop::kUntextured) {
+    r.gl.UseProgram(r.bare_program.id);
+    r.gl.UniformMatrix4fv(r.bare_program.view_proj, 1, GL_FALSE, view_proj.data());
+    r.gl.DrawElements(GL_TRIANGLES, r.bare_count, GL_UNSIGNED_INT, nullptr);
+    r.stats.draw_calls = 1;
+  } else {
+    // One draw per group: a bind of its texture (with the renderer's filtering
+    // and mipmaps, the same texture object) and, where the program changes, a
+    // use and the matrix.
+    const Impl::BareProgram* bound = nullptr;
+    for (const Impl::BareSegment& s : r.bare_segments) {
+      const Group& g = r.groups[s.group];
+      const Impl::BareProgram* p =
+          g.texture < 0 ? &r.bare_program : &r.bare_textured[g.cutout ? 1 : 0];
+      if (p != bound) {
+        bound = p;
+        r.gl.UseProgram(p->id);
+        r.gl.UniformMatrix4fv(p->view_proj, 1, GL_FALSE, view_proj.data());
+      }
+      if (g.texture >= 0) r.gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+      r.gl.DrawElements(GL_TRIANGLES, s.count, GL_UNSIGNED_INT,
+                        reinterpret_cast<const void*>(s.offset_bytes));
+      ++r.stats.draw_calls;
+    }
+  }
   if (c.time_stages) {
     r.stats.submit_ms = ms_since(stage_start);
     r.gl.Finish();

@@ -118,10 +118,17 @@ class Renderer {
   // after physics moved a dynamic object; objects start at Scene::objects' transforms.
   void set_object_transform(int object, const Eigen::Affine3f& model_to_world);
 
-  // Benchmark reference ("bare GL loop"): the triangles the last render() drew,
-  // in one draw with a constant-colour shader and no materials, then the RGB
-  // read-back. Leaves the frame's RGB buffer overwritten.
-  void render_bare(const CameraFrame& camera, float vertical_fov_deg);
+  // Benchmark references ("bare GL loops"), both over the triangles the last
+  // render() drew, at its size, then the RGB read-back (glReadPixels as RGB):
+  // kUntextured: one draw, a constant-colour shader, no materials;
+  // kTextured: one draw per texture (its triangles concatenated), one bind
+  // each of the renderer's own texture objects (same mipmaps and filtering),
+  // a shader that outputs the texel (with the alpha cut-out for textures that
+  // have alpha), untextured triangles in one constant-colour draw.
+  // Leaves the frame's RGB buffer overwritten.
+  enum class BareLoop { kUntextured, kTextured };
+  void render_bare(const CameraFrame& camera, float vertical_fov_deg,
+                   BareLoop loop = BareLoop::kUntextured);
 
   const RenderStats& stats() const;
   const RenderConfig& config() const;
