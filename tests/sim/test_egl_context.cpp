@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <set>
 #include <thread>
 
 namespace datnav {
@@ -86,9 +87,41 @@ TEST(EglContext, OnePerThread) {
   tb.join();
   EXPECT_TRUE(ok_a);
   EXPECT_TRUE(ok_b);
-  // Destroying one context leaves the other (same EGL display) usable.
+  // Destroying one context leaves the other usable.
   { EglContext gone = std::move(a); }
   EXPECT_TRUE(b.make_current());
+}
+
+// llvmpipe rasterises the frames of one EGL display one at a time, so
+// software contexts spread over the displays Mesa offers (the software
+// device and the surfaceless platform, each with no and with an empty
+// attribute list), least used first.
+TEST(EglContext, SoftwareContextsTakeTheLeastUsedOfFourDisplays) {
+  EglContextConfig config;
+  config.device = "cpu";
+  DATNAV_CONTEXT(a, config);
+  if (a.info().gl_renderer.find("llvmpipe") == std::string::npos)
+    GTEST_SKIP() << "not Mesa's llvmpipe: " << a.info().gl_renderer;
+  DATNAV_CONTEXT(b, config);
+  DATNAV_CONTEXT(c, config);
+  DATNAV_CONTEXT(d, config);
+  const std::set<std::string> four = {a.info().platform, b.info().platform, c.info().platform,
+                                      d.info().platform};
+  EXPECT_EQ(four.size(), 4u) << a.info().platform << " | " << b.info().platform << " | "
+                             << c.info().platform << " | " << d.info().platform;
+  const std::string freed = b.info().platform;
+  { EglContext gone = std::move(b); }
+  DATNAV_CONTEXT(e, config);
+  EXPECT_EQ(e.info().platform, freed);  // the only display without a user
+  DATNAV_CONTEXT(f, config);            // a fifth shares one
+  EXPECT_EQ(four.count(f.info().platform), 1u) << f.info().platform;
+  std::thread other([&] {
+    EXPECT_TRUE(f.make_current());
+    f.release_current();
+  });
+  other.join();
+  EXPECT_TRUE(e.make_current());
+  e.release_current();
 }
 
 TEST(EglContext, ANonexistentDeviceIsAClearError) {

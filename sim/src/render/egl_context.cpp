@@ -9,6 +9,7 @@
 
 #include <GL/glcorearb.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -226,7 +227,25 @@ struct Candidate {
   EGLDisplay display = EGL_NO_DISPLAY;
   std::string platform;
   int device_index = -1;
+  bool software = false;  // Mesa's CPU rasteriser (llvmpipe)
 };
+
+// Users of a display now (0 when not initialised).
+int display_user_count(EGLDisplay display) {
+  std::lock_guard<std::mutex> lock(display_mutex);
+  const auto it = display_users.find(display);
+  return it == display_users.end() ? 0 : it->second;
+}
+
+// Mesa's llvmpipe has one rasteriser per EGL display (its screen), shared by
+// every context of that display under one lock, so renderers of one display
+// rasterise one frame at a time whatever LP_NUM_THREADS is. EGL returns a new
+// display for another attribute list, and Mesa counts no list and an empty
+// one as two; so each software path (the software device, the surfaceless
+// platform) is offered twice, and a new context takes the software display
+// with the fewest users: up to four renderers of a process (e.g. 4 eval
+// workers) each get their own rasteriser. GPUs are unaffected.
+const EGLint kEmptyAttributes[] = {EGL_NONE};
 
 std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_none) {
   const EglApi& api = egl();
@@ -236,22 +255,44 @@ std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_no
       api.GetPlatformDisplay ? query_devices() : std::vector<EGLDeviceEXT>{};
   infos.reserve(devices.size());
   for (int i = 0; i < int(devices.size()); ++i) infos.push_back(describe(devices[i], i));
-  auto device_display = [&](int i) {
+  auto device_display = [&](int i, const EGLint* attributes = nullptr) {
     Candidate c;
-    c.display = api.GetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+    c.display = api.GetPlatformDisplay(EGL_PLATFORM_DEVICE_EXT, devices[i], attributes);
     c.platform = "device " + std::to_string(i) + " (" + infos[i].kind + ")";
+    if (attributes) c.platform += ", second display";
     c.device_index = i;
+    c.software = infos[i].kind == "software";
     return c;
+  };
+  auto software_device = [&](int i) {
+    out.push_back(device_display(i));
+    out.push_back(device_display(i, kEmptyAttributes));
   };
   auto surfaceless = [&]() {
     const char* client = api.QueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (api.GetPlatformDisplay && has_extension(client, "EGL_MESA_platform_surfaceless")) {
-      Candidate c;
-      c.display =
-          api.GetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-      c.platform = "surfaceless";
-      out.push_back(c);
+      for (const EGLint* attributes : {static_cast<const EGLint*>(nullptr), kEmptyAttributes}) {
+        Candidate c;
+        c.display =
+            api.GetPlatformDisplay(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, attributes);
+        c.platform = attributes ? "surfaceless, second display" : "surfaceless";
+        c.software = true;
+        out.push_back(c);
+      }
     }
+  };
+  // Software displays least used first (GPU displays keep their place).
+  auto spread_software = [&]() {
+    std::vector<std::size_t> at;  // positions of the software displays
+    std::vector<std::pair<int, Candidate>> software;
+    for (std::size_t k = 0; k < out.size(); ++k) {
+      if (!out[k].software) continue;
+      at.push_back(k);
+      software.emplace_back(display_user_count(out[k].display), out[k]);
+    }
+    std::stable_sort(software.begin(), software.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t j = 0; j < at.size(); ++j) out[at[j]] = software[j].second;
   };
   switch (spec.kind) {
     case EglDeviceSpec::Kind::Index:
@@ -260,7 +301,12 @@ std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_no
                    std::to_string(devices.size()) + " enumerated; run 'datnav egl-info')";
         return {};
       }
-      out.push_back(device_display(spec.number));
+      if (infos[spec.number].kind == "software") {
+        software_device(spec.number);
+        spread_software();
+      } else {
+        out.push_back(device_display(spec.number));
+      }
       return out;
     case EglDeviceSpec::Kind::Cuda: {
       const auto physical = physical_cuda_device(spec.number);
@@ -280,18 +326,23 @@ std::vector<Candidate> candidates(const EglDeviceSpec& spec, std::string& why_no
     }
     case EglDeviceSpec::Kind::Cpu:
       for (int i = 0; i < int(devices.size()); ++i) {
-        if (infos[i].kind == "software") out.push_back(device_display(i));
+        if (infos[i].kind == "software") software_device(i);
       }
       surfaceless();
+      spread_software();
       break;
     case EglDeviceSpec::Kind::Auto:
       // GPUs first (CUDA, then other DRM devices), then Mesa's software paths.
-      for (const char* kind : {"cuda", "drm", "unknown", "software"}) {
+      for (const char* kind : {"cuda", "drm", "unknown"}) {
         for (int i = 0; i < int(devices.size()); ++i) {
           if (infos[i].kind == kind) out.push_back(device_display(i));
         }
       }
+      for (int i = 0; i < int(devices.size()); ++i) {
+        if (infos[i].kind == "software") software_device(i);
+      }
       surfaceless();
+      spread_software();
       break;
   }
   if (out.empty()) {
@@ -552,6 +603,10 @@ Expected<EglContext> EglContext::create(const EglContextConfig& config) {
   if (!api.load_error.empty()) return make_error("EGL", api.load_error);
   auto spec = parse_egl_device_spec(config.device);
   if (!spec) return spec.error();
+  // One context created at a time, so that concurrent workers choosing the
+  // least-used software display see each other's choice.
+  static std::mutex creation_mutex;
+  std::lock_guard<std::mutex> creating(creation_mutex);
   std::string why_none;
   const std::vector<Candidate> list = candidates(*spec, why_none);
   if (list.empty()) return make_error("EGL", why_none + "\n" + egl_diagnostics());
