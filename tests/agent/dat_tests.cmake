@@ -44,6 +44,13 @@ add_test(NAME cli_submit_reproduce
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${PROJECT_SOURCE_DIR}/tests/cli/test_submit_reproduce.sh)
 set_tests_properties(cli_submit_reproduce PROPERTIES TIMEOUT ${DATNAV_E2E_TIMEOUT})
+# The same through a real Slurm on localhost (skipped, exit 77, where its
+# daemons cannot start).
+add_test(NAME cli_submit_slurm_reproduce
+         COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
+                 bash ${PROJECT_SOURCE_DIR}/tests/cli/test_submit_slurm_reproduce.sh)
+set_tests_properties(cli_submit_slurm_reproduce PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+                                                           TIMEOUT ${DATNAV_E2E_TIMEOUT})
 
 # The shipped checkpoints load and beat random live on test rooms.
 add_test(NAME shipped_models_beat_random
