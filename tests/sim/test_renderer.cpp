@@ -273,6 +273,47 @@ TEST(Renderer, OpaqueAndCutOutTextures) {
   EXPECT_EQ(r.render(origin_pose(), protocol()).rgb, all.rgb);
 }
 
+// Instance ids of many objects: up to 254 objects the ids travel as the colour's
+// alpha (codes id + 2), beyond that in their own integer attachment; both give
+// every object its id (254: the largest code, 255; 300: the other path),
+// whichever sensors are asked for, and the background and architecture theirs.
+TEST(Renderer, InstanceIdsOfManyObjects) {
+  for (const int objects : {254, 300}) {
+    Scene scene = make_box_scene({0, 1.5f, 3}, {0.08f, 0.08f, 0.08f});
+    scene.objects.clear();
+    // A wall of boxes 3 m ahead: 20 columns x 15 rows, 0.15 m apart.
+    auto centre = [](int i) {
+      return Eigen::Vector3f(-1.425f + 0.15f * float(i % 20), 1.5f - 1.05f + 0.15f * float(i / 20),
+                             3.0f);
+    };
+    for (int i = 0; i < objects; ++i) {
+      SceneObject box;
+      box.id = "Bowl_" + std::to_string(i);
+      box.category = "Bowl";
+      box.model = 1;
+      box.transform = Eigen::Translation3f(centre(i)) * Eigen::Affine3f::Identity();
+      scene.objects.push_back(box);
+    }
+    scene.compute_bounds();
+    DATNAV_RENDERER(r, scene, config(300));
+    const Frame all = r.render(origin_pose(), protocol());
+    for (int i = 0; i < objects; ++i) {
+      // Camera at (0, 1.5, 0) facing +z, right -x, tan = 1: u + 0.5 = (1 - x / z) * 150.
+      const Eigen::Vector3f c = centre(i);
+      const int u = int(std::floor((1.0f - c.x() / c.z()) * 150.0f));
+      const int v = int(std::floor((1.0f - (c.y() - 1.5f) / c.z()) * 150.0f));
+      ASSERT_EQ(all.instance_at(u, v), i) << objects << " objects, object " << i;
+      ASSERT_GT(all.rgb[(std::size_t(v) * 300 + u) * 3], 100) << i;  // red
+    }
+    EXPECT_EQ(all.instance_at(150, 5), kInstanceBackground);
+    EXPECT_EQ(all.instance_at(150, 295), kInstanceArchitecture);
+    EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorInstance).instance, all.instance);
+    EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorInstance | kSensorDepth).instance,
+              all.instance);
+    EXPECT_EQ(r.render(origin_pose(), protocol(), kSensorRgb).rgb, all.rgb);
+  }
+}
+
 // Timing the stages changes no byte; each buffer read back has its time and
 // the others stay 0; without timing every stage time is 0.
 TEST(Renderer, StageTimesChangeNothingDrawn) {

@@ -74,6 +74,17 @@ DATNAV_PIXEL_LOOP void orthographic_depth_to_metres(float* depth, std::size_t pi
   }
 }
 
+// Alpha codes of the instance ids (INSTANCE_IN_ALPHA): id + 2, so 0..255 holds
+// architecture (-2), background (-1) and objects 0..253.
+constexpr int kMaxAlphaObjects = 254;
+constexpr float kBackgroundAlpha = (1.0f + 0.25f) / 255.0f;  // as the shader writes codes
+
+// The alpha channel of RGBA rows to instance ids (code - 2).
+DATNAV_PIXEL_LOOP void alpha_to_instance(const std::uint8_t* rgba, std::int32_t* instance,
+                                         std::size_t pixels) {
+  for (std::size_t i = 0; i < pixels; ++i) instance[i] = std::int32_t(rgba[4 * i + 3]) - 2;
+}
+
 struct Vertex {
   float position[3];
   float normal[3];
@@ -88,11 +99,21 @@ static_assert(sizeof(Vertex) == 40);
 // varyings), TEXTURED (colour + uv: 5), CUTOUT (textures with alpha: alpha
 // too, and a discard, which costs llvmpipe its early depth test), INSTANCE
 // (the flat instance id and the second colour attachment; left out when the
-// frame reads no instance mask). Lighting per vertex: normals turned towards
+// frame reads no instance mask), INSTANCE_IN_ALPHA (instead of INSTANCE where
+// the scene has at most kMaxAlphaObjects objects: the id as the colour's alpha,
+// so one attachment is written and read back instead of two), NO_RGB (with
+// INSTANCE_IN_ALPHA, a frame that reads no RGB: no colour computed, unless a
+// cut-out needs the texel's alpha). Lighting per vertex: normals turned towards
 // the viewer (meshes from the wild have inconsistent winding; all vertices of
 // a flat face agree), ambient + directional + hemispheric light. Texture alpha
 // below 0.5 is a cut-out. Every variant computes the same colour, depth and id.
 const char* kVertexShader = R"(
+#if defined(NO_RGB) && !defined(CUTOUT)
+#define COLOUR 0
+#undef TEXTURED
+#else
+#define COLOUR 1
+#endif
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
@@ -104,9 +125,9 @@ uniform vec3 u_view_dir;
 uniform int u_orthographic;
 uniform vec3 u_light_dir;
 uniform float u_ambient;
-#ifdef CUTOUT
+#if defined(CUTOUT)
 out vec4 v_color;
-#else
+#elif COLOUR
 out vec3 v_color;
 #endif
 #ifdef TEXTURED
@@ -115,8 +136,12 @@ out vec2 v_uv;
 #ifdef INSTANCE
 flat out int v_instance;
 #endif
+#ifdef INSTANCE_IN_ALPHA
+flat out float v_instance_code;
+#endif
 void main() {
   gl_Position = u_view_proj * vec4(a_position, 1.0);
+#if COLOUR
   vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - a_position;
   vec3 n = dot(a_normal, to_eye) < 0.0 ? -a_normal : a_normal;
   float directional = max(dot(n, u_light_dir), 0.0);
@@ -127,24 +152,42 @@ void main() {
 #else
   v_color = a_color.rgb * light;
 #endif
+#endif
 #ifdef TEXTURED
   v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
 #endif
 #ifdef INSTANCE
   v_instance = a_instance;
 #endif
+#ifdef INSTANCE_IN_ALPHA
+  // Code id + 2 (architecture -2 -> 0, background -1 -> 1), a quarter step
+  // above the unorm8 value so that rounding and truncation both give the code.
+  v_instance_code = (float(a_instance) + 2.25) / 255.0;
+#endif
 }
 )";
 
 const char* kFragmentShader = R"(
+#if defined(NO_RGB) && !defined(CUTOUT)
+#define COLOUR 0
+#undef TEXTURED
+#else
+#define COLOUR 1
+#endif
 layout(location = 0) out vec4 o_color;
 #ifdef INSTANCE
 flat in int v_instance;
 layout(location = 1) out int o_instance;
 #endif
-#ifdef CUTOUT
-in vec4 v_color;
+#ifdef INSTANCE_IN_ALPHA
+flat in float v_instance_code;
+#define ALPHA v_instance_code
 #else
+#define ALPHA 1.0
+#endif
+#if defined(CUTOUT)
+in vec4 v_color;
+#elif COLOUR
 in vec3 v_color;
 #endif
 #ifdef TEXTURED
@@ -155,11 +198,13 @@ void main() {
 #if defined(CUTOUT)
   vec4 c = v_color * texture(u_texture, v_uv);
   if (c.a < 0.5) discard;
-  o_color = vec4(c.rgb, 1.0);
+  o_color = vec4(c.rgb, ALPHA);
 #elif defined(TEXTURED)
-  o_color = vec4(v_color * texture(u_texture, v_uv).rgb, 1.0);
+  o_color = vec4(v_color * texture(u_texture, v_uv).rgb, ALPHA);
+#elif COLOUR
+  o_color = vec4(v_color, ALPHA);
 #else
-  o_color = vec4(v_color, 1.0);
+  o_color = vec4(0.0, 0.0, 0.0, ALPHA);
 #endif
 #ifdef INSTANCE
   o_instance = v_instance;
@@ -285,7 +330,10 @@ struct Renderer::Impl {
   std::size_t scene_triangles = 0;
   GLuint vao = 0, vbo = 0, ibo = 0;
   // Shader variants, indexed by Variant bits (untextured CUTOUT is unused).
-  enum Variant { kTextured = 1, kCutout = 2, kInstance = 4, kVariants = 8 };
+  enum Variant { kTextured = 1, kCutout = 2, kInstance = 4, kNoRgb = 8, kVariants = 16 };
+  // Instance ids as the colour's alpha (scenes of up to kMaxAlphaObjects
+  // objects), else in their own R32I attachment.
+  bool instance_in_alpha = false;
   struct Program {
     GLuint id = 0;
     GLint view_proj = -1, eye = -1, view_dir = -1, orthographic = -1, light_dir = -1, ambient = -1,
@@ -560,20 +608,24 @@ struct Renderer::Impl {
     assert(fb.empty());
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
     gl.Viewport(0, 0, width, height);
-    // Attachments no sensor reads are not written (less fill work on llvmpipe).
-    set_draw_mask(((sensors & kSensorRgb) ? 1 : 0) | ((sensors & kSensorInstance) ? 2 : 0));
     const bool draw_rgb = sensors & kSensorRgb, draw_instance = sensors & kSensorInstance;
+    // Attachments no sensor reads are not written (less fill work on llvmpipe).
+    if (instance_in_alpha)
+      set_draw_mask(draw_rgb || draw_instance ? 1 : 0);
+    else
+      set_draw_mask((draw_rgb ? 1 : 0) | (draw_instance ? 2 : 0));
     const float clear[] = {config.clear_color.x(), config.clear_color.y(), config.clear_color.z(),
-                           1.0f};
+                           instance_in_alpha ? kBackgroundAlpha : 1.0f};
     const GLint clear_instance[] = {kInstanceBackground, 0, 0, 0};
     const float clear_depth = 1.0f;
     // Buffers no sensor reads are neither drawn nor cleared.
-    if (draw_rgb) gl.ClearBufferfv(GL_COLOR, 0, clear);
-    if (draw_instance) gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
+    if (draw_rgb || (instance_in_alpha && draw_instance)) gl.ClearBufferfv(GL_COLOR, 0, clear);
+    if (draw_instance && !instance_in_alpha) gl.ClearBufferiv(GL_COLOR, 1, clear_instance);
     gl.ClearBufferfv(GL_DEPTH, 0, &clear_depth);
     const Eigen::Vector3f light = config.light_direction.normalized();
     ++frame_serial;
-    const int instance_bit = draw_instance ? kInstance : 0;
+    const int instance_bit =
+        draw_instance ? kInstance | (instance_in_alpha && !draw_rgb ? kNoRgb : 0) : 0;
     int bound = -1;
     gl.BindVertexArray(vao);
     stats = {};
@@ -585,8 +637,16 @@ struct Renderer::Impl {
       offsets.clear();
       for (const Item& item : g.items) {
         if (config.cull && box_outside(view_proj, item.box)) continue;
-        counts.push_back(item.count);
-        offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
+        // Items that follow each other in the index buffer are one range (fewer
+        // sub-draws for the driver; the same triangles in the same order).
+        if (!offsets.empty() && reinterpret_cast<std::size_t>(offsets.back()) +
+                                        std::size_t(counts.back()) * sizeof(std::uint32_t) ==
+                                    item.offset_bytes) {
+          counts.back() += item.count;
+        } else {
+          counts.push_back(item.count);
+          offsets.push_back(reinterpret_cast<const void*>(item.offset_bytes));
+        }
         last_drawn.push_back({gi, item.offset_bytes, item.count});
         stats.triangles += std::size_t(item.count) / 3;
         if (item.object >= 0) drawn[item.object] = 1;
@@ -628,11 +688,15 @@ struct Renderer::Impl {
     frame.width = width;
     frame.height = height;
     gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
-    if (sensors & kSensorRgb) {
-      frame.rgb.resize(pixels * 3);
+    const bool rgba_read =
+        (sensors & kSensorRgb) || (instance_in_alpha && (sensors & kSensorInstance));
+    if (rgba_read) {
       rgba_scratch.resize(pixels * 4);
       gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
       gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba_scratch.data());
+    }
+    if (sensors & kSensorRgb) {
+      frame.rgb.resize(pixels * 3);
       rgba_to_rgb(rgba_scratch.data(), frame.rgb.data(), pixels);
       if (timed) stats.read_rgb_ms = ms_since(stage_start);
     } else {
@@ -640,8 +704,12 @@ struct Renderer::Impl {
     }
     if (sensors & kSensorInstance) {
       frame.instance.resize(pixels);
-      gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
-      gl.ReadPixels(0, 0, width, height, GL_RED_INTEGER, GL_INT, frame.instance.data());
+      if (instance_in_alpha) {
+        alpha_to_instance(rgba_scratch.data(), frame.instance.data(), pixels);
+      } else {
+        gl.ReadBuffer(GL_COLOR_ATTACHMENT1);
+        gl.ReadPixels(0, 0, width, height, GL_RED_INTEGER, GL_INT, frame.instance.data());
+      }
       if (timed) stats.read_instance_ms = ms_since(stage_start);
     } else {
       frame.instance.clear();
@@ -675,13 +743,17 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
   if (const std::string missing = impl->gl.load(impl->context); !missing.empty())
     return make_error("renderer", "OpenGL entry point " + missing + " not found");
   Impl& r = *impl;
+  r.instance_in_alpha = scene.objects.size() <= std::size_t(kMaxAlphaObjects);
   for (int variant = 0; variant < Impl::kVariants; ++variant) {
     if ((variant & Impl::kCutout) && !(variant & Impl::kTextured)) continue;
+    if ((variant & Impl::kNoRgb) && !((variant & Impl::kInstance) && r.instance_in_alpha)) continue;
     Impl::Program& p = r.programs[variant];
     std::string header = "#version 330 core\n";
     if (variant & Impl::kTextured) header += "#define TEXTURED 1\n";
     if (variant & Impl::kCutout) header += "#define CUTOUT 1\n";
-    if (variant & Impl::kInstance) header += "#define INSTANCE 1\n";
+    if (variant & Impl::kInstance)
+      header += r.instance_in_alpha ? "#define INSTANCE_IN_ALPHA 1\n" : "#define INSTANCE 1\n";
+    if (variant & Impl::kNoRgb) header += "#define NO_RGB 1\n";
     if (auto e = r.compile(header.c_str(), kVertexShader, kFragmentShader, p.id); !e.empty())
       return make_error("renderer", e);
     p.view_proj = r.gl.GetUniformLocation(p.id, "u_view_proj");
