@@ -35,6 +35,7 @@
 #include "datnav/eval/runner.h"
 #include "datnav/sim/cached_environment.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/egl_context.h"
 #include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/heap.h"
@@ -610,6 +611,9 @@ class PyVectorEnv {
     if (workers < 1 || workers > 256) raise("workers", "must be in 1..256");
     const int n = static_cast<int>(specs.size());
     workers = std::min(workers, n);
+    bool renders = false;
+    for (const EnvSpec& spec : specs) renders = renders || spec.render;
+    if (renders) size_software_rasteriser(workers);  // before the first renderer
     py::gil_scoped_release release;
     pool_ = std::make_unique<WorkerPool>(workers);
     cores_.resize(n);

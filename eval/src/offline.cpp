@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "datnav/sim/categories.h"
+#include "datnav/sim/egl_context.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/offline_export.h"
 #include "datnav/sim/world.h"
@@ -186,6 +187,7 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
   };
   std::vector<std::thread> threads;
   const int jobs = std::min<int>(config.jobs, std::max<int>(1, static_cast<int>(work.size())));
+  if (config.cache.render_size > 0) size_software_rasteriser(jobs);  // before the first renderer
   for (int j = 0; j < jobs && !work.empty(); ++j) threads.emplace_back(worker);
   const std::size_t todo = work.size();
   while (!work.empty()) {

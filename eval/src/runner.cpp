@@ -19,6 +19,7 @@
 #include "datnav/eval/offline.h"
 #include "datnav/sim/cached_environment.h"
 #include "datnav/sim/categories.h"
+#include "datnav/sim/egl_context.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/json_checked.h"
 
@@ -507,6 +508,10 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     }
   };
 
+  // Several workers: llvmpipe sized before the first renderer (LP_NUM_THREADS
+  // unless the user set it).
+  if (config.render && !cached)
+    size_software_rasteriser(std::min<int>(config.workers, blocks.size()));
   std::vector<std::thread> threads;
   threads.reserve(config.workers);
   output.running = config.workers;

@@ -6,6 +6,7 @@
 #include <EGL/eglext.h>
 #include <dlfcn.h>
 #include <link.h>
+#include <sched.h>
 
 #include <GL/glcorearb.h>
 
@@ -16,6 +17,7 @@
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 namespace datnav {
 namespace {
@@ -597,6 +599,27 @@ std::string try_create(const Candidate& c, const EglContextConfig& config,
 struct EglContext::Impl {
   std::unique_ptr<ContextHandles> handles;
 };
+
+int software_rasteriser_threads(int parallel_renderers, int cores) {
+  const int displays = std::clamp(parallel_renderers, 1, 4);
+  const int per_display = (std::max(parallel_renderers, 1) + displays - 1) / displays;
+  return std::max(0, cores / displays - per_display);
+}
+
+std::string size_software_rasteriser(int parallel_renderers, int cores) {
+  if (const char* set = std::getenv("LP_NUM_THREADS")) return set;
+  if (parallel_renderers <= 1) return "";
+  if (cores <= 0) {
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    cores = sched_getaffinity(0, sizeof allowed, &allowed) == 0
+                ? CPU_COUNT(&allowed)
+                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  }
+  const std::string value = std::to_string(software_rasteriser_threads(parallel_renderers, cores));
+  setenv("LP_NUM_THREADS", value.c_str(), 0);
+  return value;
+}
 
 Expected<EglContext> EglContext::create(const EglContextConfig& config) {
   const EglApi& api = egl();

@@ -68,6 +68,21 @@ Expected<std::vector<EglDeviceInfo>> list_egl_devices();
 // CUDA_VISIBLE_DEVICES hiding every GPU, ... Empty lines are never produced.
 std::string egl_diagnostics();
 
+// Sizes Mesa's software rasteriser for `parallel_renderers` renderers that
+// draw at the same time (eval workers, cache jobs), on a machine with `cores`
+// cores (0: the cores this process may run on). llvmpipe gives each EGL
+// display one rasteriser, and software contexts spread over up to four
+// displays (EglContext::create), so D = min(renderers, 4) rasterisers work in
+// parallel; each gets max(0, cores / D - ceil(renderers / D)) threads of its
+// own (0: the drawing thread rasterises its frames itself, with no hand-over).
+// Sets LP_NUM_THREADS to that when it is unset and parallel_renderers > 1
+// (one renderer keeps Mesa's default, a thread per core). Call it before the
+// renderers are created: llvmpipe reads LP_NUM_THREADS when it initialises a
+// display. Returns LP_NUM_THREADS as it is now ("" when unset).
+std::string size_software_rasteriser(int parallel_renderers, int cores = 0);
+// The thread count size_software_rasteriser() chooses (cores >= 1).
+int software_rasteriser_threads(int parallel_renderers, int cores);
+
 // A GL context with no surface, current on one thread at a time. Move-only;
 // destroying it destroys every GL object created in it.
 class EglContext {
