@@ -33,6 +33,7 @@ struct GenArgs {
   int jobs = 0;
   bool quiet = false;
   std::string textures = "on";
+  std::string doors = "opening", windows = "opening";
 };
 
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -142,6 +143,19 @@ Runner add_gen_scenes(CLI::App& app) {
                    "the library before textures (the same layouts)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  command
+      ->add_option("--doors", args->doors,
+                   "Single rooms' doors: opening (onto a short corridor stub the agent can walk "
+                   "into, closed by the door panel) or panel (a door panel on the closed wall, "
+                   "the library before openings)")
+      ->check(CLI::IsMember({"opening", "panel"}))
+      ->capture_default_str();
+  command
+      ->add_option("--windows", args->windows,
+                   "Single rooms' windows: opening (framed, onto an outdoor backdrop) or panel (a "
+                   "window panel on the closed wall)")
+      ->check(CLI::IsMember({"opening", "panel"}))
+      ->capture_default_str();
   command->add_flag("--quiet", args->quiet, "No progress bar");
   return [args]() {
     const auto types = parse_types(args->types);
@@ -195,6 +209,10 @@ Runner add_gen_scenes(CLI::App& app) {
         j.room.floorplan = floorplan;
         j.room.seed = args->seed;
         j.room.textures = args->textures == "on";
+        j.room.doors =
+            args->doors == "panel" ? scenes::DoorStyle::Panel : scenes::DoorStyle::Opening;
+        j.room.windows =
+            args->windows == "panel" ? scenes::WindowStyle::Panel : scenes::WindowStyle::Opening;
         jobs.push_back(j);
       }
     }

@@ -94,6 +94,8 @@ RoomType room_type_of(ApartmentRoomKind kind) {
 // Local wall of `rect` that the door runs through, and its span along it, m.
 WallOpening opening_in(const CellRect& rect, const PlanDoor& d) {
   WallOpening o;
+  o.y0 = 0;
+  o.y1 = kDoorHeight;
   if (d.along_x) {
     o.wall = d.wall_cell < rect.z0 ? 0 : 2;
     o.s0 = static_cast<float>(d.c0 - rect.x0) * kCell;
@@ -268,49 +270,7 @@ void add_room_shell(Scene& scene, const std::string& name, const RoomPlan& p, co
           origin + V(w / 2, -kSlab / 2, d / 2), material[0], metres[0]);
   add_box(scene, name + "_ceiling", V(w + 2 * t, kSlab, d + 2 * t),
           origin + V(w / 2, h + kSlab / 2, d / 2), material[2], metres[2]);
-  MeshPart walls;
-  walls.material = material[1];
-  for (int wall = 0; wall < 4; ++wall) {
-    // Along-wall span: x for walls 0 and 2 (corners included), z for 1 and 3.
-    const bool along_x = wall % 2 == 0;
-    const float lo = along_x ? -t : 0, hi = along_x ? w + t : d;
-    std::vector<std::pair<float, float>> gaps;
-    for (const auto& o : p.openings) {
-      if (o.wall == wall) gaps.emplace_back(o.s0, o.s1);
-    }
-    std::sort(gaps.begin(), gaps.end());
-    auto piece = [&](float s0, float s1, float y0, float y1) {
-      if (s1 - s0 < 1e-4f || y1 - y0 < 1e-4f) return;
-      const float s = (s0 + s1) / 2, len = s1 - s0, y = (y0 + y1) / 2, hy = y1 - y0;
-      V size, centre;
-      switch (wall) {
-        case 0:
-          size = V(len, hy, t), centre = V(s, y, -t / 2);
-          break;
-        case 1:
-          size = V(t, hy, len), centre = V(w + t / 2, y, s);
-          break;
-        case 2:
-          size = V(len, hy, t), centre = V(s, y, d + t / 2);
-          break;
-        default:
-          size = V(t, hy, len), centre = V(-t / 2, y, s);
-          break;
-      }
-      MeshPart box = std::move(make_box_model(size, centre, material[1]).parts[0]);
-      const auto base = static_cast<std::uint32_t>(walls.positions.size());
-      walls.positions.insert(walls.positions.end(), box.positions.begin(), box.positions.end());
-      walls.normals.insert(walls.normals.end(), box.normals.begin(), box.normals.end());
-      for (const auto index : box.indices) walls.indices.push_back(base + index);
-    };
-    float s = lo;
-    for (const auto& [g0, g1] : gaps) {
-      piece(s, g0, 0, h);
-      piece(g0, g1, kDoorHeight, h);  // the lintel
-      s = g1;
-    }
-    piece(s, hi, 0, h);
-  }
+  MeshPart walls = detail::walls_with_openings(w, d, h, t, p.openings, material[1]);
   if (metres[1] > 0) planar_uvs(walls, origin, metres[1]);
   Model model;
   model.source = name + "_walls";

@@ -16,12 +16,22 @@
 
 namespace datnav::scenes::detail {
 
-// A doorway in one wall of a room, in the room's frame: wall w (0: z = 0,
-// 1: x = width, 2: z = depth, 3: x = 0) open from s0 to s1 along it, m.
+// An opening in one wall of a room, in the room's frame: wall w (0: z = 0,
+// 1: x = width, 2: z = depth, 3: x = 0) open from s0 to s1 along it and from
+// y0 to y1 above the floor (a doorway: 0 to 2.1 m; a window: sill to top), m.
 struct WallOpening {
   int wall = 0;
   float s0 = 0, s1 = 0;
+  float y0 = 0, y1 = 2.1f;
 };
+
+// The four walls around a room's interior (x in [0, width], z in [0, depth],
+// `height` high, `thickness` thick outside it; walls 0 and 2 run over the
+// corners) with `openings` cut through them, as one part of boxes in
+// `material` (no uvs): the shell of apartments' rooms and of single rooms
+// with a door or window opening.
+MeshPart walls_with_openings(float width, float depth, float height, float thickness,
+                             const std::vector<WallOpening>& openings, int material);
 
 // What an apartment fixes for one of its rooms before it is furnished.
 struct RoomPlan {

@@ -20,6 +20,63 @@
 #include "datnav/sim/world.h"
 
 namespace datnav::scenes {
+
+namespace detail {
+
+MeshPart walls_with_openings(float width, float depth, float height, float thickness,
+                             const std::vector<WallOpening>& openings, int material) {
+  using V3 = Eigen::Vector3f;
+  const float w = width, d = depth, h = height, t = thickness;
+  MeshPart walls;
+  walls.material = material;
+  for (int wall = 0; wall < 4; ++wall) {
+    // Along-wall span: x for walls 0 and 2 (corners included), z for 1 and 3.
+    const bool along_x = wall % 2 == 0;
+    const float lo = along_x ? -t : 0, hi = along_x ? w + t : d;
+    std::vector<WallOpening> gaps;
+    for (const auto& o : openings) {
+      if (o.wall == wall) gaps.push_back(o);
+    }
+    std::sort(gaps.begin(), gaps.end(),
+              [](const WallOpening& a, const WallOpening& b) { return a.s0 < b.s0; });
+    auto piece = [&](float s0, float s1, float y0, float y1) {
+      if (s1 - s0 < 1e-4f || y1 - y0 < 1e-4f) return;
+      const float s = (s0 + s1) / 2, len = s1 - s0, y = (y0 + y1) / 2, hy = y1 - y0;
+      V3 size, centre;
+      switch (wall) {
+        case 0:
+          size = V3(len, hy, t), centre = V3(s, y, -t / 2);
+          break;
+        case 1:
+          size = V3(t, hy, len), centre = V3(w + t / 2, y, s);
+          break;
+        case 2:
+          size = V3(len, hy, t), centre = V3(s, y, d + t / 2);
+          break;
+        default:
+          size = V3(t, hy, len), centre = V3(-t / 2, y, s);
+          break;
+      }
+      MeshPart box = std::move(make_box_model(size, centre, material).parts[0]);
+      const auto base = static_cast<std::uint32_t>(walls.positions.size());
+      walls.positions.insert(walls.positions.end(), box.positions.begin(), box.positions.end());
+      walls.normals.insert(walls.normals.end(), box.normals.begin(), box.normals.end());
+      for (const auto index : box.indices) walls.indices.push_back(base + index);
+    };
+    float s = lo;
+    for (const auto& g : gaps) {
+      piece(s, g.s0, 0, h);
+      piece(g.s0, g.s1, 0, g.y0);  // below a window's sill
+      piece(g.s0, g.s1, g.y1, h);  // the lintel
+      s = g.s1;
+    }
+    piece(s, hi, 0, h);
+  }
+  return walls;
+}
+
+}  // namespace detail
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -125,6 +182,9 @@ class Layout {
     return {cx - hx, cz - hz, cx + hx, cz + hz};
   }
   bool free_floor_connected(const std::vector<Block>& blocks) const;
+  // Whether a thing with footprint `r` from y0 to y1 fits in the room beside
+  // what is placed (as place_at tests it).
+  bool clear_at(const Rect& r, float y0, float y1, Mode mode) const;
   int add_object(const Asset& a, const V& position, int yaw, bool is_static, int parent);
   int place_at(const std::string& kind, float cx, float cz, int yaw, float y0, Mode mode,
                int variant = -1);
@@ -166,6 +226,26 @@ class Layout {
   int shell_material(const char* name, float r, float g, float b);
   void texture_shell(int floor_mat, int wall_mat);
   void box_shell(int floor_mat, int wall_mat, int ceiling_mat);
+  // A box of the shell (architecture) centred at `centre`, world uvs where its
+  // material is textured.
+  void shell_piece(const std::string& name, const V& size, const V& centre, int material);
+  // World point `offset` m into the room from wall w's inner face (negative:
+  // outside), at s along the wall and y up; and the world size of a box
+  // `along` the wall, `across` it.
+  V wall_frame(int wall, float s, float offset, float y) const {
+    float x, z;
+    wall_point(wall, s, offset, x, z);
+    return V(x, y, z);
+  }
+  static V wall_size(int wall, float along, float hy, float across) {
+    return wall % 2 == 0 ? V(along, hy, across) : V(across, hy, along);
+  }
+  // A single room's door or window as an opening (apartments keep theirs).
+  bool open_door() const { return !plan_ && config_.doors == DoorStyle::Opening; }
+  bool open_window() const { return !plan_ && config_.windows == WindowStyle::Opening; }
+  void door_opening(const Asset& door);
+  void window_opening(int wall, float s, float y);
+  void open_walls();
   void shell();
   void apartment_shell();
   void hallway();
@@ -189,6 +269,10 @@ class Layout {
   float width_ = 0, depth_ = 0, height_ = 0;
   int door_wall_ = 0;
   float door_s_ = 0;
+  int floor_mat_ = 0, wall_mat_ = 0, ceiling_mat_ = 0;
+  std::vector<detail::WallOpening> openings_;  // cut into the walls by open_walls()
+  RoomOpening door_, window_;
+  Rect stub_;  // interior of the door's corridor stub, world; empty without one
   Scene scene_;
   std::vector<std::string> source_, license_;
   std::vector<int> yaw_;  // per object, degrees
@@ -284,18 +368,8 @@ int Layout::place_at(const std::string& kind, float cx, float cz, int yaw, float
                      int variant) {
   const Asset* a = asset(kind, variant);
   const Rect r = footprint(*a, cx, cz, yaw);
-  constexpr float eps = 1e-3f;
-  if (r.x0 < -eps || r.z0 < -eps || r.x1 > width_ + eps || r.z1 > depth_ + eps) return -1;
   const float y1 = y0 + a->size().y();
-  if (y1 > height_ - 0.05f) return -1;
-  for (const auto& b : blocks_) {
-    if (mode == Mode::Flat || b.mode == Mode::Flat) {
-      if (mode == Mode::Flat && b.mode == Mode::Flat && r.overlaps(b.rect, kGap)) return -1;
-      continue;
-    }
-    if (b.mode == Mode::Reserved && mode == Mode::Mounted) continue;
-    if (r.overlaps(b.rect, kGap) && y0 < b.y1 && b.y0 < y1) return -1;
-  }
+  if (!clear_at(r, y0, y1, mode)) return -1;
   Block block{r, y0, y1, mode};
   if (mode == Mode::Floor) {
     blocks_.push_back(block);
@@ -305,6 +379,21 @@ int Layout::place_at(const std::string& kind, float cx, float cz, int yaw, float
   }
   blocks_.push_back(block);
   return add_object(*a, V(cx, y0, cz), yaw, true, -1);
+}
+
+bool Layout::clear_at(const Rect& r, float y0, float y1, Mode mode) const {
+  constexpr float eps = 1e-3f;
+  if (r.x0 < -eps || r.z0 < -eps || r.x1 > width_ + eps || r.z1 > depth_ + eps) return false;
+  if (y1 > height_ - 0.05f) return false;
+  for (const auto& b : blocks_) {
+    if (mode == Mode::Flat || b.mode == Mode::Flat) {
+      if (mode == Mode::Flat && b.mode == Mode::Flat && r.overlaps(b.rect, kGap)) return false;
+      continue;
+    }
+    if (b.mode == Mode::Reserved && mode == Mode::Mounted) continue;
+    if (r.overlaps(b.rect, kGap) && y0 < b.y1 && b.y0 < y1) return false;
+  }
+  return true;
 }
 
 int Layout::place_wall(const std::string& kind, int wall, float s, float y0, Mode mode,
@@ -478,22 +567,27 @@ void Layout::texture_shell(int floor_mat, int wall_mat) {
   wall_style_ = shell_style_name(wall);
 }
 
-// Floor, ceiling and four closed walls 0.1 m thick around the interior.
+void Layout::shell_piece(const std::string& name, const V& size, const V& centre, int material) {
+  scene_.models.push_back(make_box_model(size, V::Zero(), material, "shell_" + name));
+  if (const auto it = shell_metres_.find(material); it != shell_metres_.end())
+    planar_uvs(scene_.models.back().parts[0], centre, it->second);
+  ArchitecturePiece a;
+  a.model = static_cast<int>(scene_.models.size()) - 1;
+  a.transform = Eigen::Translation3f(centre);
+  scene_.architecture.push_back(a);
+}
+
+// Floor, ceiling and (unless a door or window opens) four closed walls 0.1 m
+// thick around the interior; open_walls() builds walls with openings later.
 void Layout::box_shell(int floor_mat, int wall_mat, int ceiling_mat) {
-  const float t = 0.1f;
-  auto piece = [&](const char* name, const V& size, const V& centre, int material) {
-    scene_.models.push_back(
-        make_box_model(size, V::Zero(), material, std::string("shell_") + name));
-    if (const auto it = shell_metres_.find(material); it != shell_metres_.end())
-      planar_uvs(scene_.models.back().parts[0], centre, it->second);
-    ArchitecturePiece a;
-    a.model = static_cast<int>(scene_.models.size()) - 1;
-    a.transform = Eigen::Translation3f(centre);
-    scene_.architecture.push_back(a);
+  const float t = kRoomWallThickness;
+  const auto piece = [&](const char* name, const V& size, const V& centre, int material) {
+    shell_piece(name, size, centre, material);
   };
   const float w = width_, d = depth_, h = height_;
   piece("floor", V(w + 2 * t, t, d + 2 * t), V(w / 2, -t / 2, d / 2), floor_mat);
   piece("ceiling", V(w + 2 * t, t, d + 2 * t), V(w / 2, h + t / 2, d / 2), ceiling_mat);
+  if (open_door() || open_window()) return;
   piece("wall_south", V(w + 2 * t, h, t), V(w / 2, h / 2, -t / 2), wall_mat);
   piece("wall_north", V(w + 2 * t, h, t), V(w / 2, h / 2, d + t / 2), wall_mat);
   piece("wall_west", V(t, h, d), V(-t / 2, h / 2, d / 2), wall_mat);
@@ -525,13 +619,19 @@ void Layout::shell() {
   const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
   const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
   if (config_.textures) texture_shell(floor_mat, wall_mat);
+  floor_mat_ = floor_mat, wall_mat_ = wall_mat, ceiling_mat_ = ceiling_mat;
   box_shell(floor_mat, wall_mat, ceiling_mat);
 
-  // Door panel with free floor in front of it, a light switch beside it.
+  // Door (a panel, or an opening onto a corridor stub) with free floor in
+  // front of it, a light switch beside it.
   door_wall_ = rng_.below(4);
   const float len = wall_length(door_wall_);
   door_s_ = rng_.range(0.7f, len - 0.7f);
-  need(place_wall("Door", door_wall_, door_s_, 0, Mode::Mounted), "the door");
+  if (open_door()) {
+    door_opening(*asset("Door"));
+  } else {
+    need(place_wall("Door", door_wall_, door_s_, 0, Mode::Mounted), "the door");
+  }
   {
     float x, z;
     wall_point(door_wall_, door_s_, 0.5f, x, z);
@@ -549,8 +649,217 @@ void Layout::shell() {
   const int window_wall = (door_wall_ + 1 + rng_.below(3)) % 4;
   const float wlen = wall_length(window_wall);
   const float y = config_.type == RoomType::Bathroom ? 1.4f : 0.95f;
-  if (wlen > 1.8f)
-    place_wall("Window", window_wall, rng_.range(0.9f, wlen - 0.9f), y, Mode::Mounted);
+  if (wlen > 1.8f) {
+    const float s = rng_.range(0.9f, wlen - 0.9f);
+    if (open_window()) {
+      window_opening(window_wall, s, y);
+    } else {
+      place_wall("Window", window_wall, s, y, Mode::Mounted);
+    }
+  }
+  if (open_door() || open_window()) open_walls();
+}
+
+// The door as an opening kRoomDoorWidth wide centred on the grid line nearest
+// the drawn spot (so the capsule passes it on that line with 0.25 m to each
+// jamb), kept clear of wall-mounted things like the panel it replaces, onto
+// a corridor stub: floor, ceiling, two side walls and an end wall outside the
+// room, in the room's shell materials, and the door panel (the "Door" object)
+// closing its far end, facing the room.
+void Layout::door_opening(const Asset& door) {
+  const float len = wall_length(door_wall_), t = kRoomWallThickness;
+  door_s_ = std::clamp(std::round(door_s_ / kGrid) * kGrid, 3 * kGrid, len - 3 * kGrid);
+  const int wall = door_wall_;
+  const float s = door_s_, half = kRoomDoorWidth / 2;
+  door_ = {wall, s - half, s + half, 0, kRoomDoorHeight};
+  openings_.push_back({wall, s - half, s + half, 0, kRoomDoorHeight});
+  {
+    const V c = wall_frame(wall, s, 0.02f, 0);
+    const V size = wall_size(wall, kRoomDoorWidth + 0.1f, 0, 0.04f);
+    blocks_.push_back(
+        {{c.x() - size.x() / 2, c.z() - size.z() / 2, c.x() + size.x() / 2, c.z() + size.z() / 2},
+         0,
+         kRoomDoorHeight,
+         Mode::Mounted});
+  }
+  const V panel = door.size();
+  const float inner = std::max(kRoomDoorStubWidth, panel.x() + 0.1f);
+  const float stub_h = std::min(height_, std::max(kRoomDoorHeight + 0.2f, panel.y() + 0.15f));
+  const float depth = kRoomDoorStubDepth;
+  const float mid = -(t + depth / 2);  // offsets of the stub's interior, m into the room
+  const float outer = inner + 2 * t;
+  shell_piece("stub_floor", wall_size(wall, outer, t, depth + t),
+              wall_frame(wall, s, -(t + (depth + t) / 2), -t / 2), floor_mat_);
+  shell_piece("stub_ceiling", wall_size(wall, outer, t, depth + t),
+              wall_frame(wall, s, -(t + (depth + t) / 2), stub_h + t / 2), ceiling_mat_);
+  for (const float side : {-1.0f, 1.0f}) {
+    shell_piece(side < 0 ? "stub_wall_a" : "stub_wall_b", wall_size(wall, t, stub_h, depth),
+                wall_frame(wall, s + side * (inner + t) / 2, mid, stub_h / 2), wall_mat_);
+  }
+  shell_piece("stub_end", wall_size(wall, outer, stub_h, t),
+              wall_frame(wall, s, -(t + depth + t / 2), stub_h / 2), wall_mat_);
+  add_object(door, wall_frame(wall, s, -(t + depth) + panel.z() / 2 + 0.001f, 0), wall_yaw(wall),
+             true, -1);
+  const V a = wall_frame(wall, s - inner / 2, 0, 0),
+          b = wall_frame(wall, s + inner / 2, -(t + depth), 0);
+  stub_ = {std::min(a.x(), b.x()), std::min(a.z(), b.z()), std::max(a.x(), b.x()),
+           std::max(a.z(), b.z())};
+}
+
+// The window as an opening the size of the pack's window at height y (when
+// a panel of that size would fit there), framed by a generated "Window"
+// object, with the outdoor backdrop beyond it.
+void Layout::window_opening(int wall, float s, float y) {
+  const Asset* a = asset("Window");
+  const float ow = a->size().x(), oh = std::min(a->size().y(), height_ - 0.2f - y);
+  if (oh < 0.4f) return;
+  const V c = wall_frame(wall, s, 0.03f, 0);
+  const V size = wall_size(wall, ow, 0, 0.06f);
+  const Rect r{c.x() - size.x() / 2, c.z() - size.z() / 2, c.x() + size.x() / 2,
+               c.z() + size.z() / 2};
+  if (!clear_at(r, y, y + oh, Mode::Mounted)) return;
+  blocks_.push_back({r, y, y + oh, Mode::Mounted});
+  window_ = {wall, s - ow / 2, s + ow / 2, y, y + oh};
+  openings_.push_back({wall, s - ow / 2, s + ow / 2, y, y + oh});
+  const float t = kRoomWallThickness;
+
+  // The window: frame and glazing bars in the wall's thickness (a sill proud
+  // of it), and the glass between them; model frame as an asset's (pivot at
+  // the base centre on the wall's inner face, front +z into the room).
+  Model model;
+  model.source = "window_opening";
+  std::vector<Material> materials(2);
+  materials[0].name = "window_frame";
+  materials[0].base_color = {0.93f, 0.93f, 0.91f, 1};
+  materials[1].name = "window_glass";
+  materials[1].base_color = {0.80f, 0.88f, 0.94f, 1};
+  MeshPart frame;
+  frame.material = 0;
+  const auto box = [](MeshPart& part, const V& box_size, const V& centre) {
+    MeshPart b = std::move(make_box_model(box_size, centre, part.material).parts[0]);
+    const auto base = static_cast<std::uint32_t>(part.positions.size());
+    part.positions.insert(part.positions.end(), b.positions.begin(), b.positions.end());
+    part.normals.insert(part.normals.end(), b.normals.begin(), b.normals.end());
+    for (const auto index : b.indices) part.indices.push_back(base + index);
+  };
+  constexpr float f = 0.05f, bar = 0.03f;
+  box(frame, V(ow + 0.08f, 0.04f, t + 0.06f), V(0, 0.02f, 0.06f - (t + 0.06f) / 2));  // sill
+  box(frame, V(ow, f, t), V(0, oh - f / 2, -t / 2));
+  box(frame, V(f, oh - 0.04f, t), V(-ow / 2 + f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
+  box(frame, V(f, oh - 0.04f, t), V(ow / 2 - f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
+  box(frame, V(bar, oh - f - 0.04f, bar), V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2));
+  box(frame, V(ow - 2 * f, bar, bar), V(0, 0.04f + 0.6f * (oh - f - 0.04f), -t / 2));
+  model.parts.push_back(std::move(frame));
+  std::vector<Texture> textures;
+  if (config_.textures) {
+    // Clear glass with a few opaque highlights: texels of alpha 0 are cut out
+    // (the renderer draws no blending), so the backdrop shows through.
+    constexpr int kSide = 32;
+    Texture glass;
+    glass.source = "datnav window glass";
+    glass.width = glass.height = kSide;
+    glass.rgba.assign(std::size_t(kSide) * kSide * 4, 0);
+    for (int row = 0; row < kSide; ++row) {
+      for (int col = 0; col < kSide; ++col) {
+        const int diagonal = (row + col) % kSide;
+        if (diagonal < 9 || diagonal > 12) continue;
+        std::uint8_t* texel = &glass.rgba[(std::size_t(row) * kSide + col) * 4];
+        texel[0] = 225, texel[1] = 238, texel[2] = 246, texel[3] = 255;
+      }
+    }
+    textures.push_back(std::move(glass));
+    materials[1].texture = 0;
+    materials[1].base_color = {1, 1, 1, 1};
+    MeshPart pane =
+        std::move(make_box_model(V(ow - 2 * f, oh - f - 0.04f, 0.006f),
+                                 V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2 - bar / 2 - 0.004f), 1)
+                      .parts[0]);
+    planar_uvs(pane, V::Zero(), std::max(ow, oh));
+    model.parts.push_back(std::move(pane));
+  }
+  for (const auto& part : model.parts)
+    for (const auto& q : part.positions) model.bounds.extend(q);
+  const int m = add_model(scene_, std::move(model), std::move(materials), std::move(textures));
+  int count = 0;
+  for (const auto& o : scene_.objects) count += o.category == "Window";
+  SceneObject o;
+  o.id = "Window_" + std::to_string(count);
+  o.category = "Window";
+  o.model = m;
+  o.transform =
+      Eigen::Translation3f(wall_frame(wall, s, 0, y)) *
+      Eigen::AngleAxisf(static_cast<float>(wall_yaw(wall)) * float(M_PI) / 180.0f, V::UnitY());
+  scene_.objects.push_back(o);
+  source_.push_back("datnav window opening (frame and glass)");
+  license_.push_back("CC0-1.0");
+  yaw_.push_back(wall_yaw(wall));
+
+  // The backdrop: a back plane kBack beyond the wall and two side planes
+  // joining it to the wall, facing the window, tall and wide enough that
+  // every view out through the opening ends on them (a view that grazes the
+  // wall runs sideways onto a side plane): bands of ground, a hedge and sky.
+  // Vertical planes only, so that no floor lies outside.
+  constexpr float kBack = 2.0f, kSide = 3.0f, kBottom = -5.0f;
+  const float top = height_ + 6.0f, horizon = 1.1f, hedge = 1.9f;
+  Model backdrop;
+  backdrop.source = "window_backdrop";
+  const float bands[4] = {kBottom, horizon, hedge, top};
+  const Eigen::Vector3f colours[3] = {
+      {0.45f, 0.55f, 0.36f}, {0.22f, 0.40f, 0.22f}, {0.66f, 0.80f, 0.93f}};
+  const int first_material = static_cast<int>(scene_.materials.size());
+  for (int band = 0; band < 3; ++band) {
+    Material mat;
+    mat.name = band == 0 ? "backdrop_ground" : band == 1 ? "backdrop_hedge" : "backdrop_sky";
+    mat.base_color = {colours[band].x(), colours[band].y(), colours[band].z(), 1};
+    scene_.materials.push_back(mat);
+    MeshPart part;
+    part.material = first_material + band;
+    const float y0 = bands[band], y1 = bands[band + 1];
+    // Quad corners as (along offset from s, outward distance beyond the
+    // outer face), a back plane and the two sides, each facing the window.
+    const float half = ow / 2 + kSide;
+    const float quads[3][4] = {
+        {-half, kBack, half, kBack}, {-half, 0, -half, kBack}, {half, kBack, half, 0}};
+    for (const auto& q : quads) {
+      const V a0 = wall_frame(wall, s + q[0], -(t + q[1]), y0) - wall_frame(wall, s, -t, 0);
+      const V a1 = wall_frame(wall, s + q[2], -(t + q[3]), y0) - wall_frame(wall, s, -t, 0);
+      const V up(0, y1 - y0, 0);
+      V normal = (a1 - a0).cross(up).normalized();
+      if (normal.dot(-a0) < 0) normal = -normal;  // walls 2 and 3 mirror (s, offset)
+      const auto base = static_cast<std::uint32_t>(part.positions.size());
+      for (const V& p : {a0, a1, V(a1 + up), V(a0 + up)}) {
+        part.positions.push_back(p);
+        part.normals.push_back(normal);
+      }
+      for (const std::uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) part.indices.push_back(base + i);
+    }
+    backdrop.parts.push_back(std::move(part));
+  }
+  for (const auto& part : backdrop.parts)
+    for (const auto& q : part.positions) backdrop.bounds.extend(q);
+  scene_.models.push_back(std::move(backdrop));
+  ArchitecturePiece piece;
+  piece.model = static_cast<int>(scene_.models.size()) - 1;
+  piece.transform = Eigen::Translation3f(wall_frame(wall, s, -t, 0));
+  scene_.architecture.push_back(piece);
+}
+
+// The four walls of a single room with its door's and window's openings cut
+// through them: one model, like an apartment room's walls.
+void Layout::open_walls() {
+  const float t = kRoomWallThickness;
+  MeshPart walls = detail::walls_with_openings(width_, depth_, height_, t, openings_, wall_mat_);
+  if (const auto it = shell_metres_.find(wall_mat_); it != shell_metres_.end())
+    planar_uvs(walls, V::Zero(), it->second);
+  Model model;
+  model.source = "shell_walls";
+  model.parts.push_back(std::move(walls));
+  for (const auto& q : model.parts[0].positions) model.bounds.extend(q);
+  scene_.models.push_back(std::move(model));
+  ArchitecturePiece a;
+  a.model = static_cast<int>(scene_.models.size()) - 1;
+  a.transform = Eigen::Translation3f(V::Zero());
+  scene_.architecture.push_back(a);
 }
 
 // A room of an apartment: its size comes from the plan; while it is
@@ -1010,6 +1319,27 @@ void Layout::check(GeneratedRoom& room) {
       }
     }
   }
+  if (door_.wall >= 0) {
+    // And every such spot in the door's corridor stub, through the doorway.
+    const auto cell = [](float m) { return static_cast<int>(std::lround(m / kGrid)); };
+    for (int ix = cell(stub_.x0); ix <= cell(stub_.x1); ++ix) {
+      for (int iz = cell(stub_.z0); iz <= cell(stub_.z1); ++iz) {
+        const float x = ix * kGrid, z = iz * kGrid;
+        if (!(stub_.distance(x, z) <= 0) || w.graph.position_index(ix, iz) >= 0) continue;
+        const auto floor = w.physics.ray_cast(V(x, 1.7f, z), V(x, -0.05f, z));
+        if (!floor || floor->point.y() > 0.03f) continue;
+        if (w.physics.capsule_fits(V(x, 0, z))) {
+          char where[64];
+          std::snprintf(where, sizeof where, "(%.2f, %.2f)", x, z);
+          throw Failure{std::string("free floor at ") + where +
+                        " in the door's corridor is cut off"};
+        }
+      }
+    }
+    const V through = wall_frame(door_wall_, door_s_, -2 * kGrid, 0);
+    if (w.graph.position_index(cell(through.x()), cell(through.z())) < 0)
+      throw Failure{"the door's corridor cannot be entered"};
+  }
   if (plan_ && plan_->hallway) return;  // a hallway has no targets of its own
   std::vector<std::string_view> targets(targets_of(config_.type).begin(),
                                         targets_of(config_.type).end());
@@ -1071,6 +1401,8 @@ Expected<GeneratedRoom> Layout::run() {
   room.height = height_;
   room.floor_style = floor_style_;
   room.wall_style = wall_style_;
+  room.door = door_;
+  room.window = window_;
   return room;
 }
 
@@ -1235,6 +1567,13 @@ Expected<std::string> write_room(const GeneratedRoom& room, const std::string& p
   for (const auto& t : room.targets)
     targets[t.category] = {{"instances", t.instances}, {"states_seeing", t.states_seeing}};
   meta["targets"] = targets;
+  // Openings only (a library of panels keeps its old metadata, byte for byte).
+  for (const auto& [key, o] :
+       {std::pair<const char*, const RoomOpening&>{"door_opening", room.door},
+        {"window_opening", room.window}}) {
+    if (o.wall >= 0)
+      meta[key] = {{"wall", o.wall}, {"along_m", {o.s0, o.s1}}, {"height_m", {o.y0, o.y1}}};
+  }
   std::map<std::string, std::string> credits;
   for (std::size_t i = 0; i < room.object_source.size(); ++i)
     credits[room.object_source[i]] = room.object_license[i];

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -160,7 +161,8 @@ TEST(Generator, TexturedShellAndTheSameLayoutWithoutTextures) {
         EXPECT_EQ(room.scene.textures[m.texture].width, kShellTextureSide);
       }
     }
-    EXPECT_EQ(textured_shell, 5) << "floor and four walls (the ceiling stays plain)";
+    EXPECT_EQ(textured_shell, 6)
+        << "floor, walls, and the door stub's floor, side walls and end wall (ceilings plain)";
     GenerateConfig c;
     c.type = RoomType::Bathroom;
     c.floorplan = floorplan;
@@ -177,6 +179,188 @@ TEST(Generator, TexturedShellAndTheSameLayoutWithoutTextures) {
     }
   }
   EXPECT_GE(floors.size() + walls.size(), 3u) << "styles vary over floorplans";
+}
+
+// World point `offset` m into the room from wall `wall`'s inner face
+// (negative: outside), at `s` along it and `y` up (RoomOpening's frame).
+Eigen::Vector3f wall_point(const GeneratedRoom& room, int wall, float s, float offset, float y) {
+  switch (wall) {
+    case 0:
+      return {s, y, offset};
+    case 1:
+      return {room.width - offset, y, s};
+    case 2:
+      return {s, y, room.depth - offset};
+    default:
+      return {offset, y, s};
+  }
+}
+
+int grid_index(const World& w, const Eigen::Vector3f& p) {
+  const float g = w.protocol.grid_size;
+  return w.graph.position_index(static_cast<int>(std::lround(p.x() / g)),
+                                static_cast<int>(std::lround(p.z() / g)));
+}
+
+// The door is a real opening the capsule walks through into a corridor stub
+// (reachable floor, closed by the door panel) while the wall beside it stops
+// the capsule; as written and loaded back.
+TEST(Generator, DoorOpensOntoAWalkableCorridorStub) {
+  auto pack = make_builtin_pack();
+  const fs::path dir = temp_dir("door");
+  for (RoomType type : kTypes) {
+    for (int floorplan : {1, 2, 22}) {
+      const GeneratedRoom room = generate(*pack, type, floorplan);
+      SCOPED_TRACE(room.scene.name);
+      const RoomOpening& door = room.door;
+      ASSERT_GE(door.wall, 0);
+      EXPECT_NEAR(door.s1 - door.s0, kRoomDoorWidth, 1e-4f);
+      EXPECT_FLOAT_EQ(door.y0, 0);
+      EXPECT_FLOAT_EQ(door.y1, kRoomDoorHeight);
+      auto written = write_room(room, dir.string());
+      ASSERT_TRUE(written) << written.error().message;
+      auto opened = open_world(*written);
+      ASSERT_TRUE(opened) << opened.error().message;
+      const World& w = **opened;
+      const float s = (door.s0 + door.s1) / 2, t = kRoomWallThickness;
+      const float g = w.protocol.grid_size;
+      EXPECT_NEAR(std::remainder(s, g), 0, 1e-4f) << "centred on a grid line";
+      // Through the doorway: reachable cells on the door's line from inside
+      // the room to 1 m into the stub, and the capsule sweeps through freely.
+      for (float offset : {0.5f, 0.25f, 0.0f, -0.25f, -0.5f, -0.75f, -1.0f}) {
+        EXPECT_GE(grid_index(w, wall_point(room, door.wall, s, offset, 0)), 0) << offset;
+      }
+      EXPECT_TRUE(w.physics.capsule_sweep_free(wall_point(room, door.wall, s, 0.5f, 0),
+                                               wall_point(room, door.wall, s, -1.0f, 0)));
+      // Beside the door the wall stops the capsule, and there is no way round.
+      const float beside = door.s1 + 0.5f;
+      if (beside < (door.wall % 2 == 0 ? room.width : room.depth) - 0.3f) {
+        EXPECT_FALSE(w.physics.capsule_sweep_free(wall_point(room, door.wall, beside, 0.5f, 0),
+                                                  wall_point(room, door.wall, beside, -0.6f, 0)));
+        EXPECT_FALSE(w.physics.capsule_fits(wall_point(room, door.wall, beside, -t / 2, 0)));
+      }
+      // The stub's end is closed by the door panel, the "Door" object.
+      int doors = 0;
+      for (const auto& o : w.scene->objects) {
+        if (o.category != "Door") continue;
+        ++doors;
+        const Eigen::Vector3f c = o.world_bounds.center();
+        const Eigen::Vector3f end = wall_point(room, door.wall, s, -(t + kRoomDoorStubDepth), 0);
+        EXPECT_LT(Eigen::Vector2f(c.x() - end.x(), c.z() - end.z()).norm(), 0.1f);
+        EXPECT_TRUE(o.is_static);
+      }
+      EXPECT_EQ(doors, 1);
+      EXPECT_LT(grid_index(w, wall_point(room, door.wall, s, -(t + kRoomDoorStubDepth), 0)), 0)
+          << "nothing beyond the panel";
+      // A ray along the corridor ends on the panel, 1.35 m beyond the inner face.
+      const auto hit = w.physics.ray_cast(wall_point(room, door.wall, s, 0.5f, 1.2f),
+                                          wall_point(room, door.wall, s, -3.0f, 1.2f));
+      ASSERT_TRUE(hit);
+      ASSERT_GE(hit->object, 0);
+      EXPECT_EQ(w.scene->objects[hit->object].category, "Door");
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// The window is an opening onto the backdrop: a ray through it ends on the
+// glass (textured rooms) or on the backdrop 2 m out (plain ones), a ray
+// beside it on the wall; the capsule cannot pass, and there is no floor
+// outside.
+TEST(Generator, WindowIsAnOpeningOntoABackdropAndNotPassable) {
+  auto pack = make_builtin_pack();
+  int windows = 0;
+  for (bool textures : {true, false}) {
+    for (RoomType type : kTypes) {
+      for (int floorplan : {1, 3, 26}) {
+        GenerateConfig c;
+        c.type = type;
+        c.floorplan = floorplan;
+        c.textures = textures;
+        auto generated = generate_room(*pack, c);
+        ASSERT_TRUE(generated) << generated.error().message;
+        const GeneratedRoom& room = *generated;
+        SCOPED_TRACE(room.scene.name + (textures ? " textured" : " plain"));
+        const RoomOpening& win = room.window;
+        if (win.wall < 0) continue;
+        ++windows;
+        EXPECT_GT(win.y0, 0.9f) << "a sill";
+        auto made = make_world(room.scene);
+        ASSERT_TRUE(made) << made.error().message;
+        const World& w = **made;
+        const float t = kRoomWallThickness;
+        const float s = (win.s0 + win.s1) / 2;
+        // Between the mullion and a jamb, at 0.3 of the window's height.
+        const float along = s + (win.s1 - win.s0) / 4, y = win.y0 + 0.3f * (win.y1 - win.y0);
+        const auto hit = w.physics.ray_cast(wall_point(room, win.wall, along, 1.0f, y),
+                                            wall_point(room, win.wall, along, -5.0f, y));
+        ASSERT_TRUE(hit);
+        const float reached = 1.0f - 6.0f * hit->fraction;  // offset from the inner face, m
+        if (textures) {
+          ASSERT_GE(hit->object, 0);
+          EXPECT_EQ(w.scene->objects[hit->object].category, "Window");
+          EXPECT_LT(reached, -0.03f) << "the glass, inside the wall's thickness";
+        } else {
+          EXPECT_EQ(hit->object, -1);
+          EXPECT_NEAR(reached, -(t + 2.0f), 0.01f) << "the backdrop";
+        }
+        // Beside the window (things on or against the wall aside), the wall.
+        const float length = win.wall % 2 == 0 ? room.width : room.depth;
+        const float side = win.s1 + 0.3f < length - 0.05f ? win.s1 + 0.3f : win.s0 - 0.3f;
+        bool wall = false;
+        for (const auto& h : w.physics.ray_cast_all(wall_point(room, win.wall, side, 1.0f, y),
+                                                    wall_point(room, win.wall, side, -5.0f, y))) {
+          if (h.object >= 0) continue;
+          EXPECT_NEAR(1.0f - 6.0f * h.fraction, 0, 0.01f) << "the wall's inner face";
+          wall = true;
+          break;
+        }
+        EXPECT_TRUE(wall);
+        // Not passable, and nothing to stand on outside.
+        EXPECT_FALSE(w.physics.capsule_sweep_free(wall_point(room, win.wall, s, 0.5f, 0),
+                                                  wall_point(room, win.wall, s, -1.0f, 0)));
+        for (float out : {-0.25f, -1.0f, -2.0f}) {
+          EXPECT_LT(grid_index(w, wall_point(room, win.wall, s, out, 0)), 0) << out;
+          const Eigen::Vector3f p = wall_point(room, win.wall, s, out, 0);
+          EXPECT_FALSE(
+              w.physics.ray_cast(p + Eigen::Vector3f(0, 1.0f, 0), p - Eigen::Vector3f(0, 3.0f, 0)))
+              << "no floor outside at " << out;
+        }
+      }
+    }
+  }
+  EXPECT_GE(windows, 16);
+}
+
+// The panel style keeps the library before openings: closed walls (four
+// pieces), the door and window panels mounted inside the room, no openings.
+TEST(Generator, PanelStyleKeepsClosedWalls) {
+  auto pack = make_builtin_pack();
+  for (RoomType type : kTypes) {
+    GenerateConfig c;
+    c.type = type;
+    c.floorplan = 5;
+    c.doors = DoorStyle::Panel;
+    c.windows = WindowStyle::Panel;
+    auto room = generate_room(*pack, c);
+    ASSERT_TRUE(room) << room.error().message;
+    SCOPED_TRACE(room->scene.name);
+    EXPECT_EQ(room->door.wall, -1);
+    EXPECT_EQ(room->window.wall, -1);
+    EXPECT_EQ(room->scene.architecture.size(), 6u) << "floor, ceiling, four walls";
+    for (const auto& o : room->scene.objects) {
+      if (o.category != "Door" && o.category != "Window") continue;
+      const Eigen::Vector3f c = o.world_bounds.center();
+      EXPECT_TRUE(c.x() > 0 && c.x() < room->width && c.z() > 0 && c.z() < room->depth) << o.id;
+    }
+    // The default has the openings, on the same walls as drawn for the panels.
+    c.doors = DoorStyle::Opening;
+    c.windows = WindowStyle::Opening;
+    auto open = generate_room(*pack, c);
+    ASSERT_TRUE(open) << open.error().message;
+    EXPECT_GE(open->door.wall, 0);
+    EXPECT_GT(open->positions, 0);
+  }
 }
 
 // Dropped objects rest on their receptacle: no penetration, no motion when

@@ -26,6 +26,35 @@ namespace datnav::scenes {
 
 inline constexpr int kFloorplansPerType = 30;
 
+// How a single room's door and window are built (GenerateConfig::doors,
+// ::windows; rooms of an apartment keep their doorways and window panels).
+enum class DoorStyle {
+  // A kRoomDoorWidth x kRoomDoorHeight opening through the wall, centred on a
+  // grid line, onto a corridor stub kRoomDoorStubDepth deep beyond the wall
+  // (floor, two side walls, ceiling, an end wall) closed by the door panel
+  // (the "Door" object) at its far end. The stub's floor is floor like any
+  // other: the agent can walk into it, the grid and the success rule treat it
+  // as part of the room, and every free cell of it must be reachable.
+  Opening,
+  Panel,  // a door panel on the closed wall (the library before openings)
+};
+enum class WindowStyle {
+  // An opening through the wall the size of the pack's window (sill 0.95 m,
+  // 1.4 m in bathrooms), framed by the "Window" object (frame, glazing bars
+  // and, in textured rooms, a glass pane: clear with a few opaque highlights,
+  // since the renderer draws no blending, solid for physics), with an
+  // outdoor backdrop (sky, a hedge, ground) 2 m beyond the wall. Not
+  // passable: the wall below the sill stops the capsule, and there is no
+  // floor outside.
+  Opening,
+  Panel,  // a window panel on the closed wall (the library before openings)
+};
+inline constexpr float kRoomDoorWidth = 0.9f;       // opening of a DoorStyle::Opening door, m
+inline constexpr float kRoomDoorHeight = 2.1f;      // m
+inline constexpr float kRoomDoorStubDepth = 1.25f;  // corridor beyond the wall's outer face, m
+inline constexpr float kRoomDoorStubWidth = 1.2f;   // corridor interior (wider doors: +0.1 m)
+inline constexpr float kRoomWallThickness = 0.1f;   // single rooms' walls, m
+
 // "train" (1-20), "val" (21, 23, ..., 29) or "test" (22, 24, ..., 30).
 std::string_view floorplan_split(int floorplan);
 // Folder name of a room, e.g. "kitchen_07".
@@ -41,6 +70,18 @@ struct GenerateConfig {
   // into its mean colour and the shell is plain colours (the look of the
   // library before textures).
   bool textures = true;
+  // Openings onto a corridor stub and onto an outdoor backdrop (the default),
+  // or the panels of the library before them (byte for byte the same rooms).
+  DoorStyle doors = DoorStyle::Opening;
+  WindowStyle windows = WindowStyle::Opening;
+};
+
+// An opening through one of a room's walls, room frame: wall w (0: z = 0,
+// 1: x = width, 2: z = depth, 3: x = 0), from s0 to s1 along it and from y0
+// to y1 above the floor, m. wall -1: none.
+struct RoomOpening {
+  int wall = -1;
+  float s0 = 0, s1 = 0, y0 = 0, y1 = 0;
 };
 
 struct TargetVisibility {
@@ -64,6 +105,9 @@ struct GeneratedRoom {
   std::vector<TargetVisibility> targets;   // every target of the room type
   int settle_steps = 0;                    // simulated physics steps
   float max_settle_displacement = 0;       // m, largest move of a dropped object
+  // The door's and the window's openings (wall -1 where the room has a panel
+  // instead, or no window).
+  RoomOpening door, window;
 };
 
 // Fails with a message naming the room when the config is out of range or no
