@@ -259,6 +259,7 @@ void report(benchmark::State& state, Renderer& r) {
   state.counters["triangles"] = double(r.stats().triangles);
   state.counters["scene_triangles"] = double(r.scene_triangles());
   state.counters["draws"] = double(r.stats().draw_calls);
+  state.counters["ranges"] = double(r.stats().index_ranges);
 }
 
 void render_loop(benchmark::State& state, const Scene& scene, unsigned sensors) {
@@ -335,6 +336,7 @@ void BM_VersusBare(benchmark::State& state) {
   state.counters["bare_tex_over_ours"] = m_bare_tex / m_ours;
   state.counters["triangles"] = double(r.stats().triangles);
   state.counters["draws"] = double(r.stats().draw_calls);
+  state.counters["ranges"] = double(r.stats().index_ranges);
   state.counters["bare_tex_draws"] = double(bare_tex_draws);
 }
 

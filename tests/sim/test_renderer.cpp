@@ -352,6 +352,9 @@ TEST(Renderer, CullingDropsObjectsBehindTheCamera) {
   r.render(origin_pose(180, 0), protocol());
   EXPECT_EQ(r.stats().objects_drawn, 1);
   EXPECT_EQ(r.stats().triangles, 24u);
+  // Floor and box follow each other in the index buffer: one draw, one range.
+  EXPECT_EQ(r.stats().draw_calls, 1);
+  EXPECT_EQ(r.stats().index_ranges, 1);
   EXPECT_EQ(r.scene_triangles(), 24u);
 }
 

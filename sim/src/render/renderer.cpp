@@ -671,6 +671,7 @@ struct Renderer::Impl {
       gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
                            GLsizei(counts.size()));
       ++stats.draw_calls;
+      stats.index_ranges += int(counts.size());
     }
     stats.objects_drawn = int(std::count(drawn.begin(), drawn.end(), 1));
     if (config.time_stages) {
@@ -887,6 +888,7 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg, Ba
     r.gl.UniformMatrix4fv(r.bare_program.view_proj, 1, GL_FALSE, view_proj.data());
     r.gl.DrawElements(GL_TRIANGLES, r.bare_count, GL_UNSIGNED_INT, nullptr);
     r.stats.draw_calls = 1;
+    r.stats.index_ranges = 1;
   } else {
     // One draw per group: a bind of its texture (with the renderer's filtering
     // and mipmaps, the same texture object) and, where the program changes, a
@@ -905,6 +907,7 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg, Ba
       r.gl.DrawElements(GL_TRIANGLES, s.count, GL_UNSIGNED_INT,
                         reinterpret_cast<const void*>(s.offset_bytes));
       ++r.stats.draw_calls;
+      ++r.stats.index_ranges;
     }
   }
   if (c.time_stages) {

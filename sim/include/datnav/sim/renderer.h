@@ -63,6 +63,7 @@ struct Frame {
 
 struct RenderStats {
   int draw_calls = 0;
+  int index_ranges = 0;       // index ranges of those draws (a multi-draw has several)
   std::size_t triangles = 0;  // submitted to GL in the last frame
   int objects_drawn = 0;      // scene objects not culled
   // With RenderConfig::time_stages, wall time of the last frame's stages, ms
