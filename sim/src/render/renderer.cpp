@@ -1,6 +1,7 @@
 // Renderer: the scene uploaded once into one vertex and one index buffer,
 // grouped by texture so a frame is one multi-draw per texture, with per-object
-// frustum culling; three render targets (colour, instance, depth).
+// frustum culling; render targets colour (RGBA8, instance ids in its alpha in
+// scenes of up to 254 objects), instance (R32I, for bigger scenes) and depth.
 #include "datnav/sim/renderer.h"
 
 #include <algorithm>
