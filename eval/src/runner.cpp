@@ -508,8 +508,8 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
     }
   };
 
-  // Several workers: llvmpipe sized before the first renderer (LP_NUM_THREADS
-  // unless the user set it).
+  // llvmpipe sized for the workers that render at once, before the first
+  // renderer (LP_NUM_THREADS, unless the user set it).
   if (config.render && !cached)
     size_software_rasteriser(std::min<int>(config.workers, blocks.size()));
   std::vector<std::thread> threads;

@@ -124,22 +124,24 @@ TEST(EglContext, SoftwareContextsTakeTheLeastUsedOfFourDisplays) {
   e.release_current();
 }
 
-// Rasteriser threads per display: max(0, cores / D - ceil(renderers / D)), D = min(renderers, 4).
+// Rasteriser threads per display: t = cores / D - ceil(renderers / D) with
+// D = min(renderers, 4), and none when t < 2.
 TEST(SoftwareRasteriser, ThreadsLeaveOneCorePerRendererAndSpreadTheRest) {
-  EXPECT_EQ(software_rasteriser_threads(2, 2), 0);   // 1 core each: rasterise in the worker
+  EXPECT_EQ(software_rasteriser_threads(1, 2), 0);  // one thread would only hand over
+  EXPECT_EQ(software_rasteriser_threads(2, 2), 0);  // 1 core each: rasterise in the worker
+  EXPECT_EQ(software_rasteriser_threads(1, 16), 15);
   EXPECT_EQ(software_rasteriser_threads(2, 16), 7);  // 8 cores each, one draws
+  EXPECT_EQ(software_rasteriser_threads(2, 4), 0);   // 4 / 2 - 1 = 1 < 2
   EXPECT_EQ(software_rasteriser_threads(4, 16), 3);
   EXPECT_EQ(software_rasteriser_threads(8, 16), 2);  // 2 renderers per display, 4 cores
   EXPECT_EQ(software_rasteriser_threads(6, 8), 0);   // 8 / 4 - 2
   EXPECT_EQ(software_rasteriser_threads(4, 2), 0);   // more renderers than cores
 }
 
-TEST(SoftwareRasteriser, SetsLpNumThreadsOnlyWhenUnsetAndSeveralRender) {
+TEST(SoftwareRasteriser, SetsLpNumThreadsOnlyWhenUnset) {
   const char* saved = std::getenv("LP_NUM_THREADS");
   const std::string before = saved ? saved : "";
   unsetenv("LP_NUM_THREADS");
-  EXPECT_EQ(size_software_rasteriser(1, 8), "");  // one renderer: Mesa's default
-  EXPECT_EQ(std::getenv("LP_NUM_THREADS"), nullptr);
   EXPECT_EQ(size_software_rasteriser(2, 8), "3");
   ASSERT_NE(std::getenv("LP_NUM_THREADS"), nullptr);
   EXPECT_STREQ(std::getenv("LP_NUM_THREADS"), "3");

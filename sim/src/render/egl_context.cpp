@@ -603,12 +603,12 @@ struct EglContext::Impl {
 int software_rasteriser_threads(int parallel_renderers, int cores) {
   const int displays = std::clamp(parallel_renderers, 1, 4);
   const int per_display = (std::max(parallel_renderers, 1) + displays - 1) / displays;
-  return std::max(0, cores / displays - per_display);
+  const int threads = cores / displays - per_display;
+  return threads >= 2 ? threads : 0;
 }
 
 std::string size_software_rasteriser(int parallel_renderers, int cores) {
   if (const char* set = std::getenv("LP_NUM_THREADS")) return set;
-  if (parallel_renderers <= 1) return "";
   if (cores <= 0) {
     cpu_set_t allowed;
     CPU_ZERO(&allowed);

@@ -69,16 +69,17 @@ Expected<std::vector<EglDeviceInfo>> list_egl_devices();
 std::string egl_diagnostics();
 
 // Sizes Mesa's software rasteriser for `parallel_renderers` renderers that
-// draw at the same time (eval workers, cache jobs), on a machine with `cores`
-// cores (0: the cores this process may run on). llvmpipe gives each EGL
-// display one rasteriser, and software contexts spread over up to four
-// displays (EglContext::create), so D = min(renderers, 4) rasterisers work in
-// parallel; each gets max(0, cores / D - ceil(renderers / D)) threads of its
-// own (0: the drawing thread rasterises its frames itself, with no hand-over).
-// Sets LP_NUM_THREADS to that when it is unset and parallel_renderers > 1
-// (one renderer keeps Mesa's default, a thread per core). Call it before the
-// renderers are created: llvmpipe reads LP_NUM_THREADS when it initialises a
-// display. Returns LP_NUM_THREADS as it is now ("" when unset).
+// draw at the same time (eval workers, cache jobs, VectorEnv workers), on a
+// machine with `cores` cores (0: the cores this process may run on). llvmpipe
+// gives each EGL display one rasteriser, and software contexts spread over up
+// to four displays (EglContext::create), so D = min(renderers, 4) rasterisers
+// work in parallel; each gets t = cores / D - ceil(renderers / D) threads of
+// its own, or none when t < 2 (one rasteriser thread only adds a hand-over per
+// frame; with none, the drawing thread rasterises its own frames). On 2 cores
+// that is 0 for 1 and for 2 workers, the fastest setting measured there
+// (docs/rendering.md). Sets LP_NUM_THREADS to that when it is unset; call it
+// before the renderers are created (llvmpipe reads it when it initialises a
+// display). Returns LP_NUM_THREADS as it is now.
 std::string size_software_rasteriser(int parallel_renderers, int cores = 0);
 // The thread count size_software_rasteriser() chooses (cores >= 1).
 int software_rasteriser_threads(int parallel_renderers, int cores);
