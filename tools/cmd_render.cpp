@@ -189,6 +189,7 @@ Runner add_topdown(CLI::App& app) {
     TopDownConfig td;
     td.pixels_per_metre = args->pixels_per_metre;
     td.cut_height = args->cut_height;
+    td.region = map_region(w);
     const TopDownMap map = renderer->render_top_down(td);
     cv::Mat image = rgb_image(map.frame);
     const float ppm = 1.0f / map.metres_per_pixel;

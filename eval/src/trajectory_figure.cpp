@@ -440,6 +440,7 @@ Expected<BaseMap> render_base_map(const World& world, float pixels_per_metre,
   if (!renderer) return renderer.error();
   TopDownConfig td;
   td.pixels_per_metre = pixels_per_metre;
+  td.region = map_region(world);
   const TopDownMap top = renderer->render_top_down(td);
   BaseMap map;
   map.origin = top.origin;

@@ -61,6 +61,23 @@ Expected<std::unique_ptr<World>> open_world(const std::string& path, const World
   return make_world(std::move(scene).value(), options);
 }
 
+Eigen::AlignedBox2f map_region(const World& world) {
+  Eigen::AlignedBox2f box;
+  const float grid = world.protocol.grid_size, radius = world.protocol.body.radius;
+  for (int p = 0; p < world.graph.position_count(); ++p) {
+    const GridPosition& g = world.graph.position(p);
+    const Eigen::Vector2f centre(g.ix * grid, g.iz * grid);
+    box.extend(centre - Eigen::Vector2f::Constant(radius));
+    box.extend(centre + Eigen::Vector2f::Constant(radius));
+  }
+  for (const SceneObject& o : world.scene->objects) {
+    if (o.world_bounds.isEmpty()) continue;
+    box.extend(Eigen::Vector2f(o.world_bounds.min().x(), o.world_bounds.min().z()));
+    box.extend(Eigen::Vector2f(o.world_bounds.max().x(), o.world_bounds.max().z()));
+  }
+  return box;
+}
+
 SceneSummary summarize(const World& world) {
   const Scene& scene = *world.scene;
   SceneSummary s;

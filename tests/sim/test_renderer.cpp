@@ -417,6 +417,17 @@ TEST(Renderer, TopDownMapsWorldToPixels) {
   EXPECT_NEAR(map.frame.depth_at(10, 10), 2.0f, 0.01f);
   // First-person frames still work after the size change.
   EXPECT_EQ(r.render(origin_pose(), ProtocolConfig{}).width, 64);
+  // A region frames that box instead: x in [0, 2], z in [1, 3] -> 40 x 40 px
+  // with the box's pixel at the same world point.
+  c.region = Eigen::AlignedBox2f(Eigen::Vector2f(0, 1), Eigen::Vector2f(2, 3));
+  const TopDownMap part = r.render_top_down(c);
+  ASSERT_EQ(part.frame.width, 40);
+  ASSERT_EQ(part.frame.height, 40);
+  EXPECT_FLOAT_EQ(part.origin.x(), 0.0f);
+  EXPECT_FLOAT_EQ(part.origin.y(), 1.0f);
+  const Eigen::Vector2f q = part.pixel_of(1.0f, 2.0f);  // (20, 20)
+  EXPECT_EQ(part.frame.instance_at(int(q.x()), int(q.y())), 0);
+  EXPECT_EQ(part.frame.instance_at(2, 2), kInstanceArchitecture);  // (0.1, 1.1): floor
 }
 
 TEST(Renderer, PixelRayFollowsTheConvention) {

@@ -53,6 +53,26 @@ TEST(World, AnApartmentListsTheTargetsOfItsRobothorSet) {
   for (const auto& c : s.categories) EXPECT_EQ(c.is_target, c.category != "Shelf") << c.category;
 }
 
+// The map frames the reachable floor widened by the 0.2 m body radius (grid
+// centres 0.25 .. 3.75 -> 0.05 .. 3.95) and the objects, not a backdrop wall
+// 2 m outside the room (which the scene's bounds include).
+TEST(World, MapRegionIsTheReachableFloorAndTheObjectsNotAFarBackdrop) {
+  Scene scene = testing::make_hand_room();
+  ArchitecturePiece backdrop;
+  scene.models.push_back(make_box_model({0.1f, 2.5f, 4.0f}, {6.05f, 1.25f, 2.0f}, 0));
+  backdrop.model = static_cast<int>(scene.models.size()) - 1;
+  scene.architecture.push_back(backdrop);
+  scene.compute_bounds();
+  auto world = make_world(std::move(scene));
+  ASSERT_TRUE(world.ok()) << world.error().message;
+  EXPECT_GE((*world)->scene->bounds.max().x(), 6.09f);
+  const Eigen::AlignedBox2f box = map_region(**world);
+  EXPECT_NEAR(box.min().x(), 0.05f, 1e-5f);
+  EXPECT_NEAR(box.min().y(), 0.05f, 1e-5f);
+  EXPECT_NEAR(box.max().x(), 3.95f, 1e-5f);
+  EXPECT_NEAR(box.max().y(), 3.95f, 1e-5f);
+}
+
 TEST_F(WorldTest, ParsePose) {
   auto ok = parse_pose(*world_, "1.0,1.25,315,30");
   ASSERT_TRUE(ok.ok()) << ok.error().message;

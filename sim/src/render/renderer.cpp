@@ -822,8 +822,11 @@ const Frame& Renderer::render(const CameraFrame& camera, float vertical_fov_deg,
 TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
   Impl& r = *impl_;
   const Eigen::AlignedBox3f& b = r.scene->bounds;
-  const float x0 = b.min().x() - config.margin_m, x1 = b.max().x() + config.margin_m;
-  const float z0 = b.min().z() - config.margin_m, z1 = b.max().z() + config.margin_m;
+  Eigen::AlignedBox2f box(Eigen::Vector2f(b.min().x(), b.min().z()),
+                          Eigen::Vector2f(b.max().x(), b.max().z()));
+  if (!config.region.isEmpty()) box = config.region;
+  const float x0 = box.min().x() - config.margin_m, x1 = box.max().x() + config.margin_m;
+  const float z0 = box.min().y() - config.margin_m, z1 = box.max().y() + config.margin_m;
   float ppm = config.pixels_per_metre;
   ppm = std::min({ppm, float(config.max_pixels) / (x1 - x0), float(config.max_pixels) / (z1 - z0)});
   const int width = std::max(1, int(std::ceil((x1 - x0) * ppm)));

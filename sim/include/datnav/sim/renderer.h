@@ -78,8 +78,11 @@ struct RenderStats {
 struct TopDownConfig {
   float pixels_per_metre = 50.0f;
   float cut_height = 2.0f;  // geometry above this height (m, world y) is cut away (ceiling)
-  float margin_m = 0.25f;   // around the scene bounds
-  int max_pixels = 4096;    // per side; pixels_per_metre shrinks to fit
+  float margin_m = 0.25f;   // around the framed box
+  // World (x, z) box to frame, m; empty (the default): the scene's bounds.
+  // map_region(world) (world.h) frames what the agent can reach.
+  Eigen::AlignedBox2f region;
+  int max_pixels = 4096;  // per side; pixels_per_metre shrinks to fit
 };
 
 // A top-down orthographic render: image x = world +x, image rows = world +z,

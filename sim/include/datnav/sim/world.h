@@ -67,6 +67,12 @@ struct SceneSummary {
 
 SceneSummary summarize(const World& world);
 
+// What a top-down map of `world` should frame, world (x, z), m: every
+// reachable grid position widened by the body's radius, and every object's
+// footprint. Geometry beyond them (a window's outdoor backdrop, terrain around
+// a building) is left out. Empty when the scene has neither.
+Eigen::AlignedBox2f map_region(const World& world);
+
 // Parses "x,z,rotation,horizon" (m, m, deg, deg) into a pose on `world`'s grid.
 // Fails when malformed, off the grid, off the protocol's angles or unreachable.
 Expected<AgentPose> parse_pose(const World& world, const std::string& text);
