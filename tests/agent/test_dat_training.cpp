@@ -240,6 +240,56 @@ TEST(DatTraining, StopAndResumeContinueExactly) {
   EXPECT_NE(x[0].without_timing, z[0].without_timing);
 }
 
+// A kill during the last validation (after its checkpoint, before best.pt and
+// best.txt) used to leave the resumed run without it: best.pt stayed the
+// update-8 checkpoint where the uninterrupted run keeps update 16's.
+TEST(DatTraining, AResumeRedoesAValidationThatAKillCutShort) {
+  const auto straight = testing::temp_folder() / "val_straight";
+  const auto killed = testing::temp_folder() / "val_killed";
+  const TrainConfig config = small_config();  // 16 updates, validations at 8 and 16
+  std::vector<std::int64_t> asked;
+  const Validator validator = [&](const std::string&, std::int64_t update) -> Expected<float> {
+    asked.push_back(update);
+    return update == 16 ? 0.5f : 0.25f;
+  };
+  ASSERT_TRUE(
+      train({"a"}, straight.string(), config, false, hand_room_opener(), validator, nullptr, {})
+          .ok());
+  EXPECT_EQ(slurp(straight / "best.txt"), "0.5 16\n");
+  const Validator dies_at_16 = [&](const std::string& c, std::int64_t update) -> Expected<float> {
+    if (update == 16) return make_error("validation", "killed");
+    return validator(c, update);
+  };
+  auto cut =
+      train({"a"}, killed.string(), config, false, hand_room_opener(), dies_at_16, nullptr, {});
+  ASSERT_FALSE(cut.ok());
+  EXPECT_EQ(slurp(killed / "best.txt"), "0.25 8\n");
+  asked.clear();
+  auto resumed =
+      train({"a"}, killed.string(), config, true, hand_room_opener(), validator, nullptr, {});
+  ASSERT_TRUE(resumed.ok()) << resumed.error().message;
+  EXPECT_EQ(asked, std::vector<std::int64_t>{16});
+  EXPECT_EQ(slurp(killed / "best.txt"), "0.5 16\n");
+  // best.pt holds update 16's weights: the same outputs as the straight run's.
+  auto mx = DatModel::load((straight / "best.pt").string());
+  auto my = DatModel::load((killed / "best.pt").string());
+  ASSERT_TRUE(mx.ok() && my.ok());
+  StepInput in;
+  in.image.assign(static_cast<std::size_t>(mx->config().image_dim()), 0.3f);
+  in.objects.assign(static_cast<std::size_t>(kCategories22 * mx->config().object_dim()), 0.1f);
+  in.tomg.assign(static_cast<std::size_t>(mx->config().tomg_length * kEgoValues), 0.0f);
+  in.target = *target_category_index("GarbageCan");
+  mx->reset(1);
+  my->reset(1);
+  EXPECT_EQ(mx->step({in})[0].logits, my->step({in})[0].logits);
+  // A resume of the finished run validates update 16 again and keeps it.
+  asked.clear();
+  ASSERT_TRUE(
+      train({"a"}, killed.string(), config, true, hand_room_opener(), validator, nullptr, {}).ok());
+  EXPECT_EQ(asked, std::vector<std::int64_t>{16});
+  EXPECT_EQ(slurp(killed / "best.txt"), "0.5 16\n");
+}
+
 TEST(DatTraining, BadRunsAreRefusedWithAReason) {
   const auto dir = testing::temp_folder();
   TrainConfig config = small_config();

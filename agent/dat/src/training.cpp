@@ -394,6 +394,19 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
     return *sr;
   };
 
+  // A run killed during a validation (its checkpoint saved, best.pt and
+  // best.txt not yet written) resumes after that update: validate its
+  // checkpoint again, so that best.pt is the one the uninterrupted run keeps.
+  // A validation that did finish gives the same SR again and changes nothing.
+  if (resume && validate) {
+    const std::int64_t u = trainer.updates();
+    if (u > 0 && ((config.validate_every > 0 && u % config.validate_every == 0) || u == total)) {
+      auto sr = run_validation(u);
+      if (!sr) return sr.error();
+      result.last_validation_sr = *sr;
+    }
+  }
+
   while (trainer.updates() < total) {
     const std::int64_t u = trainer.updates();
     auto placed = place_scenes(u);
