@@ -109,12 +109,6 @@ static_assert(sizeof(Vertex) == 40);
 // a flat face agree), ambient + directional + hemispheric light. Texture alpha
 // below 0.5 is a cut-out. Every variant computes the same colour, depth and id.
 const char* kVertexShader = R"(
-#if defined(NO_RGB) && !defined(CUTOUT)
-#define COLOUR 0
-#undef TEXTURED
-#else
-#define COLOUR 1
-#endif
 layout(location = 0) in vec3 a_position;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec2 a_uv;
@@ -169,12 +163,6 @@ void main() {
 )";
 
 const char* kFragmentShader = R"(
-#if defined(NO_RGB) && !defined(CUTOUT)
-#define COLOUR 0
-#undef TEXTURED
-#else
-#define COLOUR 1
-#endif
 layout(location = 0) out vec4 o_color;
 #ifdef INSTANCE
 flat in int v_instance;
@@ -751,7 +739,11 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
     if ((variant & Impl::kNoRgb) && !((variant & Impl::kInstance) && r.instance_in_alpha)) continue;
     Impl::Program& p = r.programs[variant];
     std::string header = "#version 330 core\n";
-    if (variant & Impl::kTextured) header += "#define TEXTURED 1\n";
+    // NO_RGB computes no colour (COLOUR 0), and so samples no texture, unless a
+    // cut-out needs the texel's alpha.
+    const bool colour = !(variant & Impl::kNoRgb) || (variant & Impl::kCutout);
+    header += colour ? "#define COLOUR 1\n" : "#define COLOUR 0\n";
+    if ((variant & Impl::kTextured) && colour) header += "#define TEXTURED 1\n";
     if (variant & Impl::kCutout) header += "#define CUTOUT 1\n";
     if (variant & Impl::kInstance)
       header += r.instance_in_alpha ? "#define INSTANCE_IN_ALPHA 1\n" : "#define INSTANCE 1\n";
