@@ -96,21 +96,8 @@ wait "$pid" 2>/dev/null
   || { tail -5 "$work/b2.err"; bad "rerun after kill failed"; }
 # Records name their agent by checkpoint path (and hash it into the run id):
 # compared with that field and the run id left out.
-$PY - "$work/a" "$work/b" <<'PY' || bad "records after a kill and rerun differ from the uninterrupted run"
-import json, os, sys
-a, b = sys.argv[1], sys.argv[2]
-for name in ("ablation-1-seed1", "ablation-1-seed2", "dat-seed1", "dat-seed2"):
-    def rows(d):
-        out = []
-        for line in open(os.path.join(d, "results", name + ".jsonl")):
-            r = json.loads(line)
-            r.pop("agent", None)
-            r.pop("run", None)
-            out.append(r)
-        return sorted(out, key=lambda r: r["episode_id"])
-    ra, rb = rows(a), rows(b)
-    assert len(ra) == 6 and ra == rb, (name, len(ra), len(rb), [(x, y) for x, y in zip(ra, rb) if x != y][:1])
-PY
+$PY "$(dirname "$0")/same_records.py" "$work/a" "$work/b" 6 ablation-1-seed1 ablation-1-seed2 \
+  dat-seed1 dat-seed2 || bad "records after a kill and rerun differ from the uninterrupted run"
 for f in table.md table.csv; do
   cmp -s "$work/a/$f" "$work/b/$f" || bad "$f after a kill and rerun differs from the uninterrupted run"
 done

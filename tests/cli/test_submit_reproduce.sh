@@ -39,19 +39,11 @@ grep -q "Baseline" "$work/merge.log" && ok || bad "the merge log has no table"
 for f in table.md table.csv; do
   cmp -s "$work/single/$f" "$work/cluster/$f" && ok || { bad "$f differs from one process"; diff "$work/single/$f" "$work/cluster/$f"; }
 done
-$PY - "$work/single" "$work/cluster" <<'PY' && ok || bad "records or manifest differ from one process"
+$PY "$(dirname "$0")/same_records.py" "$work/single" "$work/cluster" 4 ablation-1-seed1 dat-seed1 \
+  && ok || bad "records differ from one process"
+$PY - "$work/cluster" <<'PY' && ok || bad "the manifest lacks stage records"
 import json, os, sys
-a, b = sys.argv[1], sys.argv[2]
-for name in ("ablation-1-seed1", "dat-seed1"):
-    def rows(d):
-        out = []
-        for line in open(os.path.join(d, "results", name + ".jsonl")):
-            r = json.loads(line)
-            r.pop("agent", None)  # names the checkpoint by path (and the run id hashes it)
-            r.pop("run", None)
-            out.append(r)
-        return sorted(out, key=lambda r: r["episode_id"])
-    assert rows(a) == rows(b) and len(rows(a)) == 4, name
+b = sys.argv[1]
 st = json.load(open(os.path.join(b, "manifest.json")))["stages"]
 for name in ("cache", "train Baseline seed 1", "train DAT seed 1", "test DAT seed 1", "table md"):
     assert "wall_s" in st[name], (name, st.get(name))

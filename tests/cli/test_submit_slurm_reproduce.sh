@@ -40,18 +40,6 @@ for f in table.md table.csv; do
     tail -n 5 "$logs"/* 2>/dev/null
   }
 done
-/usr/bin/python3 - "$work/single" "$work/cluster" <<'PY' && ok || bad "records differ from one process"
-import json, os, sys
-a, b = sys.argv[1], sys.argv[2]
-for name in ("ablation-1-seed1", "dat-seed1"):
-    def rows(d):
-        out = []
-        for line in open(os.path.join(d, "results", name + ".jsonl")):
-            r = json.loads(line)
-            r.pop("agent", None)  # names the checkpoint by path (and the run id hashes it)
-            r.pop("run", None)
-            out.append(r)
-        return sorted(out, key=lambda r: r["episode_id"])
-    assert rows(a) == rows(b) and len(rows(a)) == 4, name
-PY
+/usr/bin/python3 "$(dirname "$0")/same_records.py" "$work/single" "$work/cluster" 4 \
+  ablation-1-seed1 dat-seed1 && ok || bad "records differ from one process"
 finish "submit reproduce through slurm"
