@@ -6,6 +6,7 @@ find_path(DATNAV_GLCOREARB_INCLUDE_DIR GL/glcorearb.h REQUIRED)
 target_sources(datnav_sim PRIVATE
   src/render/egl_context.cpp
   src/render/renderer.cpp
+  src/render/closed_surface.cpp
   src/render/pixel_visibility.cpp
   src/render/detector.cpp
 )

@@ -85,9 +85,15 @@ Runner add_render(CLI::App& app) {
     std::string pose, rgb, depth, instance, device = "auto";
     int size = 300;
     int min_pixels = 1;
+    bool cull_back_faces = false;
   };
   auto args = std::make_shared<Args>();
   add_scene_args(*command, args->scene);
+  command->add_flag(
+      "--cull-back-faces", args->cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-20 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^4 differs (silhouette pixels where a back face won by "
+      "rounding), so the records of agents that look at images may differ");
   command->add_option("--pose", args->pose, "Pose x,z,rotation,horizon (m, m, degrees, degrees)")
       ->required();
   command->add_option("--size", args->size, "Image width and height, pixels")
@@ -115,6 +121,7 @@ Runner add_render(CLI::App& app) {
     RenderConfig config;
     config.width = config.height = args->size;
     config.egl.device = args->device;
+    config.cull_back_faces = args->cull_back_faces;
     auto renderer = Renderer::create(*(*world)->scene, config);
     if (!renderer) return fail(renderer.error().message);
     const World& w = **world;
@@ -130,7 +137,8 @@ Runner add_render(CLI::App& app) {
     std::cout << "rendered " << frame.width << "x" << frame.height << " at "
               << state_key(*pose, w.protocol) << " on " << renderer->context_info().gl_renderer
               << " (" << renderer->context_info().platform << "): " << stats.triangles
-              << " triangles, " << stats.objects_drawn << " objects drawn\n";
+              << " triangles (" << stats.face_culled_triangles << " with back faces culled), "
+              << stats.objects_drawn << " objects drawn\n";
     const int objects = int(w.scene->objects.size());
     const PixelVisibilityConfig pv{args->min_pixels, w.protocol.visibility_distance};
     const auto counts = count_object_pixels(frame, objects, pv.max_distance_m);

@@ -30,6 +30,7 @@ struct TrainArgs {
   int val_workers = 1;
   int size = 128;
   std::string device = "auto";
+  bool cull_back_faces = false;
   dat::TrainConfig config;
 };
 
@@ -157,6 +158,11 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
+  command->add_flag(
+      "--cull-back-faces", args->cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-20 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^4 differs (silhouette pixels where a back face won by "
+      "rounding), so the records of agents that look at images may differ");
   command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
@@ -212,6 +218,7 @@ Runner add_train(CLI::App& app) {
     config.environment.render_config.width = args->size;
     config.environment.render_config.height = args->size;
     config.environment.render_config.egl.device = args->device;
+    config.environment.render_config.cull_back_faces = args->cull_back_faces;
     config.environment.detector.seed = config.seed;
 
     auto library = discover_scenes(args->scenes);

@@ -182,6 +182,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
     RenderConfig rc;
     rc.width = rc.height = config.render_size;
     rc.egl = config.egl;
+    rc.cull_back_faces = config.cull_back_faces;
     auto created = Renderer::create(scene, rc);
     if (!created) return created.error();
     renderer.emplace(std::move(created).value());
@@ -400,6 +401,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
         {"states", n},
         {"positions", graph.position_count()},
         {"render_size", config.render_size},
+        {"cull_back_faces", config.cull_back_faces},
         {"image_size", images ? image_size : 0},
         {"image_compression", images ? std::clamp(config.compression, 0, 9) : 0},
         {"pixel_min_pixels", config.pixel_min_pixels},

@@ -16,12 +16,16 @@
 //   --no-textures      drop the scene's textures (materials keep their base
 //                      colour): the renderer without texture lookups, which
 //                      the bare loop does not do either
+//   --cull-back-faces  RenderConfig::cull_back_faces on (off by default, as in
+//                      every datnav command; the bare loops draw both sides)
 //   --hash-frames N    instead of timing: render every Nth grid state of --scene
 //                      (all headings, both horizons) at 128, 224 and 300 px with
 //                      RGB only, depth only, instance only and all sensors, check
 //                      that each buffer is the same whatever else was asked for,
 //                      and print a hash of the bytes per size (the same hashes
-//                      before and after a renderer change: the same images)
+//                      before and after a renderer change: the same images); with
+//                      --cull-back-faces also count the frames and pixels that
+//                      differ from the same frames with both sides drawn
 // Every benchmark reports faults_per_500: minor page faults per 500 frames.
 //
 // LP_NUM_THREADS=1 is set before the first context (unless already set), so
@@ -35,6 +39,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <map>
 #include <memory>
@@ -103,6 +108,7 @@ struct Options {
   std::string heap = "keep";
   std::string hash_every;  // --hash-frames N
   bool no_textures = false;
+  bool cull_back_faces = false;
 };
 Options& options() {
   static Options o;
@@ -174,14 +180,18 @@ CameraFrame bench_camera() {
 }
 
 // One renderer per (scene, size, thread), created on the thread that uses it.
-Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stages = false) {
-  thread_local std::map<std::tuple<const Scene*, int, bool>, std::unique_ptr<Renderer>> cache;
+// face_culling: RenderConfig::cull_back_faces where --cull-back-faces asks for it.
+Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stages = false,
+                       bool face_culling = true) {
+  thread_local std::map<std::tuple<const Scene*, int, bool, bool>, std::unique_ptr<Renderer>> cache;
   (void)thread;
-  auto& slot = cache[{&scene, size, time_stages}];
+  face_culling = face_culling && options().cull_back_faces;
+  auto& slot = cache[{&scene, size, time_stages, face_culling}];
   if (!slot) {
     RenderConfig config;
     config.width = config.height = size;
     config.time_stages = time_stages;
+    config.cull_back_faces = face_culling;
     auto made = Renderer::create(scene, config);
     if (!made) {
       std::fprintf(stderr, "%s\n", made.error().message.c_str());
@@ -207,8 +217,10 @@ int hash_frames(int every) {
     return 1;
   }
   int mismatches = 0;
+  long culled_differ_frames = 0, culled_differ_pixels = 0;
   for (int size : {128, 224, 300}) {
     Renderer& r = renderer_for(bench_room(), size, 0);
+    Renderer& both_sides = renderer_for(bench_room(), size, 0, false, false);
     std::uint64_t h_rgb = 14695981039346656037ull, h_depth = h_rgb, h_instance = h_rgb;
     int frames = 0;
     for (int p = 0; p < world->graph.position_count(); p += every) {
@@ -222,6 +234,15 @@ int hash_frames(int every) {
           pose.rotation = rotation;
           pose.horizon = horizon;
           const Frame all = r.render(pose, world->protocol, kSensorAll);
+          if (options().cull_back_faces) {
+            const Frame& other = both_sides.render(pose, world->protocol, kSensorAll);
+            long differ = 0;
+            for (std::size_t i = 0; i < all.instance.size(); ++i)
+              differ += all.instance[i] != other.instance[i] || all.depth[i] != other.depth[i] ||
+                        std::memcmp(&all.rgb[3 * i], &other.rgb[3 * i], 3) != 0;
+            culled_differ_frames += differ > 0;
+            culled_differ_pixels += differ;
+          }
           mismatches += r.render(pose, world->protocol, kSensorRgb).rgb != all.rgb;
           mismatches += r.render(pose, world->protocol, kSensorDepth).depth != all.depth;
           mismatches += r.render(pose, world->protocol, kSensorInstance).instance != all.instance;
@@ -238,6 +259,9 @@ int hash_frames(int every) {
   }
   if (mismatches)
     std::printf("%d buffers differ between RGB/depth/instance-only and all sensors\n", mismatches);
+  if (options().cull_back_faces)
+    std::printf("with both sides drawn: %ld frames, %ld pixels differ\n", culled_differ_frames,
+                culled_differ_pixels);
   return mismatches ? 1 : 0;
 }
 
@@ -260,6 +284,7 @@ void report(benchmark::State& state, Renderer& r) {
   state.counters["scene_triangles"] = double(r.scene_triangles());
   state.counters["draws"] = double(r.stats().draw_calls);
   state.counters["ranges"] = double(r.stats().index_ranges);
+  state.counters["face_culled"] = double(r.stats().face_culled_triangles);
 }
 
 void render_loop(benchmark::State& state, const Scene& scene, unsigned sensors) {
@@ -463,6 +488,10 @@ int main(int argc, char** argv) {
       datnav::options().no_textures = true;
       continue;
     }
+    if (a == "--cull-back-faces") {
+      datnav::options().cull_back_faces = true;
+      continue;
+    }
     if (!target) {
       rest.push_back(argv[i]);
       continue;
@@ -494,6 +523,7 @@ int main(int argc, char** argv) {
   benchmark::AddCustomContext("heap", o.heap);
   benchmark::AddCustomContext("scene", o.scene.empty() ? "built-in bench room" : o.scene);
   benchmark::AddCustomContext("textures", o.no_textures ? "dropped" : "kept");
+  benchmark::AddCustomContext("back_face_culling", o.cull_back_faces ? "on" : "off");
   int count = static_cast<int>(rest.size());
   argv = rest.data();
   argc = count;

@@ -3,6 +3,8 @@
 set(DATNAV_RENDER_TEST_DIR ${CMAKE_CURRENT_LIST_DIR})
 datnav_add_test(test_egl_context ${DATNAV_RENDER_TEST_DIR}/test_egl_context.cpp)
 datnav_add_test(test_renderer ${DATNAV_RENDER_TEST_DIR}/test_renderer.cpp)
+datnav_add_test(test_closed_surface ${DATNAV_RENDER_TEST_DIR}/test_closed_surface.cpp)
+target_include_directories(test_closed_surface PRIVATE ${PROJECT_SOURCE_DIR}/sim/src/render)
 datnav_add_test(test_detector ${DATNAV_RENDER_TEST_DIR}/test_detector.cpp)
 datnav_add_test(test_pixel_visibility ${DATNAV_RENDER_TEST_DIR}/test_pixel_visibility.cpp)
 target_include_directories(test_renderer PRIVATE ${DATNAV_RENDER_TEST_DIR})

@@ -2,10 +2,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
+#include "datnav/scenes/asset_pack.h"
+#include "datnav/scenes/room_generator.h"
+#include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/sim/world.h"
 #include "render_test_scene.h"
 #include "test_files.h"
@@ -356,6 +361,175 @@ TEST(Renderer, CullingDropsObjectsBehindTheCamera) {
   EXPECT_EQ(r.stats().draw_calls, 1);
   EXPECT_EQ(r.stats().index_ranges, 1);
   EXPECT_EQ(r.scene_triangles(), 24u);
+}
+
+// Pixels that differ between two frames of one size: in any of RGB, depth
+// and instance id, and in the instance id alone.
+struct FrameDiff {
+  long pixels = 0;
+  long instance = 0;
+};
+FrameDiff diff(const Frame& a, const Frame& b) {
+  FrameDiff d;
+  for (std::size_t i = 0; i < a.instance.size(); ++i) {
+    const bool id = a.instance[i] != b.instance[i];
+    d.instance += id;
+    d.pixels += id || a.depth[i] != b.depth[i] ||
+                !std::equal(&a.rgb[3 * i], &a.rgb[3 * i] + 3, &b.rgb[3 * i]);
+  }
+  return d;
+}
+
+// RenderConfig::cull_back_faces on (it is off by default).
+RenderConfig culling(int size) {
+  RenderConfig c = config(size);
+  c.cull_back_faces = true;
+  return c;
+}
+RenderConfig both_sides(int size) { return config(size); }
+
+// The floor box and the red box are closed and wound outwards (make_box_model),
+// and the camera is outside both: all 24 triangles are drawn with their back
+// faces culled, and every byte is as with both sides drawn.
+TEST(Renderer, BackFacesOfClosedBoxesAreCulledWithTheSameImage) {
+  const Scene scene = make_box_scene({-0.5f, 1.5f, 2.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, culling(200));
+  DATNAV_RENDERER(ref, scene, both_sides(200));
+  for (int rotation : {0, 45, 90}) {
+    for (int horizon : {0, 30}) {
+      const Frame a = r.render(origin_pose(rotation, horizon), protocol());
+      const Frame& b = ref.render(origin_pose(rotation, horizon), protocol());
+      EXPECT_EQ(diff(a, b).pixels, 0) << rotation << " " << horizon;
+      EXPECT_EQ(r.stats().face_culled_triangles, r.stats().triangles);
+      EXPECT_EQ(ref.stats().face_culled_triangles, 0u);
+    }
+  }
+  EXPECT_GT(mask_box(r.render(origin_pose(), protocol()), 0).count, 500);
+  EXPECT_EQ(r.stats().face_culled_triangles, 24u);
+}
+
+// A camera inside a closed box sees its inside faces (which face away from
+// it): that box is drawn with both sides, the floor below it is culled.
+TEST(Renderer, ACameraInsideAClosedBoxSeesItsInside) {
+  const Scene scene = make_box_scene({0, 1.5f, 0}, {4, 2, 4});
+  DATNAV_RENDERER(r, scene, culling(64));
+  DATNAV_RENDERER(ref, scene, both_sides(64));
+  const Frame a = r.render(origin_pose(0, 30), protocol());
+  EXPECT_EQ(r.stats().face_culled_triangles, 12u);  // the floor only
+  EXPECT_EQ(diff(a, ref.render(origin_pose(0, 30), protocol())).pixels, 0);
+  // Every pixel is the box's inside or the floor through its bottom: nothing
+  // is background.
+  for (std::int32_t id : a.instance) EXPECT_NE(id, kInstanceBackground);
+  EXPECT_GT(mask_box(a, 0).count, 64 * 64 / 2);
+}
+
+// The near plane (0.02 m) cuts a box whose face is 0.01 m in front of the
+// camera, showing its inside: drawn with both sides. At 0.1 m it is culled.
+TEST(Renderer, ABoxTheNearPlaneCutsKeepsItsBackFaces) {
+  for (float gap : {0.01f, 0.1f}) {
+    const Scene scene = make_box_scene({0, 1.5f, gap + 0.5f}, {1, 1, 1});
+    DATNAV_RENDERER(r, scene, culling(64));
+    DATNAV_RENDERER(ref, scene, both_sides(64));
+    const Frame a = r.render(origin_pose(), protocol());
+    EXPECT_EQ(r.stats().face_culled_triangles, gap < 0.02f ? 12u : 24u) << gap;
+    EXPECT_EQ(diff(a, ref.render(origin_pose(), protocol())).pixels, 0) << gap;
+    EXPECT_EQ(mask_box(a, 0).count, 64 * 64) << gap;  // the box fills the view
+  }
+}
+
+// A mirroring transform reverses the winding: the box is drawn with both
+// sides (and looks the same, being symmetric), and culled again once the
+// transform is a plain one.
+TEST(Renderer, AMirroredObjectIsDrawnWithBothSides) {
+  const Scene scene = make_box_scene({-0.5f, 1.5f, 2.0f}, {0.4f, 0.4f, 0.4f});
+  DATNAV_RENDERER(r, scene, culling(200));
+  const int pixels = mask_box(r.render(origin_pose(), protocol()), 0).count;
+  EXPECT_EQ(r.stats().face_culled_triangles, 24u);
+  const Eigen::Affine3f mirrored =
+      Eigen::Translation3f(-0.5f, 1.5f, 2.0f) * Eigen::Scaling(-1.0f, 1.0f, 1.0f);
+  r.set_object_transform(0, mirrored);
+  const PixelBox b = mask_box(r.render(origin_pose(), protocol()), 0);
+  EXPECT_EQ(r.stats().face_culled_triangles, 12u);  // the floor only
+  EXPECT_EQ(b.count, pixels);
+  EXPECT_EQ(b.u0, 114);
+  EXPECT_EQ(b.u1, 138);
+  r.set_object_transform(0, Eigen::Translation3f(-0.5f, 1.5f, 2.0f) * Eigen::Affine3f::Identity());
+  EXPECT_EQ(mask_box(r.render(origin_pose(), protocol()), 0).count, pixels);
+  EXPECT_EQ(r.stats().face_culled_triangles, 24u);
+}
+
+// A top-down map's near plane is its cut through the walls: both sides drawn.
+TEST(Renderer, TopDownMapsDrawBothSides) {
+  const Scene scene = make_box_scene({1.0f, 0.5f, 2.0f}, {0.4f, 1.0f, 0.4f});
+  DATNAV_RENDERER(r, scene, culling(64));
+  r.render_top_down(TopDownConfig{});
+  EXPECT_GT(r.stats().triangles, 0u);
+  EXPECT_EQ(r.stats().face_culled_triangles, 0u);
+}
+
+// Real meshes (a Habitat room and a Sweet Home 3D room): culling takes a
+// share of the triangles, and the images stay those drawn with both sides
+// except where a back face won a depth tie by rounding along the edge it
+// shares with a front face, or poked out of a mesh that passes through
+// itself: a few pixels per frame, of the same object (measured here: 2 of
+// 562,176 pixels and 110 of 2,064,384, no instance id).
+void expect_culling_keeps_images(const Scene& scene, const std::vector<AgentPose>& poses,
+                                 const ProtocolConfig& protocol, const std::string& name) {
+  DATNAV_RENDERER(r, scene, culling(96));
+  DATNAV_RENDERER(ref, scene, both_sides(96));
+  long pixels = 0, differ = 0, instance = 0;
+  std::size_t culled = 0, triangles = 0;
+  for (const AgentPose& pose : poses) {
+    const Frame a = r.render(pose, protocol);
+    const FrameDiff d = diff(a, ref.render(pose, protocol));
+    pixels += long(a.instance.size());
+    differ += d.pixels;
+    instance += d.instance;
+    culled += r.stats().face_culled_triangles;
+    triangles += r.stats().triangles;
+  }
+  std::printf("%s: %zu poses, %.1f %% of the triangles culled, %ld of %ld pixels differ, %ld ids\n",
+              name.c_str(), poses.size(), 100.0 * double(culled) / double(triangles), differ,
+              pixels, instance);
+  EXPECT_GT(double(culled), 0.05 * double(triangles)) << name;
+  EXPECT_LE(double(differ), 2e-4 * double(pixels)) << name;
+  EXPECT_LE(double(instance), 1e-5 * double(pixels)) << name;
+}
+
+TEST(Renderer, BackFaceCullingKeepsTheImagesOfRealScenes) {
+  WorldOptions options;
+  options.load.up = UpAxis::Z;  // habitat's simple_room is z-up
+  auto world = open_world(testing::shared_asset("simple_room.glb"), options);
+  ASSERT_TRUE(world) << world.error().message;
+  const World& w = **world;
+  std::vector<AgentPose> poses;
+  for (int s = 0; s < w.graph.state_count(); s += std::max(1, w.graph.state_count() / 60))
+    poses.push_back(w.graph.pose(s));
+  expect_culling_keeps_images(*w.scene, poses, w.protocol, "simple_room.glb");
+}
+
+TEST(Renderer, BackFaceCullingKeepsTheImagesOfASweetHome3DRoom) {
+  auto pack = scenes::make_sh3d_pack(scenes::kSh3dFurnitureDir);
+  ASSERT_TRUE(pack) << pack.error().message;
+  scenes::GenerateConfig c;
+  c.type = RoomType::Bedroom;
+  c.floorplan = 1;
+  auto room = scenes::generate_room(**pack, c);
+  ASSERT_TRUE(room) << room.error().message;
+  const Scene& scene = room->scene;
+  const ProtocolConfig protocol;
+  std::vector<AgentPose> poses;  // every metre of the floor, four headings, looking down 30
+  for (float x = scene.bounds.min().x() + 0.5f; x < scene.bounds.max().x(); x += 1.0f)
+    for (float z = scene.bounds.min().z() + 0.5f; z < scene.bounds.max().z(); z += 1.0f)
+      for (int rotation = 0; rotation < 360; rotation += 90) {
+        AgentPose p;
+        p.ix = int(std::lround(x / protocol.grid_size));
+        p.iz = int(std::lround(z / protocol.grid_size));
+        p.rotation = rotation;
+        p.horizon = 30;
+        poses.push_back(p);
+      }
+  expect_culling_keeps_images(scene, poses, protocol, "sh3d bedroom_01");
 }
 
 // Independent cross-check on a real mesh: for sampled pixels the rendered

@@ -16,6 +16,8 @@ namespace datnav::render {
   X(PFNGLENABLEPROC, Enable, glEnable)                                                    \
   X(PFNGLDISABLEPROC, Disable, glDisable)                                                 \
   X(PFNGLDEPTHFUNCPROC, DepthFunc, glDepthFunc)                                           \
+  X(PFNGLCULLFACEPROC, CullFace, glCullFace)                                              \
+  X(PFNGLFRONTFACEPROC, FrontFace, glFrontFace)                                           \
   X(PFNGLVIEWPORTPROC, Viewport, glViewport)                                              \
   X(PFNGLPIXELSTOREIPROC, PixelStorei, glPixelStorei)                                     \
   X(PFNGLREADPIXELSPROC, ReadPixels, glReadPixels)                                        \

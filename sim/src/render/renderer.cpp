@@ -1,7 +1,8 @@
 // Renderer: the scene uploaded once into one vertex and one index buffer,
 // grouped by texture so a frame is one multi-draw per texture, with per-object
-// frustum culling; render targets colour (RGBA8, instance ids in its alpha in
-// scenes of up to 254 objects), instance (R32I, for bigger scenes) and depth.
+// frustum culling and back-face culling of closed surfaces (closed_surface.h);
+// render targets colour (RGBA8, instance ids in its alpha in scenes of up to
+// 254 objects), instance (R32I, for bigger scenes) and depth.
 #include "datnav/sim/renderer.h"
 
 #include <algorithm>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <map>
 
+#include "closed_surface.h"
 #include "gl_api.h"
 
 namespace datnav {
@@ -237,13 +239,29 @@ void main() {
 }
 )";
 
-// A contiguous index range of one object (or architecture piece) and texture.
+// A contiguous index range of one object (or architecture piece) and texture:
+// one run of closed_surface_runs() in one part.
 struct Item {
   int object = -1;  // Scene::objects index, -1 for an architecture piece
   GLsizei count = 0;
   std::size_t offset_bytes = 0;
-  Eigen::AlignedBox3f box;
+  Eigen::AlignedBox3f box;  // world frame, of the range's triangles (frustum culling)
+  // Back-face culling: the run's triangles lie on closed outward surfaces
+  // (TriangleRun::closed) and the owner's transform keeps their winding.
+  bool closed = false;
+  bool closed_model = false;          // TriangleRun::closed, whatever the transform
+  Eigen::AlignedBox3f surface_model;  // TriangleRun::surface_bounds, model frame
+  Eigen::AlignedBox3f surface_box;    // the same in the world frame (bounds of its corners)
 };
+
+// The world-frame bounds of a model-frame box.
+Eigen::AlignedBox3f transformed_box(const Eigen::AlignedBox3f& box, const Eigen::Affine3f& t) {
+  Eigen::AlignedBox3f out;
+  if (box.isEmpty()) return out;
+  for (int corner = 0; corner < 8; ++corner)
+    out.extend(t * box.corner(Eigen::AlignedBox3f::CornerType(corner)));
+  return out;
+}
 
 struct Group {
   int texture = -1;     // Scene::textures index or -1
@@ -341,15 +359,16 @@ struct Renderer::Impl {
   int fbo_width = 0, fbo_height = 0;
   int draw_mask = 3;  // bit 0: colour attachment written, bit 1: instance attachment
   std::vector<Group> groups;
-  // Where each object's vertices live, to move it (set_object_transform).
+  // Where each object's vertices and index ranges live, to move it
+  // (set_object_transform).
   struct Span {
     std::size_t first_vertex = 0;
     const MeshPart* part = nullptr;
-    int group = 0;
-    int item = 0;
   };
   std::vector<std::vector<Span>> object_spans;
-  std::vector<Vertex> vertices;  // CPU copy of the vertex buffer
+  std::vector<std::vector<std::pair<int, int>>> object_items;  // (group, item)
+  bool face_culling_on = false;                                // GL_CULL_FACE as last set
+  std::vector<Vertex> vertices;                                // CPU copy of the vertex buffer
   Frame frame;
   RenderStats stats;
   std::vector<std::uint8_t> rgba_scratch;  // RGB read back as RGBA
@@ -440,17 +459,30 @@ struct Renderer::Impl {
 
   void move_object(int object, const Eigen::Affine3f& transform) {
     const Eigen::Matrix3f normal_matrix = transform.linear().inverse().transpose();
-    for (const Span& s : object_spans[object]) groups[s.group].items[s.item].box.setEmpty();
     for (const Span& s : object_spans[object]) {
-      Eigen::AlignedBox3f& box = groups[s.group].items[s.item].box;
       for (std::size_t k = 0; k < s.part->positions.size(); ++k)
-        box.extend(
-            place_vertex(vertices[s.first_vertex + k], *s.part, k, transform, normal_matrix));
+        place_vertex(vertices[s.first_vertex + k], *s.part, k, transform, normal_matrix);
       gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
       gl.BufferSubData(GL_ARRAY_BUFFER, GLintptr(s.first_vertex * sizeof(Vertex)),
                        GLsizeiptr(s.part->positions.size() * sizeof(Vertex)),
                        vertices.data() + s.first_vertex);
     }
+    const bool keeps_winding = transform.linear().determinant() > 0;
+    for (const auto& [gi, ii] : object_items[object]) {
+      Item& item = groups[gi].items[ii];
+      set_item_bounds(item, transform, keeps_winding);
+    }
+  }
+
+  // An item's boxes from its triangles' world vertices and its surfaces' model bounds.
+  void set_item_bounds(Item& item, const Eigen::Affine3f& transform, bool keeps_winding) {
+    item.box.setEmpty();
+    const std::size_t first = item.offset_bytes / sizeof(std::uint32_t);
+    for (std::size_t i = first; i < first + std::size_t(item.count); ++i)
+      item.box.extend(Eigen::Vector3f(vertices[indices[i]].position));
+    item.closed = item.closed_model && keeps_winding;
+    item.surface_box =
+        item.closed ? transformed_box(item.surface_model, transform) : Eigen::AlignedBox3f();
   }
 
   // Vertices in world space (the scene is immutable; set_object_transform moves one), grouped by
@@ -470,6 +502,11 @@ struct Renderer::Impl {
       const int t = scene->materials[part.material].texture;
       return (t >= 0 && t < int(scene->textures.size()) && scene->textures[t].width > 0) ? t : -1;
     };
+    // Closed surfaces of each model used (back-face culling).
+    std::vector<std::vector<std::vector<render::TriangleRun>>> runs(scene->models.size());
+    for (const Owner& o : owners)
+      if (runs[o.model].empty() && config.cull_back_faces)
+        runs[o.model] = render::closed_surface_runs(scene->models[o.model]);
     std::map<int, int> group_of;  // texture -> group index, -1 first
     for (const Owner& o : owners) {
       for (const auto& part : scene->models[o.model].parts) {
@@ -491,24 +528,24 @@ struct Renderer::Impl {
     vertices.clear();
     indices.clear();
     object_spans.assign(scene->objects.size(), {});
+    object_items.assign(scene->objects.size(), {});
     for (int gi = 0; gi < int(groups.size()); ++gi) {
       Group& g = groups[gi];
       for (const Owner& o : owners) {
-        Item item;
-        item.object = o.object;
-        item.offset_bytes = indices.size() * sizeof(std::uint32_t);
         const Eigen::Matrix3f normal_matrix = o.transform.linear().inverse().transpose();
-        for (const auto& part : scene->models[o.model].parts) {
+        const bool keeps_winding = o.transform.linear().determinant() > 0;
+        const auto& parts = scene->models[o.model].parts;
+        for (std::size_t pi = 0; pi < parts.size(); ++pi) {
+          const MeshPart& part = parts[pi];
           if (texture_of(part) != g.texture) continue;
           const Eigen::Vector4f color = part.material >= 0
                                             ? scene->materials[part.material].base_color
                                             : Eigen::Vector4f(0.8f, 0.8f, 0.8f, 1.0f);
           const std::uint32_t base = std::uint32_t(vertices.size());
-          if (o.object >= 0)
-            object_spans[o.object].push_back({base, &part, gi, int(g.items.size())});
+          if (o.object >= 0) object_spans[o.object].push_back({base, &part});
           for (std::size_t k = 0; k < part.positions.size(); ++k) {
             Vertex v{};
-            const Eigen::Vector3f p = place_vertex(v, part, k, o.transform, normal_matrix);
+            place_vertex(v, part, k, o.transform, normal_matrix);
             if (k < part.uvs.size()) {
               v.uv[0] = part.uvs[k].x();
               v.uv[1] = part.uvs[k].y();
@@ -517,12 +554,30 @@ struct Renderer::Impl {
             if (v.color[3] < 255) g.cutout = true;
             v.instance = o.object >= 0 ? o.object : kInstanceArchitecture;
             vertices.push_back(v);
-            item.box.extend(p);
           }
-          for (std::uint32_t i : part.indices) indices.push_back(base + i);
+          // One item per run of the part (one run of all its triangles without
+          // back-face culling).
+          std::vector<render::TriangleRun> part_runs =
+              config.cull_back_faces ? runs[o.model][pi] : std::vector<render::TriangleRun>{};
+          if (part_runs.empty())
+            part_runs.push_back({0, std::uint32_t(part.indices.size() / 3), false, {}});
+          for (const render::TriangleRun& run : part_runs) {
+            if (run.count == 0) continue;
+            Item item;
+            item.object = o.object;
+            item.offset_bytes = indices.size() * sizeof(std::uint32_t);
+            item.count = GLsizei(run.count * 3);
+            for (std::size_t i = std::size_t(run.first) * 3;
+                 i < std::size_t(run.first + run.count) * 3; ++i)
+              indices.push_back(base + part.indices[i]);
+            // Through a cut-out texture's holes the back faces show.
+            item.closed_model = run.closed && !g.cutout;
+            item.surface_model = run.surface_bounds;
+            set_item_bounds(item, o.transform, keeps_winding);
+            if (o.object >= 0) object_items[o.object].push_back({gi, int(g.items.size())});
+            g.items.push_back(item);
+          }
         }
-        item.count = GLsizei(indices.size() - item.offset_bytes / sizeof(std::uint32_t));
-        if (item.count > 0) g.items.push_back(item);
       }
     }
     scene_triangles = indices.size() / 3;
@@ -578,6 +633,15 @@ struct Renderer::Impl {
     return "";
   }
 
+  void set_face_culling(bool on) {
+    if (on == face_culling_on) return;
+    if (on)
+      gl.Enable(GL_CULL_FACE);
+    else
+      gl.Disable(GL_CULL_FACE);
+    face_culling_on = on;
+  }
+
   void set_draw_mask(int mask) {
     if (mask == draw_mask) return;
     const GLenum buffers[] = {(mask & 1) ? GLenum(GL_COLOR_ATTACHMENT0) : GLenum(GL_NONE),
@@ -587,8 +651,10 @@ struct Renderer::Impl {
   }
 
   // Draws the scene and reads back the requested buffers into `frame`.
+  // face_guard_m: back faces of closed surfaces are culled where the camera is
+  // further than this from them (0: never).
   void draw(const Eigen::Matrix4f& view_proj, const CameraFrame& camera, bool ortho, int width,
-            int height, unsigned sensors, float near_m, float far_m) {
+            int height, unsigned sensors, float near_m, float far_m, float face_guard_m) {
     auto stage_start = Clock::now();
     const bool ok = context.make_current();
     assert(ok && "renderer used from two threads at once");
@@ -622,10 +688,52 @@ struct Renderer::Impl {
     last_drawn.clear();
     for (int gi = 0; gi < int(groups.size()); ++gi) {
       const Group& g = groups[gi];
+      bool group_started = false;
+      bool batch_culls = false;
       counts.clear();
       offsets.clear();
+      // One multi-draw per batch: the group's visible items in index order,
+      // a new batch where back-face culling turns on or off.
+      auto flush = [&] {
+        if (counts.empty()) return;
+        if (!group_started) {
+          group_started = true;
+          const int variant =
+              (g.texture >= 0 ? kTextured | (g.cutout ? kCutout : 0) : 0) | instance_bit;
+          if (variant != bound) {
+            Program& p = programs[bound = variant];
+            gl.UseProgram(p.id);
+            if (p.uniforms_frame != frame_serial) {  // uniforms set once a frame, where used
+              p.uniforms_frame = frame_serial;
+              gl.UniformMatrix4fv(p.view_proj, 1, GL_FALSE, view_proj.data());
+              gl.Uniform3fv(p.eye, 1, camera.position.data());
+              gl.Uniform3fv(p.view_dir, 1, camera.forward.data());
+              gl.Uniform1i(p.orthographic, ortho ? 1 : 0);
+              gl.Uniform3fv(p.light_dir, 1, light.data());
+              gl.Uniform1f(p.ambient, config.ambient);
+            }
+          }
+          if (g.texture >= 0) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
+        }
+        set_face_culling(batch_culls);
+        gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
+                             GLsizei(counts.size()));
+        ++stats.draw_calls;
+        stats.index_ranges += int(counts.size());
+        counts.clear();
+        offsets.clear();
+      };
       for (const Item& item : g.items) {
         if (config.cull && box_outside(view_proj, item.box)) continue;
+        // Back faces of closed surfaces are hidden from a camera outside them
+        // whose near plane does not cut them (so never in top-down maps,
+        // whose near plane is the cut).
+        const bool culls = face_guard_m > 0 && item.closed &&
+                           item.surface_box.exteriorDistance(camera.position) > face_guard_m;
+        if (culls != batch_culls) {
+          flush();
+          batch_culls = culls;
+        }
         // Items that follow each other in the index buffer are one range (fewer
         // sub-draws for the driver; the same triangles in the same order).
         if (!offsets.empty() && reinterpret_cast<std::size_t>(offsets.back()) +
@@ -638,29 +746,10 @@ struct Renderer::Impl {
         }
         last_drawn.push_back({gi, item.offset_bytes, item.count});
         stats.triangles += std::size_t(item.count) / 3;
+        if (culls) stats.face_culled_triangles += std::size_t(item.count) / 3;
         if (item.object >= 0) drawn[item.object] = 1;
       }
-      if (counts.empty()) continue;
-      const int variant =
-          (g.texture >= 0 ? kTextured | (g.cutout ? kCutout : 0) : 0) | instance_bit;
-      if (variant != bound) {
-        Program& p = programs[bound = variant];
-        gl.UseProgram(p.id);
-        if (p.uniforms_frame != frame_serial) {  // uniforms set once a frame, where used
-          p.uniforms_frame = frame_serial;
-          gl.UniformMatrix4fv(p.view_proj, 1, GL_FALSE, view_proj.data());
-          gl.Uniform3fv(p.eye, 1, camera.position.data());
-          gl.Uniform3fv(p.view_dir, 1, camera.forward.data());
-          gl.Uniform1i(p.orthographic, ortho ? 1 : 0);
-          gl.Uniform3fv(p.light_dir, 1, light.data());
-          gl.Uniform1f(p.ambient, config.ambient);
-        }
-      }
-      if (g.texture >= 0) gl.BindTexture(GL_TEXTURE_2D, g.gl_texture);
-      gl.MultiDrawElements(GL_TRIANGLES, counts.data(), GL_UNSIGNED_INT, offsets.data(),
-                           GLsizei(counts.size()));
-      ++stats.draw_calls;
-      stats.index_ranges += int(counts.size());
+      flush();
     }
     stats.objects_drawn = int(std::count(drawn.begin(), drawn.end(), 1));
     if (config.time_stages) {
@@ -779,6 +868,10 @@ Expected<Renderer> Renderer::create(const Scene& scene, const RenderConfig& conf
   r.gl.Enable(GL_DEPTH_TEST);
   r.gl.DepthFunc(GL_LESS);
   r.gl.Disable(GL_CULL_FACE);
+  // The projections negate y (rows top to bottom), which mirrors the winding:
+  // triangles counter-clockwise seen from outside are clockwise on screen.
+  r.gl.FrontFace(GL_CW);
+  r.gl.CullFace(GL_BACK);
   r.gl.Disable(GL_DITHER);
   r.upload_geometry();
   r.upload_textures();
@@ -806,7 +899,14 @@ const Frame& Renderer::render(const CameraFrame& camera, float vertical_fov_deg,
   const Eigen::Matrix4f view_proj =
       perspective(vertical_fov_deg, float(c.width) / float(c.height), c.near_m, c.far_m) *
       view_matrix(camera);
-  r.draw(view_proj, camera, false, c.width, c.height, sensors, c.near_m, c.far_m);
+  // The near plane's corners lie near_m * sqrt(1 + tan_h^2 + tan_v^2) from the
+  // eye (a little more, for rounding): a surface further away is not cut.
+  const float tan_v = std::tan(0.5f * vertical_fov_deg * kDegToRad);
+  const float tan_h = tan_v * float(c.width) / float(c.height);
+  const float guard =
+      c.cull_back_faces ? 1.01f * c.near_m * std::sqrt(1.0f + tan_h * tan_h + tan_v * tan_v) + 1e-4f
+                        : 0.0f;
+  r.draw(view_proj, camera, false, c.width, c.height, sensors, c.near_m, c.far_m, guard);
   r.frame.vertical_fov_deg = vertical_fov_deg;
   return r.frame;
 }
@@ -835,7 +935,7 @@ TopDownMap Renderer::render_top_down(const TopDownConfig& config) {
   camera.up = {0, 0, -1};  // image rows grow with +z
   const float far_m = std::max(0.1f, config.cut_height - b.min().y() + 1.0f);
   const Eigen::Matrix4f view_proj = orthographic(half_w, half_h, 0.0f, far_m) * view_matrix(camera);
-  r.draw(view_proj, camera, true, width, height, kSensorAll, 0.0f, far_m);
+  r.draw(view_proj, camera, true, width, height, kSensorAll, 0.0f, far_m, 0.0f);
   r.frame.vertical_fov_deg = 0;
   map.frame = r.frame;
   return map;
@@ -869,6 +969,7 @@ void Renderer::render_bare(const CameraFrame& camera, float vertical_fov_deg, Ba
   r.gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, r.bare_ibo);
   r.gl.BindFramebuffer(GL_FRAMEBUFFER, r.fbo);
   r.set_draw_mask(1);
+  r.set_face_culling(false);  // a bare loop draws both sides
   r.gl.Viewport(0, 0, r.fbo_width, r.fbo_height);
   const float clear[] = {0, 0, 0, 1};
   const float clear_depth = 1.0f;

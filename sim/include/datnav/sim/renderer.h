@@ -38,7 +38,16 @@ struct RenderConfig {
   int height = 300;  // pixels
   float near_m = 0.02f;
   float far_m = 40.0f;
-  bool cull = true;      // skip objects and architecture pieces outside the view frustum
+  bool cull = true;  // skip objects and architecture pieces outside the view frustum
+  // Skip the back faces of closed, outward-wound surfaces (each edge shared by
+  // two triangles, wound counter-clockwise seen from outside; not cut-out
+  // textures) where the camera is outside them and the near plane does not cut
+  // them: they lie behind their front faces, so far fewer fragments are
+  // shaded. Opt-in, since the image is not bit for bit the same: about 1 pixel
+  // in 10^4 differs, along silhouettes where a back face won the depth test by
+  // rounding, or where a mesh passes through itself (docs/rendering.md).
+  // Never in top-down maps.
+  bool cull_back_faces = false;
   float ambient = 0.4f;  // light = ambient + (1 - ambient) (0.6 directional + 0.4 hemispheric)
   Eigen::Vector3f light_direction{0.35f, 1.0f, 0.25f};  // towards the light, world frame
   Eigen::Vector3f clear_color{0.0f, 0.0f, 0.0f};        // background RGB in [0, 1]
@@ -63,9 +72,10 @@ struct Frame {
 
 struct RenderStats {
   int draw_calls = 0;
-  int index_ranges = 0;       // index ranges of those draws (a multi-draw has several)
-  std::size_t triangles = 0;  // submitted to GL in the last frame
-  int objects_drawn = 0;      // scene objects not culled
+  int index_ranges = 0;                   // index ranges of those draws (a multi-draw has several)
+  std::size_t triangles = 0;              // submitted to GL in the last frame
+  int objects_drawn = 0;                  // scene objects not culled
+  std::size_t face_culled_triangles = 0;  // of `triangles`, drawn with back faces culled
   // With RenderConfig::time_stages, wall time of the last frame's stages, ms
   // (0 otherwise, and for buffers not read back):
   double submit_ms = 0;         // clears, uniforms, culling and the draw calls issued
