@@ -3,9 +3,13 @@
 # missing, and prints what it installed. Runs as root, or through sudo.
 set -euo pipefail
 
-# libopenblas0-serial: OpenBLAS behind libblas.so.3 (Debian's alternatives), which
-# LibTorch's CPU matrix products call; the reference BLAS it replaces made the
-# learner 10-15x slower at training batch sizes (docs/dat.md, bench_dat).
+# libopenblas0-pthread: OpenBLAS behind libblas.so.3 (Debian's alternatives, where it
+# has the highest priority), which LibTorch's CPU matrix products call; the reference
+# BLAS it replaces made the learner 10-15x slower at training batch sizes (docs/dat.md,
+# bench_dat). datnav sets it to one thread per caller. Its sequential build,
+# libopenblas0-serial, has no locking and gets products wrong when eval workers call it
+# at once: datnav then runs LibTorch forwards one at a time; it is installed for the
+# test of that (test_dat_blas_openblas_sequential), not used.
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache git
   libbullet-dev libassimp-dev libminizip-dev
@@ -13,7 +17,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libhdf5-dev libmeshoptimizer-dev
   libtorch-dev
-  libopenblas0-serial
+  libopenblas0-pthread libopenblas0-serial
   sweethome3d-furniture
   python3 python3-numpy python3-h5py python3-torch
   pybind11-dev python3-dev python3-pytest  # the Python module and its tests (docs/python.md)

@@ -11,6 +11,21 @@ datnav_add_test(test_dat_modules agent/test_dat_modules.cpp datnav_dat)
 datnav_add_test(test_dat_image_encoder agent/test_dat_image_encoder.cpp datnav_dat)
 datnav_add_test(test_dat_torchscript_agent agent/test_dat_torchscript_agent.cpp datnav_dat)
 datnav_add_test(test_dat_encoder_training agent/test_dat_encoder_training.cpp datnav_dat)
+datnav_add_test(test_dat_blas agent/test_dat_blas.cpp datnav_dat)
+# The same tests under each of Debian's OpenBLAS builds that are installed,
+# whichever the libblas.so.3 alternative points at: the sequential one (no
+# locking: datnav serialises LibTorch forwards) and the pthreads one.
+foreach(variant sequential pthreads)
+  set(dir /usr/lib/x86_64-linux-gnu/openblas-serial)
+  if(variant STREQUAL "pthreads")
+    set(dir /usr/lib/x86_64-linux-gnu/openblas-pthread)
+  endif()
+  if(EXISTS ${dir}/libopenblas.so.0)
+    add_test(NAME test_dat_blas_openblas_${variant} COMMAND test_dat_blas)
+    set_tests_properties(test_dat_blas_openblas_${variant} PROPERTIES
+                         ENVIRONMENT "LD_LIBRARY_PATH=${dir};DATNAV_EXPECT_BLAS=${variant}" TIMEOUT 600)
+  endif()
+endforeach()
 find_package(Torch REQUIRED QUIET)  # its targets are scoped to agent/; find them here too
 target_include_directories(test_dat_modules PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
 target_link_libraries(test_dat_modules PRIVATE ${TORCH_LIBRARIES})

@@ -32,6 +32,17 @@ for model in baseline-cpu dat-cpu; do
   echo "$model: SR $model_sr% vs random $random_sr% on 40 live test episodes"
   [ "$model_sr" -ge $((random_sr + 30)) ] || bad "$model SR $model_sr% does not beat random $random_sr% by 30 points"
 done
+# The same records with one worker as with two: each worker's agent runs its
+# own LibTorch forwards at the same time as the other's (a BLAS that is not safe
+# for that changed a few records between runs; agent/dat/src/blas.cpp).
+if [ -s "$work/dat-cpu.jsonl" ]; then
+  "$DATNAV" eval --scenes "$work/lib" --episodes "$work/test.json.gz" \
+    --agent "dat:$MODELS/dat-cpu.pt" --seed 1 --workers 1 --quiet --out "$work/dat-1.jsonl" \
+    2>/dev/null || bad "eval dat-cpu with one worker"
+  sorted() { sort "$1" | md5sum | cut -d' ' -f1; }
+  [ "$(sorted "$work/dat-1.jsonl")" = "$(sorted "$work/dat-cpu.jsonl")" ] ||
+    bad "dat-cpu's records with 1 worker differ from those with 2 workers"
+fi
 # A mismatched --size is refused, naming the trained size.
 if "$DATNAV" eval --scenes "$work/lib" --episodes "$work/test.json.gz" \
      --agent "dat:$MODELS/dat-cpu.pt" --size 128 --quiet --out "$work/x.jsonl" 2>"$work/x.err"; then

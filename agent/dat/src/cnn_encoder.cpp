@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "blas.h"
 #include "cnn_encoder_net.h"
 #include "model_impl.h"
 
@@ -74,6 +75,7 @@ class CnnImageEncoder final : public ImageEncoder {
     const CnnShape& s = net_->shape;
     std::vector<float> out(static_cast<std::size_t>(s.channels) * s.grid * s.grid, 0.0f);
     if (rgb == nullptr || width <= 0 || height <= 0) return out;
+    const auto blas_lock = lock_blas_if_unsafe();
     torch::NoGradGuard no_grad;
     const auto features =
         net_->forward(preprocess_rgb(rgb, width, height, s.size).unsqueeze(0)).contiguous();
@@ -93,6 +95,7 @@ class CnnImageEncoder final : public ImageEncoder {
       index.push_back(i);
     }
     if (images.empty()) return out;
+    const auto blas_lock = lock_blas_if_unsafe();
     torch::NoGradGuard no_grad;
     const auto features = net_->forward(torch::stack(images)).contiguous();
     for (std::size_t k = 0; k < index.size(); ++k) {

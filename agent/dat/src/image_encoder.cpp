@@ -9,6 +9,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "blas.h"
 #include "cnn_encoder.h"
 #include "datnav/dat/image_features.h"
 
@@ -61,6 +62,7 @@ class TorchScriptEncoder final : public ImageEncoder {
     std::vector<float> out(static_cast<std::size_t>(channels_) * grid_ * grid_, 0.0f);
     if (rgb == nullptr || width <= 0 || height <= 0) return out;
     try {
+      const auto blas_lock = lock_blas_if_unsafe();
       torch::NoGradGuard no_grad;
       const auto y = module_.forward({torchscript_input(rgb, width, height)})
                          .toTensor()

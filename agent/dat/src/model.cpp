@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include "blas.h"
+#include "datnav/dat/torch_info.h"
 #include "model_impl.h"
 
 namespace datnav::dat {
@@ -36,7 +38,9 @@ std::string tensor_text(const torch::Tensor& t) {
 
 }  // namespace
 
-DatModel::DatModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+DatModel::DatModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
+  (void)blas_info();  // sets OpenBLAS up before the first product (blas.cpp)
+}
 DatModel::DatModel(DatModel&&) noexcept = default;
 DatModel& DatModel::operator=(DatModel&&) noexcept = default;
 DatModel::~DatModel() = default;
@@ -79,6 +83,7 @@ void DatModel::reset_agent(int index) {
 
 std::vector<StepOutput> DatModel::step(const std::vector<StepInput>& inputs) {
   assert(static_cast<int>(inputs.size()) == impl_->batch);
+  const auto blas_lock = lock_blas_if_unsafe();
   torch::NoGradGuard no_grad;
   const auto batch = impl_->make_batch(inputs);
   const auto out = impl_->net->forward(batch, impl_->state);

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "blas.h"
 #include "datnav/sim/categories.h"
 
 namespace datnav::dat {
@@ -64,6 +65,7 @@ struct TorchScriptAgent::Impl {
   // Runs forward; "" or the problem.
   std::string run(const Observation& obs) {
     try {
+      const auto blas_lock = lock_blas_if_unsafe();
       torch::NoGradGuard no_grad;
       const auto out = module.forward(inputs(obs));
       if (!out.isTensor()) return "forward does not return a tensor";

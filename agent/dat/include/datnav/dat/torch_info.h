@@ -13,6 +13,18 @@ std::string torch_build_info();
 // Sum of a 2x3 tensor of ones computed by LibTorch (6): a link-time smoke check.
 double torch_smoke_sum();
 
+// The BLAS that LibTorch's CPU matrix products call, found at run time: for
+// OpenBLAS its build string and threading, e.g. "OpenBLAS 0.3.21 DYNAMIC_ARCH
+// NO_AFFINITY Haswell MAX_THREADS=64 (pthreads, 1 thread)". OpenBLAS's thread
+// pools are set to one thread on first use unless OPENBLAS_NUM_THREADS is set.
+std::string blas_info();
+
+// True when that BLAS is not safe for concurrent callers (a sequential
+// OpenBLAS built without locking, such as Debian's libopenblas0-serial): then
+// datnav runs one agent step or image-encoder forward at a time in the process,
+// so that results stay right and the same whatever the number of workers.
+bool blas_calls_serialised();
+
 // LibTorch's intra-op thread count (the process-wide setting); returns the
 // previous count.
 int set_torch_threads(int threads);

@@ -1,0 +1,78 @@
+// OpenBLAS is found at run time, among the libraries already loaded (LibTorch
+// links libblas.so.3, which Debian's alternatives point at OpenBLAS or at the
+// reference BLAS), so nothing here links or includes it.
+//
+// Debian's libopenblas0-serial is built with USE_THREAD=0 and without
+// USE_LOCKING: its buffer allocator is unguarded, and two threads multiplying
+// at once get wrong products now and then (2-4 % of 1 x 512 x 512 sgemm calls
+// from four threads on Debian 12's 0.3.21; none with libopenblas0-pthread). The
+// pthread and OpenMP builds lock it. With several eval workers each running an
+// agent, that made learned agents' records differ from run to run.
+
+#include "blas.h"
+
+#include <dlfcn.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "datnav/dat/torch_info.h"
+
+namespace datnav::dat {
+namespace {
+
+struct Blas {
+  std::string name = "not OpenBLAS (reference BLAS or another library)";
+  bool serialised = false;
+};
+
+const Blas& blas() {
+  static const Blas found = [] {
+    Blas b;
+    void* library = dlopen("libopenblas.so.0", RTLD_NOW | RTLD_NOLOAD);
+    auto symbol = [&](const char* name) {
+      void* s = library ? dlsym(library, name) : nullptr;
+      return s ? s : dlsym(RTLD_DEFAULT, name);
+    };
+    const auto get_parallel = reinterpret_cast<int (*)()>(symbol("openblas_get_parallel"));
+    if (!get_parallel) return b;
+    const auto get_config = reinterpret_cast<char* (*)()>(symbol("openblas_get_config"));
+    const auto set_threads = reinterpret_cast<void (*)(int)>(symbol("openblas_set_num_threads"));
+    const auto get_threads = reinterpret_cast<int (*)()>(symbol("openblas_get_num_threads"));
+    const int parallel = get_parallel();  // 0 sequential, 1 pthreads, 2 OpenMP
+    // One BLAS thread per caller unless the user says otherwise: datnav runs
+    // its workers in parallel, and that is what the sequential build gave.
+    if (parallel != 0 && set_threads && !std::getenv("OPENBLAS_NUM_THREADS") &&
+        !std::getenv("GOTO_NUM_THREADS"))
+      set_threads(1);
+    b.serialised = parallel == 0;
+    b.name = get_config ? get_config() : "OpenBLAS";
+    b.name += parallel == 0   ? " (sequential, no locking: LibTorch forwards run one at a time)"
+              : parallel == 1 ? " (pthreads"
+                              : " (OpenMP";
+    if (parallel != 0) {
+      const int threads = get_threads ? get_threads() : 0;
+      b.name += ", " + std::to_string(threads) + (threads == 1 ? " thread)" : " threads)");
+    }
+    return b;
+  }();
+  return found;
+}
+
+std::mutex& blas_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+}  // namespace
+
+std::string blas_info() { return blas().name; }
+
+bool blas_calls_serialised() { return blas().serialised; }
+
+std::unique_lock<std::mutex> lock_blas_if_unsafe() {
+  if (!blas().serialised) return {};
+  return std::unique_lock<std::mutex>(blas_mutex());
+}
+
+}  // namespace datnav::dat
