@@ -80,6 +80,7 @@ struct EnvSpec {
   std::string device = "auto";
   std::string up = "y";             // bare meshes only
   bool objects_from_nodes = false;  // bare meshes only: SceneLoadOptions::objects_from_nodes
+  bool cull_back_faces = true;      // RenderConfig::cull_back_faces
 };
 
 // An episode's grid start (its file stores metres; validate_against() does the same).
@@ -156,6 +157,7 @@ class EnvCore {
     config.instance_to_agent = spec_.instance;
     config.render_config.width = config.render_config.height = spec_.size;
     config.render_config.egl.device = spec_.device;
+    config.render_config.cull_back_faces = spec_.cull_back_faces;
     config.detector.seed = spec_.seed;
     if (is_cache_dir(spec_.path)) {
       env_ = unwrap(open_cached_environment(spec_.path, config));
@@ -932,7 +934,8 @@ void drop_records(const std::string& file, const std::set<std::string>& episodes
 py::dict evaluate(const py::object& agent, const std::string& scenes, const std::string& episodes,
                   const std::string& out, int workers, const std::string& cache, std::uint64_t seed,
                   const py::object& size, bool render, const py::object& max_steps, bool resume,
-                  bool progress, const std::string& device, const py::object& name) {
+                  bool progress, const std::string& device, const py::object& name,
+                  bool cull_back_faces) {
   RunConfig config;
   config.episodes_file = episodes;
   config.out = out;
@@ -943,6 +946,7 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
   config.progress = progress;
   config.max_steps = max_steps.is_none() ? 0 : max_steps.cast<int>();
   config.environment.render_config.egl.device = device;
+  config.environment.render_config.cull_back_faces = cull_back_faces;
   config.follow_agent_image_size = size.is_none();
   config.environment.render_config.width = config.environment.render_config.height =
       size.is_none() ? 300 : size.cast<int>();
@@ -1192,15 +1196,18 @@ PYBIND11_MODULE(datnav, m) {
   py::class_<PyEnv>(m, "Env")
       .def(py::init([](const std::string& path, int size, bool render, bool depth, bool instance,
                        std::uint64_t seed, const py::object& max_steps, const std::string& device,
-                       const std::string& up, bool copy, bool objects_from_nodes) {
-             return new PyEnv(env_spec(path, size, render, depth, instance, seed, max_steps, device,
-                                       up, objects_from_nodes),
-                              copy);
+                       const std::string& up, bool copy, bool objects_from_nodes,
+                       bool cull_back_faces) {
+             EnvSpec spec = env_spec(path, size, render, depth, instance, seed, max_steps, device,
+                                     up, objects_from_nodes);
+             spec.cull_back_faces = cull_back_faces;
+             return new PyEnv(std::move(spec), copy);
            }),
            py::arg("scene_or_cache"), py::arg("size") = 300, py::arg("render") = true,
            py::arg("depth") = false, py::arg("instance") = false, py::arg("seed") = 0,
            py::arg("max_steps") = py::none(), py::arg("device") = "auto", py::arg("up") = "y",
-           py::arg("copy") = true, py::arg("objects_from_nodes") = false)
+           py::arg("copy") = true, py::arg("objects_from_nodes") = false,
+           py::arg("cull_back_faces") = true)
       .def("reset", &PyEnv::reset, py::arg("episode") = py::none(), py::arg("start") = py::none(),
            py::arg("target") = py::none())
       .def("step", &PyEnv::step, py::arg("action"))
@@ -1250,12 +1257,13 @@ PYBIND11_MODULE(datnav, m) {
   py::class_<PyVectorEnv>(m, "VectorEnv")
       .def(py::init([](const py::list& specs, int workers, int size, bool render, bool depth,
                        bool instance, std::uint64_t seed, const py::object& max_steps,
-                       const std::string& device) {
+                       const std::string& device, bool cull_back_faces) {
              std::vector<EnvSpec> parsed;
              int index = 0;
              for (auto item : specs) {
                EnvSpec s = env_spec("", size, render, depth, instance, seed + index, max_steps,
                                     device, "y", false);
+               s.cull_back_faces = cull_back_faces;
                if (py::isinstance<py::str>(item)) {
                  s.path = item.cast<std::string>();
                } else {
@@ -1282,11 +1290,13 @@ PYBIND11_MODULE(datnav, m) {
                      s.up = value.cast<std::string>();
                    } else if (k == "objects_from_nodes") {
                      s.objects_from_nodes = value.cast<bool>();
+                   } else if (k == "cull_back_faces") {
+                     s.cull_back_faces = value.cast<bool>();
                    } else {
                      raise("specs[" + std::to_string(index) + "]",
                            "unknown key \"" + k +
                                "\" (scene_or_cache, size, render, depth, instance, seed, "
-                               "max_steps, device, up, objects_from_nodes)");
+                               "max_steps, device, up, objects_from_nodes, cull_back_faces)");
                    }
                  }
                  if (s.path.empty())
@@ -1299,7 +1309,8 @@ PYBIND11_MODULE(datnav, m) {
            }),
            py::arg("specs"), py::arg("workers") = 1, py::arg("size") = 300,
            py::arg("render") = true, py::arg("depth") = false, py::arg("instance") = false,
-           py::arg("seed") = 0, py::arg("max_steps") = py::none(), py::arg("device") = "auto")
+           py::arg("seed") = 0, py::arg("max_steps") = py::none(), py::arg("device") = "auto",
+           py::arg("cull_back_faces") = true)
       .def("reset", &PyVectorEnv::reset)
       .def("step", &PyVectorEnv::step, py::arg("actions"))
       .def("close", &PyVectorEnv::close)
@@ -1318,7 +1329,7 @@ PYBIND11_MODULE(datnav, m) {
         py::arg("episodes"), py::arg("out"), py::arg("workers") = 1, py::arg("cache") = "",
         py::arg("seed") = 0, py::arg("size") = py::none(), py::arg("render") = true,
         py::arg("max_steps") = py::none(), py::arg("resume") = false, py::arg("progress") = false,
-        py::arg("device") = "auto", py::arg("name") = py::none(),
+        py::arg("device") = "auto", py::arg("name") = py::none(), py::arg("cull_back_faces") = true,
         "Runs an agent (a spec such as \"random\", or a Python agent) through datnav eval's "
         "runner, writing the same result records to out; returns the run summary");
 }

@@ -30,7 +30,7 @@ struct TrainArgs {
   int val_workers = 1;
   int size = 128;
   std::string device = "auto";
-  bool cull_back_faces = false;
+  bool cull_back_faces = true;
   dat::TrainConfig config;
 };
 
@@ -158,11 +158,10 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag(
-      "--cull-back-faces", args->cull_back_faces,
-      "Cull the back faces of closed surfaces the camera is outside of: 10-20 % faster frames on "
-      "llvmpipe; about 1 pixel in 10^4 differs (silhouette pixels where a back face won by "
-      "rounding), so the records of agents that look at images may differ");
+  command->add_flag("!--draw-back-faces", args->cull_back_faces,
+                    "Draw both sides of every triangle (by default the back faces of closed "
+                    "surfaces the camera is outside of are culled: 10-50 % faster frames on "
+                    "llvmpipe, about 1 pixel in 10^5 differs; docs/rendering.md)");
   command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();

@@ -140,6 +140,36 @@ def test_env_rows_follow_the_scenes_target_set(data, tmp_path):
         env.reset(start=env.state_key(0), target=13)
 
 
+def test_cull_back_faces_keeps_the_images(data):
+    # Back-face culling of closed surfaces (the default) against both sides
+    # drawn: the same observations but for at most a few silhouette pixels
+    # (docs/rendering.md); the keyword in Env and VectorEnv, and the spec key.
+    e = datnav.episodes.load(str(data["episodes"]))[0]
+    path = str(data["scenes"] / e.scene_id)
+    both = datnav.Env(path, size=data["size"], instance=True, device="cpu", cull_back_faces=False)
+    culled = datnav.Env(path, size=data["size"], instance=True, device="cpu")
+    a, _ = both.reset(episode=e)
+    b, _ = culled.reset(episode=e)
+    pixels = differ = 0
+    for t in range(12):
+        assert a["rgb"].shape == b["rgb"].shape
+        differ += int(np.count_nonzero((a["rgb"] != b["rgb"]).any(axis=2) |
+                                       (a["instance"] != b["instance"])))
+        pixels += a["instance"].size
+        action = datnav.keyed_random(3, "cull", t) % 5  # no Done
+        a = both.step(action)[0]
+        b = culled.step(action)[0]
+    assert differ <= 1e-3 * pixels, (differ, pixels)
+    for venv in (datnav.VectorEnv([path], size=data["size"], cull_back_faces=False),
+                 datnav.VectorEnv([{"scene_or_cache": path, "cull_back_faces": False}],
+                                  size=data["size"])):
+        obs, _ = venv.reset()
+        assert obs["rgb"].shape == (1, data["size"], data["size"], 3)
+        venv.close()
+    with pytest.raises(datnav.Error, match="cull_back_faces"):
+        datnav.VectorEnv([{"scene_or_cache": path, "cull": True}])
+
+
 def test_vector_env_equals_single_envs(data):
     specs = [str(data["cache"] / "living_room_22"), str(data["cache"] / "living_room_24"),
              {"scene_or_cache": str(data["cache"] / "living_room_22"), "seed": 11}]
