@@ -80,7 +80,7 @@ struct EnvSpec {
   std::string device = "auto";
   std::string up = "y";             // bare meshes only
   bool objects_from_nodes = false;  // bare meshes only: SceneLoadOptions::objects_from_nodes
-  bool cull_back_faces = true;      // RenderConfig::cull_back_faces
+  bool cull_back_faces = false;     // RenderConfig::cull_back_faces
 };
 
 // An episode's grid start (its file stores metres; validate_against() does the same).
@@ -1207,7 +1207,7 @@ PYBIND11_MODULE(datnav, m) {
            py::arg("depth") = false, py::arg("instance") = false, py::arg("seed") = 0,
            py::arg("max_steps") = py::none(), py::arg("device") = "auto", py::arg("up") = "y",
            py::arg("copy") = true, py::arg("objects_from_nodes") = false,
-           py::arg("cull_back_faces") = true)
+           py::arg("cull_back_faces") = false)
       .def("reset", &PyEnv::reset, py::arg("episode") = py::none(), py::arg("start") = py::none(),
            py::arg("target") = py::none())
       .def("step", &PyEnv::step, py::arg("action"))
@@ -1310,7 +1310,7 @@ PYBIND11_MODULE(datnav, m) {
            py::arg("specs"), py::arg("workers") = 1, py::arg("size") = 300,
            py::arg("render") = true, py::arg("depth") = false, py::arg("instance") = false,
            py::arg("seed") = 0, py::arg("max_steps") = py::none(), py::arg("device") = "auto",
-           py::arg("cull_back_faces") = true)
+           py::arg("cull_back_faces") = false)
       .def("reset", &PyVectorEnv::reset)
       .def("step", &PyVectorEnv::step, py::arg("actions"))
       .def("close", &PyVectorEnv::close)
@@ -1329,7 +1329,8 @@ PYBIND11_MODULE(datnav, m) {
         py::arg("episodes"), py::arg("out"), py::arg("workers") = 1, py::arg("cache") = "",
         py::arg("seed") = 0, py::arg("size") = py::none(), py::arg("render") = true,
         py::arg("max_steps") = py::none(), py::arg("resume") = false, py::arg("progress") = false,
-        py::arg("device") = "auto", py::arg("name") = py::none(), py::arg("cull_back_faces") = true,
+        py::arg("device") = "auto", py::arg("name") = py::none(),
+        py::arg("cull_back_faces") = false,
         "Runs an agent (a spec such as \"random\", or a Python agent) through datnav eval's "
         "runner, writing the same result records to out; returns the run summary");
 }

@@ -102,10 +102,11 @@ Runner add_eval(CLI::App& app) {
       ->add_option("--device", config->environment.render_config.egl.device,
                    "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag("!--draw-back-faces", config->environment.render_config.cull_back_faces,
-                    "Draw both sides of every triangle (by default the back faces of closed "
-                    "surfaces the camera is outside of are culled: 10-50 % faster frames on "
-                    "llvmpipe, about 1 pixel in 10^5 differs; docs/rendering.md)");
+  command->add_flag(
+      "--cull-back-faces", config->environment.render_config.cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
+      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
   command->add_flag("--no-render", *no_render,
                     "Do not render (blind agents; the detector-based 'seen' is then -1)");
   command->add_flag("--quiet", *quiet, "No progress bar");

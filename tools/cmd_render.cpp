@@ -85,14 +85,15 @@ Runner add_render(CLI::App& app) {
     std::string pose, rgb, depth, instance, device = "auto";
     int size = 300;
     int min_pixels = 1;
-    bool cull_back_faces = true;
+    bool cull_back_faces = false;
   };
   auto args = std::make_shared<Args>();
   add_scene_args(*command, args->scene);
-  command->add_flag("!--draw-back-faces", args->cull_back_faces,
-                    "Draw both sides of every triangle (by default the back faces of closed "
-                    "surfaces the camera is outside of are culled: 10-50 % faster frames on "
-                    "llvmpipe, about 1 pixel in 10^5 differs; docs/rendering.md)");
+  command->add_flag(
+      "--cull-back-faces", args->cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
+      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
   command->add_option("--pose", args->pose, "Pose x,z,rotation,horizon (m, m, degrees, degrees)")
       ->required();
   command->add_option("--size", args->size, "Image width and height, pixels")

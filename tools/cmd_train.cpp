@@ -30,7 +30,7 @@ struct TrainArgs {
   int val_workers = 1;
   int size = 128;
   std::string device = "auto";
-  bool cull_back_faces = true;
+  bool cull_back_faces = false;
   dat::TrainConfig config;
 };
 
@@ -158,10 +158,11 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag("!--draw-back-faces", args->cull_back_faces,
-                    "Draw both sides of every triangle (by default the back faces of closed "
-                    "surfaces the camera is outside of are culled: 10-50 % faster frames on "
-                    "llvmpipe, about 1 pixel in 10^5 differs; docs/rendering.md)");
+  command->add_flag(
+      "--cull-back-faces", args->cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
+      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
   command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();

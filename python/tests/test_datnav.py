@@ -141,13 +141,13 @@ def test_env_rows_follow_the_scenes_target_set(data, tmp_path):
 
 
 def test_cull_back_faces_keeps_the_images(data):
-    # Back-face culling of closed surfaces (the default) against both sides
-    # drawn: the same observations but for at most a few silhouette pixels
-    # (docs/rendering.md); the keyword in Env and VectorEnv, and the spec key.
+    # Back-face culling of closed surfaces (opt-in) against both sides drawn
+    # (the default): the same observations but for at most a few silhouette
+    # pixels (docs/rendering.md); the keyword in Env and VectorEnv, and the spec key.
     e = datnav.episodes.load(str(data["episodes"]))[0]
     path = str(data["scenes"] / e.scene_id)
-    both = datnav.Env(path, size=data["size"], instance=True, device="cpu", cull_back_faces=False)
-    culled = datnav.Env(path, size=data["size"], instance=True, device="cpu")
+    both = datnav.Env(path, size=data["size"], instance=True, device="cpu")
+    culled = datnav.Env(path, size=data["size"], instance=True, device="cpu", cull_back_faces=True)
     a, _ = both.reset(episode=e)
     b, _ = culled.reset(episode=e)
     pixels = differ = 0
@@ -160,8 +160,8 @@ def test_cull_back_faces_keeps_the_images(data):
         a = both.step(action)[0]
         b = culled.step(action)[0]
     assert differ <= 1e-3 * pixels, (differ, pixels)
-    for venv in (datnav.VectorEnv([path], size=data["size"], cull_back_faces=False),
-                 datnav.VectorEnv([{"scene_or_cache": path, "cull_back_faces": False}],
+    for venv in (datnav.VectorEnv([path], size=data["size"], cull_back_faces=True),
+                 datnav.VectorEnv([{"scene_or_cache": path, "cull_back_faces": True}],
                                   size=data["size"])):
         obs, _ = venv.reset()
         assert obs["rgb"].shape == (1, data["size"], data["size"], 3)

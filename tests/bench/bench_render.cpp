@@ -16,15 +16,15 @@
 //   --no-textures      drop the scene's textures (materials keep their base
 //                      colour): the renderer without texture lookups, which
 //                      the bare loop does not do either
-//   --draw-back-faces  RenderConfig::cull_back_faces off (on by default, as in
+//   --cull-back-faces  RenderConfig::cull_back_faces on (off by default, as in
 //                      every datnav command; the bare loops draw both sides)
 //   --hash-frames N    instead of timing: render every Nth grid state of --scene
 //                      (all headings, both horizons) at 128, 224 and 300 px with
 //                      RGB only, depth only, instance only and all sensors, check
 //                      that each buffer is the same whatever else was asked for,
 //                      and print a hash of the bytes per size (the same hashes
-//                      before and after a renderer change: the same images); unless
-//                      --draw-back-faces, also count the frames and pixels that
+//                      before and after a renderer change: the same images); with
+//                      --cull-back-faces also count the frames and pixels that
 //                      differ from the same frames with both sides drawn
 // Every benchmark reports faults_per_500: minor page faults per 500 frames.
 //
@@ -108,7 +108,7 @@ struct Options {
   std::string heap = "keep";
   std::string hash_every;  // --hash-frames N
   bool no_textures = false;
-  bool cull_back_faces = true;
+  bool cull_back_faces = false;
 };
 Options& options() {
   static Options o;
@@ -180,7 +180,7 @@ CameraFrame bench_camera() {
 }
 
 // One renderer per (scene, size, thread), created on the thread that uses it.
-// face_culling: RenderConfig::cull_back_faces, unless --draw-back-faces.
+// face_culling: RenderConfig::cull_back_faces where --cull-back-faces asks for it.
 Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stages = false,
                        bool face_culling = true) {
   thread_local std::map<std::tuple<const Scene*, int, bool, bool>, std::unique_ptr<Renderer>> cache;
@@ -488,8 +488,8 @@ int main(int argc, char** argv) {
       datnav::options().no_textures = true;
       continue;
     }
-    if (a == "--draw-back-faces") {
-      datnav::options().cull_back_faces = false;
+    if (a == "--cull-back-faces") {
+      datnav::options().cull_back_faces = true;
       continue;
     }
     if (!target) {

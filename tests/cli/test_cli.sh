@@ -51,14 +51,14 @@ PY
 # A real bare mesh from another project, z-up.
 "$DATNAV" scene-info "$DATNAV_SHARED_DIR/assets/simple_room.glb" --up z >"$work/simple" && grep -q "triangles  84" "$work/simple" && ok || bad "bare mesh"
 
-# render: the back faces of the room's closed boxes culled by default, both
-# sides drawn with --draw-back-faces.
-"$DATNAV" render "$work/room" --pose 3,4.5,270,0 --size 64 >"$work/r1" &&
-  grep -qE "\([1-9][0-9]* with back faces culled\)" "$work/r1" && ok ||
-  bad "render culls nothing by default: $(cat "$work/r1")"
-"$DATNAV" render "$work/room" --pose 3,4.5,270,0 --size 64 --draw-back-faces >"$work/r0" &&
+# render: both sides drawn by default; --cull-back-faces culls the back faces
+# of the room's closed boxes.
+"$DATNAV" render "$work/room" --pose 3,4.5,270,0 --size 64 >"$work/r0" &&
   grep -q "(0 with back faces culled)" "$work/r0" && ok ||
-  bad "render --draw-back-faces culls: $(cat "$work/r0")"
+  bad "render culls by default: $(cat "$work/r0")"
+"$DATNAV" render "$work/room" --pose 3,4.5,270,0 --size 64 --cull-back-faces >"$work/r1" &&
+  grep -qE "\([1-9][0-9]* with back faces culled\)" "$work/r1" && ok ||
+  bad "render --cull-back-faces culls nothing: $(cat "$work/r1")"
 
 # --help on every subcommand.
 for c in scene-info path make-scene version; do

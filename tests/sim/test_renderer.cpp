@@ -380,17 +380,13 @@ FrameDiff diff(const Frame& a, const Frame& b) {
   return d;
 }
 
-// RenderConfig::cull_back_faces on (the default) and off.
+// RenderConfig::cull_back_faces on (it is off by default).
 RenderConfig culling(int size) {
   RenderConfig c = config(size);
   c.cull_back_faces = true;
   return c;
 }
-RenderConfig both_sides(int size) {
-  RenderConfig c = config(size);
-  c.cull_back_faces = false;
-  return c;
-}
+RenderConfig both_sides(int size) { return config(size); }
 
 // The floor box and the red box are closed and wound outwards (make_box_model),
 // and the camera is outside both: all 24 triangles are drawn with their back

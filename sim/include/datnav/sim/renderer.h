@@ -43,11 +43,12 @@ struct RenderConfig {
   // two triangles, wound counter-clockwise seen from outside; not cut-out
   // textures) where the camera is outside them and the near plane does not cut
   // them: they lie behind their front faces, so far fewer fragments are
-  // shaded. Not bit for bit the image drawn with both sides: about 1 pixel in
-  // 10^5 differs, along silhouettes where a back face won the depth test by
-  // rounding, or where a mesh passes through itself (docs/rendering.md).
+  // shaded. Opt-in, since the image is not bit for bit the same: about 1 pixel
+  // in 10^5 differs, along silhouettes where a back face won the depth test by
+  // rounding, or where a mesh passes through itself, which changed 1 or 2 of
+  // 200 learned-agent records (docs/rendering.md).
   // Never in top-down maps.
-  bool cull_back_faces = true;
+  bool cull_back_faces = false;
   float ambient = 0.4f;  // light = ambient + (1 - ambient) (0.6 directional + 0.4 hemispheric)
   Eigen::Vector3f light_direction{0.35f, 1.0f, 0.25f};  // towards the light, world frame
   Eigen::Vector3f clear_color{0.0f, 0.0f, 0.0f};        // background RGB in [0, 1]

@@ -41,11 +41,11 @@ struct StateCacheConfig {
   // pixel visibility, no images). A cached environment that renders must ask
   // for this size.
   int render_size = 300;
-  int image_size = -1;          // side of the stored RGB images: -1 = render_size, 0 = none
-  int compression = 4;          // gzip level of images.h5 (0 = none, 1..9)
-  int pixel_min_pixels = 1;     // pixel visibility: mask pixels within 1.5 m needed
-  EglContextConfig egl;         // rendering device
-  bool cull_back_faces = true;  // RenderConfig::cull_back_faces
+  int image_size = -1;           // side of the stored RGB images: -1 = render_size, 0 = none
+  int compression = 4;           // gzip level of images.h5 (0 = none, 1..9)
+  int pixel_min_pixels = 1;      // pixel visibility: mask pixels within 1.5 m needed
+  EglContextConfig egl;          // rendering device
+  bool cull_back_faces = false;  // RenderConfig::cull_back_faces
 };
 
 // Computes the feature vector of one state's RGB image (width * height * 3
