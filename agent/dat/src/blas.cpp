@@ -4,7 +4,7 @@
 //
 // Debian's libopenblas0-serial is built with USE_THREAD=0 and without
 // USE_LOCKING: its buffer allocator is unguarded, and two threads multiplying
-// at once get wrong products now and then (2-4 % of 1 x 512 x 512 sgemm calls
+// at once get wrong products now and then (3-4 % of 1 x 512 x 512 sgemm calls
 // from four threads on Debian 12's 0.3.21; none with libopenblas0-pthread). The
 // pthread and OpenMP builds lock it. With several eval workers each running an
 // agent, that made learned agents' records differ from run to run.
