@@ -33,9 +33,14 @@ TEST(Blas, InfoNamesTheLibraryAndWhetherCallsAreSerialised) {
     EXPECT_NE(info.find("OpenBLAS"), std::string::npos) << info;
     EXPECT_NE(info.find("(sequential, no locking"), std::string::npos) << info;
     EXPECT_TRUE(blas_calls_serialised()) << info;
+    // The notice printed on first use names the library and the remedy.
+    EXPECT_NE(blas_warning().find(info.substr(0, info.find(" (sequential"))), std::string::npos)
+        << blas_warning();
+    EXPECT_NE(blas_warning().find("libopenblas0-pthread"), std::string::npos) << blas_warning();
   } else if (expected == "pthreads") {
     EXPECT_NE(info.find("OpenBLAS"), std::string::npos) << info;
     EXPECT_FALSE(blas_calls_serialised()) << info;
+    EXPECT_EQ(blas_warning(), "");
     // One BLAS thread per caller unless the user sets OPENBLAS_NUM_THREADS.
     const std::string threads = std::getenv("OPENBLAS_NUM_THREADS") ? "" : ", 1 thread)";
     EXPECT_NE(info.find("(pthreads" + threads), std::string::npos) << info;

@@ -14,6 +14,7 @@
 #include <dlfcn.h>
 
 #include <cstdlib>
+#include <iostream>
 #include <string>
 
 #include "datnav/dat/torch_info.h"
@@ -23,8 +24,17 @@ namespace {
 
 struct Blas {
   std::string name = "not OpenBLAS (reference BLAS or another library)";
+  std::string config;  // OpenBLAS's own build string
   bool serialised = false;
 };
+
+std::string blas_warning_text(const std::string& config) {
+  return "datnav: the BLAS, " + config +
+         " (sequential, no locking), is not safe for concurrent calls: the agent steps and encoder "
+         "forwards of parallel "
+         "workers run one at a time (install libopenblas0-pthread, or select it with "
+         "update-alternatives --config libblas.so.3-x86_64-linux-gnu, to run them in parallel)";
+}
 
 const Blas& blas() {
   static const Blas found = [] {
@@ -46,7 +56,8 @@ const Blas& blas() {
         !std::getenv("GOTO_NUM_THREADS"))
       set_threads(1);
     b.serialised = parallel == 0;
-    b.name = get_config ? get_config() : "OpenBLAS";
+    b.config = get_config ? get_config() : "OpenBLAS";
+    b.name = b.config;
     b.name += parallel == 0   ? " (sequential, no locking: LibTorch forwards run one at a time)"
               : parallel == 1 ? " (pthreads"
                               : " (OpenMP";
@@ -54,6 +65,7 @@ const Blas& blas() {
       const int threads = get_threads ? get_threads() : 0;
       b.name += ", " + std::to_string(threads) + (threads == 1 ? " thread)" : " threads)");
     }
+    if (b.serialised) std::cerr << blas_warning_text(b.config) << "\n";
     return b;
   }();
   return found;
@@ -69,6 +81,8 @@ std::mutex& blas_mutex() {
 std::string blas_info() { return blas().name; }
 
 bool blas_calls_serialised() { return blas().serialised; }
+
+std::string blas_warning() { return blas().serialised ? blas_warning_text(blas().config) : ""; }
 
 std::unique_lock<std::mutex> lock_blas_if_unsafe() {
   if (!blas().serialised) return {};

@@ -25,6 +25,10 @@ std::string blas_info();
 // so that results stay right and the same whatever the number of workers.
 bool blas_calls_serialised();
 
+// What datnav prints to stderr once, on first use, when blas_calls_serialised():
+// the BLAS, the consequence and the remedy; "" otherwise.
+std::string blas_warning();
+
 // LibTorch's intra-op thread count (the process-wide setting); returns the
 // previous count.
 int set_torch_threads(int threads);
