@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "common.h"
 #include "datnav/eval/offline.h"
 #include "datnav/eval/runner.h"
 #ifdef DATNAV_HAVE_TORCH
@@ -81,11 +82,7 @@ Runner add_cache(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", config->cache.egl.device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag(
-      "--cull-back-faces", config->cache.cull_back_faces,
-      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
-      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
-      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
+  add_cull_back_faces_flag(*command, config->cache.cull_back_faces);
   command->add_flag("--quiet", *quiet, "No progress bar");
   return [config, only, shard, features, feature_shape, quiet]() {
     config->scene_ids = split_commas(*only);

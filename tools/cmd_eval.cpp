@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "common.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/metrics.h"
 #include "datnav/eval/runner.h"
@@ -102,11 +103,7 @@ Runner add_eval(CLI::App& app) {
       ->add_option("--device", config->environment.render_config.egl.device,
                    "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag(
-      "--cull-back-faces", config->environment.render_config.cull_back_faces,
-      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
-      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
-      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
+  add_cull_back_faces_flag(*command, config->environment.render_config.cull_back_faces);
   command->add_flag("--no-render", *no_render,
                     "Do not render (blind agents; the detector-based 'seen' is then -1)");
   command->add_flag("--quiet", *quiet, "No progress bar");

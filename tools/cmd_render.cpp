@@ -89,11 +89,7 @@ Runner add_render(CLI::App& app) {
   };
   auto args = std::make_shared<Args>();
   add_scene_args(*command, args->scene);
-  command->add_flag(
-      "--cull-back-faces", args->cull_back_faces,
-      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
-      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
-      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
+  add_cull_back_faces_flag(*command, args->cull_back_faces);
   command->add_option("--pose", args->pose, "Pose x,z,rotation,horizon (m, m, degrees, degrees)")
       ->required();
   command->add_option("--size", args->size, "Image width and height, pixels")

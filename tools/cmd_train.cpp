@@ -6,6 +6,7 @@
 #include <map>
 
 #include "commands.h"
+#include "common.h"
 #include "datnav/dat/training.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
@@ -158,11 +159,7 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
-  command->add_flag(
-      "--cull-back-faces", args->cull_back_faces,
-      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
-      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
-      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
+  add_cull_back_faces_flag(*command, args->cull_back_faces);
   command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();

@@ -12,6 +12,14 @@ int fail(const std::string& message) {
   return 1;
 }
 
+void add_cull_back_faces_flag(CLI::App& command, bool& cull_back_faces) {
+  command.add_flag(
+      "--cull-back-faces", cull_back_faces,
+      "Cull the back faces of closed surfaces the camera is outside of: 10-50 % faster frames on "
+      "llvmpipe; about 1 pixel in 10^5 differs (silhouette pixels a back face won by rounding), "
+      "which changed 1 or 2 of 200 learned-agent records (docs/rendering.md)");
+}
+
 void add_scene_args(CLI::App& command, SceneArgs& args) {
   command
       .add_option("SCENE", args.path,

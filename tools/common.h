@@ -22,4 +22,8 @@ void add_scene_args(CLI::App& command, SceneArgs& args);
 // --objects-from-nodes with a scene folder or scene.json.
 Expected<WorldOptions> world_options(const SceneArgs& args);
 
+// Adds --cull-back-faces (RenderConfig::cull_back_faces, off by default) to a
+// subcommand that renders, with its measured effect in the help.
+void add_cull_back_faces_flag(CLI::App& command, bool& cull_back_faces);
+
 }  // namespace datnav::cli

@@ -496,10 +496,15 @@ void expect_culling_keeps_images(const Scene& scene, const std::vector<AgentPose
   EXPECT_LE(double(instance), 1e-5 * double(pixels)) << name;
 }
 
-TEST(Renderer, BackFaceCullingKeepsTheImagesOfRealScenes) {
+// Habitat's simple_room.glb (z-up), opened as a world.
+Expected<std::unique_ptr<World>> open_simple_room() {
   WorldOptions options;
-  options.load.up = UpAxis::Z;  // habitat's simple_room is z-up
-  auto world = open_world(testing::shared_asset("simple_room.glb"), options);
+  options.load.up = UpAxis::Z;
+  return open_world(testing::shared_asset("simple_room.glb"), options);
+}
+
+TEST(Renderer, BackFaceCullingKeepsTheImagesOfRealScenes) {
+  auto world = open_simple_room();
   ASSERT_TRUE(world) << world.error().message;
   const World& w = **world;
   std::vector<AgentPose> poses;
@@ -536,9 +541,7 @@ TEST(Renderer, BackFaceCullingKeepsTheImagesOfASweetHome3DRoom) {
 // planar depth equals the Bullet ray distance through that pixel times the
 // cosine to the view axis.
 TEST(Renderer, DepthMatchesBulletRaysOnARealMesh) {
-  WorldOptions options;
-  options.load.up = UpAxis::Z;  // habitat's simple_room is z-up
-  auto world = open_world(testing::shared_asset("simple_room.glb"), options);
+  auto world = open_simple_room();
   ASSERT_TRUE(world) << world.error().message;
   const World& w = **world;
   DATNAV_RENDERER(r, *w.scene, config(96));
