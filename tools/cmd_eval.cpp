@@ -176,9 +176,13 @@ Runner add_table(CLI::App& app) {
   auto runs = std::make_shared<std::vector<std::string>>();
   command
       ->add_option("--kind", *kind,
-                   "sota | ablation | tamsa | structures | robothor | phase (structures and "
-                   "robothor end with the mean episode length, as the paper's do)")
-      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase"}))
+                   "sota | ablation | tamsa | structures | robothor | phase | sight (structures "
+                   "and robothor end with the mean episode length, as the paper's do; sight: "
+                   "what the detector saw, SR after the first sight, the share of successes "
+                   "that lost the target after it, and each row minus the first with its "
+                   "standard error)")
+      ->check(
+          CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase", "sight"}))
       ->capture_default_str();
   command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]")->required();
   command->add_option("--format", *format, "md | latex | csv")

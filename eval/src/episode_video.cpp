@@ -289,6 +289,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
   path.poses.push_back(env.pose());
   int seen_gt = env.truth().target_visible ? 0 : -1;
   int seen_detector = env.truth().detector_sees ? 0 : -1;
+  int lost_detector = -1;
 
   FrameComposer composer(w, *map, goal, spec.target_name, config.size);
   FrameSink sink(config);
@@ -319,7 +320,11 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
     path.poses.push_back(env.pose());
     if (truth.collided) path.collision_steps.push_back(step + 1);
     if (seen_gt < 0 && truth.target_visible) seen_gt = step + 1;
-    if (seen_detector < 0 && truth.detector_sees) seen_detector = step + 1;
+    if (seen_detector < 0) {
+      if (truth.detector_sees) seen_detector = step + 1;
+    } else if (lost_detector < 0 && !truth.detector_sees) {
+      lost_detector = step + 1;
+    }
     if (source.replay && !(env.pose() == source.replay->poses[step + 1]))
       return make_error(source.where, "replaying episode " + spec.episode_id + ", step " +
                                           std::to_string(step + 1) + " reached " +
@@ -340,6 +345,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
     r.length = int(r.actions.size());
     r.seen_step_gt = seen_gt;
     r.seen_step_detector = seen_detector;
+    r.lost_step_detector = lost_detector;
     for (const AgentPose& p : path.poses) r.poses.push_back(state_key(p, w.protocol));
   }
   if (auto ok = sink.finish(); !ok) return ok.error();

@@ -34,6 +34,7 @@ json phase_json(const PhaseSplit& p) {
           {"success_rate_all", p.sr_all},
           {"success_rate_seen", p.sr_seen},
           {"seen_episodes", p.seen_episodes},
+          {"lost_after_sight", p.lost_after_sight},
           {"rotation_rate_search", p.rotation_search},
           {"rotation_rate_navigate", p.rotation_navigate}};
 }
@@ -75,8 +76,14 @@ PhaseSplit phase_split(const std::vector<EpisodeRecord>& records, bool detector)
   PhaseSplit p;
   if (records.empty()) return p;
   long search_actions = 0, search_rotations = 0, nav_actions = 0, nav_rotations = 0;
-  int seen_successes = 0;
+  int seen_successes = 0, lost_successes = 0;
+  bool lost_known = true;
   for (const auto& r : records) {
+    if (r.lost_step_detector < -1) lost_known = false;
+    if (r.success) {
+      ++p.successes;
+      lost_successes += r.lost_step_detector >= 0;
+    }
     const int seen = detector ? r.seen_step_detector : r.seen_step_gt;
     const int split = seen >= 0 ? std::min(seen, r.length) : r.length;
     p.path_all += r.length;
@@ -104,6 +111,7 @@ PhaseSplit phase_split(const std::vector<EpisodeRecord>& records, bool detector)
   p.path_navigate /= n;
   p.sr_all /= n;
   p.sr_seen = p.seen_episodes ? double(seen_successes) / p.seen_episodes : 0.0;
+  if (lost_known) p.lost_after_sight = p.successes ? double(lost_successes) / p.successes : 0.0;
   p.rotation_search = search_actions ? double(search_rotations) / search_actions : 0.0;
   p.rotation_navigate = nav_actions ? double(nav_rotations) / nav_actions : 0.0;
   return p;
@@ -283,6 +291,138 @@ std::string cell(const Stat& s, const std::string& format, bool percent_sign, in
   return buffer;
 }
 
+// Mean difference b - a of two seed sets and its standard error.
+Stat difference(const std::vector<double>& a, const std::vector<double>& b) {
+  const Stat sa = stat(a), sb = stat(b);
+  Stat d;
+  d.mean = sb.mean - sa.mean;
+  d.sd = std::sqrt(sa.sd * sa.sd / a.size() + sb.sd * sb.sd / b.size());
+  return d;
+}
+
+std::string signed_cell(const Stat& s, const std::string& format, bool with_error) {
+  char buffer[96];
+  if (!with_error)
+    std::snprintf(buffer, sizeof buffer, "%+.2f", s.mean);
+  else if (format == "latex")
+    std::snprintf(buffer, sizeof buffer, "$%+.2f_{\\pm%.2f}$", s.mean, s.sd);
+  else
+    std::snprintf(buffer, sizeof buffer, "%+.2f ± %.2f", s.mean, s.sd);
+  return buffer;
+}
+
+// The perception diagnostic (make_table's "sight" kind).
+Expected<std::string> sight_table(const std::vector<TableRun>& runs, const std::string& format) {
+  const std::vector<std::string> header = {
+      "Method", "SR", "SPL", "SNE", "Seen", "SR after sight", "Lost after sight"};
+  // columns[run][column] = one value per seed; -1 marks "not recorded".
+  std::vector<std::vector<std::vector<double>>> columns;
+  std::vector<bool> lost_known;
+  for (const auto& run : runs) {
+    std::vector<std::vector<double>> c(header.size() - 1);
+    bool known = true;
+    for (const auto& file : run.files) {
+      auto records = read_results({file});
+      if (!records) return records.error();
+      const Metrics m = compute_metrics(*records);
+      const PhaseSplit& p = m.phase_detector;
+      known = known && p.lost_after_sight >= 0;
+      const double v[] = {
+          100 * m.all.sr,  100 * m.all.spl,
+          100 * m.all.sne, m.all.episodes ? 100.0 * p.seen_episodes / m.all.episodes : 0.0,
+          100 * p.sr_seen, 100 * p.lost_after_sight};
+      for (std::size_t k = 0; k < c.size(); ++k) c[k].push_back(v[k]);
+    }
+    columns.push_back(std::move(c));
+    lost_known.push_back(known);
+  }
+  const std::size_t lost_column = header.size() - 2;
+  auto mean_cell = [&](const std::vector<double>& v, int seeds) -> std::string {
+    const Stat s = stat(v);
+    if (format == "csv") {
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
+      return buffer;
+    }
+    return cell(s, format, false, seeds);
+  };
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const int seeds = static_cast<int>(runs[r].files.size());
+    std::vector<std::string> row = {runs[r].name};
+    for (std::size_t k = 0; k < columns[r].size(); ++k)
+      row.push_back(k == lost_column && !lost_known[r] ? (format == "csv" ? "," : "n/a")
+                                                       : mean_cell(columns[r][k], seeds));
+    rows.push_back(std::move(row));
+    if (r == 0) continue;
+    const bool errors = runs[0].files.size() > 1 && runs[r].files.size() > 1;
+    std::vector<std::string> diff = {runs[r].name + " − " + runs[0].name};
+    for (std::size_t k = 0; k < columns[r].size(); ++k) {
+      if (k == lost_column && !(lost_known[0] && lost_known[r])) {
+        diff.push_back(format == "csv" ? "," : "n/a");
+        continue;
+      }
+      const Stat d = difference(columns[0][k], columns[r][k]);
+      if (format == "csv") {
+        char buffer[64];
+        std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", d.mean, d.sd);
+        diff.push_back(buffer);
+      } else {
+        diff.push_back(signed_cell(d, format, errors));
+      }
+    }
+    rows.push_back(std::move(diff));
+  }
+  const std::string caption =
+      "All figures in percent. Seen: episodes in which the agent's detector saw the target "
+      "(confidence > 0.4); SR after sight: the success rate of those episodes; Lost after "
+      "sight: the share of successful episodes in which the detector stopped seeing the "
+      "target at some step after its first sight (n/a: records written before datnav "
+      "stored it); SNE by the detector's sight. Rows: mean ± sd over the seeds of each row; "
+      "a difference row: the difference of the means ± its standard error";
+  std::ostringstream o;
+  if (format == "csv") {
+    o << header[0];
+    for (std::size_t c = 1; c < header.size(); ++c)
+      o << "," << header[c] << " mean," << header[c] << " sd";
+    o << "\n";
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
+      o << "\n";
+    }
+  } else if (format == "md") {
+    o << "|";
+    for (const auto& h : header) o << " " << h << (h == header[0] ? "" : " (%)") << " |";
+    o << "\n|";
+    for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
+    o << "\n";
+    for (const auto& row : rows) {
+      o << "|";
+      for (const auto& c : row) o << " " << c << " |";
+      o << "\n";
+    }
+    o << "\n" << caption << ".\n";
+  } else {
+    std::string ascii = caption;
+    for (const std::string& from : {std::string("±"), std::string("−")})
+      for (auto at = ascii.find(from); at != std::string::npos; at = ascii.find(from))
+        ascii.replace(at, from.size(), from == "±" ? "+-" : "-");
+    o << "% " << ascii << ".\n\\begin{tabular}{c|ccc|ccc}\n\\hline\n";
+    o << "Method & SR & SPL & SNE & Seen & SR after sight & Lost after sight \\\\ \\hline "
+         "\\hline\n";
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < row.size(); ++c) {
+        std::string text = row[c];
+        if (const auto at = text.find("−"); at != std::string::npos) text.replace(at, 3, "$-$");
+        o << (c ? " & " : "") << text;
+      }
+      o << " \\\\\n";
+    }
+    o << "\\hline\n\\end{tabular}\n";
+  }
+  return o.str();
+}
+
 }  // namespace
 
 Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
@@ -296,10 +436,17 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
                  "visible (ground truth)";
   if (format != "md" && format != "latex" && format != "csv")
     return make_error("--format", "must be md, latex or csv");
+  if (kind == "sight") {
+    if (!detector)
+      return make_error("--seen", "the sight table measures the detector's sight; drop --seen gt");
+    if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+    return sight_table(runs, format);
+  }
   const bool phase = kind == "phase";
   if (!phase && kind != "sota" && kind != "ablation" && kind != "tamsa" && kind != "structures" &&
       kind != "robothor") {
-    return make_error("--kind", "must be sota, ablation, tamsa, structures, robothor or phase");
+    return make_error("--kind",
+                      "must be sota, ablation, tamsa, structures, robothor, phase or sight");
   }
   // The paper's structures and RoboTHOR tables end with the mean episode length (actions).
   const bool with_length = kind == "structures" || kind == "robothor";

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -167,6 +168,7 @@ std::string record_to_json_line(const EpisodeRecord& r) {
             {"L_star", r.optimal},
             {"seen_step_gt", r.seen_step_gt},
             {"seen_step_detector", r.seen_step_detector},
+            {"lost_step_detector", r.lost_step_detector},
             {"collisions", r.collisions},
             {"called_done", r.called_done},
             {"actions", r.actions},
@@ -194,19 +196,26 @@ Expected<EpisodeRecord> record_from_json_line(const std::string& line, const std
       r.seed = *seed;
     }
     r.success = j.at("success").get<bool>();
+    // (field, destination, value when absent); std::nullopt: the field is required.
+    constexpr std::optional<int> required;
     for (auto [name, out, fallback] :
-         {std::tuple{"L", &r.length, -2}, std::tuple{"L_star", &r.optimal, -2},
-          std::tuple{"seen_step_gt", &r.seen_step_gt, -1},
-          std::tuple{"seen_step_detector", &r.seen_step_detector, -1},
-          std::tuple{"collisions", &r.collisions, 0}}) {
+         {std::tuple{"L", &r.length, required}, std::tuple{"L_star", &r.optimal, required},
+          std::tuple{"seen_step_gt", &r.seen_step_gt, std::optional<int>(-1)},
+          std::tuple{"seen_step_detector", &r.seen_step_detector, std::optional<int>(-1)},
+          std::tuple{"lost_step_detector", &r.lost_step_detector, std::optional<int>(-2)},
+          std::tuple{"collisions", &r.collisions, std::optional<int>(0)}}) {
       if (!j.contains(name)) {
-        if (fallback == -2) return make_error(where, std::string("missing field \"") + name + "\"");
-        *out = fallback;
+        if (!fallback) return make_error(where, std::string("missing field \"") + name + "\"");
+        *out = *fallback;
         continue;
       }
       auto v = json_int(j[name], where, name);
       if (!v) return v.error();
       *out = *v;
+    }
+    if (r.lost_step_detector >= 0 &&
+        (r.seen_step_detector < 0 || r.lost_step_detector <= r.seen_step_detector)) {
+      return make_error(where, "lost_step_detector must come after seen_step_detector");
     }
     r.called_done = j.value("called_done", false);
     r.actions = j.value("actions", std::vector<std::string>{});
@@ -495,7 +504,11 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
         r.poses.push_back(state_key(env->pose(), config.protocol));
         r.collisions += truth.collided;
         if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
-        if (r.seen_step_detector < 0 && truth.detector_sees) r.seen_step_detector = step + 1;
+        if (r.seen_step_detector < 0) {
+          if (truth.detector_sees) r.seen_step_detector = step + 1;
+        } else if (r.lost_step_detector < 0 && !truth.detector_sees) {
+          r.lost_step_detector = step + 1;
+        }
         if (truth.done) {
           r.called_done = true;
           r.success = truth.target_visible;

@@ -65,7 +65,16 @@ def phase(rs, key):
         "seen_episodes": seen_n,
         "rotation_rate_search": s_rot / s_act if s_act else 0.0,
         "rotation_rate_navigate": n_rot / n_act if n_act else 0.0,
+        "lost_after_sight": lost_after_sight(rs),
     }
+
+
+def lost_after_sight(rs):
+    """Share of successes whose detector lost the target after its first sight; -1 unknown."""
+    if any("lost_step_detector" not in r for r in rs):
+        return -1.0
+    wins = [r for r in rs if r["success"]]
+    return sum(1 for r in wins if r["lost_step_detector"] >= 0) / len(wins) if wins else 0.0
 
 
 def compare(name, mine, theirs, failures):

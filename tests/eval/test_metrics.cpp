@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -55,6 +56,10 @@ TEST(Metrics, WorkedOutByHand) {
   EXPECT_EQ(d.seen_episodes, 1);
   EXPECT_NEAR(d.rotation_search, 9.0 / 31, 1e-12);
   EXPECT_NEAR(d.rotation_navigate, 1.0 / 3, 1e-12);
+  // Successes h1 and h3: h1's detector lost the target at step 9, after its
+  // first sight at 7; h3 never saw it.
+  EXPECT_EQ(d.successes, 2);
+  EXPECT_NEAR(d.lost_after_sight, 0.5, 1e-12);
   // Breakdowns.
   EXPECT_EQ(m.by_room_type.at("kitchen").episodes, 2);
   EXPECT_NEAR(m.by_room_type.at("kitchen").sr, 1.0, 1e-12);
@@ -102,6 +107,93 @@ TEST(Metrics, TablesShowMeanAndSampleSdOverSeeds) {
   EXPECT_NE(mixed->find("over the seeds of each row (1 to 2; a row of one run has no sd)"),
             std::string::npos)
       << *mixed;
+}
+
+// A record with only what the sight table reads.
+EpisodeRecord sight_record(const std::string& id, bool success, int seen, int lost) {
+  EpisodeRecord r;
+  r.episode_id = id;
+  r.scene_id = "kitchen_22";
+  r.room_type = "kitchen";
+  r.object_category = "Toaster";
+  r.agent = "hand";
+  r.success = success;
+  r.length = 10;
+  r.optimal = 5;
+  r.seen_step_gt = seen;
+  r.seen_step_detector = seen;
+  r.lost_step_detector = lost;
+  return r;
+}
+
+// The sight table, worked out by hand. A seed 1: a success seen at 2 and lost
+// at 4, a failure never seen: SR 50, seen 50, SR after sight 100, lost 100.
+// A seed 2: two successes seen and never lost: SR 100, seen 100, lost 0.
+// B: two seeds of two successes never lost: SR 100 +- 0, lost 0 +- 0.
+// B - A on SR: 100 - 75 = +25, standard error sqrt(35.36^2 / 2 + 0) = 25.
+TEST(Metrics, SightTableGivesDifferencesWithTheirStandardError) {
+  const auto dir = testing::temp_folder();
+  auto write = [&](const std::string& name, const std::vector<EpisodeRecord>& records) {
+    const std::string path = (dir / name).string();
+    std::ofstream out(path);
+    for (const auto& r : records) out << record_to_json_line(r) << "\n";
+    return path;
+  };
+  const std::string a1 =
+      write("a1.jsonl", {sight_record("e1", true, 2, 4), sight_record("e2", false, -1, -1)});
+  const std::string a2 =
+      write("a2.jsonl", {sight_record("e1", true, 2, -1), sight_record("e2", true, 1, -1)});
+  const std::string b1 =
+      write("b1.jsonl", {sight_record("e1", true, 0, -1), sight_record("e2", true, 3, -1)});
+  const std::string b2 =
+      write("b2.jsonl", {sight_record("e1", true, 1, -1), sight_record("e2", true, 2, -1)});
+  auto a = parse_table_run("A=" + a1 + "," + a2), b = parse_table_run("B=" + b1 + "," + b2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  auto md = make_table("sight", {*a, *b}, "md");
+  ASSERT_TRUE(md.ok()) << md.error().message;
+  EXPECT_NE(md->find("| A | 75.00 ± 35.36 |"), std::string::npos) << *md;
+  // Seen 75 +- 35.36, SR after sight 100 +- 0, lost 50 +- 70.71.
+  EXPECT_NE(md->find("| 75.00 ± 35.36 | 100.00 ± 0.00 | 50.00 ± 70.71 |"), std::string::npos)
+      << *md;
+  EXPECT_NE(md->find("| B − A | +25.00 ± 25.00 |"), std::string::npos) << *md;
+  // Lost after sight: 0 - 50 = -50, standard error 70.71 / sqrt(2) = 50.
+  EXPECT_NE(md->find("| -50.00 ± 50.00 |"), std::string::npos) << *md;
+  auto csv = make_table("sight", {*a, *b}, "csv");
+  ASSERT_TRUE(csv.ok());
+  EXPECT_NE(csv->find("B − A,25.0000,25.0000,"), std::string::npos) << *csv;
+  auto latex = make_table("sight", {*a, *b}, "latex");
+  ASSERT_TRUE(latex.ok());
+  EXPECT_NE(latex->find("B $-$ A & $+25.00_{\\pm25.00}$"), std::string::npos) << *latex;
+  // Records written before datnav stored the lost step (no lost_step_detector):
+  // n/a, never a silent 0.
+  const std::string before = (dir / "before.jsonl").string();
+  testing::write_file(before, R"({"episode_id": "h1", "success": true, "L": 10, "L_star": 5, )"
+                              R"("seen_step_detector": 7})"
+                              "\n");
+  auto old = parse_table_run("Old=" + before);
+  auto with_old = make_table("sight", {*old, *b}, "md");
+  ASSERT_TRUE(with_old.ok());
+  EXPECT_NE(with_old->find("| 100.00 | n/a |"), std::string::npos) << *with_old;
+  EXPECT_NE(with_old->find("| +0.00 | n/a |"), std::string::npos) << *with_old;
+  // The sight is the detector's: the ground-truth definition is refused.
+  EXPECT_FALSE(make_table("sight", {*a}, "md", "gt").ok());
+  std::filesystem::remove_all(dir);
+}
+
+// A lost step must come after the first sight.
+TEST(Metrics, ALostStepBeforeTheFirstSightIsRefused) {
+  const auto dir = testing::temp_folder();
+  const std::string path = (dir / "bad.jsonl").string();
+  {
+    std::ofstream out(path);
+    out << record_to_json_line(sight_record("e1", true, 5, 3)) << "\n";
+  }
+  auto records = read_results({path});
+  ASSERT_FALSE(records.ok());
+  EXPECT_NE(records.error().message.find("lost_step_detector"), std::string::npos)
+      << records.error().message;
+  EXPECT_NE(records.error().message.find("bad.jsonl"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 // Committed records are gzip JSON lines (results/): read as the plain file.

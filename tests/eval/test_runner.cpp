@@ -397,27 +397,35 @@ TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
   ASSERT_TRUE(validate_against(*episodes, *scenes, c.protocol, c.episodes_file).ok());
   EnvironmentConfig env_config = c.environment;
   env_config.detector.seed = c.seed;
-  int differs_with_another_key = 0;
+  int differs_with_another_key = 0, lost = 0;
   for (const EpisodeRecord& r : *records) {
     const Episode& e = *std::find_if(episodes->begin(), episodes->end(), [&](const Episode& x) {
       return x.episode_id == r.episode_id;
     });
     auto env = open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, env_config);
     ASSERT_TRUE(env.ok()) << env.error().message;
-    auto first_sight = [&](std::uint64_t key) {
+    // The first sight and the first step after it without a sight.
+    auto sight = [&](std::uint64_t key) {
       (*env)->reset(e.start, *target_category_index(e.object_category), key);
-      if ((*env)->truth().detector_sees) return 0;
+      std::pair<int, int> seen_lost{(*env)->truth().detector_sees ? 0 : -1, -1};
       for (std::size_t i = 0; i < r.actions.size(); ++i) {
         (*env)->step(*parse_action(r.actions[i]));
-        if ((*env)->truth().detector_sees) return static_cast<int>(i) + 1;
+        const bool sees = (*env)->truth().detector_sees;
+        const int step = static_cast<int>(i) + 1;
+        if (seen_lost.first < 0 && sees) seen_lost.first = step;
+        if (seen_lost.first >= 0 && seen_lost.first < step && seen_lost.second < 0 && !sees)
+          seen_lost.second = step;
       }
-      return -1;
+      return seen_lost;
     };
-    EXPECT_EQ(first_sight(episode_frame_key(c.seed, e.episode_id)), r.seen_step_detector)
-        << r.episode_id;
+    const auto replayed = sight(episode_frame_key(c.seed, e.episode_id));
+    EXPECT_EQ(replayed.first, r.seen_step_detector) << r.episode_id;
+    EXPECT_EQ(replayed.second, r.lost_step_detector) << r.episode_id;
+    lost += r.lost_step_detector >= 0;
     differs_with_another_key +=
-        first_sight(episode_frame_key(c.seed + 1, e.episode_id)) != r.seen_step_detector;
+        sight(episode_frame_key(c.seed + 1, e.episode_id)).first != r.seen_step_detector;
   }
+  EXPECT_GT(lost, 0) << "some episode must lose the target for the lost step to be tested";
   EXPECT_GT(differs_with_another_key, 0) << "the key must matter for this test to mean anything";
 }
 

@@ -33,6 +33,12 @@ struct PhaseSplit {
   int seen_episodes = 0;
   double rotation_search = 0,
          rotation_navigate = 0;  // share of RotateLeft/Right among phase actions
+  // Share of the successful episodes in which the detector lost the target
+  // (no row above 0.4) at some step after its first sight; -1 when a record
+  // does not say (written before datnav stored lost_step_detector). The
+  // detector's sight whatever the split's definition.
+  double lost_after_sight = -1;
+  int successes = 0;
 };
 
 struct Metrics {
@@ -64,7 +70,12 @@ struct TableRun {
 // Parses NAME=file[,file...]
 Expected<TableRun> parse_table_run(const std::string& text);
 
-// kind: sota | ablation | tamsa | structures | phase; format: md | latex | csv.
+// kind: sota | ablation | tamsa | structures | robothor | phase | sight;
+// format: md | latex | csv. sight: SR, SPL, SNE, the share of episodes whose
+// target the detector saw, SR after that first sight and the share of
+// successes that lost the target after it (PhaseSplit::lost_after_sight);
+// every row after the first is followed by its difference from the first row,
+// mean difference +- its standard error sqrt(sd1^2/n1 + sd2^2/n2) over seeds.
 // `seen` picks the "first saw the target" definition of SNE and the phase
 // split: "detector" (the default) or "gt"; the table's caption names it (md: a
 // line under the table, LaTeX: a comment line, CSV: a "seen" column).

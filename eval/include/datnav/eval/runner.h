@@ -56,6 +56,10 @@ struct EpisodeRecord {
   int seen_step_gt =
       -1;  // actions taken when the target was first visible (ground truth), -1 never
   int seen_step_detector = -1;  // the same by the detector (confidence > 0.4)
+  // Actions taken when the detector first stopped seeing the target after its
+  // first sight: -1 when it never lost it (or never saw it), -2 in records
+  // written before datnav stored it (unknown).
+  int lost_step_detector = -1;
   int collisions = 0;
   bool called_done = false;
   std::vector<std::string> actions;
