@@ -103,9 +103,10 @@ struct ReproduceArgs {
   std::string pack = "auto";
   int per_type = 250;
   int jobs = 2;
-  int size = 300;    // render side of the cache, training and evaluation
-  int parallel = 2;  // chains (train + test of one row and seed) run at once
-  std::string rows;  // only these rows (names or variants), comma separated
+  int size = 300;        // render side of the cache, training and evaluation
+  int parallel = 2;      // chains (train + test of one row and seed) run at once
+  std::string rows;      // only these rows (names or variants), comma separated
+  std::string add_rows;  // DAT variants trained and tested beside the table's rows
   // Budget overrides (-1: the budget's).
   std::int64_t imitation_updates = -1, updates = -1;
   int envs = -1, rollout = -1, val_every = -1;
@@ -255,6 +256,10 @@ Runner add_reproduce(CLI::App& app) {
       ->check(CLI::Range(1, 64))
       ->capture_default_str();
   command->add_option("--rows", args->rows, "Only these rows (names or variants, comma separated)");
+  command->add_option("--add-rows", args->add_rows,
+                      "DAT variants to train and test beside the table's rows, comma separated "
+                      "(e.g. dat-spatial: DAT with the image's 7 x 7 layout kept, as the authors' "
+                      "code keeps it; docs/dat.md); each is a row named after it");
   command
       ->add_option("--imitation-updates", args->imitation_updates,
                    "Override the budget's imitation updates")
@@ -308,6 +313,17 @@ Runner add_reproduce(CLI::App& app) {
         if (!found) return fail("--rows: '" + want + "' is not a row of --table " + args->table);
       }
       rows = chosen;
+    }
+    if (!args->add_rows.empty()) {
+      std::stringstream list(args->add_rows);
+      std::string variant;
+      while (std::getline(list, variant, ',')) {
+        if (auto known = dat::variant_config("cpu", variant); !known)
+          return fail("--add-rows: " + known.error().message);
+        for (const auto& r : rows)
+          if (r.variant == variant) return fail("--add-rows: " + variant + " is a row already");
+        rows.push_back({variant == "dat-spatial" ? "DAT (spatial)" : variant, variant});
+      }
     }
 
     const fs::path out = args->out;
@@ -441,13 +457,14 @@ Runner add_reproduce(CLI::App& app) {
                         static_cast<int>(runs.size())});
       }
     }
-    std::vector<std::string> table_runs;
+    std::vector<std::string> table_runs, learned_runs;
     for (const auto& row : rows) {
       std::string files;
       for (const auto& rf : runs) {
         if (rf.row == row.name) files += (files.empty() ? "" : ",") + rf.results.string();
       }
       table_runs.push_back(row.name + "=" + files);
+      if (!row.variant.empty()) learned_runs.push_back(row.name + "=" + files);
     }
     const std::string kind = args->table;
     for (const char* format : {"md", "latex", "csv"}) {
@@ -461,6 +478,17 @@ Runner add_reproduce(CLI::App& app) {
            argv,
            {},
            out / ("table." + std::string(format == std::string("latex") ? "tex" : format))});
+    }
+    // Where the tables compare learned agents (the baseline first): what the
+    // detector saw, SR after its first sight, the share of successes that
+    // lost the target, and each row minus the first with its standard error.
+    if ((kind == "sota" || kind == "robothor") && !learned_runs.empty()) {
+      std::vector<std::string> argv = {"table", "--kind", "sight", "--format", "md"};
+      for (const auto& r : learned_runs) {
+        argv.push_back("--run");
+        argv.push_back(r);
+      }
+      plan.push_back({"table sight", argv, {}, out / "sight.md"});
     }
 
     // The stages every row shares come before the first chain; the tables after the last.

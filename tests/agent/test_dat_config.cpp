@@ -66,6 +66,11 @@ TEST(DatConfig, TamsaAndStructureVariants) {
   EXPECT_EQ(variant_config("cpu", "partially-separated")->structure, Structure::PartiallySeparated);
   EXPECT_EQ(variant_config("cpu", "completely-separated")->structure,
             Structure::CompletelySeparated);
+  EXPECT_EQ(variant_config("cpu", "dat")->image_branch, ImageBranch::Attention);
+  auto spatial = variant_config("cpu", "dat-spatial");
+  ASSERT_TRUE(spatial.ok());
+  EXPECT_EQ(spatial->image_branch, ImageBranch::Spatial);
+  EXPECT_TRUE(spatial->associate && spatial->tomg && spatial->adaptive_fusion);
   auto bad = variant_config("cpu", "tamsa-a6");
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("tamsa-a5"), std::string::npos);  // lists what is accepted
@@ -125,6 +130,27 @@ TEST(DatConfig, TargetSetSizesTheCategoriesAndOldCheckpointsAreAi2thor) {
   EXPECT_NE(bad.error().message.find("unknown target_set 'mp3d' (expected ai2thor, robothor)"),
             std::string::npos)
       << bad.error().message;
+}
+
+// The image branch is saved; a checkpoint from before it reads the image by attention.
+TEST(DatConfig, ImageBranchRoundTripsAndOldCheckpointsUseAttention) {
+  auto c = variant_config("cpu", "dat-spatial");
+  ASSERT_TRUE(c.ok());
+  const auto text = config_to_text(*c);
+  EXPECT_NE(text.find("image_branch=spatial\n"), std::string::npos) << text;
+  auto back = config_from_text(text);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->image_branch, ImageBranch::Spatial);
+  std::string old = text;
+  old.erase(old.find("image_branch="), std::string("image_branch=spatial\n").size());
+  auto legacy = config_from_text(old);
+  ASSERT_TRUE(legacy.ok()) << legacy.error().message;
+  EXPECT_EQ(legacy->image_branch, ImageBranch::Attention);
+  std::string bad = text;
+  bad.replace(bad.find("image_branch=spatial"), 20, "image_branch=pixels");
+  auto refused = config_from_text(bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("image_branch"), std::string::npos);
 }
 
 TEST(DatConfig, ValidationNamesTheField) {

@@ -51,8 +51,12 @@ TEST(DatModel, ShapesInEveryVariant) {
     auto model = DatModel::create(c, 1);
     ASSERT_TRUE(model.ok()) << variant;
     const auto dims = model->dims();
-    const int search = c.associate ? 22 * c.object_embed + 22 * c.image_attention_out + 10
-                                   : c.baseline_image_channels * 49 + 22 * c.object_embed + 10;
+    // The attention branch gives image_attention_out per row; the spatial one
+    // and the baseline keep the 7 x 7 map of baseline_image_channels.
+    const int image = c.associate && c.image_branch == ImageBranch::Attention
+                          ? 22 * c.image_attention_out
+                          : c.baseline_image_channels * 49;
+    const int search = 22 * c.object_embed + image + 10;
     EXPECT_EQ(dims.search, search) << variant;
     EXPECT_EQ(dims.navigation, c.tomg ? c.nav_hidden : 0) << variant;
     EXPECT_EQ(dims.fusion, c.adaptive_fusion ? c.fusion_out : dims.search + dims.navigation)
@@ -78,8 +82,12 @@ TEST(DatModel, ARobothorModelHasThirteenRowsInEveryVariantAndSavesItsSet) {
     auto model = DatModel::create(c, 1);
     ASSERT_TRUE(model.ok()) << variant;
     model->reset(3);
-    const int search = c.associate ? 13 * c.object_embed + 13 * c.image_attention_out + 10
-                                   : c.baseline_image_channels * 49 + 13 * c.object_embed + 10;
+    // The attention branch gives image_attention_out per row; the spatial one
+    // and the baseline keep the 7 x 7 map of baseline_image_channels.
+    const int image = c.associate && c.image_branch == ImageBranch::Attention
+                          ? 13 * c.image_attention_out
+                          : c.baseline_image_channels * 49;
+    const int search = 13 * c.object_embed + image + 10;
     EXPECT_EQ(model->dims().search, search) << variant;
     std::vector<StepInput> inputs = make_inputs(c, 3);
     for (auto& in : inputs) {

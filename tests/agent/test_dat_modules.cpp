@@ -121,6 +121,46 @@ TEST(DatModules, SearchAssociationIsADistributionOverTheRows) {
   EXPECT_EQ(st.size(1), search->output_dim());
 }
 
+// The paper's image attention (eqs. 2-4) has no positions: shuffling the
+// image's cells leaves search thinking's output as it is. The spatial branch
+// keeps the layout: the same shuffle changes it. With the image keys zeroed the
+// attention is uniform, and the spatial branch gives the 1 x 1 convolution's
+// map itself.
+TEST(DatModules, OnlyTheSpatialImageBranchSeesWhereInTheImageThingsAre) {
+  StepBatch batch;
+  DatConfig c = small_config();
+  batch.image = torch::randn({2, c.image_channels, c.image_grid, c.image_grid});
+  batch.objects = torch::rand({2, kCategories22, c.object_dim()});
+  batch.previous_action = torch::zeros({2, kNumActions});
+  const auto one_hot = torch::one_hot(torch::tensor({3, 12}), kCategories22).to(torch::kFloat);
+  const auto cells = c.image_grid * c.image_grid;
+  const auto order = torch::randperm(cells, torch::TensorOptions().dtype(torch::kLong));
+  StepBatch shuffled = batch;
+  shuffled.image = batch.image.flatten(2).index_select(2, order).view_as(batch.image);
+  ASSERT_FALSE(torch::equal(shuffled.image, batch.image));
+  torch::NoGradGuard no_grad;
+  for (const ImageBranch branch : {ImageBranch::Attention, ImageBranch::Spatial}) {
+    c.image_branch = branch;
+    torch::manual_seed(5);
+    Search search(c);
+    search->eval();
+    const auto a = search->forward(batch, one_hot), b = search->forward(shuffled, one_hot);
+    ASSERT_EQ(a.size(1), search->output_dim());
+    if (branch == ImageBranch::Attention) {
+      EXPECT_TRUE(torch::allclose(a, b, 1e-4, 1e-5)) << (a - b).abs().max().item<float>();
+    } else {
+      EXPECT_GT((a - b).abs().max().item<float>(), 1e-3f);
+      EXPECT_EQ(a.size(1), kCategories22 * c.object_embed + c.baseline_image_channels * cells +
+                               c.action_embed);
+      search->image_k->weight.zero_();
+      const auto uniform = search->forward(batch, one_hot);
+      const auto map = torch::relu(search->spatial_image(batch.image)).flatten(1);
+      const auto image_part = uniform.narrow(1, kCategories22 * c.object_embed, map.size(1));
+      EXPECT_TRUE(torch::allclose(image_part, map, 1e-5, 1e-6));
+    }
+  }
+}
+
 // A checkpoint whose weights do not fit its config can only be written by hand
 // (with torch), so DatModel::load's refusal is tested here rather than in test_dat_model.
 TEST(DatModules, CheckpointWhoseWeightsDoNotFitItsConfigIsRefused) {

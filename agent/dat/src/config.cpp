@@ -87,6 +87,8 @@ const EnumNames<Aggregator> kAggregatorNames{{{Aggregator::AveragePool, "avgpool
                                               {Aggregator::Dynamic, "dynamic"}}};
 const EnumNames<TomgKeep> kKeepNames{
     {{TomgKeep::LatestInPath, "latest-in-path"}, {TomgKeep::NearestInSpace, "nearest-in-space"}}};
+const EnumNames<ImageBranch> kImageBranchNames{
+    {{ImageBranch::Attention, "attention"}, {ImageBranch::Spatial, "spatial"}}};
 const EnumNames<Structure> kStructureNames{
     {{Structure::Dual, "dual"},
      {Structure::PartiallySeparated, "partially-separated"},
@@ -127,6 +129,7 @@ const std::map<std::string, Field>& fields() {
       DATNAV_INT(association_hidden),
       DATNAV_INT(association_heads),
       DATNAV_FLOAT(association_confidence),
+      DATNAV_ENUM(image_branch, kImageBranchNames),
       DATNAV_INT(semantic_embed),
       DATNAV_INT(image_attention_hidden),
       DATNAV_INT(image_attention_heads),
@@ -195,7 +198,7 @@ Expected<DatConfig> preset_config(const std::string& preset) {
 }
 
 std::vector<std::string> variant_names() {
-  std::vector<std::string> names = {"dat"};
+  std::vector<std::string> names = {"dat", "dat-spatial"};
   for (int row = 1; row <= 9; ++row) names.push_back("ablation-" + std::to_string(row));
   for (const char* name :
        {"tamsa-avgpool", "tamsa-transformer", "tamsa-tcn", "tamsa-a1", "tamsa-a2", "tamsa-a3",
@@ -217,6 +220,10 @@ Expected<DatConfig> variant_config(const std::string& preset, const std::string&
     c.circle_padding = circle;
   };
   if (variant == "dat" || variant == "ablation-9" || variant == "tamsa-a5") return c;
+  if (variant == "dat-spatial") {  // DAT with the image's layout kept (ImageBranch::Spatial)
+    c.image_branch = ImageBranch::Spatial;
+    return c;
+  }
   if (variant.rfind("ablation-", 0) == 0) {
     int row = 0;
     if (!parse_int(variant.substr(9), row) || row < 1 || row > 9) {
@@ -287,10 +294,12 @@ Expected<DatConfig> config_from_text(const std::string& text) {
     seen.insert(key);
   }
   for (const auto& [name, field] : fields()) {
-    // image_size, target_set and detector came later: checkpoints written
-    // before them leave the image size unknown (0), have the ai2thor set and
-    // were trained with the oracle detector.
-    if (!seen.count(name) && name != "image_size" && name != "target_set" && name != "detector") {
+    // image_size, target_set, detector and image_branch came later:
+    // checkpoints written before them leave the image size unknown (0), have
+    // the ai2thor set, were trained with the oracle detector and read the
+    // image by attention.
+    if (!seen.count(name) && name != "image_size" && name != "target_set" && name != "detector" &&
+        name != "image_branch") {
       return make_error("config", "missing key '" + name + "'");
     }
   }

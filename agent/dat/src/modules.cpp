@@ -225,6 +225,12 @@ SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
   image_k = register_module(
       "image_k",
       nn::Linear(nn::LinearOptions(c.image_channels, c.image_attention_hidden).bias(false)));
+  if (c.image_branch == ImageBranch::Spatial) {
+    spatial_image = register_module(
+        "spatial_image",
+        nn::Conv2d(nn::Conv2dOptions(c.image_channels, c.baseline_image_channels, 1)));
+    return;
+  }
   image_v = register_module("image_v", nn::Linear(c.image_channels, c.image_attention_hidden));
   image_o = register_module("image_o", nn::Linear(c.image_attention_hidden, c.image_attention_out));
 }
@@ -235,7 +241,10 @@ int SearchImpl::output_dim() const {
     return config.baseline_image_channels * config.image_grid * config.image_grid + objects +
            config.action_embed;
   }
-  return objects + config.num_categories() * config.image_attention_out + config.action_embed;
+  const int image = config.image_branch == ImageBranch::Spatial
+                        ? config.baseline_image_channels * config.image_grid * config.image_grid
+                        : config.num_categories() * config.image_attention_out;
+  return objects + image + config.action_embed;
 }
 
 torch::Tensor SearchImpl::association(const StepBatch& batch, const torch::Tensor& target_one_hot) {
@@ -281,9 +290,19 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   const auto split = [&](const torch::Tensor& x) {
     return x.view({b, x.size(1), heads, head_dim}).transpose(1, 2);  // [B, NH, T, hd]
   };
-  const auto q = split(image_q(d)), k = split(image_k(cells)), v = split(image_v(cells));
+  const auto q = split(image_q(d)), k = split(image_k(cells));
   const auto attention =
       torch::softmax(q.matmul(k.transpose(2, 3)) / std::sqrt(static_cast<double>(hidden)), -1);
+  if (config.image_branch == ImageBranch::Spatial) {
+    // Each cell's share of the attention of every row and head ([B, grid^2]),
+    // scaled so that a uniform attention gives 1 everywhere.
+    const auto cells_n = static_cast<double>(cells.size(1));
+    const auto weight = attention.mean(1).sum(1) * (cells_n / config.num_categories());
+    const auto map = torch::relu(spatial_image(batch.image));  // [B, C', grid, grid]
+    const auto image_hat = map * weight.view({b, 1, map.size(2), map.size(3)});
+    return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
+  }
+  const auto v = split(image_v(cells));
   const auto image_hat =
       image_o(attention.matmul(v).transpose(1, 2).reshape({b, config.num_categories(), hidden}));
   return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);

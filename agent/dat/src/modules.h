@@ -86,6 +86,7 @@ struct SearchImpl : torch::nn::Module {
   torch::Tensor semantic;  // [22, semantic_embed]
   torch::nn::Linear image_q{nullptr}, image_k{nullptr}, image_v{nullptr}, image_o{nullptr};
   torch::nn::Conv2d baseline_image{nullptr};
+  torch::nn::Conv2d spatial_image{nullptr};  // ImageBranch::Spatial's 1 x 1 convolution
 };
 TORCH_MODULE(Search);
 

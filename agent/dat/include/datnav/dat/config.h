@@ -32,6 +32,19 @@ enum class TomgKeep {
   NearestInSpace,  // the L nodes nearest the current position (Euclidean in x, z)
 };
 
+// How search thinking reads the image map when Associate is on.
+enum class ImageBranch {
+  // The paper's eqs. 2-4: the grid x grid cells are the keys and values of an
+  // attention queried by the associated semantics; the output has no
+  // positions, so the map's layout is lost.
+  Attention,
+  // As the authors' DAT.py keeps it: the map through a 1 x 1 convolution
+  // (baseline_image_channels), flattened with its layout, each cell scaled by
+  // the attention eqs. 2-4 pay it (summed over rows and heads, normalised so
+  // that a uniform attention leaves the map as it is).
+  Spatial,
+};
+
 // The dual-thinking structure (paper appendix, structures table).
 enum class Structure {
   Dual,                // DAT: search and navigation thinking fused at every step
@@ -75,12 +88,13 @@ struct DatConfig {
   int association_hidden = 512;  // adaptive multi-head attention hidden size
   int association_heads = 8;
   float association_confidence = 0.6f;  // rows below this confidence are zeroed as keys
-  int semantic_embed = 64;              // object semantic embedding (query of the image attention)
-  int image_attention_hidden = 512;     // HD (paper eq. 3)
-  int image_attention_heads = 8;        // NH
-  int image_attention_out = 32;         // per-row output of W^O
-  int baseline_image_channels = 64;     // baseline: 1x1 conv of the image map, flattened
-  int action_embed = 10;                // previous-action embedding PA
+  ImageBranch image_branch = ImageBranch::Attention;  // checkpoints from before it: attention
+  int semantic_embed = 64;           // object semantic embedding (query of the image attention)
+  int image_attention_hidden = 512;  // HD (paper eq. 3)
+  int image_attention_heads = 8;     // NH
+  int image_attention_out = 32;      // per-row output of W^O
+  int baseline_image_channels = 64;  // baseline: 1x1 conv of the image map, flattened
+  int action_embed = 10;             // previous-action embedding PA
   float attention_dropout = 0.3f;
 
   // --- navigation thinking ---
