@@ -28,5 +28,4 @@ if(DATNAV_WITH_TORCH)
   target_sources(datnav_dat PRIVATE dat/src/cnn_encoder.cpp dat/src/encoder_training.cpp
                                     dat/src/torchscript_agent.cpp dat/src/detector_net.cpp
                                     dat/src/detector_training.cpp)
-  target_compile_definitions(datnav_dat PRIVATE DATNAV_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 endif()

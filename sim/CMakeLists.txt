@@ -69,3 +69,5 @@ target_sources(datnav_sim PRIVATE src/hdf5_file.cpp src/state_cache.cpp src/cach
                                   src/offline_export.cpp)
 target_link_libraries(datnav_sim PRIVATE PkgConfig::HDF5)
 target_compile_definitions(datnav_sim PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
+# Shipped models (find_model_file): the source tree's models/.
+target_compile_definitions(datnav_sim PRIVATE DATNAV_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -123,6 +123,7 @@ Runner add_eval(CLI::App& app) {
     config->shard_count = parsed->second;
     config->environment.render_config.height = config->environment.render_config.width;
     config->follow_agent_image_size = command->count("--size") == 0;
+    config->follow_agent_detector = command->count("--detector") == 0;
     config->render = !*no_render;
     config->progress = !*quiet;
     std::signal(SIGINT, on_interrupt);

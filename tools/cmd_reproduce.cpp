@@ -90,8 +90,10 @@ Budget budget_of(const std::string& name) {
 }
 
 struct ReproduceArgs {
-  std::string detector = "oracle";  // every stage's --detector
-  bool sample = false;              // test with --sample
+  // Every stage's --detector: the shipped learned detector of the table's
+  // target set (learned, or models/detector-robothor-cpu.pt for robothor).
+  std::string detector = "learned";
+  bool sample = false;  // test with --sample
   std::string table = "sota";
   int seeds = 3;
   std::string budget = "quick";
@@ -288,6 +290,13 @@ Runner add_reproduce(CLI::App& app) {
     if (args->table == "robothor") {  // RoboTHOR's apartments: 60 train, 15 val, 14 test
       if (command->count("--types") == 0) args->types = "apartment";
       if (command->count("--floorplans") == 0) args->floorplans = "1-89";
+      if (command->count("--detector") == 0) {  // apartments see RoboTHOR's 13 targets
+        auto shipped = find_model_file(kShippedRobothorDetector);
+        if (!shipped)
+          return fail("reproduce --table robothor: the shipped apartment detector: " +
+                      shipped.error().message + "; pass --detector");
+        args->detector = "learned:" + *shipped;
+      }
     }
     Budget budget = budget_of(args->budget);
     if (args->imitation_updates >= 0) budget.imitation_updates = args->imitation_updates;

@@ -260,7 +260,7 @@ Runner add_video(CLI::App& app) {
       ->capture_default_str();
   add_detector_option(*command, args->video.detector);
   add_sample_flag(*command, args->sample);
-  return [args]() {
+  return [args, command]() {
     const bool live = !args->agent.empty();
     auto detector = parse_detector_spec(args->video.detector);
     if (!detector) return fail(detector.error().message);
@@ -293,8 +293,13 @@ Runner add_video(CLI::App& app) {
       auto made = make_agent(args->agent, AgentOptions{.sample = args->sample});
       if (!made) return fail(made.error().message);
       if (const std::string trained = (*made)->detector(); !trained.empty()) {
-        if (auto same = check_same_detector(args->agent, trained, *detector); !same)
+        if (command->count("--detector") == 0) {  // without --detector: the agent's own
+          auto own = parse_detector_spec(trained);
+          if (!own) return fail(args->agent + ": records a bad detector: " + own.error().message);
+          args->video.detector = own->text();
+        } else if (auto same = check_same_detector(args->agent, trained, *detector); !same) {
           return fail(same.error().message);
+        }
       }
       auto world = open_world(folders->at(one[0].scene_id));
       if (!world) return fail(world.error().message);

@@ -26,10 +26,11 @@ void add_detector_option(CLI::App& command, std::string& spec) {
                   "Where the detector rows come from: oracle (exact boxes from the instance "
                   "mask), noisy[:miss=M,jitter=J,conf=C,fp=F] (the mask rule with misses, box "
                   "jitter, confidence noise and false positives; plain noisy: miss=0.2, "
-                  "jitter=0.1, conf=0.1, fp=0.02) or learned:FILE (a network from datnav "
-                  "train-detector, e.g. learned:models/detector-cpu.pt; its appearance "
-                  "embedding fills DAT's appearance values). A DAT checkpoint records its "
-                  "detector and is refused under another (docs/detector.md)")
+                  "jitter=0.1, conf=0.1, fp=0.02), learned (the shipped network, "
+                  "models/detector-cpu.pt) or learned:FILE (a network from datnav "
+                  "train-detector; its appearance embedding fills DAT's appearance values). A "
+                  "DAT checkpoint records its detector: eval and video run it with that one "
+                  "when --detector is not given, and refuse another (docs/detector.md)")
       ->capture_default_str();
 }
 

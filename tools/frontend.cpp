@@ -5,8 +5,8 @@
 //   datnav-core   every command that needs no LibTorch, loaded much faster.
 // A command goes to datnav-torch when it can need LibTorch: train,
 // reproduce (and submit reproduce), dat-init, train-encoder, any argument naming a dat: or
-// torchscript: agent or a learned: detector, --features (cache and its Slurm submission), and the
-// top-level --help (the full list of commands). `datnav version` is answered
+// torchscript: agent or a learned detector (learned, learned:FILE), --features (cache and its Slurm
+// submission), and the top-level --help (the full list of commands). `datnav version` is answered
 // here. Without a LibTorch build only datnav-core exists.
 //
 // $DATNAV_EXECUTABLE is set to this program for the back end, so that what it
@@ -43,7 +43,7 @@ bool needs_torch(int argc, char** argv) {
     if (const auto eq = arg.find('='); starts_with(arg, "--") && eq != std::string_view::npos)
       arg = arg.substr(eq + 1);
     if (starts_with(arg, "dat:") || starts_with(arg, "torchscript:") ||
-        starts_with(arg, "learned:"))
+        starts_with(arg, "learned:") || arg == "learned")
       return true;
   }
   return false;

@@ -263,7 +263,8 @@ Expected<std::pair<int, int>> parse_shard(const std::string& text) {
   return std::make_pair(i, n);
 }
 
-Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<bool>* stop) {
+Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bool>* stop) {
+  RunConfig config = given;  // the agent's detector may replace the run's (follow_agent_detector)
   if (config.workers < 1 || config.workers > 256)
     return make_error("--workers", "must be in 1..256");
   if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
@@ -271,8 +272,14 @@ Expected<RunSummary> run_evaluation(const RunConfig& config, const std::atomic<b
   auto agent_check = make_agent(config.agent, agent_options);
   if (!agent_check) return agent_check.error();
   if (const std::string trained = (*agent_check)->detector(); !trained.empty() && config.render) {
-    auto same = check_same_detector(config.agent, trained, detector_spec_of(config.environment));
-    if (!same) return same.error();
+    if (config.follow_agent_detector) {
+      auto spec = parse_detector_spec(trained);
+      if (!spec) return make_error(config.agent, "records a bad detector: " + spec.error().message);
+      apply_detector_spec(*spec, config.environment);
+    } else {
+      auto same = check_same_detector(config.agent, trained, detector_spec_of(config.environment));
+      if (!same) return same.error();
+    }
   }
   int image_side = config.environment.render_config.width;
   if (const int trained = (*agent_check)->image_size(); config.render && trained > 0) {

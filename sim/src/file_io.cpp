@@ -5,9 +5,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <vector>
 
 namespace datnav {
 namespace {
@@ -126,6 +130,36 @@ Expected<bool> AppendFile::close() {
   fd_ = -1;
   if (err != 0) return make_error(path_, "close failed: " + describe_errno(err));
   return true;
+}
+
+Expected<std::string> find_model_file(const std::string& name) {
+  if (name.empty() || name.find('/') != std::string::npos || name.find("..") != std::string::npos) {
+    return make_error("", "bad built-in model name '" + name + "' (a file stem, e.g. encoder-cpu)");
+  }
+  std::vector<std::string> folders;
+  if (const char* env = std::getenv("DATNAV_MODELS"); env != nullptr) {
+    std::string list = env;
+    std::size_t start = 0;
+    while (start <= list.size()) {
+      const auto end = std::min(list.find(':', start), list.size());
+      if (end > start) folders.push_back(list.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+#ifdef DATNAV_MODELS_DIR
+  folders.emplace_back(DATNAV_MODELS_DIR);
+#endif
+  folders.emplace_back("models");
+  folders.emplace_back("../models");
+  std::string tried;
+  for (const auto& folder : folders) {
+    const auto path = std::filesystem::path(folder) / (name + ".pt");
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(path, ec)) return path.string();
+    tried += (tried.empty() ? "" : ", ") + folder;
+  }
+  return make_error("", "built-in model '" + name + ".pt' not found (looked in $DATNAV_MODELS, " +
+                            "then " + tried + ")");
 }
 
 }  // namespace datnav

@@ -8,8 +8,10 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
+#include "datnav/sim/file_io.h"
 #include "datnav/sim/pixel_visibility.h"
 
 namespace datnav {
@@ -140,14 +142,40 @@ PixelDetectorFactory& factory_slot() {
   return factory;
 }
 
+// The bytes of a file; nullopt when it cannot be read.
+std::optional<std::string> file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::stringstream bytes;
+  bytes << in.rdbuf();
+  return bytes.str();
+}
+
 }  // namespace
+
+Expected<std::string> shipped_detector_file() {
+  auto file = find_model_file(kShippedDetector);
+  if (!file)
+    return make_error("--detector learned", "the shipped detector: " + file.error().message);
+  return file;
+}
+
+bool is_shipped_detector(const std::string& file) {
+  auto shipped = shipped_detector_file();
+  if (!shipped) return false;
+  std::error_code ec;
+  if (std::filesystem::file_size(file, ec) != std::filesystem::file_size(*shipped, ec) || ec)
+    return false;
+  const auto a = file_bytes(file), b = file_bytes(*shipped);
+  return a && b && *a == *b;
+}
 
 std::string DetectorSpec::text() const {
   switch (kind) {
     case Kind::Oracle:
       return "oracle";
     case Kind::Learned:
-      return "learned:" + file;
+      return is_shipped_detector(file) ? "learned" : "learned:" + file;
     case Kind::Noisy:
       break;
   }
@@ -160,9 +188,17 @@ std::string DetectorSpec::text() const {
 Expected<DetectorSpec> parse_detector_spec(const std::string& text) {
   const std::string where = "--detector \"" + text + "\"";
   const std::string accepted =
-      "expected oracle, noisy[:miss=M,jitter=J,conf=C,fp=F] (each 0..1) or learned:FILE";
+      "expected oracle, noisy[:miss=M,jitter=J,conf=C,fp=F] (each 0..1), learned (the shipped "
+      "models/detector-cpu.pt) or learned:FILE";
   DetectorSpec spec;
   if (text == "oracle") return spec;
+  if (text == "learned") {
+    auto file = shipped_detector_file();
+    if (!file) return make_error(where, file.error().message + "; or pass learned:FILE");
+    spec.kind = DetectorSpec::Kind::Learned;
+    spec.file = *file;
+    return spec;
+  }
   if (text.rfind("learned:", 0) == 0) {
     spec.kind = DetectorSpec::Kind::Learned;
     spec.file = text.substr(8);
@@ -213,16 +249,12 @@ Expected<bool> check_same_detector(const std::string& who, const std::string& tr
   bool same = want->kind == run.kind;
   if (same && run.kind == DetectorSpec::Kind::Noisy) same = want->text() == run.text();
   if (same && run.kind == DetectorSpec::Kind::Learned) {
-    std::ifstream a(want->file, std::ios::binary), b(run.file, std::ios::binary);
-    if (a && b) {
-      std::stringstream ta, tb;
-      ta << a.rdbuf();
-      tb << b.rdbuf();
-      same = ta.str() == tb.str();
-    } else {
+    const auto a = file_bytes(want->file), b = file_bytes(run.file);
+    if (a && b)
+      same = *a == *b;
+    else
       same = std::filesystem::path(want->file).filename() ==
              std::filesystem::path(run.file).filename();
-    }
   }
   if (!same)
     return make_error(who, "was trained with --detector " + want->text() + " but the run uses " +

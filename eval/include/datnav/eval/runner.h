@@ -39,6 +39,10 @@ struct RunConfig {
   // DAT checkpoint) is run at that size when this is set, and refused at any
   // other size when it is not.
   bool follow_agent_image_size = false;
+  // A learned agent that records its detector (DAT checkpoints) runs with it,
+  // instead of environment's, when set (eval without --detector); when not
+  // set, a different one is refused.
+  bool follow_agent_detector = false;
   ProtocolConfig protocol;
   bool progress = true;  // progress bar on stderr
   // Learned agents sample their actions (--sample) instead of taking the

@@ -60,4 +60,11 @@ class AppendFile {
   std::string path_;
 };
 
+// Where a shipped model NAME.pt is looked up, first hit wins: every folder of
+// the environment variable DATNAV_MODELS (':'-separated), then the source
+// tree's models/ (compiled in), then models/ and ../models/ under the working
+// directory. Fails naming every folder it tried. ("builtin:NAME" image
+// encoders, the shipped detector of --detector learned.)
+Expected<std::string> find_model_file(const std::string& name);
+
 }  // namespace datnav

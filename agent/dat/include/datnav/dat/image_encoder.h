@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "datnav/sim/expected.h"
+#include "datnav/sim/file_io.h"
 
 namespace datnav::dat {
 
@@ -67,10 +68,7 @@ bool is_image_encoder_spec(const std::string& spec);
 // Side of the square image a "torchscript:" encoder receives, pixels.
 inline constexpr int kTorchScriptEncoderSize = 224;
 
-// Where "builtin:NAME" looks for NAME.pt, first hit wins: every folder of the
-// environment variable DATNAV_MODELS (':'-separated), then the source tree's
-// models/ (compiled in), then models/ and ../models/ under the working
-// directory. Fails naming every folder it tried.
-Expected<std::string> find_model_file(const std::string& name);
+// "builtin:NAME" is NAME.pt found by find_model_file() (datnav/sim/file_io.h).
+using datnav::find_model_file;
 
 }  // namespace datnav::dat
