@@ -291,11 +291,11 @@ Runner add_reproduce(CLI::App& app) {
       if (command->count("--types") == 0) args->types = "apartment";
       if (command->count("--floorplans") == 0) args->floorplans = "1-89";
       if (command->count("--detector") == 0) {  // apartments see RoboTHOR's 13 targets
-        auto shipped = find_model_file(kShippedRobothorDetector);
-        if (!shipped)
-          return fail("reproduce --table robothor: the shipped apartment detector: " +
-                      shipped.error().message + "; pass --detector");
-        args->detector = "learned:" + *shipped;
+        const std::string spec = std::string("learned:builtin:") + kShippedRobothorDetector;
+        if (auto shipped = parse_detector_spec(spec); !shipped)
+          return fail("reproduce --table robothor: " + shipped.error().message +
+                      "; pass --detector");
+        args->detector = spec;
       }
     }
     Budget budget = budget_of(args->budget);

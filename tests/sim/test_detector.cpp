@@ -213,11 +213,51 @@ TEST(DetectorSpec, ParsesEveryForm) {
   ASSERT_TRUE(again);
   EXPECT_EQ(again->text(), some->text());
 
-  auto learned = parse_detector_spec("learned:models/detector-cpu.pt");
+  auto learned = parse_detector_spec("learned:runs/det/detector.pt");
   ASSERT_TRUE(learned) << learned.error().message;
   EXPECT_EQ(learned->kind, DetectorSpec::Kind::Learned);
-  EXPECT_EQ(learned->file, "models/detector-cpu.pt");
-  EXPECT_EQ(learned->text(), "learned:models/detector-cpu.pt");
+  EXPECT_EQ(learned->file, "runs/det/detector.pt");
+  EXPECT_EQ(learned->text(), "learned:runs/det/detector.pt");
+}
+
+// "learned" is the shipped models/detector-cpu.pt; any file with its bytes is
+// recorded as "learned", so checkpoints and run ids hold no machine's paths.
+TEST(DetectorSpec, LearnedNamesTheShippedDetectorWhereverItsBytesLie) {
+  auto shipped = parse_detector_spec("learned");
+  ASSERT_TRUE(shipped) << shipped.error().message;
+  EXPECT_EQ(shipped->kind, DetectorSpec::Kind::Learned);
+  EXPECT_EQ(std::filesystem::path(shipped->file).filename(), "detector-cpu.pt");
+  EXPECT_TRUE(std::filesystem::is_regular_file(shipped->file));
+  EXPECT_EQ(shipped->text(), "learned");
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("datnav_shipped_detector_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto copy = dir / "copy.pt", changed = dir / "detector-cpu.pt";
+  std::filesystem::copy_file(shipped->file, copy);
+  std::filesystem::copy_file(shipped->file, changed);
+  std::fstream(changed, std::ios::in | std::ios::out | std::ios::binary).put('X');
+  EXPECT_EQ(shipped_detector_name(copy.string()), kShippedDetector);
+  EXPECT_EQ(shipped_detector_name(changed.string()), "");
+  EXPECT_EQ(shipped_detector_name((dir / "missing.pt").string()), "");
+  // The apartments' shipped detector by its builtin name.
+  auto robothor = parse_detector_spec("learned:builtin:detector-robothor-cpu");
+  ASSERT_TRUE(robothor) << robothor.error().message;
+  EXPECT_EQ(robothor->text(), "learned:builtin:detector-robothor-cpu");
+  EXPECT_EQ(shipped_detector_name(robothor->file), kShippedRobothorDetector);
+  auto unknown = parse_detector_spec("learned:builtin:no-such-detector");
+  ASSERT_FALSE(unknown);
+  EXPECT_NE(unknown.error().message.find("no-such-detector.pt' not found"), std::string::npos)
+      << unknown.error().message;
+  EXPECT_EQ(parse_detector_spec("learned:" + copy.string())->text(), "learned");
+  EXPECT_EQ(parse_detector_spec("learned:" + changed.string())->text(),
+            "learned:" + changed.string());
+  // A checkpoint that records "learned" runs with the copy, not with a file
+  // that only shares the name.
+  EXPECT_TRUE(
+      check_same_detector("m.pt", "learned", *parse_detector_spec("learned:" + copy.string())));
+  EXPECT_FALSE(
+      check_same_detector("m.pt", "learned", *parse_detector_spec("learned:" + changed.string())));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(DetectorSpec, BadSpecsGiveOneLineNamingTheProblem) {

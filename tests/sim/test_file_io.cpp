@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include "test_files.h"
 
@@ -93,6 +95,29 @@ TEST(FileIo, DiskFullIsSaidInWords) {
   EXPECT_NE(describe_errno(ENOSPC).find("disk full"), std::string::npos);
   EXPECT_NE(describe_errno(EFBIG).find("disk full"), std::string::npos);
   EXPECT_EQ(describe_errno(ENOENT).find("disk full"), std::string::npos);
+}
+
+// Shipped models: $DATNAV_MODELS first (':'-separated, empty entries
+// skipped), then the source tree's models/; names with a path are refused.
+TEST(FileIo, FindModelFileLooksInDatnavModelsFirst) {
+  const auto dir = testing::temp_folder();
+  std::ofstream(dir / "detector-cpu.pt") << "not the shipped one";
+  ASSERT_EQ(setenv("DATNAV_MODELS", ("::/nonexistent:" + dir.string()).c_str(), 1), 0);
+  auto found = find_model_file("detector-cpu");
+  ASSERT_TRUE(found) << found.error().message;
+  EXPECT_EQ(std::filesystem::path(*found), dir / "detector-cpu.pt");
+  unsetenv("DATNAV_MODELS");
+  auto source = find_model_file("detector-cpu");
+  ASSERT_TRUE(source) << source.error().message;
+  EXPECT_EQ(std::filesystem::path(*source),
+            std::filesystem::path(DATNAV_SOURCE_DIR) / "models" / "detector-cpu.pt");
+  auto missing = find_model_file("no-such-model");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("no-such-model.pt' not found"), std::string::npos)
+      << missing.error().message;
+  EXPECT_FALSE(find_model_file("../etc/passwd"));
+  EXPECT_FALSE(find_model_file(""));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

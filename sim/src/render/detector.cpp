@@ -153,29 +153,37 @@ std::optional<std::string> file_bytes(const std::string& path) {
 
 }  // namespace
 
-Expected<std::string> shipped_detector_file() {
-  auto file = find_model_file(kShippedDetector);
+Expected<std::string> shipped_detector_file(const std::string& name) {
+  auto file = find_model_file(name);
   if (!file)
     return make_error("--detector learned", "the shipped detector: " + file.error().message);
   return file;
 }
 
-bool is_shipped_detector(const std::string& file) {
-  auto shipped = shipped_detector_file();
-  if (!shipped) return false;
+std::string shipped_detector_name(const std::string& file) {
   std::error_code ec;
-  if (std::filesystem::file_size(file, ec) != std::filesystem::file_size(*shipped, ec) || ec)
-    return false;
-  const auto a = file_bytes(file), b = file_bytes(*shipped);
-  return a && b && *a == *b;
+  const auto size = std::filesystem::file_size(file, ec);
+  if (ec) return {};
+  std::optional<std::string> bytes;
+  for (const char* name : {kShippedDetector, kShippedRobothorDetector}) {
+    auto shipped = find_model_file(name);
+    if (!shipped || std::filesystem::file_size(*shipped, ec) != size || ec) continue;
+    if (!bytes) bytes = file_bytes(file);
+    const auto theirs = file_bytes(*shipped);
+    if (bytes && theirs && *bytes == *theirs) return name;
+  }
+  return {};
 }
 
 std::string DetectorSpec::text() const {
   switch (kind) {
     case Kind::Oracle:
       return "oracle";
-    case Kind::Learned:
-      return is_shipped_detector(file) ? "learned" : "learned:" + file;
+    case Kind::Learned: {
+      const std::string shipped = shipped_detector_name(file);
+      if (shipped == kShippedDetector) return "learned";
+      return "learned:" + (shipped.empty() ? file : "builtin:" + shipped);
+    }
     case Kind::Noisy:
       break;
   }
@@ -189,12 +197,19 @@ Expected<DetectorSpec> parse_detector_spec(const std::string& text) {
   const std::string where = "--detector \"" + text + "\"";
   const std::string accepted =
       "expected oracle, noisy[:miss=M,jitter=J,conf=C,fp=F] (each 0..1), learned (the shipped "
-      "models/detector-cpu.pt) or learned:FILE";
+      "models/detector-cpu.pt), learned:builtin:NAME (models/NAME.pt) or learned:FILE";
   DetectorSpec spec;
   if (text == "oracle") return spec;
   if (text == "learned") {
     auto file = shipped_detector_file();
     if (!file) return make_error(where, file.error().message + "; or pass learned:FILE");
+    spec.kind = DetectorSpec::Kind::Learned;
+    spec.file = *file;
+    return spec;
+  }
+  if (text.rfind("learned:builtin:", 0) == 0) {
+    auto file = shipped_detector_file(text.substr(16));
+    if (!file) return make_error(where, file.error().message);
     spec.kind = DetectorSpec::Kind::Learned;
     spec.file = *file;
     return spec;

@@ -95,24 +95,27 @@ class Detector {
 //                                  omitted keys take the noisy defaults below)
 //   "learned:FILE"                 a detection network trained by `datnav train-detector`
 //                                  (LibTorch builds; FILE a detector checkpoint)
+//   "learned"                      the shipped one, models/detector-cpu.pt
+//   "learned:builtin:NAME"         the shipped models/NAME.pt
 struct DetectorSpec {
   enum class Kind { Oracle, Noisy, Learned };
   Kind kind = Kind::Oracle;
   DetectorConfig noise;  // Noisy: the noise fields; Oracle: all zero
   std::string file;      // Learned: the checkpoint
   // The canonical text ("oracle", "noisy:miss=0.2,jitter=0.1,conf=0.1,fp=0.02",
-  // "learned:FILE", or "learned" for a file with the shipped detector's bytes,
-  // wherever it lies): what checkpoints and run identities record.
+  // "learned:FILE"; for a file with the bytes of a shipped detector, wherever
+  // it lies, "learned" (models/detector-cpu.pt) or "learned:builtin:NAME"):
+  // what checkpoints and run identities record.
   std::string text() const;
 };
-// The shipped detector: models/detector-cpu.pt, found by find_model_file()
-// (file_io.h). "--detector learned" names it.
+// The shipped detectors, found by find_model_file() (file_io.h): the rooms'
+// (ai2thor target set; "--detector learned") and the apartments' (robothor;
+// "--detector learned:builtin:detector-robothor-cpu").
 inline constexpr const char* kShippedDetector = "detector-cpu";
-// The one for apartments (the robothor target set): models/detector-robothor-cpu.pt.
 inline constexpr const char* kShippedRobothorDetector = "detector-robothor-cpu";
-Expected<std::string> shipped_detector_file();
-// Whether `file` holds the shipped detector's bytes.
-bool is_shipped_detector(const std::string& file);
+Expected<std::string> shipped_detector_file(const std::string& name = kShippedDetector);
+// The name of the shipped detector whose bytes `file` holds; "" for none.
+std::string shipped_detector_name(const std::string& file);
 // The noisy detector's defaults (a plain "noisy").
 inline constexpr float kNoisyMiss = 0.2f, kNoisyJitter = 0.1f, kNoisyConfidence = 0.1f,
                        kNoisyFalsePositive = 0.02f;
