@@ -89,7 +89,8 @@ Runner add_show(CLI::App& app) {
       "agents on one episode");
   struct Args {
     std::string results, scenes, episode, compare, out, pick = "failures", seen = "detector";
-    std::string device = "auto";
+    std::string device = "auto", detector;
+    int render_size = 300;
     int episodes = 0;
     int columns = 0;
     std::uint64_t seed = 0;
@@ -126,7 +127,22 @@ Runner add_show(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--device", args->device, "EGL device: auto, cpu, N or cuda:N")
       ->capture_default_str();
+  command->add_option(
+      "--detector", args->detector,
+      "With --episode: also draw, beside the map, what this detector saw (the run's: oracle, "
+      "noisy[:...], learned or learned:FILE): the first-person views at its first sight of the "
+      "target and after the last action, with its boxes and confidences, replayed as eval ran "
+      "the episode");
+  command
+      ->add_option("--render-size", args->render_size,
+                   "With --detector: the side the eval run rendered at, pixels")
+      ->check(CLI::Range(16, 2048))
+      ->capture_default_str();
   return [args]() {
+    if (!args->detector.empty() && args->episode.empty())
+      return fail("show: --detector needs --episode ID");
+    if (!args->detector.empty() && !args->compare.empty())
+      return fail("show: --detector and --compare do not go together");
     if (args->episode.empty() && args->episodes == 0)
       return fail("show: give --episode ID or --episodes N");
     if (!args->compare.empty() && args->episode.empty())
@@ -146,10 +162,12 @@ Runner add_show(CLI::App& app) {
     style.pixels_per_metre =
         args->pixels_per_metre > 0 ? args->pixels_per_metre : (args->episodes > 0 ? 50 : 100);
     std::map<std::string, LoadedScene> loaded;
+    std::string scene_path;  // of the last scene loaded
     auto scene_of = [&](const EpisodeRecord& r) -> Expected<LoadedScene*> {
       if (auto it = loaded.find(r.scene_id); it != loaded.end()) return &it->second;
       auto folder = scene_folder_of(*folders, args->scenes, r.scene_id, args->results);
       if (!folder) return folder.error();
+      scene_path = *folder;
       auto world = open_world(*folder);
       if (!world) return world.error();
       auto map = render_base_map(**world, style.pixels_per_metre, style.device);
@@ -181,8 +199,15 @@ Runner add_show(CLI::App& app) {
                   << "\n";
         picture = std::move(figure->picture);
       } else {
+        std::vector<Picture> views;
+        if (!args->detector.empty()) {
+          auto seen_views = detector_views(*(*scene)->world, scene_path, **record, args->detector,
+                                           args->render_size, style, args->results);
+          if (!seen_views) return fail(seen_views.error().message);
+          views = std::move(seen_views).value();
+        }
         auto figure =
-            draw_trajectory(*(*scene)->world, (*scene)->map, **record, style, args->results);
+            draw_trajectory(*(*scene)->world, (*scene)->map, **record, style, args->results, views);
         if (!figure) return fail(figure.error().message);
         picture = std::move(figure->picture);
       }

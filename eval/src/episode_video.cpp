@@ -177,24 +177,7 @@ class FrameComposer {
       cv::Mat view;
       cv::resize(rgb, view, cv::Size(size_, size_), 0, 0, cv::INTER_LINEAR);
       const double sx = double(size_) / obs.width, sy = double(size_) / obs.height;
-      const TargetSet& targets = world_.scene->targets();
-      for (int c = 0; c < static_cast<int>(obs.detections.size()) && c < targets.size(); ++c) {
-        const Detection& d = obs.detections[c];
-        if (!d.present) continue;
-        const bool is_target = c == target;
-        const cv::Scalar colour = is_target ? cv::Scalar(255, 40, 40) : cv::Scalar(255, 220, 0);
-        const cv::Point a(int(d.box[0] * sx), int(d.box[1] * sy));
-        const cv::Point b(int(d.box[2] * sx) - 1, int(d.box[3] * sy) - 1);
-        cv::rectangle(view, a, b, colour, is_target ? strokes_.line : strokes_.thin, cv::LINE_AA);
-        char label[64];
-        std::snprintf(label, sizeof label, "%s %.2f", std::string(targets[c]).c_str(),
-                      d.confidence);
-        const cv::Point text(a.x + 2, std::max(a.y - 3, strokes_.text_height - 4));
-        cv::putText(view, label, text, cv::FONT_HERSHEY_SIMPLEX, strokes_.font * 0.8,
-                    cv::Scalar(0, 0, 0), strokes_.font_thickness + 2, cv::LINE_AA);
-        cv::putText(view, label, text, cv::FONT_HERSHEY_SIMPLEX, strokes_.font * 0.8, colour,
-                    strokes_.font_thickness, cv::LINE_AA);
-      }
+      draw_detections(view, obs.detections, sx, sy, world_.scene->targets(), target, strokes_);
       paste(frame, view, 0, 0);
     }
     cv::Mat map = base_.clone();

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "datnav/eval/trajectory_figure.h"
+#include "datnav/sim/categories.h"
+#include "datnav/sim/detector.h"
 
 namespace datnav::figure {
 
@@ -68,5 +70,11 @@ cv::Mat legend_strip(int width, const Strokes& s, bool compare);
 
 // A white canvas with `rgb` pasted at (x, y).
 void paste(cv::Mat& canvas, const cv::Mat& rgb, int x, int y);
+
+// A first-person view with the detector's rows: each present row's box
+// (scaled by sx, sy from the rendered pixels to the view's), labelled with its
+// category and confidence; the target's row red and thicker, the others yellow.
+void draw_detections(cv::Mat& view, const Detections& rows, double sx, double sy,
+                     const TargetSet& targets, int target, const Strokes& s);
 
 }  // namespace datnav::figure

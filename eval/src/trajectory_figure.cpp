@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "datnav/agent/agent.h"
+#include "datnav/sim/categories.h"
+#include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/image_codec.h"
 #include "datnav/sim/renderer.h"
@@ -268,6 +270,26 @@ cv::Mat legend_strip(int width, const Strokes& s, bool compare) {
   return strip;
 }
 
+void draw_detections(cv::Mat& view, const Detections& rows, double sx, double sy,
+                     const TargetSet& targets, int target, const Strokes& s) {
+  for (int c = 0; c < static_cast<int>(rows.size()) && c < targets.size(); ++c) {
+    const Detection& d = rows[c];
+    if (!d.present) continue;
+    const bool is_target = c == target;
+    const cv::Scalar colour = is_target ? cv::Scalar(255, 40, 40) : cv::Scalar(255, 220, 0);
+    const cv::Point a(int(d.box[0] * sx), int(d.box[1] * sy));
+    const cv::Point b(int(d.box[2] * sx) - 1, int(d.box[3] * sy) - 1);
+    cv::rectangle(view, a, b, colour, is_target ? s.line : s.thin, cv::LINE_AA);
+    char label[64];
+    std::snprintf(label, sizeof label, "%s %.2f", std::string(targets[c]).c_str(), d.confidence);
+    const cv::Point text(a.x + 2, std::max(a.y - 3, s.text_height - 4));
+    cv::putText(view, label, text, cv::FONT_HERSHEY_SIMPLEX, s.font * 0.8, cv::Scalar(0, 0, 0),
+                s.font_thickness + 2, cv::LINE_AA);
+    cv::putText(view, label, text, cv::FONT_HERSHEY_SIMPLEX, s.font * 0.8, colour, s.font_thickness,
+                cv::LINE_AA);
+  }
+}
+
 void paste(cv::Mat& canvas, const cv::Mat& rgb, int x, int y) {
   const cv::Rect r = cv::Rect(x, y, rgb.cols, rgb.rows) & cv::Rect(0, 0, canvas.cols, canvas.rows);
   if (r.empty()) return;
@@ -458,7 +480,8 @@ Expected<BaseMap> render_base_map(const World& world, float pixels_per_metre,
 
 Expected<TrajectoryFigure> draw_trajectory(const World& world, const BaseMap& map,
                                            const EpisodeRecord& record, const FigureStyle& style,
-                                           const std::string& where) {
+                                           const std::string& where,
+                                           const std::vector<Picture>& beside) {
   auto path = episode_path(world, record, where);
   if (!path) return path.error();
   const Strokes s = strokes_for(1.0f / map.metres_per_pixel);
@@ -466,7 +489,64 @@ Expected<TrajectoryFigure> draw_trajectory(const World& world, const BaseMap& ma
   const MapPlacement at{&map, {0, 0}};
   draw_scene_marks(image, at, world, record.object_category, path->goal, s);
   draw_path(image, at, world, drawing_of(*path, record, style.seen), s);
-  return assemble(image, map, {}, caption_lines(record, style.seen), style, false);
+  std::vector<cv::Mat> panels;
+  for (const Picture& p : beside) panels.push_back(to_mat(p));
+  return assemble(image, map, panels, caption_lines(record, style.seen), style, false);
+}
+
+Expected<std::vector<Picture>> detector_views(const World& world, const std::string& scene_path,
+                                              const EpisodeRecord& record,
+                                              const std::string& detector, int render_size,
+                                              const FigureStyle& style, const std::string& where) {
+  auto spec = parse_detector_spec(detector);
+  if (!spec) return spec.error();
+  auto path = episode_path(world, record, where);
+  if (!path) return path.error();
+  EnvironmentConfig config;
+  config.render_config.width = config.render_config.height = render_size;
+  config.render_config.egl.device = style.device;
+  config.detector.seed = record.seed;
+  apply_detector_spec(*spec, config);
+  auto env = open_live_environment(scene_path, WorldOptions{}, config);
+  if (!env) return env.error();
+  const TargetSet& targets = world.scene->targets();
+  const auto target = targets.index(record.object_category);
+  if (!target)
+    return make_error(where,
+                      record.object_category + " is not a target of " + std::string(targets.name));
+  const int target_row = *target;
+  const Strokes label = strokes_for(100.0f);
+  std::vector<Picture> views;
+  auto add_view = [&](const Observation& obs, const std::string& text) {
+    cv::Mat rgb(obs.height, obs.width, CV_8UC3, const_cast<std::uint8_t*>(obs.rgb->data()));
+    cv::Mat view;
+    cv::resize(rgb, view, cv::Size(style.view_size, style.view_size), 0, 0, cv::INTER_LINEAR);
+    draw_detections(view, obs.detections, double(style.view_size) / obs.width,
+                    double(style.view_size) / obs.height, targets, target_row, label);
+    cv::Mat panel(view.rows + label.text_height, std::max(view.cols, text_width(text, label)),
+                  CV_8UC3, cv::Scalar(255, 255, 255));
+    paste(panel, view, 0, label.text_height);
+    draw_text_lines(panel, {0, 0}, {text}, label);
+    views.push_back(to_picture(panel));
+  };
+  // Replayed as datnav eval ran it: the same start, actions and frame key.
+  const Observation* obs =
+      &(*env)->reset(path->poses[0], *target, episode_frame_key(record.seed, record.episode_id));
+  const std::string name = spec->text();
+  bool seen = (*env)->truth().detector_sees;
+  if (seen) add_view(*obs, "first sight (" + name + "): start");
+  const int steps = static_cast<int>(path->actions.size());
+  for (int step = 0; step < steps; ++step) {
+    obs = &(*env)->step(path->actions[step]);
+    if (!seen && (*env)->truth().detector_sees) {
+      seen = true;
+      add_view(*obs, "first sight (" + name + "): step " + std::to_string(step + 1));
+    }
+  }
+  if (!seen) views.clear();
+  add_view(*obs, std::string(seen ? "" : "never seen by " + name + "; ") + "after step " +
+                     std::to_string(steps) + (record.success ? " (success)" : " (failure)"));
+  return views;
 }
 
 Expected<TrajectoryFigure> draw_comparison(const World& world, const BaseMap& map,

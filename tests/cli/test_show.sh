@@ -50,6 +50,16 @@ print(k if k or len(x) == len(y) else min(len(x), len(y)) + 1)' \
 "$DATNAV" show "$work/random.jsonl" --scenes "$work/lib" --episodes 4 --pick random --seed 3 \
   --out "$work/sheet.png" >"$work/sheet.out" && png "$work/sheet.png" &&
   grep -q "^4 episodes" "$work/sheet.out" && ok || bad "contact sheet"
+# What the detector saw: views beside the map make the figure wider.
+width() { python3 -c 'import struct, sys; print(struct.unpack(">I", open(sys.argv[1], "rb").read()[16:20])[0])' "$1"; }
+"$DATNAV" show "$work/oracle.jsonl" --scenes "$work/lib" --episode "$success" --out "$work/plain.png" \
+  >/dev/null || bad "show without --detector"
+"$DATNAV" show "$work/oracle.jsonl" --scenes "$work/lib" --episode "$success" --detector oracle \
+  --render-size 64 --out "$work/det.png" >/dev/null && png "$work/det.png" &&
+  [ "$(width "$work/det.png")" -gt "$(width "$work/plain.png")" ] && ok || bad "show --detector oracle"
+"$DATNAV" show "$work/oracle.jsonl" --scenes "$work/lib" --episode "$success" \
+  --detector noisy:miss=1,fp=0 --render-size 64 --out "$work/never.png" >/dev/null &&
+  png "$work/never.png" && ok || bad "show --detector that never sees"
 # Deterministic: the same command gives the same bytes.
 "$DATNAV" show "$work/random.jsonl" --scenes "$work/lib" --episode "$failure" --out "$work/f2.png" \
   >/dev/null && cmp -s "$work/f.png" "$work/f2.png" && ok || bad "show is not deterministic"
@@ -135,6 +145,10 @@ expect_fail "video live unknown episode" "has no episode" "$DATNAV" video --scen
   --episodes "$work/e.json.gz" --agent oracle --episode nope --out "$work/outdir/x.mp4"
 expect_fail "video live bad agent" "walker" "$DATNAV" video --scenes "$work/lib" \
   --episodes "$work/e.json.gz" --agent walker --episode "$success" --out "$work/outdir/x.mp4"
+expect_fail "show --detector on a sheet" "--detector needs --episode" "$DATNAV" show \
+  "$work/random.jsonl" --scenes "$work/lib" --episodes 2 --detector oracle --out "$work/outdir/x.png"
+expect_fail "show bad --detector" '--detector "perfect"' "$DATNAV" show "$work/random.jsonl" \
+  --scenes "$work/lib" --episode "$failure" --detector perfect --out "$work/outdir/x.png"
 no_leftovers "video"
 
 finish show/video

@@ -105,9 +105,22 @@ struct TrajectoryFigure {
 // the target instances outlined, the goal positions shaded, the first sight
 // under both definitions, collisions, the final pose, a legend and a caption
 // (episode, target, success, L, L*, SPL). `where` names the record in errors.
+// `beside`: pictures placed right of the map (detector_views()).
 Expected<TrajectoryFigure> draw_trajectory(const World& world, const BaseMap& map,
                                            const EpisodeRecord& record, const FigureStyle& style,
-                                           const std::string& where);
+                                           const std::string& where,
+                                           const std::vector<Picture>& beside = {});
+
+// What a detector saw in a record's episode (`show --detector`): the episode
+// replayed live in the scene at `scene_path` (whose world is `world`) as
+// datnav eval ran it (the same start, actions and frame keys), rendered at
+// `render_size` pixels with `detector` (DetectorSpec text) drawing its rows;
+// the first-person views, style.view_size wide and labelled, at that
+// detector's first sight of the target and after the last action.
+Expected<std::vector<Picture>> detector_views(const World& world, const std::string& scene_path,
+                                              const EpisodeRecord& record,
+                                              const std::string& detector, int render_size,
+                                              const FigureStyle& style, const std::string& where);
 
 // Two agents on one episode on one map, the second path drawn slightly offset
 // in its own colours, the first differing step marked, and beside the map the
