@@ -951,9 +951,14 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
                   const std::string& out, int workers, const std::string& cache, std::uint64_t seed,
                   const py::object& size, bool render, const py::object& max_steps, bool resume,
                   bool progress, const std::string& device, const py::object& name,
-                  bool cull_back_faces, const std::string& detector, bool sample) {
+                  bool cull_back_faces, const py::object& detector, bool sample) {
   RunConfig config;
-  apply_detector_spec(unwrap(parse_detector_spec(detector)), config.environment);
+  // detector=None: oracle, or the detector a DAT checkpoint records (as `datnav eval`
+  // without --detector).
+  config.follow_agent_detector = detector.is_none();
+  apply_detector_spec(
+      unwrap(parse_detector_spec(detector.is_none() ? "oracle" : detector.cast<std::string>())),
+      config.environment);
   config.sample = sample;
   config.episodes_file = episodes;
   config.out = out;
@@ -1363,7 +1368,7 @@ PYBIND11_MODULE(datnav, m) {
         py::arg("seed") = 0, py::arg("size") = py::none(), py::arg("render") = true,
         py::arg("max_steps") = py::none(), py::arg("resume") = false, py::arg("progress") = false,
         py::arg("device") = "auto", py::arg("name") = py::none(),
-        py::arg("cull_back_faces") = false, py::arg("detector") = "oracle",
+        py::arg("cull_back_faces") = false, py::arg("detector") = py::none(),
         py::arg("sample") = false,
         "Runs an agent (a spec such as \"random\", or a Python agent) through datnav eval's "
         "runner, writing the same result records to out; returns the run summary");

@@ -152,6 +152,13 @@ Runner add_export_offline(CLI::App& app) {
                    "Episode files (gen-episodes, val and/or test) for test_val_split/")
       ->expected(1, -1);
   command->add_flag("--quiet", *quiet, "No progress bar");
+  command
+      ->add_option("--detector", config->detector,
+                   "Whose rows detr_features_22cls.hdf5 holds: oracle (the cache's rule rows, "
+                   "zero features) or the learned detector the cache was built with (learned, "
+                   "learned:FILE: its rows, its appearance embedding in the first feature "
+                   "columns, where DETR's features go)")
+      ->capture_default_str();
   return [config, quiet]() {
     config->progress = !*quiet;
     auto summary = export_offline(*config);

@@ -2,7 +2,7 @@
 """A static HTML report of datnav evaluations, viewable from disk (no server).
 
   python3 tools/report.py --scenes LIB --out DIR NAME=RESULTS.jsonl[,SEED2.jsonl...] ...
-        [--train RUN ...] [--no-videos] [--render-size 300] [--datnav BIN]
+        [--train RUN ...] [--no-videos] [--render-size 300] [--detector SPEC] [--datnav BIN]
 
 DIR/index.html holds the metrics table of every run (SR, SPL, SNE for ALL and
 L* >= 5, from `datnav metrics --json`; mean +- std over a run's files), the
@@ -136,13 +136,14 @@ def build(args):
             eid = chosen["episode_id"]
             png = f"img/{name}_{kind}.png"
             cmd.run([datnav, "show", files[0], "--scenes", args.scenes, "--episode", eid,
+                     "--detector", args.detector, "--render-size", str(args.render_size),
                      "--out", os.path.join(out, png)])
             mp4 = None
             if args.videos:
                 mp4 = f"video/{name}_{kind}.mp4"
                 cmd.run([datnav, "video", files[0], "--scenes", args.scenes, "--episode", eid,
                          "--size", str(args.video_size), "--render-size", str(args.render_size),
-                         "--out", os.path.join(out, mp4)])
+                         "--detector", args.detector, "--out", os.path.join(out, mp4)])
             caption = (f"{chosen['object_category']} in {chosen['scene_id']}: L {chosen['L']}, "
                        f"L* {chosen['L_star']}")
             gallery.append((name, kind, eid, caption, png, mp4))
@@ -227,6 +228,8 @@ def main():
     parser.add_argument("--render-size", type=int, default=300,
                         help="the eval runs' --size (the detector boxes of the videos)")
     parser.add_argument("--video-size", type=int, default=300)
+    parser.add_argument("--detector", default="oracle",
+                        help="the eval runs' --detector: figures and videos draw its boxes")
     parser.add_argument("--datnav", default=default_datnav, help="datnav binary (default $DATNAV)")
     args = parser.parse_args()
     try:

@@ -3,7 +3,8 @@
 # built-in default data: a small scene set, test episodes, and the random agent,
 # the shipped baseline and DAT checkpoints (models/, trained by
 # `datnav reproduce --budget quick`, docs/dat.md) and the oracle evaluated with
-# rendering, then the paper's SOTA and phase tables.
+# rendering through the shipped learned detector, then the paper's SOTA and
+# phase tables.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh
@@ -17,12 +18,14 @@ $D gen-scenes --out "$OUT/main/scenes" --floorplans 22,24 --seed 0
 $D scene-info "$OUT/main/scenes/kitchen_22"
 $D path "$OUT/main/scenes/living_room_22" --to Television
 $D gen-episodes --scenes "$OUT/main/scenes" --split test --per-type 50 --seed 1 --out "$OUT/main/test.json.gz"
+# Every agent sees through the shipped learned detector (models/detector-cpu.pt),
+# the paper's conditions; --detector oracle gives the instance mask's exact boxes.
 for agent in random oracle; do
   $D eval --scenes "$OUT/main/scenes" --episodes "$OUT/main/test.json.gz" --agent $agent --workers 2 \
-    --seed 1 --out "$OUT/main/$agent.jsonl"
+    --seed 1 --detector learned --out "$OUT/main/$agent.jsonl"
 done
 for model in baseline dat; do
-  # The checkpoint records its image size (300 px); eval follows it.
+  # The checkpoint records its image size (300 px) and its detector (learned); eval follows both.
   $D eval --scenes "$OUT/main/scenes" --episodes "$OUT/main/test.json.gz" \
     --agent "dat:models/$model-cpu.pt" --workers 2 --seed 1 --out "$OUT/main/$model.jsonl"
 done
@@ -33,6 +36,6 @@ $D table --kind sota "${runs[@]}"
 $D table --kind phase "${runs[@]}"
 # Pictures: a trajectory figure (datnav show) and a video (datnav video) of one success
 # and one failure of each agent, the plots and the metrics on one page (docs/pictures.md).
-$D report --scenes "$OUT/main/scenes" --out "$OUT/main/report" \
+$D report --scenes "$OUT/main/scenes" --out "$OUT/main/report" --detector learned \
   Random="$OUT/main/random.jsonl" Baseline="$OUT/main/baseline.jsonl" DAT="$OUT/main/dat.jsonl" \
   Oracle="$OUT/main/oracle.jsonl"

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "datnav/sim/categories.h"
+#include "datnav/sim/detector.h"
 #include "datnav/sim/egl_context.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/offline_export.h"
@@ -297,6 +298,12 @@ Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
 }
 
 Expected<ExportSummary> export_offline(const ExportConfig& config) {
+  auto detector = parse_detector_spec(config.detector);
+  if (!detector) return detector.error();
+  if (detector->kind == DetectorSpec::Kind::Noisy)
+    return make_error("--detector " + detector->text(),
+                      "export-offline writes the oracle's or a cached learned detector's rows");
+  const bool learned = detector->kind == DetectorSpec::Kind::Learned;
   auto entries = discover_cache(config.cache_dir);
   if (!entries) return entries.error();
   std::vector<Episode> episodes;
@@ -336,7 +343,19 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
     std::string folder = thor_scene_name(e.room_type, e.floorplan);
     if (folder.empty() || folders.count(folder)) folder = e.scene_id;
     folders.insert(folder);
-    auto exported = export_offline_scene(*cache, (fs::path(config.out_dir) / folder).string());
+    if (learned) {
+      if (cache->learned_detector.empty())
+        return make_error(e.dir,
+                          "holds no learned detector's rows; build the cache with "
+                          "datnav cache --detector " +
+                              detector->text());
+      if (auto same = check_same_detector(e.dir, cache->learned_detector, *detector); !same)
+        return make_error(e.dir, "holds the rows of " + cache->learned_detector +
+                                     ", the export asks for " + detector->text());
+      if (auto loaded = load_learned_rows(*cache); !loaded) return loaded.error();
+    }
+    auto exported =
+        export_offline_scene(*cache, (fs::path(config.out_dir) / folder).string(), learned);
     if (!exported) return exported.error();
     summary.bytes += exported->bytes;
     summary.states += exported->states;

@@ -78,7 +78,9 @@ std::string thor_scene_name(const std::string& room_type, int floorplan) {
 }
 
 Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
-                                                    const std::string& out_dir) {
+                                                    const std::string& out_dir, bool learned_rows) {
+  if (learned_rows && !cache.learned)
+    return make_error(out_dir, "the learned detector's rows are not loaded (load_learned_rows)");
   OfflineExportSummary summary;
   const fs::path dir(out_dir);
   std::error_code ec;
@@ -182,12 +184,21 @@ Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
       const int categories = cache.target_count();
       for (int c = 0; c < categories; ++c) {
         const std::size_t k = std::size_t(s) * categories + c;
-        if (cache.det_object[k] < 0) continue;
+        if (learned_rows ? !cache.learned->present[k] : cache.det_object[k] < 0) continue;
         const std::size_t at = rows.size();
         rows.resize(at + kDetectionFeatureColumns, 0.0f);
-        rows[at + 256] = cache.det_confidence[k];
+        if (learned_rows) {
+          const StateCache::LearnedRows& l = *cache.learned;
+          const int dims = std::min(cache.learned_appearance, 256);
+          for (int j = 0; j < dims; ++j)
+            rows[at + j] = l.appearance[k * cache.learned_appearance + j];
+          rows[at + 256] = l.confidence[k];
+          for (int j = 0; j < 4; ++j) rows[at + 260 + j] = l.box[k * 4 + j];
+        } else {
+          rows[at + 256] = cache.det_confidence[k];
+          for (int j = 0; j < 4; ++j) rows[at + 260 + j] = float(cache.det_box[k * 4 + j]);
+        }
         rows[at + 257] = float(c + 1);
-        for (int j = 0; j < 4; ++j) rows[at + 260 + j] = float(cache.det_box[k * 4 + j]);
       }
       const hsize_t count = rows.size() / kDetectionFeatureColumns;
       // Mostly-zero rows (no DETR features): gzip keeps the file small.

@@ -58,6 +58,42 @@ done
 cmp -s <(sort "$work/learned1.jsonl") <(sort "$work/learned2.jsonl") && ok || bad "learned records differ between 1 and 2 workers"
 [ "$(seen "$work/oracle.jsonl")" != "$(seen "$work/learned1.jsonl")" ] && ok || bad "learned rows gave the oracle's first sights"
 
+# The offline export carries the learned detector: its rows and its embedding
+# in the DETR feature columns, exactly the cache's learned.h5.
+"$DATNAV" cache --scenes "$lib" --out "$work/lcache" --size 96 --detector "learned:$work/det/detector.pt" \
+  --quiet >/dev/null 2>"$work/lc.err" || { bad "cache --detector learned"; cat "$work/lc.err"; }
+"$DATNAV" export-offline --cache "$work/lcache" --out "$work/lexport" --detector "learned:$work/det/detector.pt" \
+  --quiet >/dev/null 2>"$work/le.err" || { bad "export-offline --detector learned"; cat "$work/le.err"; }
+"$DATNAV" export-offline --cache "$work/lcache" --out "$work/oexport" --quiet >/dev/null 2>&1 ||
+  bad "export-offline (oracle rows)"
+/usr/bin/python3 - "$work/lcache" "$work/lexport" "$work/oexport" <<'PY' && ok || bad "export-offline learned rows"
+import json, os, sys
+import h5py, numpy as np
+cache, learned, oracle = sys.argv[1:]
+scenes = json.load(open(os.path.join(learned, "scenes.json")))
+pairs = scenes.items() if isinstance(scenes, dict) else [(s["scene_id"], s["folder"]) for s in scenes]
+checked = 0
+for scene_id, folder in pairs:
+    with h5py.File(os.path.join(cache, scene_id, "learned.h5")) as l:
+        present = l["present"][()].astype(bool)
+        conf, box, emb = l["confidence"][()][present], l["box"][()][present], l["appearance"][()][present]
+    with h5py.File(os.path.join(learned, folder, "detr_features_22cls.hdf5")) as f:
+        rows = np.concatenate([f[k][()] for k in f.keys()])
+    with h5py.File(os.path.join(oracle, folder, "detr_features_22cls.hdf5")) as g:
+        assert all(np.all(g[k][()][:, :256] == 0) for k in g.keys()), "oracle rows with features"
+    # The same rows as learned.h5's present ones, whatever the state order.
+    assert len(rows) == len(conf), (folder, len(rows), len(conf))
+    assert np.allclose(np.sort(rows[:, 256]), np.sort(conf)), folder
+    assert np.allclose(np.sort(rows[:, :16].sum(1)), np.sort(emb.sum(1)), atol=1e-4), folder
+    assert np.allclose(np.sort(rows[:, 260:264].sum(1)), np.sort(box.sum(1)), atol=1e-3), folder
+    assert np.all(rows[:, 16:256] == 0) and np.abs(rows[:, :16]).sum() > 0, folder
+    checked += 1
+assert checked == 2, checked
+PY
+"$DATNAV" cache --scenes "$lib" --out "$work/ocache" --size 96 --quiet >/dev/null 2>&1 || bad "cache (oracle)"
+expect_fail "export-offline learned from an oracle cache" "holds no learned detector" \
+  "$DATNAV" export-offline --cache "$work/ocache" --out "$work/x" --detector "learned:$work/det/detector.pt" --quiet
+
 # The shipped DAT checkpoint was trained with the oracle: refused under another detector.
 expect_fail "checkpoint under another detector" "was trained with --detector oracle but the run uses noisy" \
   "$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --detector noisy \

@@ -72,6 +72,10 @@ struct ExportConfig {
   std::string out_dir;
   std::vector<std::string> episode_files;  // val / test episodes -> test_val_split/
   bool progress = true;
+  // Whose rows detr_features_22cls.hdf5 holds (DetectorSpec text): "oracle"
+  // (the cache's rule rows, zero features) or the learned detector the cache
+  // was built with (its rows, its appearance embedding in the feature columns).
+  std::string detector = "oracle";
 };
 
 struct ExportSummary {

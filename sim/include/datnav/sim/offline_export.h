@@ -50,7 +50,12 @@ struct OfflineExportSummary {
 // optimal_action.json, detr_features_22cls.hdf5 (and its link
 // det_feature_categories.hdf5), images.hdf5 (when the cache
 // holds images) and datnav_scene.json into `out_dir` (created).
+// `learned_rows`: the detection rows are the learned detector's (cache.learned,
+// load_learned_rows()), its appearance embedding in the first feature columns
+// (the DETR features' place); otherwise the cache's rule rows with zero
+// features.
 Expected<OfflineExportSummary> export_offline_scene(const StateCache& cache,
-                                                    const std::string& out_dir);
+                                                    const std::string& out_dir,
+                                                    bool learned_rows = false);
 
 }  // namespace datnav
