@@ -94,10 +94,16 @@ PY
 expect_fail "export-offline learned from an oracle cache" "holds no learned detector" \
   "$DATNAV" export-offline --cache "$work/ocache" --out "$work/x" --detector "learned:$work/det/detector.pt" --quiet
 
-# The shipped DAT checkpoint was trained with the oracle: refused under another detector.
-expect_fail "checkpoint under another detector" "was trained with --detector oracle but the run uses noisy" \
+# The shipped DAT checkpoint was trained with the shipped learned detector:
+# refused under another detector, run with its own when --detector is not given.
+expect_fail "checkpoint under another detector" "was trained with --detector learned but the run uses noisy" \
   "$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --detector noisy \
   --quiet --out "$work/refused.jsonl"
+"$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --seed 1 --quiet \
+  --detector learned --out "$work/explicit.jsonl" 2>/dev/null || bad "eval dat --detector learned"
+cp "$MODELS/detector-cpu.pt" "$work/copy-of-shipped.pt"
+"$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --seed 1 --quiet \
+  --detector "learned:$work/copy-of-shipped.pt" --out "$work/copy.jsonl" 2>/dev/null || bad "eval dat with a copy"
 # Argmax by default; --sample samples (other records, another run id).
 "$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --seed 1 --quiet \
   --out "$work/argmax.jsonl" 2>/dev/null || bad "eval dat argmax"
@@ -106,6 +112,10 @@ expect_fail "checkpoint under another detector" "was trained with --detector ora
 "$DATNAV" eval --scenes "$lib" --episodes "$eps" --agent "dat:$MODELS/dat-cpu.pt" --seed 1 --quiet \
   --sample --out "$work/sample.jsonl" 2>/dev/null || bad "eval dat --sample"
 cmp -s <(sort "$work/argmax.jsonl") <(sort "$work/argmax2.jsonl") && ok || bad "argmax records differ between 1 and 2 workers"
+# Without --detector eval followed the checkpoint's: the records of --detector
+# learned, and of a copy of the file elsewhere (same run id: no path in it).
+cmp -s <(sort "$work/argmax.jsonl") <(sort "$work/explicit.jsonl") && ok || bad "eval without --detector did not follow the checkpoint's"
+cmp -s <(sort "$work/argmax.jsonl") <(sort "$work/copy.jsonl") && ok || bad "a copy of the shipped detector gave other records"
 [ "$(actions "$work/argmax.jsonl")" != "$(actions "$work/sample.jsonl")" ] && ok || bad "--sample changed no action"
 run_of() { /usr/bin/python3 -c "import json,sys; print(json.loads(open(sys.argv[1]).readline())['run'])" "$1"; }
 [ "$(run_of "$work/argmax.jsonl")" != "$(run_of "$work/sample.jsonl")" ] && ok || bad "--sample has the argmax run id"

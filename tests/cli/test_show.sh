@@ -87,7 +87,8 @@ width() { python3 -c 'import struct, sys; print(struct.unpack(">I", open(sys.arg
   cmp -s "$work/oracle_replay.mp4" "$work/oracle_live.mp4" && ok || bad "oracle replay != live"
 
 # A DAT agent live (LibTorch builds only): the shipped checkpoint played live gives the same
-# MP4 bytes as the replay of its eval record (same seed, its own 300 px renders).
+# MP4 bytes as the replay of its eval record (same seed, its own 300 px renders; the
+# live run follows the detector the checkpoint records, the replay is told the run's).
 if grep -qE '^ +dat-init ' <<<"$("$DATNAV" --help)"; then
   models=$(cd "$(dirname "$0")/../../models" && pwd)
   first=$(python3 -c 'import gzip, json, sys; print(json.load(gzip.open(sys.argv[1]))["episodes"][0]["episode_id"])' \
@@ -97,7 +98,7 @@ d = json.load(gzip.open(sys.argv[1])); d["episodes"] = d["episodes"][:1]
 json.dump(d, gzip.open(sys.argv[2], "wt"))' "$work/e.json.gz" "$work/one.json.gz"
   "$DATNAV" eval --scenes "$work/lib" --episodes "$work/one.json.gz" --agent "dat:$models/dat-cpu.pt" --seed 1 \
     --quiet --out "$work/dat.jsonl" 2>/dev/null &&
-    "$DATNAV" video "$work/dat.jsonl" --scenes "$work/lib" --episode "$first" --out "$work/replay.mp4" \
+    "$DATNAV" video "$work/dat.jsonl" --scenes "$work/lib" --episode "$first" --detector learned --out "$work/replay.mp4" \
       >/dev/null 2>"$work/dat.err" &&
     "$DATNAV" video --scenes "$work/lib" --episodes "$work/one.json.gz" --agent "dat:$models/dat-cpu.pt" \
       --seed 1 --episode "$first" --out "$work/live.mp4" >/dev/null 2>>"$work/dat.err" &&
