@@ -251,6 +251,12 @@ TEST(DetectorSpec, LearnedNamesTheShippedDetectorWhereverItsBytesLie) {
   EXPECT_EQ(parse_detector_spec("learned:" + copy.string())->text(), "learned");
   EXPECT_EQ(parse_detector_spec("learned:" + changed.string())->text(),
             "learned:" + changed.string());
+  // A path recorded on another machine, named like a shipped detector, is it.
+  auto elsewhere = parse_detector_spec("learned:/nonexistent/machine/models/detector-cpu.pt");
+  ASSERT_TRUE(elsewhere);
+  EXPECT_EQ(elsewhere->file, shipped->file);
+  EXPECT_EQ(elsewhere->text(), "learned");
+  EXPECT_EQ(parse_detector_spec("learned:/nonexistent/other.pt")->file, "/nonexistent/other.pt");
   // A checkpoint that records "learned" runs with the copy, not with a file
   // that only shares the name.
   EXPECT_TRUE(

@@ -218,6 +218,17 @@ Expected<DetectorSpec> parse_detector_spec(const std::string& text) {
     spec.kind = DetectorSpec::Kind::Learned;
     spec.file = text.substr(8);
     if (spec.file.empty()) return make_error(where, "learned: needs a FILE; " + accepted);
+    // A checkpoint records the path it was trained with: on another machine a
+    // missing file named like a shipped detector is that shipped detector.
+    std::error_code ec;
+    if (!std::filesystem::exists(spec.file, ec)) {
+      const std::string stem = std::filesystem::path(spec.file).stem().string();
+      const std::string name = std::filesystem::path(spec.file).filename().string();
+      for (const char* shipped : {kShippedDetector, kShippedRobothorDetector}) {
+        if (name != std::string(shipped) + ".pt") continue;
+        if (auto found = find_model_file(stem)) spec.file = *found;
+      }
+    }
     return spec;
   }
   if (text != "noisy" && text.rfind("noisy:", 0) != 0) return make_error(where, accepted);
