@@ -41,6 +41,14 @@ for fmt in md csv; do
   cmp -s "$work/by_hand.$fmt" "$work/a/table.$fmt" || bad "table.$fmt differs from datnav table"
 done
 
+# sight.md: the learned rows, DAT minus the baseline (datnav table --kind sight).
+"$DATNAV" table --kind sight \
+  --run "Baseline=$work/a/results/ablation-1-seed1.jsonl,$work/a/results/ablation-1-seed2.jsonl" \
+  --run "DAT=$work/a/results/dat-seed1.jsonl,$work/a/results/dat-seed2.jsonl" >"$work/sight.md" \
+  || bad "datnav table --kind sight"
+cmp -s "$work/sight.md" "$work/a/sight.md" && grep -q "| DAT − Baseline |" "$work/a/sight.md" ||
+  bad "sight.md differs from datnav table --kind sight"
+
 # The manifest: every stage with its command, the checkpoint chosen on val
 # and its SR equal to the run's best.txt, the eval seed following the training seed.
 $PY - "$work/a" <<'PY' || bad "manifest content"
@@ -114,6 +122,17 @@ grep -q "train .*--variant ablation-1 .*--episode-steps 100" "$work/r.plan" || b
   >"$work/r2.plan" 2>&1 || bad "reproduce --table robothor --types bathroom --dry-run failed"
 grep -q -- "--types bathroom --floorplans 1,2 " "$work/r2.plan" || bad "--types did not win"
 [ -e "$work/r" ] && bad "a dry run wrote $work/r"
+# The robothor table sees through the apartments' shipped detector by default.
+grep -q -- "--detector learned:builtin:detector-robothor-cpu" "$work/r.plan" ||
+  bad "the robothor plan does not use the apartments' shipped detector"
+# --add-rows: a variant beside the table's rows, trained and tested like them.
+"$DATNAV" reproduce --table sota --out "$work/s" --add-rows dat-spatial --dry-run >"$work/s.plan" 2>&1 \
+  || bad "reproduce --add-rows dat-spatial --dry-run failed"
+grep -q "train .*--variant dat-spatial --seed 3 " "$work/s.plan" && grep -q -- "--run 'DAT (spatial)=" "$work/s.plan" \
+  && grep -q -- "--detector learned " "$work/s.plan" || bad "the --add-rows plan"
+"$DATNAV" reproduce --table sota --out "$work/s" --add-rows dat --dry-run >/dev/null 2>"$work/s.err" &&
+  bad "--add-rows of a row the table has was accepted"
+grep -q "dat is a row already" "$work/s.err" || bad "--add-rows dat: $(cat "$work/s.err")"
 
 if [ "$failed" -ne 0 ]; then
   echo "$failed check(s) failed"
