@@ -311,6 +311,38 @@ std::string signed_cell(const Stat& s, const std::string& format, bool with_erro
   return buffer;
 }
 
+// The CSV of a table: "NAME mean,NAME sd" per figure column, `extra` (with its
+// value per row) appended when not empty.
+void write_csv(std::ostringstream& o, const std::vector<std::string>& header,
+               const std::vector<std::vector<std::string>>& rows, const std::string& extra_name,
+               const std::string& extra_value) {
+  o << header[0];
+  for (std::size_t c = 1; c < header.size(); ++c)
+    o << "," << header[c] << " mean," << header[c] << " sd";
+  o << (extra_name.empty() ? "" : "," + extra_name) << "\n";
+  for (const auto& row : rows) {
+    for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
+    o << (extra_name.empty() ? "" : "," + extra_value) << "\n";
+  }
+}
+
+// A Markdown table: the header (a " (%)" after the columns `percent` picks),
+// the rule and the rows.
+template <typename Percent>
+void write_md(std::ostringstream& o, const std::vector<std::string>& header,
+              const std::vector<std::vector<std::string>>& rows, Percent percent) {
+  o << "|";
+  for (const auto& h : header) o << " " << h << (percent(h) ? " (%)" : "") << " |";
+  o << "\n|";
+  for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
+  o << "\n";
+  for (const auto& row : rows) {
+    o << "|";
+    for (const auto& c : row) o << " " << c << " |";
+    o << "\n";
+  }
+}
+
 // The perception diagnostic (make_table's "sight" kind).
 Expected<std::string> sight_table(const std::vector<TableRun>& runs, const std::string& format) {
   const std::vector<std::string> header = {
@@ -382,25 +414,9 @@ Expected<std::string> sight_table(const std::vector<TableRun>& runs, const std::
       "a difference row: the difference of the means ± its standard error";
   std::ostringstream o;
   if (format == "csv") {
-    o << header[0];
-    for (std::size_t c = 1; c < header.size(); ++c)
-      o << "," << header[c] << " mean," << header[c] << " sd";
-    o << "\n";
-    for (const auto& row : rows) {
-      for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
-      o << "\n";
-    }
+    write_csv(o, header, rows, "", "");
   } else if (format == "md") {
-    o << "|";
-    for (const auto& h : header) o << " " << h << (h == header[0] ? "" : " (%)") << " |";
-    o << "\n|";
-    for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
-    o << "\n";
-    for (const auto& row : rows) {
-      o << "|";
-      for (const auto& c : row) o << " " << c << " |";
-      o << "\n";
-    }
+    write_md(o, header, rows, [&](const std::string& h) { return h != header[0]; });
     o << "\n" << caption << ".\n";
   } else {
     std::string ascii = caption;
@@ -519,26 +535,11 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
              std::to_string(most) + "; a row of one run has no sd)";
   std::ostringstream o;
   if (format == "csv") {
-    o << header[0];
-    for (std::size_t c = 1; c < header.size(); ++c)
-      o << "," << header[c] << " mean," << header[c] << " sd";
-    o << ",seen\n";
-    for (const auto& row : rows) {
-      for (std::size_t c = 0; c < row.size(); ++c) o << (c ? "," : "") << row[c];
-      o << "," << (detector ? "detector>0.4" : "ground-truth") << "\n";
-    }
+    write_csv(o, header, rows, "seen", detector ? "detector>0.4" : "ground-truth");
   } else if (format == "md") {
-    o << "|";
-    for (const auto& h : header)
-      o << " " << h << (phase || h == header[0] || h == "Episode Length" ? "" : " (%)") << " |";
-    o << "\n|";
-    for (std::size_t c = 0; c < header.size(); ++c) o << "---|";
-    o << "\n";
-    for (const auto& row : rows) {
-      o << "|";
-      for (const auto& c : row) o << " " << c << " |";
-      o << "\n";
-    }
+    write_md(o, header, rows, [&](const std::string& h) {
+      return !phase && h != header[0] && h != "Episode Length";
+    });
     o << "\n" << caption << "; " << spread << ".\n";
   } else {
     const std::size_t n = header.size();
