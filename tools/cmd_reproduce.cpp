@@ -31,6 +31,7 @@
 #include "common.h"
 #include "datnav/dat/config.h"
 #include "datnav/eval/runner.h"
+#include "datnav/experiments/tables.h"
 #include "datnav/sim/file_io.h"
 
 namespace datnav::cli {
@@ -40,54 +41,6 @@ namespace fs = std::filesystem;
 
 std::atomic<bool> g_reproduce_stop{false};
 extern "C" void on_reproduce_interrupt(int) { g_reproduce_stop = true; }
-
-struct Row {
-  std::string name;     // table row
-  std::string variant;  // DAT variant, "" for the random agent
-};
-
-std::vector<Row> rows_of(const std::string& table) {
-  if (table == "sota" || table == "phase" || table == "robothor") {
-    return {{"Random", ""}, {"Baseline", "ablation-1"}, {"DAT", "dat"}};
-  }
-  if (table == "ablation") {
-    std::vector<Row> rows;
-    for (int r = 1; r <= 9; ++r) {
-      rows.push_back({"Row " + std::to_string(r), "ablation-" + std::to_string(r)});
-    }
-    return rows;
-  }
-  if (table == "tamsa") {
-    return {{"AvgPool", "tamsa-avgpool"}, {"Transformer", "tamsa-transformer"},
-            {"TCN", "tamsa-tcn"},         {"A1", "tamsa-a1"},
-            {"A2 (TA)", "tamsa-a2"},      {"A3 (MS)", "tamsa-a3"},
-            {"A4 (TA+MS)", "tamsa-a4"},   {"A5 (TAMSA)", "tamsa-a5"}};
-  }
-  return {{"Completely separated", "completely-separated"},
-          {"Partially separated", "partially-separated"},
-          {"Dual (DAT)", "dat"}};
-}
-
-// Training sizes of a budget (per row and seed).
-struct Budget {
-  std::string preset = "cpu";
-  std::int64_t imitation_updates = 600;
-  std::int64_t updates = 800;
-  int envs = 64;
-  int rollout = 32;
-  int val_every = 100;
-};
-
-Budget budget_of(const std::string& name) {
-  Budget b;
-  if (name == "paper") {
-    b.preset = "paper";
-    b.imitation_updates = 5000;
-    b.updates = 40000;
-    b.val_every = 2000;
-  }
-  return b;
-}
 
 struct ReproduceArgs {
   // Every stage's --detector: the shipped learned detector of the table's
@@ -298,16 +251,16 @@ Runner add_reproduce(CLI::App& app) {
         args->detector = spec;
       }
     }
-    Budget budget = budget_of(args->budget);
+    TrainingBudget budget = training_budget(args->budget);
     if (args->imitation_updates >= 0) budget.imitation_updates = args->imitation_updates;
     if (args->updates >= 0) budget.updates = args->updates;
     if (args->envs > 0) budget.envs = args->envs;
     if (args->rollout > 0) budget.rollout = args->rollout;
     if (args->val_every > 0) budget.val_every = args->val_every;
 
-    std::vector<Row> rows = rows_of(args->table);
+    std::vector<TableRow> rows = table_rows(args->table);
     if (!args->rows.empty()) {
-      std::vector<Row> chosen;
+      std::vector<TableRow> chosen;
       std::stringstream list(args->rows);
       std::string want;
       while (std::getline(list, want, ',')) {
