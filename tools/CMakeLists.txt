@@ -11,7 +11,7 @@ set(DATNAV_CLI_SHARED common.cpp cmd_scene.cpp cmd_eval.cpp cmd_submit.cpp
                       cmd_render.cpp  # render, topdown, egl-info
                       cmd_scenes.cpp)  # gen-scenes, scene-stats
 set(DATNAV_CLI_PER_BACKEND main.cpp cmd_misc.cpp cmd_cache.cpp)
-set(DATNAV_CLI_LIBS datnav_warnings datnav_sim datnav_scenes datnav_eval CLI11::CLI11
+set(DATNAV_CLI_LIBS datnav_warnings datnav_sim datnav_scenes datnav_eval datnav_experiments CLI11::CLI11
                     nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 set(DATNAV_CLI_DEFINITIONS DATNAV_VERSION="${PROJECT_VERSION}" DATNAV_HAVE_RENDER_COMMANDS=1
                            DATNAV_HAVE_SCENE_COMMANDS=1
@@ -34,7 +34,7 @@ add_dependencies(datnav datnav-core)
 if(DATNAV_WITH_TORCH)
   add_executable(datnav-torch ${DATNAV_CLI_PER_BACKEND} cmd_encoder.cpp cmd_train.cpp
                               cmd_reproduce.cpp $<TARGET_OBJECTS:datnav_cli_shared>)
-  target_link_libraries(datnav-torch PRIVATE ${DATNAV_CLI_LIBS} datnav_dat datnav_experiments)
+  target_link_libraries(datnav-torch PRIVATE ${DATNAV_CLI_LIBS} datnav_dat)
   target_compile_definitions(datnav-torch PRIVATE ${DATNAV_CLI_DEFINITIONS} DATNAV_HAVE_TORCH=1)
   target_compile_definitions(datnav PRIVATE DATNAV_TORCH_VERSION="${DATNAV_TORCH_VERSION}")
   add_dependencies(datnav datnav-torch)

@@ -1,6 +1,7 @@
 // gen-episodes, eval, metrics and table.
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 
@@ -10,6 +11,8 @@
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/metrics.h"
 #include "datnav/eval/runner.h"
+#include "datnav/experiments/records.h"
+#include "datnav/experiments/tables.h"
 
 namespace datnav::cli {
 namespace {
@@ -185,7 +188,22 @@ Runner add_table(CLI::App& app) {
       ->check(
           CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase", "sight"}))
       ->capture_default_str();
-  command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]")->required();
+  auto results = std::make_shared<std::string>();
+  auto seeds = std::make_shared<int>(3);
+  auto sample = std::make_shared<bool>(false);
+  auto* run_option = command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]");
+  command
+      ->add_option("--results", *results,
+                   "Instead of --run: a folder of committed records (results/<table>, as "
+                   "reproduce --results writes it): the rows of --kind (sight: its learned "
+                   "rows, phase: Baseline, DOA, DAT) from FOLDER/VARIANT-seedS.jsonl.gz for "
+                   "S = 1..--seeds; a partial table marks what is missing")
+      ->excludes(run_option);
+  command->add_option("--seeds", *seeds, "With --results: the seeds each row should have")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  command->add_flag("--sample", *sample,
+                    "With --results: the records of reproduce --sample (VARIANT-sample-seedS)");
   command->add_option("--format", *format, "md | latex | csv")
       ->check(CLI::IsMember({"md", "latex", "csv"}))
       ->capture_default_str();
@@ -197,12 +215,33 @@ Runner add_table(CLI::App& app) {
                    "visibility); the caption names it")
       ->check(CLI::IsMember({"detector", "gt"}))
       ->capture_default_str();
-  return [kind, format, runs, seen]() {
+  return [kind, format, runs, seen, results, seeds, sample]() {
     std::vector<TableRun> parsed;
     for (const auto& r : *runs) {
       auto run = parse_table_run(r);
       if (!run) return fail(run.error().message);
       parsed.push_back(*run);
+    }
+    if (results->empty() && parsed.empty())
+      return fail("table: give --run NAME=FILES or --results FOLDER");
+    if (!results->empty()) {
+      if (!std::filesystem::is_directory(*results))
+        return fail(*results + ": no such folder (--results)");
+      const bool sight = *kind == "sight";
+      for (const auto& row : table_rows(sight ? "sota" : *kind)) {
+        if (sight && row.variant.empty()) continue;  // the sight table compares learned rows
+        TableRun run{row.name, {}, *seeds};
+        for (int s = 1; s <= *seeds; ++s) {
+          const auto file = std::filesystem::path(*results) /
+                            (record_name(row.variant, s, *sample) + ".jsonl.gz");
+          if (std::filesystem::is_regular_file(file)) run.files.push_back(file.string());
+        }
+        if (sight && run.files.empty()) {
+          std::cerr << "table: " << row.name << ": no records in " << *results << "; left out\n";
+          continue;
+        }
+        parsed.push_back(run);
+      }
     }
     auto table = make_table(*kind, parsed, *format, *seen);
     if (!table) return fail(table.error().message);

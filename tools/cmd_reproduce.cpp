@@ -31,6 +31,7 @@
 #include "common.h"
 #include "datnav/dat/config.h"
 #include "datnav/eval/runner.h"
+#include "datnav/experiments/records.h"
 #include "datnav/experiments/tables.h"
 #include "datnav/sim/file_io.h"
 
@@ -68,6 +69,10 @@ struct ReproduceArgs {
   bool dry_run = false;
   bool prepare_only = false;
   std::string shard;  // "i/N", or "" for every row and seed
+  // Folders of committed records (experiments/records.h): runs found there
+  // with this configuration are taken instead of trained; runs that finish
+  // here are written into the first.
+  std::vector<std::string> results;
 };
 
 struct Stage {
@@ -238,6 +243,17 @@ Runner add_reproduce(CLI::App& app) {
                    "--prepare-only has run (one Slurm array task each); the same command "
                    "without --shard then writes the tables")
       ->excludes(prepare);
+  command
+      ->add_option(
+          "--results", args->results,
+          "A folder of committed records (results/<table>; repeatable): every row x seed whose "
+          "records there match its configuration (library, episodes, cache, train and test "
+          "commands, model code version) is taken from there instead of run, a run whose "
+          "configuration changed runs again, and each run that finishes here is written into "
+          "the first folder (records, key, training log) as soon as it finishes, with the test "
+          "episodes and the manifest; commit that folder")
+      ->excludes(prepare)
+      ->excludes("--shard");
 
   return [args, command]() -> int {
     if (args->table == "robothor") {  // RoboTHOR's apartments: 60 train, 15 val, 14 test
@@ -330,16 +346,23 @@ Runner add_reproduce(CLI::App& app) {
       int seed;
       fs::path dir, results;
       std::uint64_t eval_seed;
+      std::vector<std::string> train, test;  // the stages' commands (train empty: random)
     };
     std::vector<RunFiles> runs;
     for (const auto& row : rows) {
       for (int s = 1; s <= args->seeds; ++s) {
         const std::string id =
             (row.variant.empty() ? "random" : row.variant) + "-seed" + std::to_string(s);
-        RunFiles rf{row.name, row.variant, s, out / "runs" / id, out / "results" / (id + ".jsonl"),
+        RunFiles rf{row.name,
+                    row.variant,
+                    s,
+                    out / "runs" / id,
+                    out / "results" / (id + ".jsonl"),
                     // The eval seed follows the training seed, so that seeds differ in
                     // both the weights and the sampled actions.
-                    static_cast<std::uint64_t>(1000 + s)};
+                    static_cast<std::uint64_t>(1000 + s),
+                    {},
+                    {}};
         runs.push_back(rf);
         if (!row.variant.empty()) {
           auto variant = dat::variant_config(budget.preset, row.variant);
@@ -387,6 +410,7 @@ Runner add_reproduce(CLI::App& app) {
             train.push_back(std::to_string(budget.imitation_updates));
             if (!variant->pretrain) train.push_back("--warm-start");
           }
+          runs.back().train = train;
           plan.push_back({"train " + row.name + " seed " + std::to_string(s),
                           train,
                           rf.dir / "train.done",
@@ -412,6 +436,7 @@ Runner add_reproduce(CLI::App& app) {
                                               args->detector};
         if (args->sample) test_argv.push_back("--sample");
         test_argv.insert(test_argv.end(), {"--out", rf.results.string()});  // last (resume check)
+        runs.back().test = test_argv;
         plan.push_back({"test " + row.name + " seed " + std::to_string(s),
                         test_argv,
                         out / "results" / (fs::path(rf.results).stem().string() + ".done"),
@@ -588,6 +613,182 @@ Runner add_reproduce(CLI::App& app) {
     std::map<pid_t, Running> running;
     std::optional<std::string> failure;
     bool interrupted = false;
+    // --- Committed records (--results) ---
+    const bool with_results = !args->results.empty();
+    bool resolved = false;
+    std::map<std::size_t, nlohmann::json> run_keys;  // run index -> its key
+    auto roles_of = [&](const RunFiles* rf) {
+      std::vector<std::pair<std::string, std::string>> roles = {{scenes.string(), "$SCENES"},
+                                                                {cache.string(), "$CACHE"},
+                                                                {val.string(), "$VAL"},
+                                                                {test.string(), "$TEST"}};
+      if (rf) {
+        roles.emplace_back(rf->dir.string(), "$RUN");
+        roles.emplace_back(rf->results.string(), "$RESULTS");
+      }
+      return roles;
+    };
+    auto name_of = [&](const RunFiles& rf) {
+      return record_name(rf.variant, rf.seed, args->sample);
+    };
+    auto training_of = [&](const RunFiles& rf) {
+      return rf.variant.empty() ? std::string() : training_name(rf.variant, rf.seed);
+    };
+    auto stages_of = [&](std::size_t r) {
+      std::vector<std::size_t> mine;
+      for (std::size_t k = 0; k < plan.size(); ++k)
+        if (plan[k].chain == static_cast<int>(r + 1)) mine.push_back(k);
+      return mine;
+    };
+    // The first folder's manifest.json: what it held, with this invocation's
+    // records of the stages that ran here (or are not there yet).
+    auto merge_manifest_into = [&](const fs::path& folder) -> bool {
+      nlohmann::json merged = nlohmann::json::object();
+      if (std::ifstream in(folder / "manifest.json"); in) {
+        merged = nlohmann::json::parse(in, nullptr, false);
+        if (merged.is_discarded() || !merged.is_object()) merged = nlohmann::json::object();
+      }
+      for (const auto& [k, v] : manifest.items())
+        if (k != "stages") merged[k] = v;
+      if (!merged.contains("stages") || !merged["stages"].is_object())
+        merged["stages"] = nlohmann::json::object();
+      for (const auto& [name, record] : manifest["stages"].items()) {
+        if (record.contains("exit") || record.contains("imported_from") ||
+            !merged["stages"].contains(name))
+          merged["stages"][name] = record;
+      }
+      return write_atomic(folder / "manifest.json", merged.dump(2) + "\n");
+    };
+    auto publish = [&](std::size_t r) -> bool {
+      const RunFiles& rf = runs[r];
+      const fs::path folder = args->results.front();
+      auto written = publish_run(folder.string(), name_of(rf), training_of(rf), rf.results.string(),
+                                 rf.dir.string(), run_keys[r]);
+      if (!written) {
+        failure = written.error().message;
+        return false;
+      }
+      if (*written) std::cerr << "  " << name_of(rf) << ": written to " << folder.string() << "\n";
+      if (!merge_manifest_into(folder)) {
+        failure = (folder / "manifest.json").string() + ": cannot write";
+        return false;
+      }
+      return true;
+    };
+    // What a committed manifest recorded of a run's train or test stage
+    // (found by its folders: the row's name may differ between tables).
+    auto committed_record = [&](const fs::path& folder, const RunFiles& rf, bool train) {
+      std::ifstream in(folder / "manifest.json");
+      const auto m = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
+      if (m.is_discarded() || !m.is_object() || !m.contains("stages")) return nlohmann::json();
+      const std::string id = fs::path(rf.results).stem().string();
+      const std::string needle =
+          train ? "/runs/" + training_of(rf) + " " : "/results/" + id + ".jsonl";
+      for (const auto& [name, record] : m["stages"].items()) {
+        const std::string command = record.value("command", std::string());
+        if (command.rfind(train ? "datnav train " : "datnav eval ", 0) == 0 &&
+            command.find(needle) != std::string::npos)
+          return record;
+      }
+      return nlohmann::json();
+    };
+    // Once the episodes exist: every run's key; runs committed with the same
+    // key are taken, runs done here before are written to the first folder.
+    auto resolve_committed = [&]() -> bool {
+      resolved = true;
+      auto library = library_digest(scenes.string());
+      auto val_digest = content_digest(val.string());
+      auto test_digest = content_digest(test.string());
+      for (const auto* d : {&library, &val_digest, &test_digest}) {
+        if (!*d) {
+          failure = d->error().message;
+          return false;
+        }
+      }
+      const fs::path first = args->results.front();
+      std::error_code ec;
+      fs::create_directories(first, ec);
+      const fs::path committed_test = first / "test.json.gz";
+      if (fs::exists(committed_test)) {
+        auto there = content_digest(committed_test.string());
+        if (!there || *there != *test_digest) {
+          failure = committed_test.string() + ": holds other test episodes than " + test.string() +
+                    " (another library or --per-type); give another first --results folder";
+          return false;
+        }
+      } else {
+        fs::copy_file(test, committed_test, ec);
+        if (ec) {
+          failure = committed_test.string() + ": cannot write: " + ec.message();
+          return false;
+        }
+      }
+      std::string cache_command;
+      for (const auto& st : plan)
+        if (st.name == "cache") cache_command = normalized_command(st.argv, roles_of(nullptr));
+      for (std::size_t r = 0; r < runs.size(); ++r) {
+        const RunFiles& rf = runs[r];
+        run_keys[r] = {{"format", "datnav-run-key/1"},
+                       {"library", *library},
+                       {"val_episodes", *val_digest},
+                       {"test_episodes", *test_digest},
+                       {"cache", cache_command},
+                       {"train", rf.train.empty()
+                                     ? nlohmann::json()
+                                     : nlohmann::json(normalized_command(rf.train, roles_of(&rf)))},
+                       {"test", normalized_command(rf.test, roles_of(&rf))},
+                       {"model_version", rf.variant.empty() ? nlohmann::json()
+                                                            : nlohmann::json(dat::kModelVersion)}};
+        const auto mine = stages_of(r);
+        if (mine.empty()) continue;
+        bool done = true, same = true;
+        for (std::size_t k : mine) {
+          if (!fs::exists(plan[k].done)) {
+            done = false;
+            break;
+          }
+          std::string line = read_first_line(plan[k].done);
+          if (const auto at = line.find(" --resume"); at != std::string::npos) line.erase(at, 9);
+          same = same && line == quoted(plan[k].argv);
+        }
+        if (done) {
+          // Finished here before: written to the first folder when its
+          // markers are this plan's commands (not a run imported before).
+          if (same && !publish(r)) return false;
+          continue;
+        }
+        for (const auto& folder : args->results) {
+          const CommittedRun c =
+              find_committed_run(folder, name_of(rf), training_of(rf), run_keys[r]);
+          if (c.state == CommittedRun::State::Differs) {
+            std::cerr << "  " << name_of(rf) << ": " << folder
+                      << " holds it under another configuration (" << c.why << "); it runs again\n";
+            continue;
+          }
+          if (c.state == CommittedRun::State::Missing) continue;
+          if (auto copied = import_run(c, rf.results.string(), rf.dir.string()); !copied) {
+            failure = copied.error().message;
+            return false;
+          }
+          for (std::size_t k : mine) {
+            auto record = committed_record(folder, rf, plan[k].argv[0] == "train");
+            if (!record.is_object()) record = nlohmann::json::object();
+            record["imported_from"] = folder;
+            record["command"] = quoted(plan[k].argv);
+            manifest["stages"][plan[k].name] = record;
+            if (!write_atomic(plan[k].done, "imported from " + folder + "\n")) {
+              failure = plan[k].done.string() + ": cannot write";
+              return false;
+            }
+          }
+          std::cerr << "  " << name_of(rf) << ": taken from " << folder
+                    << " (committed with this configuration)\n";
+          if (fs::path(folder) != first && !publish(r)) return false;
+          break;
+        }
+      }
+      return save_manifest();
+    };
 
     // Starts stage i (or marks it done before); false when it could not start.
     auto start = [&](std::size_t i, bool& skipped) -> bool {
@@ -677,6 +878,10 @@ Runner add_reproduce(CLI::App& app) {
         failure = stage.done.string() + ": cannot write";
         return false;
       }
+      // A finished run goes into the first --results folder at once.
+      if (with_results && r.argv[0] == "eval" && stage.chain > 0 &&
+          !publish(static_cast<std::size_t>(stage.chain - 1)))
+        return false;
       return true;
     };
 
@@ -684,6 +889,22 @@ Runner add_reproduce(CLI::App& app) {
     std::size_t i = 0;
     while (i < plan.size() && !failure && !interrupted && !g_reproduce_stop) {
       if (plan[i].chain < 0) {
+        if (plan[i].name == "cache") {
+          if (with_results && !resolved && !resolve_committed()) break;
+          // Every row x seed done (here or committed): the cache is not needed.
+          bool chains = false, all_done = true;
+          for (const auto& st : plan) {
+            if (st.chain < 0) continue;
+            chains = true;
+            all_done = all_done && fs::exists(st.done);
+          }
+          if (chains && all_done && !fs::exists(plan[i].done)) {
+            std::cerr << "[" << i + 1 << "/" << plan.size()
+                      << "] cache: not needed (every row x seed is done)\n";
+            ++i;
+            continue;
+          }
+        }
         bool skipped = false;
         if (!start(i, skipped)) break;
         if (!skipped) reap();

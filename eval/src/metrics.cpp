@@ -456,6 +456,8 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     if (!detector)
       return make_error("--seen", "the sight table measures the detector's sight; drop --seen gt");
     if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+    for (const auto& run : runs)
+      if (run.files.empty()) return make_error("--run " + run.name, "no results file");
     return sight_table(runs, format);
   }
   const bool phase = kind == "phase";
@@ -484,6 +486,13 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
   }
   std::vector<std::vector<std::string>> rows;
   for (const auto& run : runs) {
+    if (run.files.empty()) {  // a missing row of a partial table
+      const std::string mark = format == "md" ? "—" : format == "latex" ? "--" : ",";
+      std::vector<std::string> row = {run.name};
+      row.insert(row.end(), header.size() - 1, mark);
+      rows.push_back(row);
+      continue;
+    }
     std::vector<std::vector<double>> columns(header.size() - 1);
     for (const auto& file : run.files) {
       auto records = read_results({file});
@@ -520,11 +529,20 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     rows.push_back(row);
   }
   // What the cells are: a single run's figures, or mean and sd over seeds.
-  std::size_t fewest = runs.front().files.size(), most = fewest;
+  std::size_t fewest = 0, most = 0;
+  bool any = false;
+  std::string partial;  // "NAME k of N seeds" for each row short of its seeds
   for (const auto& run : runs) {
-    fewest = std::min(fewest, run.files.size());
+    if (run.seeds > 0 && static_cast<int>(run.files.size()) < run.seeds) {
+      partial += std::string(partial.empty() ? "" : ", ") + run.name + " " +
+                 std::to_string(run.files.size()) + " of " + std::to_string(run.seeds);
+    }
+    if (run.files.empty()) continue;
+    fewest = any ? std::min(fewest, run.files.size()) : run.files.size();
     most = std::max(most, run.files.size());
+    any = true;
   }
+  if (!any) return make_error("--run", "no row has a results file");
   std::string spread;
   if (most <= 1)
     spread = "one run per row (no spread over seeds)";
@@ -533,6 +551,7 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
   else
     spread = "mean ± sd over the seeds of each row (" + std::to_string(fewest) + " to " +
              std::to_string(most) + "; a row of one run has no sd)";
+  if (!partial.empty()) spread += "; partial table, seeds so far: " + partial + " (— none yet)";
   std::ostringstream o;
   if (format == "csv") {
     write_csv(o, header, rows, "seen", detector ? "detector>0.4" : "ground-truth");
@@ -545,6 +564,7 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     const std::size_t n = header.size();
     std::string ascii = spread;
     if (const auto at = ascii.find("±"); at != std::string::npos) ascii.replace(at, 2, "+-");
+    if (const auto at = ascii.find("—"); at != std::string::npos) ascii.replace(at, 3, "--");
     o << "% " << caption << "; " << ascii << ".\n";
     o << "\\begin{tabular}{c|"
       << (phase         ? "ccc|cc|cc"

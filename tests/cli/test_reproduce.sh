@@ -90,6 +90,60 @@ if "$DATNAV" reproduce --table ablation --rows ablation-1 --seeds 2 --types bath
 fi
 grep -q "manifest.json" "$work/other.err" || bad "refusal does not name the manifest"
 
+# Committed records (--results): a finished folder writes its runs into the
+# records folder; a fresh folder then takes every run from there (no
+# training, no cache) and gives the same table; a run whose configuration
+# changed runs again and replaces its records.
+"$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/a" --results "$work/res" \
+  >/dev/null 2>"$work/pub.err" || { tail -5 "$work/pub.err"; bad "reproduce --results failed"; }
+for n in ablation-1-seed1 ablation-1-seed2 dat-seed1 dat-seed2; do
+  for f in "$n.jsonl.gz" "$n.key.json" "runs/$n/log.csv" "runs/$n/best.txt" "runs/$n/config.txt"; do
+    [ -s "$work/res/$f" ] || bad "--results did not write $f"
+  done
+  cmp -s <(gzip -dc "$work/res/$n.jsonl.gz") "$work/a/results/$n.jsonl" || bad "$n: committed records differ"
+done
+[ -e "$work/res/runs/dat-seed1/best.pt" ] && bad "a checkpoint was committed"
+cmp -s "$work/res/test.json.gz" "$work/a/test.json.gz" || bad "the test episodes were not committed"
+grep -q '"test Baseline seed 1"' "$work/res/manifest.json" || bad "the committed manifest lacks the runs"
+"$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/c" --results "$work/res" \
+  >/dev/null 2>"$work/c.err" || { tail -5 "$work/c.err"; bad "reproduce from committed records failed"; }
+[ "$(grep -c 'taken from' "$work/c.err")" -eq 4 ] || bad "not every run was taken: $(cat "$work/c.err")"
+grep -q "datnav train" "$work/c.err" && bad "a committed run was trained again"
+grep -q "cache: not needed" "$work/c.err" && [ ! -e "$work/c/cache" ] || bad "the cache was made for nothing"
+for f in table.md table.csv sight.md; do
+  cmp -s "$work/a/$f" "$work/c/$f" || bad "$f from committed records differs"
+done
+$PY - "$work/c/manifest.json" <<'PY' || bad "imported stages are not recorded with their wall time"
+import json, sys
+st = json.load(open(sys.argv[1]))["stages"]
+for name in ("train DAT seed 1", "test Baseline seed 2"):
+    assert st[name]["imported_from"].endswith("res"), st[name]
+    assert st[name]["wall_s"] > 0, st[name]
+PY
+# datnav table --results: the same cells; the table's other rows marked missing.
+"$DATNAV" table --kind sota --results "$work/res" --seeds 2 >"$work/res.md" || bad "table --results"
+for row in Baseline DAT; do
+  [ "$(grep "^| $row |" "$work/res.md")" = "$(grep "^| $row |" "$work/a/table.md")" ] \
+    || bad "table --results: row $row differs"
+done
+grep -q "^| DOA | — |" "$work/res.md" && grep -q "partial table, seeds so far: Random 0 of 2, DOA 0 of 2" \
+  "$work/res.md" || bad "table --results does not mark the missing rows: $(cat "$work/res.md")"
+"$DATNAV" table --kind sota --results "$work/nowhere" >/dev/null 2>"$work/nw.err" && bad "table --results of no folder"
+grep -q "nowhere: no such folder" "$work/nw.err" || bad "table --results of no folder: $(cat "$work/nw.err")"
+# A changed configuration (the baseline with 5 updates) runs again and replaces its records.
+changed=("${args[@]}")
+for k in "${!changed[@]}"; do
+  [ "${changed[$k]}" = "--updates" ] && changed[$((k + 1))]=5
+  [ "${changed[$k]}" = "--rows" ] && changed[$((k + 1))]=Baseline
+done
+"$DATNAV" reproduce "${changed[@]}" --scenes "$work/lib" --out "$work/d" --results "$work/res" \
+  >/dev/null 2>"$work/d.err" || { tail -5 "$work/d.err"; bad "reproduce of a changed configuration failed"; }
+grep -q "ablation-1-seed1: .*res holds it under another configuration (train: committed" "$work/d.err" \
+  || bad "the changed run is not reported: $(head -5 "$work/d.err")"
+grep -q "train Baseline seed 2: datnav train" "$work/d.err" || bad "the changed run was not trained"
+grep -q -- "--updates 5" "$work/res/ablation-1-seed1.key.json" || bad "the rerun did not replace the key"
+grep -q -- "--updates 4" "$work/res/dat-seed1.key.json" || bad "a run outside the plan was touched"
+
 # Killed in the middle (the whole process group, as a batch system does), then rerun.
 setsid "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/b" >/dev/null 2>"$work/b.err" &
 pid=$!

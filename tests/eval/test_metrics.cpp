@@ -109,6 +109,37 @@ TEST(Metrics, TablesShowMeanAndSampleSdOverSeeds) {
       << *mixed;
 }
 
+// A partial table: a row short of its seeds keeps its cells and is named in
+// the caption; a row with none is marked in every format; the sight table
+// refuses a row without files.
+TEST(Metrics, PartialTablesMarkWhatIsMissing) {
+  TableRun two{"Hand", {kHand, kHand2}, 3};
+  TableRun none{"Later", {}, 3};
+  auto md = make_table("ablation", {two, none}, "md");
+  ASSERT_TRUE(md.ok()) << md.error().message;
+  EXPECT_NE(md->find("| Hand | 83.33 ± 23.57 |"), std::string::npos) << *md;
+  EXPECT_NE(md->find("| Later | — | — | — | — | — | — |"), std::string::npos) << *md;
+  EXPECT_NE(md->find("partial table, seeds so far: Hand 2 of 3, Later 0 of 3 (— none yet)"),
+            std::string::npos)
+      << *md;
+  auto latex = make_table("ablation", {two, none}, "latex");
+  ASSERT_TRUE(latex.ok());
+  EXPECT_NE(latex->find("Later & -- & -- & -- & -- & -- & -- \\\\"), std::string::npos) << *latex;
+  EXPECT_NE(latex->find("Later 0 of 3 (-- none yet)"), std::string::npos) << *latex;
+  auto csv = make_table("ablation", {two, none}, "csv");
+  ASSERT_TRUE(csv.ok());
+  EXPECT_NE(csv->find("Later,,,,,,,,,,,,,detector>0.4"), std::string::npos) << *csv;
+  // A full table says nothing of the sort.
+  TableRun full{"Hand", {kHand, kHand2}, 2};
+  auto whole = make_table("ablation", {full}, "md");
+  ASSERT_TRUE(whole.ok());
+  EXPECT_EQ(whole->find("partial"), std::string::npos) << *whole;
+  EXPECT_EQ(*whole, *make_table("ablation", {TableRun{"Hand", {kHand, kHand2}, 0}}, "md"));
+  // Nothing at all, or a sight row without files: refused.
+  EXPECT_FALSE(make_table("ablation", {none}, "md").ok());
+  EXPECT_FALSE(make_table("sight", {two, none}, "md").ok());
+}
+
 // A record with only what the sight table reads.
 EpisodeRecord sight_record(const std::string& id, bool success, int seen, int lost) {
   EpisodeRecord r;

@@ -62,10 +62,13 @@ Expected<std::vector<EpisodeRecord>> read_results(const std::vector<std::string>
 std::string metrics_json(const Metrics& m);
 std::string metrics_text(const Metrics& m);
 
-// A table row: a name and one result file per seed.
+// A table row: a name and one result file per seed. `seeds`: how many seeds
+// the row should have (0: as many as it has files); a row with fewer is
+// partial, one with no files missing (make_table marks both).
 struct TableRun {
   std::string name;
   std::vector<std::string> files;
+  int seeds = 0;
 };
 // Parses NAME=file[,file...]
 Expected<TableRun> parse_table_run(const std::string& text);
@@ -79,6 +82,10 @@ Expected<TableRun> parse_table_run(const std::string& text);
 // `seen` picks the "first saw the target" definition of SNE and the phase
 // split: "detector" (the default) or "gt"; the table's caption names it (md: a
 // line under the table, LaTeX: a comment line, CSV: a "seen" column).
+// A partial table (a row with fewer files than its `seeds`, or none) is made
+// of what there is: a row with no files has its cells marked "—" (LaTeX
+// "--", CSV empty), and the caption says how many seeds each partial row has.
+// The sight table refuses a row without files.
 Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
                                  const std::string& format, const std::string& seen = "detector");
 

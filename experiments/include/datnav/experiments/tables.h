@@ -17,7 +17,12 @@ struct TableRow {
 };
 
 // The rows of `table` (sota, phase, robothor, ablation, tamsa, structures), in
-// the paper's order. An unknown name gives the structures rows.
+// the paper's order: sota Random, Baseline, DOA, DAT; robothor Random,
+// Baseline, DAT; phase Baseline, single thinking (DOA), dual thinking (DAT);
+// ablation rows 1-9; tamsa 8 rows; structures 3. A model that stands in
+// several tables is one variant in all of them (DAT is "dat", not
+// "ablation-9" or "tamsa-a5"), so that its records serve each. An unknown
+// name gives the structures rows.
 std::vector<TableRow> table_rows(const std::string& table);
 
 // Training sizes of a budget, per row and seed.

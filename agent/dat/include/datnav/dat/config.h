@@ -17,6 +17,11 @@ namespace datnav::dat {
 inline constexpr int kNumActions = 6;  // MoveAhead ... Done
 inline constexpr int kNodeValues = 9;  // a TOMG node: box 4, confidence, x, z, rotation, horizon
 inline constexpr int kEgoValues = 11;  // an egocentric node (paper eq. 5)
+// The code version of the model family: raised whenever a change makes a
+// configuration train or act differently (other logits, another update), so
+// that records committed under results/ from an older version are not taken
+// for this one's (reproduce --results).
+inline constexpr int kModelVersion = 1;
 
 // How navigation thinking aggregates the L memory nodes (TAMSA table rows).
 enum class Aggregator {
