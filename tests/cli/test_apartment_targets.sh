@@ -51,18 +51,25 @@ expect_fail "22-category model on apartments" \
   >/dev/null 2>"$work/eval.err" || { cat "$work/eval.err"; bad "eval of the apartment model"; }
 [ "$(wc -l <"$work/dat.jsonl")" -eq 12 ] && ok || bad "the apartment model did not run 12 episodes"
 
-# The shipped apartment model (models/dat-robothor-cpu.pt, docs/dat.md) loads,
-# says its set and finds targets in the unseen test apartment, where random
-# finds none (live, 128 px, the eval seed of its reproduction).
-"$DATNAV" eval --scenes "$work/lib" --episodes "$work/test.json.gz" \
-  --agent "dat:$MODELS/dat-robothor-cpu.pt" --out "$work/shipped.jsonl" --size 128 --seed 1001 \
+# The shipped apartment model (models/dat-robothor-cpu.pt, docs/dat.md:
+# trained under the paper's conditions, seeing through the apartments' learned
+# detector) loads, follows the detector and image size it records (300 px), and finds
+# targets in the unseen test apartment 76 (textured, as it was trained on)
+# where random finds none (live, the eval seed of its reproduction).
+"$DATNAV" gen-scenes --out "$work/lib76" --types apartment --floorplans 76 --pack auto \
+  --seed 0 --quiet >/dev/null || bad "gen-scenes apartment 76"
+"$DATNAV" gen-episodes --scenes "$work/lib76" --split test --per-type 24 --seed 3 \
+  --out "$work/test76.json.gz" >/dev/null || bad "gen-episodes apartment 76"
+"$DATNAV" eval --scenes "$work/lib76" --episodes "$work/test76.json.gz" \
+  --agent "dat:$MODELS/dat-robothor-cpu.pt" --out "$work/shipped.jsonl" --seed 1001 \
   >/dev/null 2>"$work/shipped.err" || { cat "$work/shipped.err"; bad "eval of the shipped apartment model"; }
-"$DATNAV" eval --scenes "$work/lib" --episodes "$work/test.json.gz" --agent random \
-  --out "$work/random.jsonl" --size 128 --seed 1001 --no-render >/dev/null 2>&1 || bad "random"
+"$DATNAV" eval --scenes "$work/lib76" --episodes "$work/test76.json.gz" --agent random \
+  --out "$work/random.jsonl" --seed 1001 --no-render >/dev/null 2>&1 || bad "random"
 $PY - "$work/shipped.jsonl" "$work/random.jsonl" <<'PY' && ok || bad "the shipped apartment model does not beat random"
 import json, sys
-sr = [sum(json.loads(l)["success"] for l in open(f)) for f in sys.argv[1:]]
-print("apartment_76: shipped DAT %d of 12, random %d of 12" % tuple(sr))
+runs = [[json.loads(l) for l in open(f)] for f in sys.argv[1:]]
+sr = [sum(r["success"] for r in run) for run in runs]
+print("apartment_76: shipped DAT %d of 24, random %d of 24" % tuple(sr))
 assert sr[0] > sr[1], sr
 PY
 
