@@ -1,7 +1,10 @@
 # datnav_experiments: the paper's experiments above eval and agent: the tables'
-# rows and budgets, and the committed records of finished runs (results/).
-add_library(datnav_experiments src/tables.cpp src/records.cpp)
+# rows and budgets, the committed records of finished runs (results/), and
+# the reproduction of a table as a plan of datnav commands (reproduce.h).
+add_library(datnav_experiments src/tables.cpp src/records.cpp src/reproduce.cpp)
 target_include_directories(datnav_experiments PUBLIC include)
 target_link_libraries(datnav_experiments
   PUBLIC datnav_sim nlohmann_json::nlohmann_json
-  PRIVATE datnav_warnings datnav_eval ZLIB::ZLIB)
+  PRIVATE datnav_warnings datnav_eval datnav_dat_config ZLIB::ZLIB)
+# The manifest records the version of the datnav that made it.
+target_compile_definitions(datnav_experiments PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
