@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -469,6 +471,7 @@ int run_reproduction(const ReproduceConfig& config) {
   std::map<pid_t, Running> running;
   std::optional<std::string> failure;
   bool interrupted = false;
+  double invocation_cpu_s = 0;  // CPU time of the commands this invocation ran
   // --- Committed records (--results) ---
   const bool with_results = !args->results.empty();
   bool resolved = false;
@@ -678,7 +681,8 @@ int run_reproduction(const ReproduceConfig& config) {
     int status = 0;
     pid_t pid = -1;
     bool forwarded = false;
-    while ((pid = waitpid(-1, &status, 0)) < 0) {
+    struct rusage usage {};
+    while ((pid = wait4(-1, &status, 0, &usage)) < 0) {
       if (errno != EINTR) {
         failure = std::string("waitpid: ") + std::strerror(errno);
         return false;
@@ -699,6 +703,11 @@ int run_reproduction(const ReproduceConfig& config) {
     record["wall_s"] =
         record.value("wall_s", 0.0) + std::chrono::duration<double>(Clock::now() - r.t0).count();
     record["exit"] = code;
+    // CPU time of the command and every process it waited for (user + system).
+    const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+    record["cpu_s"] = record.value("cpu_s", 0.0) + cpu;
+    invocation_cpu_s += cpu;
     if (r.argv[0] == "train") {
       const fs::path dir = r.argv[6];
       // best.txt: "SR UPDATE" of the checkpoint kept as best.pt (val split).
@@ -810,9 +819,25 @@ int run_reproduction(const ReproduceConfig& config) {
     std::cerr << "datnav: interrupted; rerun the same command to continue\n";
     return 130;
   }
-  manifest["last_invocation_wall_s"] =
+  const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  manifest["last_invocation_wall_s"] = wall_s;
+  manifest["last_invocation_cpu_s"] = invocation_cpu_s;
   if (!save_manifest()) return 1;
+  // How busy the cores were: this invocation's CPU over its wall time, and
+  // the CPU every stage has recorded so far (earlier invocations, shards and
+  // committed runs included).
+  double recorded_cpu_s = 0;
+  for (const auto& [name, record] : manifest["stages"].items())
+    recorded_cpu_s += record.value("cpu_s", 0.0);
+  char usage_line[256];
+  std::snprintf(usage_line, sizeof usage_line,
+                "CPU: %.2f core-hours in %.2f h (%.2f cores busy on average, --parallel %d); "
+                "%.2f core-hours recorded by every stage so far\n",
+                invocation_cpu_s / 3600, wall_s / 3600,
+                wall_s > 0 ? invocation_cpu_s / wall_s : 0.0, args->parallel,
+                recorded_cpu_s / 3600);
+  std::cerr << usage_line;
   if (args->prepare_only) {
     std::cerr << "prepared " << out.string()
               << " (scenes, episodes, cache); now the shards (--shard i/N), then the same "

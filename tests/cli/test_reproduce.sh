@@ -72,7 +72,13 @@ assert "best.pt" in st["test DAT seed 2"]["command"]
 # The baseline has no Pretrain: no imitation updates were passed to it.
 assert "--imitation-updates" not in st["train Baseline seed 1"]["command"]
 assert "--imitation-updates 6" in st["train DAT seed 1"]["command"]
+# CPU time per stage (the command and its children, user + system) and per invocation.
+for name in ("train Baseline seed 1", "train DAT seed 2", "cache"):
+    assert 0 < st[name]["cpu_s"], st[name]
+assert 0 < m["last_invocation_cpu_s"], m
 PY
+grep -q "^CPU: .* core-hours in .* cores busy on average, --parallel 2" "$work/a.err" \
+  || bad "reproduce does not report its CPU use: $(tail -3 "$work/a.err")"
 
 # A rerun does nothing but the tables.
 "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/a" >/dev/null 2>"$work/again.err" \
