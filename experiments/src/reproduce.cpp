@@ -782,9 +782,27 @@ int run_reproduction(const ReproduceConfig& config) {
     }
     std::map<int, std::size_t> next;  // chain -> position of its next stage
     std::set<int> busy;               // chains with a stage running
+    // The longest chains first (imitation + RL, then RL only, then the random
+    // agent's test), so that the last ones to run are short and no core
+    // idles long at the end; within a kind, the plan's order.
+    std::vector<int> order;
+    for (const auto& [chain, stages] : chains) order.push_back(chain);
+    auto cost = [&](int chain) {
+      int c = 0;
+      for (std::size_t k : chains[chain]) {
+        const auto& argv = plan[k].argv;
+        if (argv[0] != "train") continue;
+        const bool imitation =
+            std::find(argv.begin(), argv.end(), "--imitation-updates") != argv.end();
+        c = std::max(c, imitation ? 2 : 1);
+      }
+      return c;
+    };
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return cost(a) > cost(b); });
     while (!failure && !interrupted && !g_reproduce_stop) {
       // Fill the free slots with the next stage of idle chains.
-      for (auto& [chain, stages] : chains) {
+      for (int chain : order) {
+        const auto& stages = chains[chain];
         if (static_cast<int>(running.size()) >= args->parallel) break;
         if (busy.count(chain)) continue;
         while (next[chain] < stages.size()) {

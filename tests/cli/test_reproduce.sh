@@ -31,6 +31,9 @@ for f in val.json.gz test.json.gz table.md table.tex table.csv manifest.json sta
 done
 [ -d "$work/a/cache/bathroom_01" ] || bad "no cache of bathroom_01"
 grep -q "Baseline" "$work/a.out" || bad "the table is not printed"
+# The longest chains (DAT: imitation + RL) start before the baseline's (RL only).
+first=$(grep -m1 -o "train [A-Za-z]* seed [0-9]*: datnav train" "$work/a.err")
+[ "$first" = "train DAT seed 1: datnav train" ] || bad "the longest chains do not start first: $first"
 
 # The table is `datnav table` on the same records.
 for fmt in md csv; do
@@ -154,12 +157,12 @@ grep -q -- "--updates 4" "$work/res/dat-seed1.key.json" || bad "a run outside th
 setsid "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/b" >/dev/null 2>"$work/b.err" &
 pid=$!
 for _ in $(seq 1 600); do
-  [ -e "$work/b/runs/ablation-1-seed2/log.csv" ] && break
+  [ -e "$work/b/runs/dat-seed2/log.csv" ] && break
   sleep 0.1
 done
 kill -9 -- -"$pid" 2>/dev/null
 wait "$pid" 2>/dev/null
-[ -e "$work/b/results/dat-seed2.jsonl" ] && bad "the kill came too late to test anything"
+[ -e "$work/b/results/ablation-1-seed2.jsonl" ] && bad "the kill came too late to test anything"
 "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/b" >/dev/null 2>"$work/b2.err" \
   || { tail -5 "$work/b2.err"; bad "rerun after kill failed"; }
 # Records name their agent by checkpoint path (and hash it into the run id):
