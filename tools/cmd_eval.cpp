@@ -188,16 +188,17 @@ Runner add_table(CLI::App& app) {
       ->check(
           CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase", "sight"}))
       ->capture_default_str();
-  auto results = std::make_shared<std::string>();
+  auto results = std::make_shared<std::vector<std::string>>();
   auto seeds = std::make_shared<int>(3);
   auto sample = std::make_shared<bool>(false);
   auto* run_option = command->add_option("--run", *runs, "NAME=results.jsonl[,more.jsonl]");
   command
       ->add_option("--results", *results,
                    "Instead of --run: a folder of committed records (results/<table>, as "
-                   "reproduce --results writes it): the rows of --kind (sight: its learned "
-                   "rows, phase: Baseline, DOA, DAT) from FOLDER/VARIANT-seedS.jsonl.gz for "
-                   "S = 1..--seeds; a partial table marks what is missing")
+                   "reproduce --results writes it; repeatable, the first folder holding a "
+                   "row's seed wins): the rows of --kind (sight: its learned rows, phase: "
+                   "Baseline, DOA, DAT) from FOLDER/VARIANT-seedS.jsonl.gz for S = 1..--seeds; "
+                   "a partial table marks what is missing")
       ->excludes(run_option);
   command->add_option("--seeds", *seeds, "With --results: the seeds each row should have")
       ->check(CLI::Range(1, 100))
@@ -225,19 +226,25 @@ Runner add_table(CLI::App& app) {
     if (results->empty() && parsed.empty())
       return fail("table: give --run NAME=FILES or --results FOLDER");
     if (!results->empty()) {
-      if (!std::filesystem::is_directory(*results))
-        return fail(*results + ": no such folder (--results)");
+      for (const auto& folder : *results)
+        if (!std::filesystem::is_directory(folder))
+          return fail(folder + ": no such folder (--results)");
       const bool sight = *kind == "sight";
       for (const auto& row : table_rows(sight ? "sota" : *kind)) {
         if (sight && row.variant.empty()) continue;  // the sight table compares learned rows
         TableRun run{row.name, {}, *seeds};
         for (int s = 1; s <= *seeds; ++s) {
-          const auto file = std::filesystem::path(*results) /
-                            (record_name(row.variant, s, *sample) + ".jsonl.gz");
-          if (std::filesystem::is_regular_file(file)) run.files.push_back(file.string());
+          for (const auto& folder : *results) {
+            const auto file = std::filesystem::path(folder) /
+                              (record_name(row.variant, s, *sample) + ".jsonl.gz");
+            if (std::filesystem::is_regular_file(file)) {
+              run.files.push_back(file.string());
+              break;
+            }
+          }
         }
         if (sight && run.files.empty()) {
-          std::cerr << "table: " << row.name << ": no records in " << *results << "; left out\n";
+          std::cerr << "table: " << row.name << ": no records; left out\n";
           continue;
         }
         parsed.push_back(run);

@@ -137,6 +137,13 @@ for row in Baseline DAT; do
 done
 grep -q "^| DOA | — |" "$work/res.md" && grep -q "partial table, seeds so far: Random 0 of 2, DOA 0 of 2" \
   "$work/res.md" || bad "table --results does not mark the missing rows: $(cat "$work/res.md")"
+# A second folder fills in what the first lacks (the first holding a seed wins).
+mkdir -p "$work/res2"
+cp "$work/res/dat-seed1.jsonl.gz" "$work/res2/random-seed1.jsonl.gz"
+"$DATNAV" table --kind sota --results "$work/res2" --results "$work/res" --seeds 2 >"$work/res12.md" \
+  || bad "table --results twice"
+[ "$(grep "^| DAT |" "$work/res12.md")" = "$(grep "^| DAT |" "$work/a/table.md")" ] &&
+  grep -q "seeds so far: Random 1 of 2, DOA 0 of 2" "$work/res12.md" || bad "table --results twice: $(cat "$work/res12.md")"
 "$DATNAV" table --kind sota --results "$work/nowhere" >/dev/null 2>"$work/nw.err" && bad "table --results of no folder"
 grep -q "nowhere: no such folder" "$work/nw.err" || bad "table --results of no folder: $(cat "$work/nw.err")"
 # A changed configuration (the baseline with 5 updates) runs again and replaces its records.
