@@ -4,11 +4,18 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
 
 #include "../sim/test_files.h"
 #include "datnav/dat/model.h"
+#include "model_impl.h"
 
 namespace datnav::dat {
 namespace {
@@ -199,6 +206,153 @@ TEST(DatModules, CheckpointWhoseWeightsDoNotFitItsConfigIsRefused) {
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find("tensors"), std::string::npos) << refused.error().message;
   std::filesystem::remove(path);
+}
+
+// ---------------------------------------------------------------- golden logits
+//
+// tests/agent/data/dat_golden.txt holds, for every variant of the cpu preset
+// (and the paper preset's DAT), the logits and values of a fixed network on
+// fixed inputs, one step and a 3-step sequence (the training path), and the
+// gradients of a fixed loss, as computed by the model code before the faster
+// kernels (batched_matmul.h) replaced LibTorch's bmm. Any later change to
+// the modules must keep them to the stated tolerance. DATNAV_WRITE_GOLDEN=FILE
+// writes the file instead of comparing (how it was made).
+
+// Deterministic inputs (an LCG, not <random>, so that the file does not
+// depend on the standard library).
+struct Lcg {
+  std::uint64_t s;
+  float next() {
+    s = s * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<float>((s >> 40) & 0xffffff) / 16777216.0f;
+  }
+};
+
+std::vector<StepInput> golden_inputs(const DatConfig& c, int batch, std::uint64_t seed) {
+  Lcg rng{seed};
+  std::vector<StepInput> out(static_cast<std::size_t>(batch));
+  for (int i = 0; i < batch; ++i) {
+    auto& in = out[static_cast<std::size_t>(i)];
+    in.image.resize(static_cast<std::size_t>(c.image_dim()));
+    for (auto& v : in.image) v = rng.next();
+    in.objects.resize(static_cast<std::size_t>(c.num_categories() * c.object_dim()));
+    for (auto& v : in.objects) v = rng.next();
+    in.target = (i * 5 + static_cast<int>(seed)) % c.num_categories();
+    in.previous_action = (i + static_cast<int>(seed)) % (kNumActions + 1) - 1;
+    in.tomg.resize(static_cast<std::size_t>(c.tomg_length * kEgoValues));
+    for (auto& v : in.tomg) v = 2.0f * rng.next() - 1.0f;
+    in.tomg_valid = (i * 7 + static_cast<int>(seed) * 3) % (c.tomg_length + 1);
+  }
+  return out;
+}
+
+// name -> values of one variant.
+using Golden = std::map<std::string, std::vector<double>>;
+
+std::vector<double> values_of(const torch::Tensor& t) {
+  const auto c = t.detach().to(torch::kDouble).contiguous().view({-1});
+  return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+}
+
+Golden golden_of(const std::string& preset, const std::string& variant) {
+  auto config = variant_config(preset, variant);
+  EXPECT_TRUE(config.ok()) << variant;
+  torch::manual_seed(20261224);
+  DatModel::Impl impl(*config);  // eval mode: no dropout
+  auto& net = impl.net;
+  // Training draws from memory and scales the weights so that the products are
+  // far from zero (an untrained actor is almost uniform).
+  {
+    torch::NoGradGuard no_grad;
+    net->actor->weight.mul_(100.0);
+  }
+  Golden g;
+  const int batch = 5, steps = 3, agents = 4;
+  const auto one = impl.make_batch(golden_inputs(*config, batch, 1));
+  const auto out = net->forward(one, net->zero_state(batch));
+  g["step.logits"] = values_of(out.logits);
+  g["step.value"] = values_of(out.value);
+  std::vector<std::vector<StepInput>> sequence;
+  for (int t = 0; t < steps; ++t) sequence.push_back(golden_inputs(*config, agents, 10 + t));
+  const auto keep =
+      torch::tensor({1.0f, 1.0f, 0.0f, 1.0f, 1.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f, 1.0f})
+          .view({steps, agents});
+  net->zero_grad();
+  const auto seq =
+      net->forward_sequence(impl.make_batch(sequence), steps, net->zero_state(agents), keep);
+  g["sequence.logits"] = values_of(seq.logits);
+  g["sequence.value"] = values_of(seq.value);
+  const auto weights = torch::arange(seq.logits.numel()).view(seq.logits.sizes()).to(torch::kFloat);
+  const auto loss = (seq.logits * torch::sin(weights)).sum() + seq.value.pow(2).sum();
+  loss.backward();
+  for (const auto& p : net->named_parameters()) {
+    if (!p.value().grad().defined()) continue;
+    const auto grad = p.value().grad();
+    g["grad." + p.key()] = {grad.sum().item<double>(), grad.abs().sum().item<double>()};
+  }
+  return g;
+}
+
+std::vector<std::pair<std::string, std::string>> golden_variants() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& v : variant_names()) out.emplace_back("cpu", v);
+  out.emplace_back("paper", "dat");
+  return out;
+}
+
+TEST(DatModules, LogitsAndGradientsEqualTheGoldenOnesForEveryVariant) {
+  const char* write = std::getenv("DATNAV_WRITE_GOLDEN");
+  const auto file = std::filesystem::path(DATNAV_SOURCE_DIR) / "tests/agent/data/dat_golden.txt";
+  if (write) {
+    std::ofstream out(write);
+    out.precision(17);
+    for (const auto& [preset, variant] : golden_variants()) {
+      for (const auto& [name, values] : golden_of(preset, variant)) {
+        out << preset << "/" << variant << " " << name << " " << values.size();
+        for (double v : values) out << " " << v;
+        out << "\n";
+      }
+    }
+    ASSERT_TRUE(out.good()) << write;
+    GTEST_SKIP() << "wrote " << write;
+  }
+  std::ifstream in(file);
+  ASSERT_TRUE(in) << file;
+  std::map<std::string, Golden> expected;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::string key, name;
+    std::size_t n = 0;
+    s >> key >> name >> n;
+    std::vector<double> values(n);
+    for (auto& v : values) s >> v;
+    ASSERT_TRUE(static_cast<bool>(s)) << line.substr(0, 80);
+    expected[key][name] = values;
+  }
+  ASSERT_EQ(expected.size(), golden_variants().size());
+  // Relative 1e-4 (float32 products summed in another order, and another
+  // CPU's BLAS kernels), absolute 1e-5 near zero.
+  for (const auto& [preset, variant] : golden_variants()) {
+    const auto key = preset + "/" + variant;
+    const Golden got = golden_of(preset, variant);
+    const Golden& want = expected[key];
+    ASSERT_EQ(got.size(), want.size()) << key;
+    double worst = 0;
+    for (const auto& [name, values] : want) {
+      ASSERT_EQ(got.count(name), 1u) << key << " " << name;
+      const auto& mine = got.at(name);
+      ASSERT_EQ(mine.size(), values.size()) << key << " " << name;
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        const double err = std::abs(mine[i] - values[i]);
+        const double allowed = 1e-5 + 1e-4 * std::abs(values[i]);
+        worst = std::max(worst, err / allowed);
+        EXPECT_LE(err, allowed) << key << " " << name << "[" << i << "]: " << mine[i] << " against "
+                                << values[i];
+      }
+    }
+    std::cout << key << ": worst error " << worst << " of the tolerance\n";
+  }
 }
 
 }  // namespace
