@@ -331,8 +331,8 @@ TEST(DatModules, LogitsAndGradientsEqualTheGoldenOnesForEveryVariant) {
     expected[key][name] = values;
   }
   ASSERT_EQ(expected.size(), golden_variants().size());
-  // Relative 1e-4 (float32 products summed in another order, and another
-  // CPU's BLAS kernels), absolute 1e-5 near zero.
+  // Relative 1e-4 (float32 products summed in another order, another CPU's
+  // BLAS kernels, another LibTorch thread count), absolute 1e-5 near zero.
   for (const auto& [preset, variant] : golden_variants()) {
     const auto key = preset + "/" + variant;
     const Golden got = golden_of(preset, variant);
@@ -345,7 +345,11 @@ TEST(DatModules, LogitsAndGradientsEqualTheGoldenOnesForEveryVariant) {
       ASSERT_EQ(mine.size(), values.size()) << key << " " << name;
       for (std::size_t i = 0; i < values.size(); ++i) {
         const double err = std::abs(mine[i] - values[i]);
-        const double allowed = 1e-5 + 1e-4 * std::abs(values[i]);
+        // A gradient's signed sum (element 0) cancels over thousands of
+        // entries: its rounding scales with the sum of magnitudes (element 1).
+        const bool signed_sum = name.rfind("grad.", 0) == 0 && i == 0;
+        const double allowed =
+            1e-5 + 1e-4 * std::abs(values[i]) + (signed_sum ? 1e-5 * std::abs(values[1]) : 0.0);
         worst = std::max(worst, err / allowed);
         EXPECT_LE(err, allowed) << key << " " << name << "[" << i << "]: " << mine[i] << " against "
                                 << values[i];

@@ -141,11 +141,14 @@ void BM_DatPpoUpdate(benchmark::State& state, const char* preset, const char* va
       static_cast<double>(state.iterations()) * steps * batch, benchmark::Counter::kIsRate);
 }
 
+// {32, 64, 2, 2} is what `datnav train` runs (64 envs, rollout 32, 2 epochs x 2 minibatches).
 BENCHMARK_CAPTURE(BM_DatPpoUpdate, cpu_dat, "cpu", "dat")
+    ->Args({32, 64, 2, 2})
     ->Args({32, 64, 4, 2})
     ->Args({32, 64, 2, 1})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_DatPpoUpdate, cpu_baseline, "cpu", "ablation-1")
+    ->Args({32, 64, 2, 2})
     ->Args({32, 64, 4, 2})
     ->Args({32, 64, 2, 1})
     ->Unit(benchmark::kMillisecond);

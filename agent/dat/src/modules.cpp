@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 
+#include "batched_matmul.h"
 #include "datnav/dat/tomg.h"
 
 namespace datnav::dat {
@@ -108,7 +109,7 @@ torch::Tensor TamsaImpl::kernel(const torch::Tensor& y, const std::vector<int>& 
 torch::Tensor TamsaImpl::forward(const torch::Tensor& y, const std::vector<int>& valid,
                                  const torch::Tensor& target_one_hot) {
   const auto h = kernel(y, valid);
-  auto aggregated = h.transpose(1, 2).matmul(y);  // Y~ = H^T Y: [B, P, C]
+  auto aggregated = batched_matmul(h, y, /*transpose_a=*/true);  // Y~ = H^T Y: [B, P, C]
   if (target_aware) {
     const auto gate = torch::relu(gate2(torch::relu(gate1(target_one_hot))));
     aggregated = aggregated * gate.unsqueeze(1);  // Y^
@@ -285,26 +286,36 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   // Image attention (eq. 2-4): query D = G-weighted semantics, key/value = image cells.
   const int heads = config.image_attention_heads, hidden = config.image_attention_hidden;
   const int head_dim = hidden / heads;
-  const auto d = g.unsqueeze(-1) * semantic.unsqueeze(0);     // [B, 22, E]
-  const auto cells = batch.image.flatten(2).transpose(1, 2);  // [B, grid^2, C]
+  const auto d = g.unsqueeze(-1) * semantic.unsqueeze(0);  // [B, 22, E]
+  // [B, grid^2, C], contiguous: a Linear of a transposed 3-D input is a bmm over B.
+  const auto cells = batch.image.flatten(2).transpose(1, 2).contiguous();
+  // Heads as items of one batch: [B * NH, T, hd] (batched_matmul.h: LibTorch's
+  // bmm spent most of a PPO update on these small products).
   const auto split = [&](const torch::Tensor& x) {
-    return x.view({b, x.size(1), heads, head_dim}).transpose(1, 2);  // [B, NH, T, hd]
+    return x.view({b, x.size(1), heads, head_dim})
+        .transpose(1, 2)
+        .reshape({b * heads, -1, head_dim});
   };
   const auto q = split(image_q(d)), k = split(image_k(cells));
   const auto attention =
-      torch::softmax(q.matmul(k.transpose(2, 3)) / std::sqrt(static_cast<double>(hidden)), -1);
+      torch::softmax(batched_matmul(q, k, false, /*transpose_b=*/true,
+                                    1.0 / std::sqrt(static_cast<double>(hidden))),
+                     -1);  // [B * NH, 22, grid^2]
   if (config.image_branch == ImageBranch::Spatial) {
     // Each cell's share of the attention of every row and head ([B, grid^2]),
     // scaled so that a uniform attention gives 1 everywhere.
     const auto cells_n = static_cast<double>(cells.size(1));
-    const auto weight = attention.mean(1).sum(1) * (cells_n / config.num_categories());
+    const auto weight = attention.view({b, heads, -1, attention.size(2)}).mean(1).sum(1) *
+                        (cells_n / config.num_categories());
     const auto map = torch::relu(spatial_image(batch.image));  // [B, C', grid, grid]
     const auto image_hat = map * weight.view({b, 1, map.size(2), map.size(3)});
     return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
   }
   const auto v = split(image_v(cells));
-  const auto image_hat =
-      image_o(attention.matmul(v).transpose(1, 2).reshape({b, config.num_categories(), hidden}));
+  const auto image_hat = image_o(batched_matmul(attention, v)
+                                     .view({b, heads, -1, head_dim})
+                                     .transpose(1, 2)
+                                     .reshape({b, config.num_categories(), hidden}));
   return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
 }
 
