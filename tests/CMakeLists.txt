@@ -77,5 +77,5 @@ target_link_libraries(bench_runner PRIVATE datnav_warnings datnav_eval datnav_sc
 add_executable(bench_cache bench/bench_cache.cpp)
 target_link_libraries(bench_cache PRIVATE datnav_warnings datnav_sim datnav_scenes benchmark::benchmark)
 # datnav_experiments: the tables' rows and the committed records of finished runs.
-datnav_add_test(test_tables experiments/test_tables.cpp datnav_experiments)
+datnav_add_test(test_tables experiments/test_tables.cpp datnav_experiments datnav_dat_config)
 datnav_add_test(test_records experiments/test_records.cpp datnav_experiments ZLIB::ZLIB)

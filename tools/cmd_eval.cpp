@@ -184,9 +184,11 @@ Runner add_table(CLI::App& app) {
                    "and robothor end with the mean episode length, as the paper's do; sight: "
                    "what the detector saw, SR after the first sight, the share of successes "
                    "that lost the target after it, and each row minus the first with its "
-                   "standard error)")
-      ->check(
-          CLI::IsMember({"sota", "ablation", "tamsa", "structures", "robothor", "phase", "sight"}))
+                   "standard error; memory: the memory figure's rows, SR/SPL/SNE on L >= 5 "
+                   "with the memory an agent reads and the training steps/s, from each run's "
+                   "runs/RUN/ record)")
+      ->check(CLI::IsMember(
+          {"sota", "ablation", "tamsa", "structures", "robothor", "phase", "sight", "memory"}))
       ->capture_default_str();
   auto results = std::make_shared<std::vector<std::string>>();
   auto seeds = std::make_shared<int>(3);
@@ -248,6 +250,16 @@ Runner add_table(CLI::App& app) {
           continue;
         }
         parsed.push_back(run);
+      }
+    }
+    if (*kind == "memory") {
+      for (auto& run : parsed) {
+        for (const auto& file : run.files) {
+          auto facts = run_facts(file);
+          if (!facts) return fail(facts.error().message);
+          run.memory_bytes = facts->memory_bytes;
+          if (facts->steps_per_second >= 0) run.steps_per_second.push_back(facts->steps_per_second);
+        }
       }
     }
     auto table = make_table(*kind, parsed, *format, *seen);

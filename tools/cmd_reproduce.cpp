@@ -24,8 +24,11 @@ Runner add_reproduce(CLI::App& app) {
       ->add_option("--table", args->table,
                    "sota | ablation | tamsa | structures | phase | robothor (the supplementary "
                    "RoboTHOR table: Random, Baseline and DAT on apartments, floorplans 1-89 "
-                   "unless --types/--floorplans say otherwise)")
-      ->check(CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase", "robothor"}))
+                   "unless --types/--floorplans say otherwise) | memory (the memory figure: "
+                   "TOMG, object and image features stored for L = 10, 20, 27, 40; variants "
+                   "memory-FEATURE-L, TOMG L = 27 is dat; `datnav plot memory` draws it)")
+      ->check(
+          CLI::IsMember({"sota", "ablation", "tamsa", "structures", "phase", "robothor", "memory"}))
       ->capture_default_str();
   command->add_option("--seeds", args->seeds, "Training seeds per row (1..N)")
       ->check(CLI::Range(1, 100))

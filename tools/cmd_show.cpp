@@ -398,7 +398,8 @@ Runner add_python_tool(CLI::App& app, const char* name, const char* description,
 Runner add_plot(CLI::App& app) {
   return add_python_tool(app, "plot",
                          "Training curves (curves RUN...) and SR/SPL by category and room type "
-                         "and SR against L* (results NAME=R.jsonl...): tools/plot.py, "
+                         "and SR against L* (results NAME=R.jsonl...), the memory figure (memory "
+                         "TABLE.csv): tools/plot.py, "
                          "'datnav plot --help' for its options",
                          "plot.py");
 }

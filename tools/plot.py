@@ -11,6 +11,12 @@
       by side, mean +- std over the files of a run, i.e. its seeds), and SR
       against L* buckets; the SR/SPL figures are `datnav metrics --json`'s.
 
+  python3 tools/plot.py memory TABLE.csv --out memory.png
+      the memory figure from `datnav table --kind memory --format csv`: SR, SPL
+      and SNE on L >= 5 paths, ALL SR, the memory an agent reads and the
+      training steps/s against the stored nodes L, one line per stored feature
+      (TOMG, object, image), a red star on the best choice of each panel.
+
 --print writes the plotted numbers to stdout. Bad input (a missing or
 malformed file) gives one message naming it and exit status 1.
 """
@@ -263,6 +269,70 @@ def plot_results(run_texts, out_dir, datnav, show):
         print(f"wrote {w}")
 
 
+MEMORY_PANELS = [("L>=5 SR", "SR, L>=5 (%)", max), ("L>=5 SPL", "SPL, L>=5 (%)", max),
+                 ("L>=5 SNE", "SNE, L>=5 (%)", max), ("ALL SR", "SR, ALL (%)", max),
+                 ("KiB/agent", "memory per agent (KiB)", min),
+                 ("Train steps/s", "training env steps/s", max)]
+
+
+def read_memory_table(path):
+    """{feature: {L: {column: (mean, sd)}}} from a memory table CSV."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        raise InputError(f"{path}: {e.strerror}")
+    if not rows or "Memory" not in rows[0]:
+        raise InputError(f"{path}: not a memory table (datnav table --kind memory --format csv)")
+    table = {}
+    for row in rows:
+        name = row["Memory"]
+        parts = name.split(" ")
+        if len(parts) != 3 or not parts[1].isdigit() or parts[2] != "nodes":
+            raise InputError(f"{path}: row '{name}' is not 'FEATURE N nodes'")
+        feature, length = parts[0], parts[1]
+        cells = {}
+        for column, _, _ in MEMORY_PANELS:
+            mean, sd = row.get(column + " mean", ""), row.get(column + " sd", "")
+            if mean in ("", None):
+                continue  # a row not run yet, or no figure
+            try:
+                cells[column] = (float(mean), float(sd) if sd else 0.0)
+            except ValueError:
+                raise InputError(f"{path}: row '{name}': bad number '{mean}' in {column}")
+        table.setdefault(feature, {})[int(length)] = cells
+    return table
+
+
+def plot_memory(path, out, show):
+    table = read_memory_table(path)
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for ax, (column, title, best) in zip(axes.flat, MEMORY_PANELS):
+        points = []
+        for feature, by_length in table.items():
+            xs = sorted(l for l in by_length if column in by_length[l])
+            if not xs:
+                continue
+            ys = [by_length[l][column][0] for l in xs]
+            es = [by_length[l][column][1] for l in xs]
+            ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=feature)
+            points += [(y, x, feature) for x, y in zip(xs, ys)]
+            if show:
+                for x, y, e in zip(xs, ys, es):
+                    print(f"{column}\t{feature}\tL={x}\t{y:.4f}\t{e:.4f}")
+        if points:
+            y, x, _ = best(points)
+            ax.plot([x], [y], marker="*", color="red", markersize=16, linestyle="none")
+        if column == "KiB/agent":
+            ax.set_yscale("log")
+        ax.set_title(title)
+        ax.set_xlabel("stored nodes L")
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend()
+    fig.suptitle("Navigation thinking's memory: stored feature and length (red star: best choice)")
+    save(fig, out)
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     default_datnav = os.environ.get("DATNAV", os.path.join(here, "..", "build", "tools", "datnav"))
@@ -277,10 +347,17 @@ def main():
     r.add_argument("--out-dir", required=True)
     r.add_argument("--datnav", default=default_datnav, help="datnav binary (default $DATNAV)")
     r.add_argument("--print", action="store_true", dest="show")
+    m = sub.add_parser("memory", help="the memory figure from a memory table CSV")
+    m.add_argument("table", metavar="TABLE.csv")
+    m.add_argument("--out", required=True, help="output PNG")
+    m.add_argument("--print", action="store_true", dest="show")
     args = parser.parse_args()
     try:
         if args.command == "curves":
             plot_curves(args.runs, args.out, args.show)
+            print(f"wrote {args.out}")
+        elif args.command == "memory":
+            plot_memory(args.table, args.out, args.show)
             print(f"wrote {args.out}")
         else:
             plot_results(args.runs, args.out_dir, args.datnav, args.show)

@@ -461,10 +461,11 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     return sight_table(runs, format);
   }
   const bool phase = kind == "phase";
-  if (!phase && kind != "sota" && kind != "ablation" && kind != "tamsa" && kind != "structures" &&
-      kind != "robothor") {
-    return make_error("--kind",
-                      "must be sota, ablation, tamsa, structures, robothor, phase or sight");
+  const bool memory = kind == "memory";
+  if (!phase && !memory && kind != "sota" && kind != "ablation" && kind != "tamsa" &&
+      kind != "structures" && kind != "robothor") {
+    return make_error(
+        "--kind", "must be sota, ablation, tamsa, structures, robothor, phase, sight or memory");
   }
   // The paper's structures and RoboTHOR tables end with the mean episode length (actions).
   const bool with_length = kind == "structures" || kind == "robothor";
@@ -474,6 +475,8 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
   if (phase) {
     header = {"Method", "Path ALL",       "Path Search",     "Path Navigate",
               "SR ALL", "SR Seen Target", "Rotation Search", "Rotation Navigate"};
+  } else if (memory) {
+    header = {"Memory", "L>=5 SR", "L>=5 SPL", "L>=5 SNE", "ALL SR", "KiB/agent", "Train steps/s"};
   } else {
     header = {kind == "sota" || kind == "robothor" ? "Method" : "Model",
               "ALL SR",
@@ -499,7 +502,10 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
       if (!records) return records.error();
       const Metrics m = compute_metrics(*records);
       std::vector<double> v;
-      if (phase) {
+      if (memory) {
+        v = {100 * m.long_paths.sr, 100 * m.long_paths.spl,
+             100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt), 100 * m.all.sr};
+      } else if (phase) {
         const PhaseSplit& p = detector ? m.phase_detector : m.phase_gt;
         v = {p.path_all,      p.path_search,           p.path_navigate,          100 * p.sr_all,
              100 * p.sr_seen, 100 * p.rotation_search, 100 * p.rotation_navigate};
@@ -514,9 +520,28 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
       }
       for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
     }
+    if (memory) {
+      // The run's own columns: one memory figure, the seeds' throughputs.
+      columns[4] = {run.memory_bytes >= 0 ? static_cast<double>(run.memory_bytes) / 1024.0 : NAN};
+      columns[5] = run.steps_per_second;
+    }
     std::vector<std::string> row = {run.name};
     for (std::size_t c = 0; c < columns.size(); ++c) {
       const bool pct = phase && c >= 3;
+      if (memory && c >= 4) {
+        const Stat s = stat(columns[c]);
+        char buffer[64];
+        if (columns[c].empty() || std::isnan(s.mean))
+          std::snprintf(buffer, sizeof buffer, "%s", format == "csv" ? "," : "n/a");
+        else if (format == "csv")
+          std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
+        else if (c == 4)
+          std::snprintf(buffer, sizeof buffer, "%.2f", s.mean);
+        else
+          std::snprintf(buffer, sizeof buffer, "%.0f", s.mean);
+        row.push_back(buffer);
+        continue;
+      }
       if (format == "csv") {
         const Stat s = stat(columns[c]);
         char buffer[64];
@@ -557,9 +582,24 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     write_csv(o, header, rows, "seen", detector ? "detector>0.4" : "ground-truth");
   } else if (format == "md") {
     write_md(o, header, rows, [&](const std::string& h) {
-      return !phase && h != header[0] && h != "Episode Length";
+      return !phase && h != header[0] && h != "Episode Length" && h != "KiB/agent" &&
+             h != "Train steps/s";
     });
     o << "\n" << caption << "; " << spread << ".\n";
+    if (memory)
+      o << "\nKiB/agent: the memory an agent's navigation thinking reads (L nodes: the TOMG's "
+           "9 floats each, or the pose and the stored object or image features); Train steps/s: "
+           "the training's env steps per second in its RL phase (mean over the seeds, as the "
+           "runs were run: compare rows of one reproduction).\n";
+  } else if (memory) {
+    o << "% " << caption << "; " << spread << ".\n\\begin{tabular}{c|cccc|cc}\n\\hline\n";
+    o << "Memory & $\\mathbb{L}\\ge 5$ SR & $\\mathbb{L}\\ge 5$ SPL & $\\mathbb{L}\\ge 5$ SNE & "
+         "ALL SR & KiB/agent & Train steps/s \\\\ \\hline \\hline\n";
+    for (const auto& row : rows) {
+      for (std::size_t c = 0; c < row.size(); ++c) o << (c ? " & " : "") << row[c];
+      o << " \\\\\n";
+    }
+    o << "\\hline\n\\end{tabular}\n";
   } else {
     const std::size_t n = header.size();
     std::string ascii = spread;

@@ -153,6 +153,58 @@ TEST(DatConfig, ImageBranchRoundTripsAndOldCheckpointsUseAttention) {
   EXPECT_NE(refused.error().message.find("image_branch"), std::string::npos);
 }
 
+TEST(DatConfig, MemoryVariantsStoreTheirFeatureForLNodes) {
+  auto object = variant_config("cpu", "memory-object-20");
+  ASSERT_TRUE(object.ok()) << object.error().message;
+  EXPECT_EQ(object->memory_feature, MemoryFeature::Object);
+  EXPECT_EQ(object->tomg_length, 20);
+  // cpu preset: 22 rows of 16 + 6 values; image 32 x 7 x 7.
+  EXPECT_EQ(object->memory_feature_values(), 22 * 22);
+  EXPECT_EQ(object->memory_node_inputs(), 11 + 22 * 22);
+  EXPECT_EQ(object->memory_bytes_per_agent(), 20 * (4 + 22 * 22) * 4);
+  auto image = variant_config("cpu", "memory-image-40");
+  ASSERT_TRUE(image.ok());
+  EXPECT_EQ(image->memory_feature_values(), 32 * 49);
+  EXPECT_EQ(image->memory_bytes_per_agent(), 40 * (4 + 32 * 49) * 4);
+  auto tomg = variant_config("cpu", "memory-tomg-10");
+  ASSERT_TRUE(tomg.ok());
+  EXPECT_EQ(tomg->memory_feature_values(), 0);
+  EXPECT_EQ(tomg->memory_bytes_per_agent(), 10 * 9 * 4);
+  // Everything but L is DAT's.
+  auto dat = variant_config("cpu", "dat");
+  DatConfig same = *tomg;
+  same.tomg_length = dat->tomg_length;
+  same.variant = dat->variant;
+  EXPECT_EQ(config_to_text(same), config_to_text(*dat));
+  for (const char* bad : {"memory-pixels-10", "memory-object-0", "memory-object-201",
+                          "memory-object", "memory-image-x"}) {
+    auto refused = variant_config("cpu", bad);
+    ASSERT_FALSE(refused.ok()) << bad;
+    EXPECT_NE(refused.error().message.find("memory-FEATURE-L"), std::string::npos) << bad;
+  }
+}
+
+TEST(DatConfig, MemoryFeatureRoundTripsAndIsLeftOutForTheTomg) {
+  auto object = variant_config("cpu", "memory-object-20");
+  ASSERT_TRUE(object.ok());
+  const auto text = config_to_text(*object);
+  EXPECT_NE(text.find("memory_feature=object\n"), std::string::npos) << text;
+  auto back = config_from_text(text);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->memory_feature, MemoryFeature::Object);
+  // The TOMG's configs read as before the field (checkpoints, run keys).
+  auto dat = variant_config("cpu", "dat");
+  EXPECT_EQ(config_to_text(*dat).find("memory_feature"), std::string::npos);
+  auto legacy = config_from_text(config_to_text(*dat));
+  ASSERT_TRUE(legacy.ok());
+  EXPECT_EQ(legacy->memory_feature, MemoryFeature::Tomg);
+  std::string bad = text;
+  bad.replace(bad.find("memory_feature=object"), 21, "memory_feature=pixel");
+  auto refused = config_from_text(bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("memory_feature"), std::string::npos);
+}
+
 TEST(DatConfig, ValidationNamesTheField) {
   DatConfig c;
   c.image_attention_heads = 7;

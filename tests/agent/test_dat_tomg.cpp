@@ -78,6 +78,28 @@ TEST(Tomg, FeaturesAreZeroFilled) {
   EXPECT_EQ(none, 0);
 }
 
+// Object and image memories: the same nodes, each row the 11 values with the
+// box and confidence zeroed, then the node's stored feature.
+TEST(Tomg, FeatureMemoryRowsCarryTheStoredFeatureInsteadOfTheBox) {
+  Tomg tomg(3, 0.4f, TomgKeep::LatestInPath, 2);
+  auto a = node(0.9f, 1, 2, 90, 30);
+  a.feature = {7.0f, 8.0f};
+  auto below = node(0.3f, 5, 5);
+  below.feature = {1.0f, 1.0f};
+  EXPECT_TRUE(tomg.observe(a));
+  EXPECT_FALSE(tomg.observe(below));  // the TOMG's filter: not kept
+  int valid = -1;
+  const auto f = tomg.features({0.5f, -1, 45, 0}, true, &valid);
+  EXPECT_EQ(valid, 1);
+  ASSERT_EQ(f.size(), 3u * 13u);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(f[i], 0.0f) << i;  // box and confidence not stored
+  const auto ego = egocentric_features(a, {0.5f, -1, 45, 0});
+  for (int i = 5; i < 11; ++i) EXPECT_FLOAT_EQ(f[i], ego[i]) << i;  // the pose, as the TOMG's
+  EXPECT_EQ(f[11], 7.0f);
+  EXPECT_EQ(f[12], 8.0f);
+  for (std::size_t i = 13; i < f.size(); ++i) EXPECT_EQ(f[i], 0.0f) << i;
+}
+
 TEST(Tomg, EgocentricTransformByHand) {
   // Node at (1, 2), rotation 90, horizon 30; current (0.5, -1), rotation 45, horizon 0.
   const auto e = egocentric_features(node(0.9f, 1, 2, 90, 30), {0.5f, -1, 45, 0});

@@ -204,6 +204,33 @@ grep -q "train .*--variant dat-spatial --seed 3 " "$work/s.plan" && grep -q -- "
   bad "--add-rows of a row the table has was accepted"
 grep -q "dat is a row already" "$work/s.err" || bad "--add-rows dat: $(cat "$work/s.err")"
 
+# The memory table on a tiny budget, end to end: two of its rows (the TOMG and
+# object features at L = 10), one seed, the table with each run's memory and
+# throughput (from its runs/RUN/ record), and the figure.
+mem=(--table memory --rows memory-tomg-10,memory-object-10 --seeds 1 --types bathroom
+     --floorplans 1,2,21,22 --pack builtin --per-type 6 --size 64 --imitation-updates 6
+     --updates 4 --envs 4 --rollout 6 --val-every 2 --jobs 2)
+"$DATNAV" reproduce "${mem[@]}" --scenes "$work/lib" --out "$work/m" >/dev/null 2>"$work/m.err" \
+  || { tail -5 "$work/m.err"; bad "reproduce --table memory failed"; }
+grep -q "^| TOMG 10 nodes |" "$work/m/table.md" && grep -q "^| Object 10 nodes |" "$work/m/table.md" \
+  || bad "the memory table's rows: $(cat "$work/m/table.md" 2>&1)"
+grep -q "memory_feature=object" "$work/m/runs/memory-object-10-seed1/config.txt" \
+  || bad "the object row did not train an object memory"
+# By hand: the TOMG 10 nodes x 9 floats = 360 B = 0.35 KiB; object features
+# 10 x (4 + 22 rows x 22 values) x 4 B = 19520 B = 19.06 KiB; then steps/s.
+grep -q "^| TOMG 10 nodes | .* | 0.35 | [1-9][0-9]* |$" "$work/m/table.md" \
+  || bad "the TOMG row's memory and steps/s: $(grep TOMG "$work/m/table.md")"
+grep -q "^| Object 10 nodes | .* | 19.06 | [1-9][0-9]* |$" "$work/m/table.md" \
+  || bad "the object row's memory and steps/s: $(grep Object "$work/m/table.md")"
+"$DATNAV" table --kind memory --run "TOMG 10 nodes=$work/m/results/memory-tomg-10-seed1.jsonl" \
+  >"$work/m/again.md" || bad "datnav table --kind memory --run"
+grep -q "| 0.35 |" "$work/m/again.md" || bad "table --run does not find the run's record"
+"$DATNAV" plot memory "$work/m/table.csv" --out "$work/m/memory.png" >/dev/null 2>"$work/m.plot" \
+  && [ -s "$work/m/memory.png" ] || bad "plot memory: $(cat "$work/m.plot")"
+"$DATNAV" plot memory "$work/m/table.md" --out "$work/m/bad.png" >/dev/null 2>"$work/m.bad" \
+  && bad "plot memory took a Markdown table"
+grep -q "not a memory table" "$work/m.bad" || bad "plot memory's refusal: $(cat "$work/m.bad")"
+
 if [ "$failed" -ne 0 ]; then
   echo "$failed check(s) failed"
   exit 1

@@ -140,6 +140,34 @@ TEST(Metrics, PartialTablesMarkWhatIsMissing) {
   EXPECT_FALSE(make_table("sight", {two, none}, "md").ok());
 }
 
+// The memory table: the metrics of the records, then the run's own columns
+// (one memory figure; the seeds' throughputs averaged).
+TEST(Metrics, MemoryTableShowsTheMemoryAndTheThroughputOfEachRow) {
+  TableRun run{"TOMG 10 nodes", {kHand, kHand2}, 2};
+  run.memory_bytes = 2048;
+  run.steps_per_second = {1000.0, 3000.0};
+  TableRun unknown{"Object 10 nodes", {kHand}, 1};
+  auto md = make_table("memory", {run, unknown}, "md");
+  ASSERT_TRUE(md.ok()) << md.error().message;
+  EXPECT_NE(md->find("| Memory | L>=5 SR (%) | L>=5 SPL (%) | L>=5 SNE (%) | ALL SR (%) | "
+                     "KiB/agent | Train steps/s |"),
+            std::string::npos)
+      << *md;
+  // ALL SR 83.33 ± 23.57 (as the SOTA table's), 2 KiB, (1000 + 3000) / 2 steps/s.
+  EXPECT_NE(md->find("| 83.33 ± 23.57 | 2.00 | 2000 |"), std::string::npos) << *md;
+  EXPECT_NE(md->find("| n/a | n/a |"), std::string::npos) << *md;  // nothing known of it
+  EXPECT_NE(md->find("KiB/agent: the memory an agent's navigation thinking reads"),
+            std::string::npos);
+  auto csv = make_table("memory", {run}, "csv");
+  ASSERT_TRUE(csv.ok());
+  EXPECT_NE(csv->find("Memory,L>=5 SR mean,L>=5 SR sd,"), std::string::npos) << *csv;
+  EXPECT_NE(csv->find(",2.0000,0.0000,2000.0000,1414.2136,"), std::string::npos) << *csv;
+  auto latex = make_table("memory", {run}, "latex");
+  ASSERT_TRUE(latex.ok());
+  EXPECT_NE(latex->find("KiB/agent & Train steps/s"), std::string::npos) << *latex;
+  EXPECT_NE(latex->find("TOMG 10 nodes & "), std::string::npos) << *latex;
+}
+
 // A record with only what the sight table reads.
 EpisodeRecord sight_record(const std::string& id, bool success, int seen, int lost) {
   EpisodeRecord r;

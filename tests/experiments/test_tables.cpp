@@ -3,7 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <set>
+
+#include "datnav/dat/config.h"
 
 namespace datnav {
 namespace {
@@ -35,6 +41,57 @@ TEST(Tables, DatIsOneVariantEverywhere) {
   }
   EXPECT_EQ(variants("ablation")[0], "ablation-1");
   EXPECT_EQ(variants("ablation")[2], "ablation-3");
+}
+
+TEST(Tables, MemoryRowsAreEveryFeatureAtEveryLength) {
+  const auto rows = table_rows("memory");
+  ASSERT_EQ(rows.size(), 3 * memory_lengths().size());
+  EXPECT_EQ(memory_lengths(), (std::vector<int>{10, 20, 27, 40}));
+  EXPECT_EQ(rows[0].name, "TOMG 10 nodes");
+  EXPECT_EQ(rows[0].variant, "memory-tomg-10");
+  EXPECT_EQ(rows[2].variant, "dat");  // TOMG at DAT's L = 27 is DAT's run
+  EXPECT_EQ(rows[4].name, "Object 10 nodes");
+  EXPECT_EQ(rows.back().variant, "memory-image-40");
+}
+
+// A committed run folder by hand: the config's memory and the RL rows' rate.
+TEST(Tables, RunFactsReadTheTrainingRecordBesideTheRecords) {
+  namespace fs = std::filesystem;
+  const auto dir = fs::temp_directory_path() / ("datnav_run_facts_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "runs" / "memory-object-20-seed1");
+  std::ofstream(dir / "memory-object-20-seed1.jsonl.gz") << "x";
+  auto config = dat::variant_config("cpu", "memory-object-20");
+  ASSERT_TRUE(config.ok());
+  // As datnav train writes it: the model's config, then the schedule.
+  std::ofstream(dir / "runs" / "memory-object-20-seed1" / "config.txt")
+      << dat::config_to_text(*config)
+      << "actor_critic_updates=800\ncheckpoint_every=50\nvalidate_every=100\nlog_every=10\n";
+  std::ofstream(dir / "runs" / "memory-object-20-seed1" / "log.csv")
+      << "update,phase,loss,policy_loss,value_loss,entropy,imitation_accuracy,episodes,"
+         "episode_return,episode_success,validation_sr,env_steps,steps_per_second,elapsed_s\n"
+      << "10,imitation,1,-1,-1,-1,0.1,0,0,-1,-1,320,50.0,6.4\n"
+      << "20,actor-critic,1,0,0,1,-1,5,0,0,-1,20000,999.0,10.0\n"
+      << "30,actor-critic,1,0,0,1,-1,5,0,0,-1,40000,999.0,14.0\n";
+  auto facts = run_facts((dir / "memory-object-20-seed1.jsonl.gz").string());
+  ASSERT_TRUE(facts.ok()) << facts.error().message;
+  EXPECT_EQ(facts->memory_bytes, 20 * (4 + 22 * 22) * 4);
+  EXPECT_DOUBLE_EQ(facts->steps_per_second, 20000.0 / 4.0);  // (40000 - 20000) / (14 - 10)
+  // reproduce's layout: OUT/results/RUN.jsonl, OUT/runs/RUN/.
+  fs::create_directories(dir / "results");
+  std::ofstream(dir / "results" / "memory-object-20-seed1.jsonl") << "x";
+  auto up = run_facts((dir / "results" / "memory-object-20-seed1.jsonl").string());
+  ASSERT_TRUE(up.ok()) << up.error().message;
+  EXPECT_EQ(up->memory_bytes, facts->memory_bytes);
+  // A missing record is named.
+  auto missing = run_facts((dir / "dat-seed1.jsonl.gz").string());
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("runs/dat-seed1"), std::string::npos);
+  std::ofstream(dir / "runs" / "memory-object-20-seed1" / "log.csv") << "not,a,log\n";
+  auto bad = run_facts((dir / "memory-object-20-seed1.jsonl.gz").string());
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("log.csv"), std::string::npos);
+  fs::remove_all(dir);
 }
 
 TEST(Tables, Budgets) {

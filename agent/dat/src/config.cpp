@@ -89,6 +89,9 @@ const EnumNames<TomgKeep> kKeepNames{
     {{TomgKeep::LatestInPath, "latest-in-path"}, {TomgKeep::NearestInSpace, "nearest-in-space"}}};
 const EnumNames<ImageBranch> kImageBranchNames{
     {{ImageBranch::Attention, "attention"}, {ImageBranch::Spatial, "spatial"}}};
+const EnumNames<MemoryFeature> kMemoryNames{{{MemoryFeature::Tomg, "tomg"},
+                                             {MemoryFeature::Object, "object"},
+                                             {MemoryFeature::Image, "image"}}};
 const EnumNames<Structure> kStructureNames{
     {{Structure::Dual, "dual"},
      {Structure::PartiallySeparated, "partially-separated"},
@@ -150,6 +153,7 @@ const std::map<std::string, Field>& fields() {
       DATNAV_INT(nav_hidden),
       DATNAV_FLOAT(nav_dropout),
       DATNAV_ENUM(structure, kStructureNames),
+      DATNAV_ENUM(memory_feature, kMemoryNames),
       DATNAV_BOOL(adaptive_fusion),
       DATNAV_BOOL(fusion_layer_norm),
       DATNAV_INT(fusion_out),
@@ -224,6 +228,19 @@ Expected<DatConfig> variant_config(const std::string& preset, const std::string&
     c.image_branch = ImageBranch::Spatial;
     return c;
   }
+  if (variant.rfind("memory-", 0) == 0) {
+    const auto dash = variant.find('-', 7);
+    const std::string feature = variant.substr(7, dash == std::string::npos ? 0 : dash - 7);
+    int length = 0;
+    if (dash == std::string::npos || !kMemoryNames.parse(feature, c.memory_feature) ||
+        !parse_int(variant.substr(dash + 1), length) || length < 1 || length > 200) {
+      return make_error("", "unknown DAT variant '" + variant +
+                                "' (memory variants are memory-FEATURE-L: FEATURE tomg, object "
+                                "or image, L 1-200)");
+    }
+    c.tomg_length = length;
+    return c;
+  }
   if (variant.rfind("ablation-", 0) == 0) {
     int row = 0;
     if (!parse_int(variant.substr(9), row) || row < 1 || row > 9) {
@@ -267,7 +284,11 @@ Expected<DatConfig> variant_config(const std::string& preset, const std::string&
 
 std::string config_to_text(const DatConfig& config) {
   std::string text;
-  for (const auto& [name, field] : fields()) text += name + "=" + field.print(config) + "\n";
+  for (const auto& [name, field] : fields()) {
+    // Left out while it is the TOMG: configs from before it read the same.
+    if (name == "memory_feature" && config.memory_feature == MemoryFeature::Tomg) continue;
+    text += name + "=" + field.print(config) + "\n";
+  }
   return text;
 }
 
@@ -299,13 +320,31 @@ Expected<DatConfig> config_from_text(const std::string& text) {
     // the ai2thor set, were trained with the oracle detector and read the
     // image by attention.
     if (!seen.count(name) && name != "image_size" && name != "target_set" && name != "detector" &&
-        name != "image_branch") {
+        name != "image_branch" && name != "memory_feature") {
       return make_error("config", "missing key '" + name + "'");
     }
   }
   auto valid = validate_config(config);
   if (!valid) return valid.error();
   return config;
+}
+
+int DatConfig::memory_feature_values() const {
+  switch (memory_feature) {
+    case MemoryFeature::Object:
+      return num_categories() * object_dim();
+    case MemoryFeature::Image:
+      return image_dim();
+    case MemoryFeature::Tomg:
+      break;
+  }
+  return 0;
+}
+
+std::int64_t DatConfig::memory_bytes_per_agent() const {
+  const std::int64_t node =
+      memory_feature == MemoryFeature::Tomg ? kNodeValues : 4 + memory_feature_values();
+  return static_cast<std::int64_t>(tomg_length) * node * static_cast<std::int64_t>(sizeof(float));
 }
 
 int DatConfig::num_categories() const {

@@ -8,7 +8,8 @@ namespace datnav::dat {
 InputBuilder::InputBuilder(const DatConfig& config, ImageEncoder* encoder)
     : config_(&config),
       encoder_(encoder),
-      tomg_(config.tomg_length, config.tomg_confidence, config.tomg_keep) {}
+      tomg_(config.tomg_length, config.tomg_confidence, config.tomg_keep,
+            config.memory_feature_values()) {}
 
 void InputBuilder::reset(int target) {
   target_ = std::clamp(target, 0, config_->num_categories() - 1);
@@ -76,6 +77,8 @@ StepInput InputBuilder::build(const Observation& obs, std::vector<float> image) 
     node.z = pose.z;
     node.rotation = pose.rotation;
     node.horizon = pose.horizon;
+    if (c.memory_feature == MemoryFeature::Object) node.feature = in.objects;
+    if (c.memory_feature == MemoryFeature::Image) node.feature = in.image;
     tomg_.observe(node);
   }
   in.tomg = tomg_.features(pose, c.egocentric, &in.tomg_valid);

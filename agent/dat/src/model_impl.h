@@ -50,13 +50,13 @@ struct DatModel::Impl {
     const std::size_t image = static_cast<std::size_t>(config.image_dim()),
                       objects =
                           static_cast<std::size_t>(config.num_categories()) * config.object_dim(),
-                      tomg = static_cast<std::size_t>(length) * kEgoValues;
+                      tomg = static_cast<std::size_t>(length) * config.memory_node_inputs();
     StepBatch out;
     out.image = torch::empty({b, config.image_channels, grid, grid});
     out.objects = torch::empty({b, config.num_categories(), config.object_dim()});
     out.target = torch::empty({b}, torch::kInt64);
     out.previous_action = torch::zeros({b, kNumActions});
-    out.tomg = torch::empty({b, length, kEgoValues});
+    out.tomg = torch::empty({b, length, config.memory_node_inputs()});
     float* image_out = out.image.data_ptr<float>();
     float* objects_out = out.objects.data_ptr<float>();
     float* tomg_out = out.tomg.data_ptr<float>();

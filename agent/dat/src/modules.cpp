@@ -127,7 +127,7 @@ NavigationImpl::NavigationImpl(const DatConfig& c) : config(c) {
         "separated", nn::Linear(c.image_channels + c.num_categories() * c.object_dim(), hidden));
     return;
   }
-  fc1 = register_module("fc1", nn::Linear(kEgoValues, 16));
+  fc1 = register_module("fc1", nn::Linear(c.memory_node_inputs(), 16));
   norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({16})));
   fc2 = register_module("fc2", nn::Linear(16, hidden));
   switch (c.aggregator) {

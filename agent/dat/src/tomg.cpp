@@ -17,9 +17,12 @@ std::array<float, kNodeValues> TomgNode::values() const {
   return {box[0], box[1], box[2], box[3], confidence, x, z, rotation, horizon};
 }
 
-Tomg::Tomg(int length, float confidence_threshold, TomgKeep keep)
-    : length_(length), threshold_(confidence_threshold), keep_(keep) {
-  assert(length > 0);
+Tomg::Tomg(int length, float confidence_threshold, TomgKeep keep, int feature_values)
+    : length_(length),
+      threshold_(confidence_threshold),
+      feature_values_(feature_values),
+      keep_(keep) {
+  assert(length > 0 && feature_values >= 0);
 }
 
 bool Tomg::observe(const TomgNode& node) {
@@ -58,11 +61,20 @@ std::vector<TomgNode> Tomg::kept(const TomgPose& current) const {
 
 std::vector<float> Tomg::features(const TomgPose& current, bool egocentric, int* valid) const {
   const auto nodes = kept(current);
-  std::vector<float> out(static_cast<std::size_t>(length_) * kEgoValues, 0.0f);
+  const std::size_t width = static_cast<std::size_t>(kEgoValues + feature_values_);
+  std::vector<float> out(static_cast<std::size_t>(length_) * width, 0.0f);
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const auto row =
-        egocentric ? egocentric_features(nodes[i], current) : start_frame_features(nodes[i]);
-    std::copy(row.begin(), row.end(), out.begin() + static_cast<std::ptrdiff_t>(i * kEgoValues));
+    auto row = egocentric ? egocentric_features(nodes[i], current) : start_frame_features(nodes[i]);
+    const auto at = out.begin() + static_cast<std::ptrdiff_t>(i * width);
+    if (feature_values_ > 0) {
+      std::fill(row.begin(), row.begin() + 5, 0.0f);  // box and confidence: not stored
+      const auto& f = nodes[i].feature;
+      assert(static_cast<int>(f.size()) == feature_values_);
+      std::copy_n(f.begin(),
+                  std::min<std::size_t>(f.size(), static_cast<std::size_t>(feature_values_)),
+                  at + kEgoValues);
+    }
+    std::copy(row.begin(), row.end(), at);
   }
   if (valid) *valid = static_cast<int>(nodes.size());
   return out;

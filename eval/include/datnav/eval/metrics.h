@@ -6,6 +6,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "datnav/eval/runner.h"
@@ -66,14 +67,24 @@ std::string metrics_text(const Metrics& m);
 // the row should have (0: as many as it has files); a row with fewer is
 // partial, one with no files missing (make_table marks both).
 struct TableRun {
+  TableRun() = default;
+  TableRun(std::string name_, std::vector<std::string> files_, int seeds_ = 0)
+      : name(std::move(name_)), files(std::move(files_)), seeds(seeds_) {}
   std::string name;
   std::vector<std::string> files;
   int seeds = 0;
+  // The memory table's own columns (a row's training runs, not its records):
+  // bytes of memory an agent's navigation thinking reads (-1: unknown) and
+  // each seed's training throughput in env steps per second (RL phase).
+  std::int64_t memory_bytes = -1;
+  std::vector<double> steps_per_second;
 };
 // Parses NAME=file[,file...]
 Expected<TableRun> parse_table_run(const std::string& text);
 
-// kind: sota | ablation | tamsa | structures | robothor | phase | sight;
+// kind: sota | ablation | tamsa | structures | robothor | phase | sight | memory;
+// memory: SR, SPL and SNE on L >= 5 paths, ALL SR, the memory an agent reads
+// (KiB) and the training steps/s (TableRun's memory columns);
 // format: md | latex | csv. sight: SR, SPL, SNE, the share of episodes whose
 // target the detector saw, SR after that first sight and the share of
 // successes that lost the target after it (PhaseSplit::lost_after_sight);

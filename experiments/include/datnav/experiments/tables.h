@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "datnav/sim/expected.h"
+
 namespace datnav {
 
 // A row of a paper table: its name in the table and the DAT variant it
@@ -16,7 +18,12 @@ struct TableRow {
   std::string variant;
 };
 
-// The rows of `table` (sota, phase, robothor, ablation, tamsa, structures), in
+// The memory figure's stored-node counts L (the paper's range; 27 is DAT's).
+std::vector<int> memory_lengths();
+
+// The rows of `table` (sota, phase, robothor, ablation, tamsa, structures,
+// memory: TOMG, object and image features x memory_lengths(), as variants
+// memory-FEATURE-L with TOMG L = 27 being "dat"), in
 // the paper's order: sota Random, Baseline, DOA, DAT; robothor Random,
 // Baseline, DAT; phase Baseline, single thinking (DOA), dual thinking (DAT);
 // ablation rows 1-9; tamsa 8 rows; structures 3. A model that stands in
@@ -34,6 +41,17 @@ struct TrainingBudget {
   int rollout = 32;
   int val_every = 100;
 };
+
+// What the memory table reads beside a row's records file: the training run's
+// own record, runs/RUN/config.txt and log.csv, next to the file (a committed
+// folder: FOLDER/RUN.jsonl.gz, FOLDER/runs/RUN/) or one folder up (reproduce's
+// OUT/results/RUN.jsonl, OUT/runs/RUN/).
+struct RunFacts {
+  std::int64_t memory_bytes = -1;  // DatConfig::memory_bytes_per_agent()
+  double steps_per_second = -1;    // env steps per second over the RL phase's log rows
+};
+// An error names the file that is missing or malformed.
+Expected<RunFacts> run_facts(const std::string& records_file);
 
 // "quick" (the cpu preset, sized for a 2-core machine) or "paper" (the paper
 // preset and a long run); any other name gives the quick budget.

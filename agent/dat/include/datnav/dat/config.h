@@ -57,6 +57,16 @@ enum class Structure {
   CompletelySeparated,  // once the TOMG holds a node, search thinking is switched off
 };
 
+// What each memory node stores (the paper's memory figure: TOMG against
+// object and image features). Every kind keeps the same nodes (target-visible
+// steps, confidence above cf, the L latest) and their pose; only the stored
+// content differs.
+enum class MemoryFeature {
+  Tomg,    // the target's box and confidence (the paper's TOMG: 9 values a node)
+  Object,  // every detector row of the step (num_categories x object_dim), no box of its own
+  Image,   // the step's image feature map (image_dim)
+};
+
 struct DatConfig {
   // --- inputs ---
   // The target set (datnav/sim/categories.h) the model's detector rows and
@@ -116,6 +126,18 @@ struct DatConfig {
   int nav_hidden = 32;         // Y channels and NT size (11 -> 16 -> 32)
   float nav_dropout = 0.3f;
   Structure structure = Structure::Dual;
+  // What a memory node stores; checkpoints from before it: the TOMG (the text
+  // form leaves it out while it is the TOMG, so their configs read the same).
+  MemoryFeature memory_feature = MemoryFeature::Tomg;
+  // Values a node stores beyond the TOMG's 11 (0, the object rows or the image map).
+  int memory_feature_values() const;
+  // Inputs a memory node gives navigation thinking: 11 + memory_feature_values()
+  // (object and image nodes carry zeros where the TOMG has the target box).
+  int memory_node_inputs() const { return kEgoValues + memory_feature_values(); }
+  // Bytes of memory an agent's navigation thinking reads: L nodes of what
+  // they store (TOMG: box, confidence and pose, 9 floats; object and image:
+  // pose, 4 floats, and the features).
+  std::int64_t memory_bytes_per_agent() const;
 
   // --- fusion, memory, heads ---
   bool adaptive_fusion = true;    // DT = (LN(concat(NT, ST))) W (ablation "AF")
@@ -137,7 +159,8 @@ Expected<DatConfig> preset_config(const std::string& preset);
 // Variant names: "dat" (= ablation-9), "ablation-1" ... "ablation-9" (rows of the
 // ablation table; ablation-1 is the baseline), "tamsa-avgpool", "tamsa-transformer",
 // "tamsa-tcn", "tamsa-a1" ... "tamsa-a5", "partially-separated",
-// "completely-separated". Applied on top of a preset.
+// "completely-separated", and the memory figure's "memory-FEATURE-L" (FEATURE
+// tomg, object or image; L the stored nodes, 1-200). Applied on top of a preset.
 Expected<DatConfig> variant_config(const std::string& preset, const std::string& variant);
 std::vector<std::string> variant_names();
 

@@ -17,6 +17,9 @@ struct TomgNode {
   float confidence = 0;                  // target confidence
   float x = 0, z = 0;                    // metres, relative to the start
   float rotation = 0, horizon = 0;       // degrees; rotation relative to the start heading
+  // What an object or image memory stores at the node instead of the box and
+  // confidence (DatConfig::memory_feature); empty for the TOMG.
+  std::vector<float> feature;
   std::array<float, kNodeValues> values() const;
 };
 
@@ -28,7 +31,8 @@ struct TomgPose {
 
 class Tomg {
  public:
-  Tomg(int length, float confidence_threshold, TomgKeep keep);
+  // feature_values: the length of every node's `feature` (0 for the TOMG).
+  Tomg(int length, float confidence_threshold, TomgKeep keep, int feature_values = 0);
 
   void clear() { nodes_.clear(); }
   // Adds `node` when its confidence exceeds the threshold (cf); returns whether it did.
@@ -41,6 +45,8 @@ class Tomg {
   // L x 11 features (row-major), the valid rows first, zero-filled after them;
   // `valid` receives the number of valid rows. egocentric=false gives the
   // start-frame features of the "w/o Egocentric" ablation (same 11-value layout).
+  // With feature values F > 0 a row is 11 + F: the 11 with the box and
+  // confidence zeroed (the node does not store them), then the node's feature.
   std::vector<float> features(const TomgPose& current, bool egocentric, int* valid) const;
 
   int length() const { return length_; }
@@ -48,6 +54,7 @@ class Tomg {
  private:
   int length_;
   float threshold_;
+  int feature_values_ = 0;
   TomgKeep keep_;
   std::vector<TomgNode> nodes_;
 };
