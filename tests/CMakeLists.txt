@@ -26,6 +26,7 @@ function(datnav_add_test name source)
 endfunction()
 
 datnav_add_test(test_categories sim/test_categories.cpp)
+datnav_add_test(test_hash sim/test_hash.cpp)
 datnav_add_test(test_scene sim/test_scene.cpp)
 datnav_add_test(test_protocol sim/test_protocol.cpp)
 datnav_add_test(test_zip_io sim/test_zip_io.cpp)

@@ -1,4 +1,5 @@
 #include "datnav/agent/agent.h"
+#include "datnav/sim/hash.h"
 #include "datnav/sim/random.h"
 
 #include <map>
@@ -52,8 +53,7 @@ class OracleAgent : public Agent {
 }  // namespace
 
 std::uint64_t keyed_random(std::uint64_t seed, const std::string& key, std::uint64_t counter) {
-  std::uint64_t h = 1469598103934665603ull;  // FNV-1a of the key
-  for (unsigned char c : key) h = (h ^ c) * 1099511628211ull;
+  const std::uint64_t h = fnv1a64(key, kKeyHashBasis);
   return splitmix(splitmix(seed ^ h) + counter);
 }
 

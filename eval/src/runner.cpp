@@ -22,6 +22,7 @@
 #include "datnav/sim/categories.h"
 #include "datnav/sim/egl_context.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/hash.h"
 #include "datnav/sim/json_checked.h"
 
 namespace datnav {
@@ -129,14 +130,7 @@ Expected<std::set<std::string>> completed_episodes(const std::string& file,
   return done;
 }
 
-std::uint64_t fnv1a(std::string_view text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
+std::uint64_t fnv1a(std::string_view text) { return fnv1a64(text, kKeyHashBasis); }
 
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "--";

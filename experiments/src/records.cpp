@@ -11,16 +11,12 @@
 #include "datnav/eval/episodes.h"
 #include "datnav/sim/detector.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/hash.h"
 
 namespace datnav {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t h = 14695981039346656037ull) {
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
 
 std::string digest_text(std::uint64_t h) {
   char buffer[32];

@@ -12,6 +12,8 @@
 #include <mutex>
 #include <unordered_map>
 
+#include "datnav/sim/hash.h"
+
 namespace datnav {
 namespace {
 
@@ -46,11 +48,7 @@ struct AnyConvexHit : btCollisionWorld::ConvexResultCallback {
 // A capsule sweep's end points, bit for bit.
 using SweepKey = std::array<std::uint32_t, 6>;
 struct SweepKeyHash {
-  std::size_t operator()(const SweepKey& k) const {
-    std::uint64_t h = 14695981039346656037ull;
-    for (std::uint32_t v : k) h = (h ^ v) * 1099511628211ull;
-    return std::size_t(h);
-  }
+  std::size_t operator()(const SweepKey& k) const { return std::size_t(fnv1a64_words(k)); }
 };
 SweepKey sweep_key(const Eigen::Vector3f& from, const Eigen::Vector3f& to) {
   SweepKey k;

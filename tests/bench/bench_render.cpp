@@ -49,6 +49,7 @@
 
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/sim/hash.h"
 #include "datnav/sim/heap.h"
 #include "datnav/sim/mesh_import.h"
 #include "datnav/sim/renderer.h"
@@ -202,11 +203,9 @@ Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stage
   return *slot;
 }
 
-// FNV-1a 64 over a buffer's bytes.
+// FNV-1a 64 over a buffer's bytes (datnav/sim/hash.h).
 std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t bytes) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
-  return h;
+  return fnv1a64(std::string_view(static_cast<const char*>(data), bytes), h);
 }
 
 // --hash-frames: see the flags above. Returns the exit status.
@@ -221,7 +220,7 @@ int hash_frames(int every) {
   for (int size : {128, 224, 300}) {
     Renderer& r = renderer_for(bench_room(), size, 0);
     Renderer& both_sides = renderer_for(bench_room(), size, 0, false, false);
-    std::uint64_t h_rgb = 14695981039346656037ull, h_depth = h_rgb, h_instance = h_rgb;
+    std::uint64_t h_rgb = kFnvBasis, h_depth = h_rgb, h_instance = h_rgb;
     int frames = 0;
     for (int p = 0; p < world->graph.position_count(); p += every) {
       for (int rotation = 0; rotation < 360; rotation += world->protocol.rotate_step_deg) {

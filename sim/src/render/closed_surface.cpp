@@ -10,6 +10,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "datnav/sim/hash.h"
+
 namespace datnav::render {
 namespace {
 
@@ -21,9 +23,7 @@ struct PositionKey {
 };
 struct PositionHash {
   std::size_t operator()(const PositionKey& k) const {
-    std::uint64_t h = 1469598103934665603ull;
-    for (std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-    return std::size_t(h);
+    return std::size_t(fnv1a64_words(k.bits, kKeyHashBasis));
   }
 };
 
