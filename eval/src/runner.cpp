@@ -53,10 +53,6 @@ class Planner : public PrivilegedView {
   const std::vector<int>& distance_;
 };
 
-std::uint64_t episode_key(std::uint64_t seed, const std::string& id) {
-  return keyed_random(seed, id, 0x5eed);
-}
-
 struct Output {
   std::mutex mutex;
   std::condition_variable changed;  // a worker stopped (the progress loop waits on it)
@@ -147,7 +143,7 @@ std::string format_duration(double seconds) {
 }  // namespace
 
 std::uint64_t episode_frame_key(std::uint64_t seed, const std::string& episode_id) {
-  return episode_key(seed, episode_id);
+  return keyed_random(seed, episode_id, 0x5eed);
 }
 
 std::string record_to_json_line(const EpisodeRecord& r) {
@@ -481,7 +477,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
       spec.seed = config.seed;
       agent->reset(spec);
       const Observation* obs =
-          &env->reset(e.start, spec.target, episode_key(config.seed, e.episode_id));
+          &env->reset(e.start, spec.target, episode_frame_key(config.seed, e.episode_id));
       EpisodeRecord r;
       r.episode_id = e.episode_id;
       r.scene_id = e.scene_id;
