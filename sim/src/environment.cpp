@@ -1,4 +1,5 @@
 #include "datnav/sim/environment.h"
+#include "reverse_bfs.h"
 
 #include <cmath>
 #include <deque>
@@ -137,43 +138,8 @@ const Observation& Environment::step(Action action) {
 
 std::vector<int> distances_to_goal(const EnvironmentInterface& env,
                                    const std::vector<std::uint8_t>& goal) {
-  // Predecessor lists (an action's successor may be the state itself; skipped).
-  const int n = env.state_count();
-  std::vector<int> start(n + 1, 0), edges;
-  std::vector<std::pair<int, int>> pairs;  // (successor, state)
-  pairs.reserve(std::size_t(n) * (kNumActions - 1));
-  for (int s = 0; s < n; ++s) {
-    for (Action a : kAllActions) {
-      if (a == Action::Done) continue;
-      const int t = env.next_state(s, a);
-      if (t != s) pairs.emplace_back(t, s);
-    }
-  }
-  for (const auto& [t, s] : pairs) ++start[t + 1];
-  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  edges.resize(pairs.size());
-  std::vector<int> fill(start.begin(), start.end() - 1);
-  for (const auto& [t, s] : pairs) edges[fill[t]++] = s;
-  std::vector<int> distance(n, -1);
-  std::deque<int> queue;
-  for (int s = 0; s < n && s < static_cast<int>(goal.size()); ++s) {
-    if (goal[s]) {
-      distance[s] = 0;
-      queue.push_back(s);
-    }
-  }
-  while (!queue.empty()) {
-    const int t = queue.front();
-    queue.pop_front();
-    for (int k = start[t]; k < start[t + 1]; ++k) {
-      const int s = edges[k];
-      if (distance[s] < 0) {
-        distance[s] = distance[t] + 1;
-        queue.push_back(s);
-      }
-    }
-  }
-  return distance;
+  return detail::reverse_bfs_distances(
+      env.state_count(), [&env](int s, Action a) { return env.next_state(s, a); }, goal);
 }
 
 Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(

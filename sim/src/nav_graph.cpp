@@ -1,4 +1,5 @@
 #include "datnav/sim/nav_graph.h"
+#include "reverse_bfs.h"
 
 #include <algorithm>
 #include <array>
@@ -433,43 +434,8 @@ PathResult shortest_path(const NavGraph& graph, int start, const std::vector<std
 }
 
 std::vector<int> distances_to_goal(const NavGraph& graph, const std::vector<std::uint8_t>& goal) {
-  const int n = graph.state_count();
-  // Reverse adjacency in compressed rows: predecessors of every state.
-  std::vector<int> count(n + 1, 0);
-  std::vector<std::pair<int, int>> edges;
-  edges.reserve(std::size_t(n) * 5);
-  for (int s = 0; s < n; ++s) {
-    for (Action a : kAllActions) {
-      if (a == Action::Done) continue;
-      const int t = graph.next(s, a);
-      if (t != s) edges.emplace_back(t, s);
-    }
-  }
-  for (const auto& e : edges) ++count[e.first + 1];
-  for (int i = 0; i < n; ++i) count[i + 1] += count[i];
-  std::vector<int> predecessors(edges.size());
-  std::vector<int> fill(count.begin(), count.end() - 1);
-  for (const auto& e : edges) predecessors[fill[e.first]++] = e.second;
-  std::vector<int> distance(n, -1);
-  std::deque<int> frontier;
-  for (int s = 0; s < n; ++s) {
-    if (goal[s]) {
-      distance[s] = 0;
-      frontier.push_back(s);
-    }
-  }
-  while (!frontier.empty()) {
-    const int t = frontier.front();
-    frontier.pop_front();
-    for (int k = count[t]; k < count[t + 1]; ++k) {
-      const int s = predecessors[k];
-      if (distance[s] < 0) {
-        distance[s] = distance[t] + 1;
-        frontier.push_back(s);
-      }
-    }
-  }
-  return distance;
+  return detail::reverse_bfs_distances(
+      graph.state_count(), [&graph](int s, Action a) { return graph.next(s, a); }, goal);
 }
 
 }  // namespace datnav
