@@ -117,7 +117,11 @@ Expected<File> File::create(const std::string& path) {
   quiet_library();
   File f;
   f.path_ = path;
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  // No object times: the same content gives the same bytes (the root group's
+  // here, each dataset's in create_dataset()).
+  Handle creation(H5Pcreate(H5P_FILE_CREATE), Handle::Kind::Property);
+  H5Pset_obj_track_times(creation.get(), false);
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, creation.get(), H5P_DEFAULT);
   if (id < 0) return f.fail("cannot be created (HDF5)");
   f.file_ = Handle(id, Handle::Kind::File);
   return f;
@@ -144,6 +148,7 @@ Expected<bool> File::create_dataset(const std::string& name, const std::vector<h
   Handle space(H5Screate_simple(int(dims.size()), dims.data(), nullptr), Handle::Kind::Dataspace);
   if (!space.valid()) return fail(name + ": bad dataspace");
   Handle props(H5Pcreate(H5P_DATASET_CREATE), Handle::Kind::Property);
+  H5Pset_obj_track_times(props.get(), false);  // reproducible bytes (File::create)
   bool empty = false;
   for (hsize_t d : dims) empty = empty || d == 0;
   if (!chunk.empty() && !empty) {
