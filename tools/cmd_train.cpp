@@ -253,7 +253,7 @@ Runner add_train(CLI::App& app) {
     const auto env_config = config.environment;
     const std::string cache = args->cache;
     // Each scene's cache is read once and shared by the slots that use it.
-    auto caches = std::make_shared<std::map<std::string, StateCache>>();
+    auto caches = std::make_shared<std::map<std::string, std::shared_ptr<const StateCache>>>();
     dat::EnvironmentOpener open =
         [env_config, cache,
          caches](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
@@ -263,11 +263,10 @@ Runner add_train(CLI::App& app) {
         if (it == caches->end()) {
           auto read = read_state_cache((std::filesystem::path(cache) / id).string());
           if (!read) return read.error();
-          if (read->feature_size > 0 && read->features_spec == env_config.cached_features_spec) {
-            auto loaded = load_feature_rows(*read);
-            if (!loaded) return loaded.error();
-          }
-          it = caches->emplace(id, std::move(read).value()).first;
+          auto loaded = load_cache_tables(*read, env_config);
+          if (!loaded) return loaded.error();
+          it = caches->emplace(id, std::make_shared<const StateCache>(std::move(read).value()))
+                   .first;
         }
         return make_cached_environment(it->second, env_config);
       }

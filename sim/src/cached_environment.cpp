@@ -9,9 +9,16 @@ namespace {
 
 class CachedEnvironment final : public EnvironmentInterface {
  public:
-  CachedEnvironment(StateCache cache, const EnvironmentConfig& config,
-                    std::optional<StateImageReader> images)
-      : cache_(std::move(cache)), config_(config), images_(std::move(images)) {}
+  // `cache` is shared, never written; features and learned rows are served
+  // when the flags say so (make_cached_environment() has loaded them).
+  CachedEnvironment(std::shared_ptr<const StateCache> cache, const EnvironmentConfig& config,
+                    std::optional<StateImageReader> images, bool use_features, bool use_learned)
+      : shared_(std::move(cache)),
+        cache_(*shared_),
+        config_(config),
+        images_(std::move(images)),
+        use_features_(use_features),
+        use_learned_(use_learned) {}
 
   const Observation& reset(const AgentPose& start, int target, std::uint64_t frame_key) override {
     state_ = cache_.state_index(start);
@@ -85,7 +92,7 @@ class CachedEnvironment final : public EnvironmentInterface {
     if (!config_.render) return;
     const int size = cache_.render_size;
     o.width = o.height = size;
-    if (cache_.feature_rows) {
+    if (use_features_) {
       o.feature_count = cache_.feature_size;
       o.features_spec = &cache_.features_spec;
       o.features = cache_.feature_rows->data() + std::size_t(state_) * cache_.feature_size;
@@ -98,7 +105,7 @@ class CachedEnvironment final : public EnvironmentInterface {
       }
     }
     const int rows = cache_.target_count();
-    if (cache_.learned) {  // the learned detector's rows, as the live one computed them
+    if (use_learned_) {  // the learned detector's rows, as the live one computed them
       const StateCache::LearnedRows& l = *cache_.learned;
       const int dims = cache_.learned_appearance;
       o.detections.assign(static_cast<std::size_t>(rows), Detection{});
@@ -141,9 +148,11 @@ class CachedEnvironment final : public EnvironmentInterface {
                                  config_.detector);
   }
 
-  StateCache cache_;
+  std::shared_ptr<const StateCache> shared_;
+  const StateCache& cache_;
   EnvironmentConfig config_;
   std::optional<StateImageReader> images_;
+  bool use_features_ = false, use_learned_ = false;
   std::vector<std::uint8_t> rgb_;
   AgentPose start_, pose_;
   int state_ = 0;
@@ -156,56 +165,84 @@ class CachedEnvironment final : public EnvironmentInterface {
 }  // namespace
 
 Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
-    const StateCache& cache_in, const EnvironmentConfig& config) {
-  const std::string where = cache_in.dir + "/cache.json";
-  StateCache cache = cache_in;
+    std::shared_ptr<const StateCache> cache, const EnvironmentConfig& config) {
+  if (!cache) return make_error("make_cached_environment", "no state cache (null)");
+  const std::string where = cache->dir + "/cache.json";
+  // What this run serves; a table it needs and the shared cache has not read
+  // yet is read into a private copy (the shared one stays as it is).
+  std::shared_ptr<StateCache> own;
+  auto writable = [&]() -> StateCache& {
+    if (!own) {
+      own = std::make_shared<StateCache>(*cache);
+      cache = own;
+    }
+    return *own;
+  };
   const bool features = config.render && !config.cached_features_spec.empty() &&
-                        cache.feature_size > 0 &&
-                        cache.features_spec == config.cached_features_spec;
-  if (features) {
-    auto loaded = load_feature_rows(cache);
+                        cache->feature_size > 0 &&
+                        cache->features_spec == config.cached_features_spec;
+  if (features && !cache->feature_rows) {
+    auto loaded = load_feature_rows(writable());
     if (!loaded) return loaded.error();
-  } else {
-    cache.feature_rows.reset();
   }
   if (config.depth)
     return make_error(where, "a state cache holds no depth images; run without depth");
   if (config.instance_to_agent)
     return make_error(where, "a state cache holds no instance masks; run without them");
   std::optional<StateImageReader> images;
-  if (config.render && !config.learned_detector.empty()) {
-    if (cache.learned_detector.empty())
+  const bool learned = config.render && !config.learned_detector.empty();
+  if (learned) {
+    if (cache->learned_detector.empty())
       return make_error(where, "holds no rows of learned:" + config.learned_detector +
                                    "; rebuild it with datnav cache --detector learned:" +
                                    config.learned_detector + ", or run live (--scenes)");
-    auto same = check_same_detector(where, cache.learned_detector, detector_spec_of(config));
+    auto same = check_same_detector(where, cache->learned_detector, detector_spec_of(config));
     if (!same)
-      return make_error(where, "holds the rows of " + cache.learned_detector +
+      return make_error(where, "holds the rows of " + cache->learned_detector +
                                    ", the run asks for learned:" + config.learned_detector);
-    auto loaded = load_learned_rows(cache);
-    if (!loaded) return loaded.error();
-  } else {
-    cache.learned.reset();
+    if (!cache->learned) {
+      auto loaded = load_learned_rows(writable());
+      if (!loaded) return loaded.error();
+    }
   }
   if (config.render) {
-    if (cache.render_size == 0)
+    if (cache->render_size == 0)
       return make_error(where,
                         "built without rendering (--size 0): no detections; run with "
                         "rendering off (--no-render) or rebuild the cache");
     const RenderConfig& rc = config.render_config;
-    if (rc.width != cache.render_size || rc.height != cache.render_size)
-      return make_error(where, "detections were cached at " + std::to_string(cache.render_size) +
-                                   " x " + std::to_string(cache.render_size) +
+    if (rc.width != cache->render_size || rc.height != cache->render_size)
+      return make_error(where, "detections were cached at " + std::to_string(cache->render_size) +
+                                   " x " + std::to_string(cache->render_size) +
                                    " pixels, the run asks for " + std::to_string(rc.width) + " x " +
                                    std::to_string(rc.height) + " (--size)");
-    if (cache.image_size > 0 && !features) {
-      auto reader = StateImageReader::open(cache);
+    if (cache->image_size > 0 && !features) {
+      auto reader = StateImageReader::open(*cache);
       if (!reader) return reader.error();
       images.emplace(std::move(reader).value());
     }
   }
   return std::unique_ptr<EnvironmentInterface>(
-      new CachedEnvironment(std::move(cache), config, std::move(images)));
+      new CachedEnvironment(std::move(cache), config, std::move(images), features, learned));
+}
+
+Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
+    const StateCache& cache, const EnvironmentConfig& config) {
+  return make_cached_environment(std::make_shared<const StateCache>(cache), config);
+}
+
+Expected<bool> load_cache_tables(StateCache& cache, const EnvironmentConfig& config) {
+  if (!config.render) return true;
+  if (!config.cached_features_spec.empty() && cache.feature_size > 0 &&
+      cache.features_spec == config.cached_features_spec && !cache.feature_rows) {
+    auto loaded = load_feature_rows(cache);
+    if (!loaded) return loaded.error();
+  }
+  if (!config.learned_detector.empty() && !cache.learned_detector.empty() && !cache.learned) {
+    auto loaded = load_learned_rows(cache);
+    if (!loaded) return loaded.error();
+  }
+  return true;
 }
 
 Expected<std::unique_ptr<EnvironmentInterface>> open_cached_environment(

@@ -215,6 +215,29 @@ TEST(LearnedDetector, ACacheServesTheLiveRows) {
     EXPECT_EQ((*live)->truth().detector_sees, (*cached)->truth().detector_sees);
   }
   EXPECT_GT(present, 0);
+  // Environments on one shared cache (as training's slots are) serve the same
+  // rows from one table of learned rows, read once.
+  auto read = read_state_cache(cache_dir);
+  ASSERT_TRUE(read) << read.error().message;
+  ASSERT_TRUE(load_cache_tables(*read, config));
+  ASSERT_NE(read->learned, nullptr);
+  auto shared = std::make_shared<const StateCache>(std::move(read).value());
+  auto first = make_cached_environment(shared, config);
+  auto second = make_cached_environment(shared, config);
+  ASSERT_TRUE(first && second);
+  for (int s = 0; s < (*cached)->state_count(); s += 7) {
+    const Observation& a = (*cached)->reset((*cached)->state_pose(s), 1, 0);
+    for (auto* env : {&*first, &*second}) {
+      const Observation& b = (*env)->reset((*env)->state_pose(s), 1, 0);
+      for (std::size_t r = 0; r < a.detections.size(); ++r) {
+        EXPECT_EQ(a.detections[r].present, b.detections[r].present) << s;
+        EXPECT_EQ(a.detections[r].confidence, b.detections[r].confidence) << s;
+        EXPECT_EQ(a.detections[r].box, b.detections[r].box) << s;
+      }
+      EXPECT_EQ(a.appearance, b.appearance) << s;
+    }
+  }
+  EXPECT_EQ(shared.use_count(), 3);
   auto none = open_cached_environment(plain_dir, config);
   ASSERT_FALSE(none);
   EXPECT_NE(none.error().message.find("holds no rows of learned:"), std::string::npos)

@@ -4,8 +4,12 @@
 // on the furnished 6 x 6 m default room. Figures go into docs/offline.md.
 #include <benchmark/benchmark.h>
 
+#include <malloc.h>
 #include <unistd.h>
+
 #include <filesystem>
+#include <memory>
+#include <vector>
 
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/sim/cached_environment.h"
@@ -99,6 +103,41 @@ void BM_CachedStepWithImages(benchmark::State& state) {
   run_steps(state, **env);
 }
 BENCHMARK(BM_CachedStepWithImages);
+
+// Eight environments on one scene, as eight training slots open them: each
+// copying the cache read once (`copied`, make_cached_environment(const
+// StateCache&)) or all sharing it (make_cached_environment(shared_ptr)). The
+// counters give the time to open the eight and the heap each one adds.
+void open_eight(benchmark::State& state, bool shared) {
+  EnvironmentConfig config;
+  config.render_config.width = config.render_config.height = 64;
+  auto read = read_state_cache(cache_dir(false));
+  if (!read) std::abort();
+  auto cache = std::make_shared<const StateCache>(std::move(read).value());
+  double heap = 0;
+  for (auto _ : state) {
+    const auto in_use = [] {  // heap bytes in use, large (mmapped) blocks included
+      const struct mallinfo2 m = mallinfo2();
+      return double(m.uordblks) + double(m.hblkhd);
+    };
+    const double before = in_use();
+    std::vector<std::unique_ptr<EnvironmentInterface>> envs;
+    for (int i = 0; i < 8; ++i) {
+      auto env =
+          shared ? make_cached_environment(cache, config) : make_cached_environment(*cache, config);
+      if (!env) std::abort();
+      envs.push_back(std::move(env).value());
+    }
+    heap = (in_use() - before) / 8;
+    benchmark::DoNotOptimize(envs.data());
+  }
+  state.counters["heap_bytes/env"] = heap;
+  state.counters["states"] = cache->state_count();
+}
+void BM_OpenEightEnvironmentsCopied(benchmark::State& state) { open_eight(state, false); }
+BENCHMARK(BM_OpenEightEnvironmentsCopied);
+void BM_OpenEightEnvironmentsShared(benchmark::State& state) { open_eight(state, true); }
+BENCHMARK(BM_OpenEightEnvironmentsShared);
 
 void BM_LiveStepBlind(benchmark::State& state) {
   EnvironmentConfig config;

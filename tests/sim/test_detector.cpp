@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -263,6 +264,19 @@ TEST(DetectorSpec, LearnedNamesTheShippedDetectorWhereverItsBytesLie) {
       check_same_detector("m.pt", "learned", *parse_detector_spec("learned:" + copy.string())));
   EXPECT_FALSE(
       check_same_detector("m.pt", "learned", *parse_detector_spec("learned:" + changed.string())));
+  // The answer is kept per pair of files but follows a file rewritten in place.
+  const auto changed_spec = *parse_detector_spec("learned:" + changed.string());
+  const std::string recorded = "learned:" + copy.string();
+  EXPECT_FALSE(check_same_detector("m.pt", recorded, changed_spec));
+  EXPECT_FALSE(check_same_detector("m.pt", recorded, changed_spec));  // asked again
+  std::filesystem::copy_file(copy, changed, std::filesystem::copy_options::overwrite_existing);
+  // (Same size: the modification time tells; set it apart explicitly, as the
+  // file system's clock may not have ticked since the first write.)
+  std::filesystem::last_write_time(
+      changed, std::filesystem::last_write_time(changed) + std::chrono::seconds(2));
+  EXPECT_TRUE(check_same_detector("m.pt", recorded, changed_spec));
+  std::ofstream(changed, std::ios::app) << "x";
+  EXPECT_FALSE(check_same_detector("m.pt", recorded, changed_spec));
   std::filesystem::remove_all(dir);
 }
 

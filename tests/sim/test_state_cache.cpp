@@ -425,6 +425,35 @@ TEST_F(StateCacheTest, FeaturesAreStoredPerStateInOrder) {
   auto plain = make_cached_environment(c, ec);
   ASSERT_TRUE(plain.ok());
   EXPECT_EQ((*plain)->reset(c.poses[101], 0, 1).features, nullptr);
+  // One shared cache for many environments: load_cache_tables() reads the
+  // features once, and every environment serves them from that one table.
+  ec.cached_features_spec = "test:sum";
+  StateCache loaded = c;
+  ASSERT_EQ(loaded.feature_rows, nullptr);
+  ASSERT_TRUE(load_cache_tables(loaded, ec).ok());
+  ASSERT_NE(loaded.feature_rows, nullptr);
+  const auto* table = loaded.feature_rows.get();
+  ASSERT_TRUE(load_cache_tables(loaded, ec).ok());  // once: the same table
+  EXPECT_EQ(loaded.feature_rows.get(), table);
+  auto shared = std::make_shared<const StateCache>(std::move(loaded));
+  auto first = make_cached_environment(shared, ec);
+  auto second = make_cached_environment(shared, ec);
+  ASSERT_TRUE(first.ok() && second.ok());
+  const float* a = (*first)->reset(c.poses[202], 0, 1).features;
+  const float* b = (*second)->reset(c.poses[202], 0, 1).features;
+  EXPECT_EQ(a, table->data() + 202 * 2);  // no copy of the table
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a[1], 202.0f);
+  EXPECT_EQ(shared.use_count(), 3);  // the two environments hold the cache itself
+  // A shared cache without the table still serves it (read into a private
+  // copy), and the shared one is left as it was.
+  auto unloaded = std::make_shared<const StateCache>(c);
+  auto own = make_cached_environment(unloaded, ec);
+  ASSERT_TRUE(own.ok()) << own.error().message;
+  EXPECT_EQ((*own)->reset(c.poses[101], 0, 1).features[1], 101.0f);
+  EXPECT_EQ(unloaded->feature_rows, nullptr);
+  EXPECT_EQ(unloaded.use_count(), 1);
+  EXPECT_FALSE(make_cached_environment(std::shared_ptr<const StateCache>(), ec).ok());
   // A truncated features.h5 opened from a worker thread (as eval's workers do):
   // one error naming the file, and nothing printed by HDF5 (its error printing
   // is a per-thread setting).

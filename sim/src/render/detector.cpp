@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -268,20 +269,48 @@ Expected<DetectorSpec> parse_detector_spec(const std::string& text) {
   return spec;
 }
 
+namespace {
+
+// Whether two detector files hold the same bytes (by name when one cannot be
+// read). Every cached environment a training slot opens asks this, so the
+// answer is kept per pair of files, as long as neither file changes (size and
+// modification time).
+bool same_detector_files(const std::string& a_file, const std::string& b_file) {
+  namespace fs = std::filesystem;
+  auto stamp = [](const std::string& file) {
+    std::error_code ec, ec2;
+    const auto size = fs::file_size(file, ec);
+    const auto time = fs::last_write_time(file, ec2);
+    return ec || ec2 ? std::string()
+                     : std::to_string(size) + ":" + std::to_string(time.time_since_epoch().count());
+  };
+  const std::string sa = stamp(a_file), sb = stamp(b_file);
+  const std::string key = a_file + '\n' + sa + '\n' + b_file + '\n' + sb;
+  static std::mutex mutex;
+  static std::map<std::string, bool> known;
+  if (!sa.empty() && !sb.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = known.find(key); it != known.end()) return it->second;
+  }
+  const auto a = file_bytes(a_file), b = file_bytes(b_file);
+  const bool same = a && b ? *a == *b : fs::path(a_file).filename() == fs::path(b_file).filename();
+  if (a && b && !sa.empty() && !sb.empty()) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    known[key] = same;
+  }
+  return same;
+}
+
+}  // namespace
+
 Expected<bool> check_same_detector(const std::string& who, const std::string& trained,
                                    const DetectorSpec& run) {
   auto want = parse_detector_spec(trained);
   if (!want) return make_error(who, "records a bad detector: " + want.error().message);
   bool same = want->kind == run.kind;
   if (same && run.kind == DetectorSpec::Kind::Noisy) same = want->text() == run.text();
-  if (same && run.kind == DetectorSpec::Kind::Learned) {
-    const auto a = file_bytes(want->file), b = file_bytes(run.file);
-    if (a && b)
-      same = *a == *b;
-    else
-      same = std::filesystem::path(want->file).filename() ==
-             std::filesystem::path(run.file).filename();
-  }
+  if (same && run.kind == DetectorSpec::Kind::Learned)
+    same = same_detector_files(want->file, run.file);
   if (!same)
     return make_error(who, "was trained with --detector " + want->text() + " but the run uses " +
                                run.text() + " (pass --detector " + want->text() + ")");

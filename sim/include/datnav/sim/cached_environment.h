@@ -37,8 +37,18 @@ namespace datnav {
 Expected<std::unique_ptr<EnvironmentInterface>> open_cached_environment(
     const std::string& cache_scene_dir, const EnvironmentConfig& config);
 
-// The same from a cache already read (read_state_cache()); it is copied.
+// The same from a cache already read (read_state_cache()), shared and never
+// written: N environments on one scene hold one copy of its tables. Tables the
+// config needs and the cache has not loaded (features, learned rows) are read
+// into a private copy; load_cache_tables() first avoids that.
+Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
+    std::shared_ptr<const StateCache> cache, const EnvironmentConfig& config);
+// The same from a cache that is copied.
 Expected<std::unique_ptr<EnvironmentInterface>> make_cached_environment(
     const StateCache& cache, const EnvironmentConfig& config);
+// Loads into `cache` the tables an environment with `config` serves (the
+// features of config.cached_features_spec, the learned rows), once; true when
+// there is nothing to load.
+Expected<bool> load_cache_tables(StateCache& cache, const EnvironmentConfig& config);
 
 }  // namespace datnav
