@@ -39,6 +39,7 @@
 #include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/heap.h"
+#include "datnav/sim/planning.h"
 #include "datnav/sim/world.h"
 #ifdef DATNAV_PYTHON_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
@@ -1093,18 +1094,8 @@ py::list shortest_path(PyEnv& py_env, const py::object& target, const py::object
     raise(env.scene_name(),
           category + " cannot be reached from " + state_key(env.state_pose(state), env.protocol()));
   py::list actions;
-  while (distance[state] > 0) {
-    for (Action a : kAllActions) {
-      if (a == Action::Done) continue;
-      const int next = env.next_state(state, a);
-      if (distance[next] == distance[state] - 1) {
-        actions.append(static_cast<int>(a));
-        state = next;
-        break;
-      }
-    }
-  }
-  actions.append(static_cast<int>(Action::Done));
+  for (const Action a : shortest_path_actions(env, distance, state))
+    actions.append(static_cast<int>(a));
   return actions;
 }
 

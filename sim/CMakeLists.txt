@@ -46,6 +46,7 @@ add_library(datnav_sim
   src/visibility.cpp
   src/world.cpp
   src/environment.cpp
+  src/planning.cpp
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
 # Eigen (geometry types) and nlohmann-json (json_checked.h) appear in public

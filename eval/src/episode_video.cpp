@@ -14,32 +14,13 @@
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/image_codec.h"
 #include "figure_drawing.h"
+#include "planner.h"
 
 namespace datnav {
 namespace {
 
 namespace fs = std::filesystem;
 using namespace figure;
-
-// Shortest-path planner for privileged agents (the oracle) played live.
-class Planner : public PrivilegedView {
- public:
-  Planner(const EnvironmentInterface& env, std::vector<int> distance)
-      : env_(env), distance_(std::move(distance)) {}
-  Action best_action() const override {
-    const int s = env_.state();
-    if (s < 0 || distance_[s] <= 0) return Action::Done;
-    for (Action a : kAllActions) {
-      if (a == Action::Done) continue;
-      if (distance_[env_.next_state(s, a)] == distance_[s] - 1) return a;
-    }
-    return Action::Done;
-  }
-
- private:
-  const EnvironmentInterface& env_;
-  std::vector<int> distance_;
-};
 
 // Where the frames go: the MP4 is written to a hidden sibling and renamed
 // over config.out when complete; PNG frames written so far are removed on
@@ -259,10 +240,12 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
     r.seed = spec.seed;
     r.optimal = optimal;
   }
-  std::optional<Planner> planner;
+  std::vector<int> planner_distance;
+  std::optional<ShortestPathPlanner> planner;
   if (source.agent) {
     if (source.agent->privileged()) {
-      planner.emplace(env, distances_to_goal(env, goal));
+      planner_distance = distances_to_goal(env, goal);
+      planner.emplace(env, planner_distance);
       source.agent->attach(&*planner);
     }
     source.agent->reset(spec);

@@ -24,6 +24,7 @@
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/hash.h"
 #include "datnav/sim/json_checked.h"
+#include "planner.h"
 
 namespace datnav {
 namespace {
@@ -31,27 +32,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-// Ground-truth planner handed to privileged agents (the oracle).
-class Planner : public PrivilegedView {
- public:
-  Planner(const EnvironmentInterface& env, const std::vector<int>& distance)
-      : env_(env), distance_(distance) {}
-  Action best_action() const override {
-    const int s = env_.state();
-    if (s < 0 || distance_[s] <= 0) return Action::Done;
-    for (Action a : kAllActions) {
-      if (a == Action::Done) continue;
-      const int t = env_.next_state(s, a);
-      if (distance_[t] == distance_[s] - 1) return a;
-    }
-    return Action::Done;
-  }
-
- private:
-  const EnvironmentInterface& env_;
-  const std::vector<int>& distance_;
-};
 
 struct Output {
   std::mutex mutex;
@@ -465,7 +445,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
       }
       auto& distance = distances[e.object_category];
       if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
-      Planner planner(*env, distance);
+      ShortestPathPlanner planner(*env, distance);
       if (agent->privileged()) agent->attach(&planner);
       EpisodeSpec spec;
       spec.episode_id = e.episode_id;

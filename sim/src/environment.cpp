@@ -1,5 +1,4 @@
 #include "datnav/sim/environment.h"
-#include "reverse_bfs.h"
 
 #include <cmath>
 #include <deque>
@@ -134,12 +133,6 @@ const Observation& Environment::step(Action action) {
   ++observation_.step;
   observe();
   return observation_;
-}
-
-std::vector<int> distances_to_goal(const EnvironmentInterface& env,
-                                   const std::vector<std::uint8_t>& goal) {
-  return detail::reverse_bfs_distances(
-      env.state_count(), [&env](int s, Action a) { return env.next_state(s, a); }, goal);
 }
 
 Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(

@@ -1,5 +1,5 @@
 #include "datnav/sim/nav_graph.h"
-#include "reverse_bfs.h"
+#include "shortest_paths.h"
 
 #include <algorithm>
 #include <array>

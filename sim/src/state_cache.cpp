@@ -14,6 +14,7 @@
 #include "datnav/sim/renderer.h"
 #include "datnav/sim/world.h"
 #include "hdf5_file.h"
+#include "shortest_paths.h"
 
 #ifndef DATNAV_VERSION
 #define DATNAV_VERSION "unknown"
@@ -334,18 +335,9 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
       const std::size_t k = std::size_t(s) * rows + c;
       if (d[s] < 0) continue;
       distance[k] = static_cast<std::int16_t>(std::min(d[s], 32767));
-      if (d[s] == 0) {
-        optimal[k] = static_cast<std::int8_t>(Action::Done);
-        continue;
-      }
-      for (Action a : kAllActions) {
-        if (a == Action::Done) continue;
-        const int t = graph.next(s, a);
-        if (d[t] == d[s] - 1) {
-          optimal[k] = static_cast<std::int8_t>(a);
-          break;
-        }
-      }
+      const auto a = detail::first_shortest_path_action(
+          [&graph](int from, Action action) { return graph.next(from, action); }, d, s);
+      if (a) optimal[k] = static_cast<std::int8_t>(*a);
     }
   }
 

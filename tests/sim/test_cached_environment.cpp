@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "datnav/sim/planning.h"
 #include "datnav/sim/random.h"
 #include "datnav/sim/world.h"
 #include "hand_room.h"

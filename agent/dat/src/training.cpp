@@ -15,6 +15,7 @@
 #include "datnav/dat/torch_info.h"
 #include "datnav/sim/categories.h"
 #include "datnav/sim/file_io.h"
+#include "datnav/sim/planning.h"
 
 namespace datnav::dat {
 namespace {
@@ -198,17 +199,8 @@ Expected<std::string> read_text(const fs::path& file) {
 }  // namespace
 
 int expert_action(const EnvironmentInterface& env, const std::vector<int>& distance, int state) {
-  const int d = distance[static_cast<std::size_t>(state)];
-  if (d < 0) return -1;
-  if (d == 0) return static_cast<int>(Action::Done);
-  for (const Action a : kAllActions) {
-    if (a == Action::Done) continue;
-    const int next = env.next_state(state, a);
-    if (next != state && distance[static_cast<std::size_t>(next)] == d - 1) {
-      return static_cast<int>(a);
-    }
-  }
-  return -1;  // not reached: a finite distance has a successor one closer
+  const auto a = shortest_path_action(env, distance, state);
+  return a ? static_cast<int>(*a) : -1;
 }
 
 std::string train_config_to_text(const TrainConfig& config) {

@@ -124,11 +124,6 @@ class EnvironmentInterface {
   virtual const TargetSet& target_set() const = 0;
 };
 
-// Fewest actions (Done excluded) from every state of `env` to the goal set, by
-// reverse BFS over next_state(); -1 where the goal cannot be reached.
-std::vector<int> distances_to_goal(const EnvironmentInterface& env,
-                                   const std::vector<std::uint8_t>& goal);
-
 class Environment : public EnvironmentInterface {
  public:
   // Takes a world (owned) and, when rendering, creates its renderer.

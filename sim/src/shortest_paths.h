@@ -1,10 +1,13 @@
-// The one reverse breadth-first search behind both distances_to_goal()s
-// (nav_graph.h over a NavGraph, environment.h over an EnvironmentInterface);
-// internal to datnav_sim.
+// The one shortest-path rule of datnav, over any state graph given by a
+// next(state, action) function: the reverse breadth-first search behind both
+// distances_to_goal()s (nav_graph.h over a NavGraph, planning.h over an
+// EnvironmentInterface) and the first action of a shortest path (planning.h,
+// the state cache's optimal actions); internal to datnav_sim.
 #pragma once
 
 #include <cstdint>
 #include <deque>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -55,6 +58,25 @@ std::vector<int> reverse_bfs_distances(int states, Next&& next,
     }
   }
   return distance;
+}
+
+// The first action of a shortest path from `state` to the goal whose distances
+// (reverse_bfs_distances) are `distance`: Done at a goal state, else the first
+// action in kAllActions order (Done excluded) whose successor is one action
+// closer; nullopt where the goal cannot be reached (or `state` is not a state).
+template <typename Next>
+std::optional<Action> first_shortest_path_action(Next&& next, const std::vector<int>& distance,
+                                                 int state) {
+  if (state < 0 || state >= static_cast<int>(distance.size())) return std::nullopt;
+  const int d = distance[static_cast<std::size_t>(state)];
+  if (d < 0) return std::nullopt;
+  if (d == 0) return Action::Done;
+  for (Action a : kAllActions) {
+    if (a == Action::Done) continue;
+    const int t = next(state, a);
+    if (t != state && distance[static_cast<std::size_t>(t)] == d - 1) return a;
+  }
+  return std::nullopt;  // not reached for distances of this graph
 }
 
 }  // namespace datnav::detail
