@@ -40,6 +40,7 @@
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/heap.h"
 #include "datnav/sim/planning.h"
+#include "datnav/sim/task.h"
 #include "datnav/sim/world.h"
 #ifdef DATNAV_PYTHON_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
@@ -69,9 +70,9 @@ T unwrap(Expected<T> x) {
   return std::move(x).value();
 }
 
-// The training protocol's reward (agent/dat training.h defaults: +5 on a
-// successful Done, -0.01 a step, +0.01 for a MoveAhead that moved).
-constexpr float kRewardSuccess = 5.0f, kRewardStep = -0.01f, kRewardMove = 0.01f;
+// The training protocol's reward (sim/task.h: +5 on a successful Done, -0.01
+// a step, +0.01 for a MoveAhead that moved).
+const TaskReward kReward;
 
 // What one Env is opened with (the Python constructor's arguments).
 struct EnvSpec {
@@ -240,9 +241,7 @@ class EnvCore {
     obs_ = &env_->step(action);
     ++steps_;
     const StepTruth& truth = env_->truth();
-    reward_ = kRewardStep;
-    if (action == Action::MoveAhead && truth.success_action) reward_ += kRewardMove;
-    if (truth.done && truth.target_visible) reward_ += kRewardSuccess;
+    reward_ = step_reward(kReward, action, truth);
     terminated_ = truth.done;
     truncated_ = !terminated_ && steps_ >= limit();
   }
@@ -405,7 +404,7 @@ py::dict step_info(EnvCore& core) {
   info["collided"] = t.collided;
   info["action_success"] = t.success_action;
   info["done"] = t.done;
-  info["success"] = t.done && t.target_visible;
+  info["success"] = step_succeeded(t);
   info["state"] = state_key(env.pose(), env.protocol());
   info["state_index"] = env.state();
   info["step"] = core.steps();
@@ -751,7 +750,7 @@ class PyVectorEnv {
       visible.mutable_data()[b] = t.target_visible;
       sees.mutable_data()[b] = t.detector_sees;
       collided.mutable_data()[b] = t.collided;
-      success.mutable_data()[b] = t.done && t.target_visible;
+      success.mutable_data()[b] = step_succeeded(t);
     }
     py::dict d;
     d["target_visible"] = visible;
@@ -1189,9 +1188,9 @@ PYBIND11_MODULE(datnav, m) {
   m.attr("ACTIONS") = actions;
   m.attr("CATEGORIES") = categories;
   m.attr("TARGET_SETS") = sets;
-  m.attr("REWARD_SUCCESS") = kRewardSuccess;
-  m.attr("REWARD_STEP") = kRewardStep;
-  m.attr("REWARD_MOVE") = kRewardMove;
+  m.attr("REWARD_SUCCESS") = kReward.success;
+  m.attr("REWARD_STEP") = kReward.step;
+  m.attr("REWARD_MOVE") = kReward.move;
   m.def("keyed_random", &keyed_random, py::arg("seed"), py::arg("key"), py::arg("counter"),
         "datnav's counter-based RNG (SplitMix64 keyed by seed, text and counter): the numbers the "
         "built-in random agent draws");

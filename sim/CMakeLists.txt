@@ -47,6 +47,7 @@ add_library(datnav_sim
   src/world.cpp
   src/environment.cpp
   src/planning.cpp
+  src/task.cpp
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
 # Eigen (geometry types) and nlohmann-json (json_checked.h) appear in public

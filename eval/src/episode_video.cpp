@@ -13,6 +13,7 @@
 #include "datnav/sim/environment.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/image_codec.h"
+#include "datnav/sim/task.h"
 #include "figure_drawing.h"
 #include "planner.h"
 
@@ -266,7 +267,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
     d.seen_gt = source.record ? r.seen_step_gt : seen_gt;
     d.seen_detector = source.record ? r.seen_step_detector : seen_detector;
     d.phase_step = config.seen == SeenDefinition::Detector ? d.seen_detector : d.seen_gt;
-    d.success = env.truth().done && env.truth().target_visible;
+    d.success = step_succeeded(env.truth());
     const bool navigate = d.phase_step >= 0 && step >= d.phase_step;
     // Future first sights of a replay are not drawn before they happen.
     if (d.seen_gt > step) d.seen_gt = -1;
@@ -302,7 +303,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
       r.collisions += truth.collided;
       if (truth.done) {
         r.called_done = true;
-        r.success = truth.target_visible;
+        r.success = step_succeeded(truth);
         break;
       }
     }

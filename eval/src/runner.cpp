@@ -24,6 +24,7 @@
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/hash.h"
 #include "datnav/sim/json_checked.h"
+#include "datnav/sim/task.h"
 #include "planner.h"
 
 namespace datnav {
@@ -488,7 +489,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
         }
         if (truth.done) {
           r.called_done = true;
-          r.success = truth.target_visible;
+          r.success = step_succeeded(truth);
           break;
         }
       }

@@ -16,6 +16,7 @@
 #include "datnav/sim/categories.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/planning.h"
+#include "datnav/sim/task.h"
 
 namespace datnav::dat {
 namespace {
@@ -128,8 +129,8 @@ std::string trajectory_fields(const TrainConfig& c, const std::vector<std::strin
     << "\nimitation_batch=" << c.imitation_batch
     << "\nimitation_goal_share=" << c.imitation_goal_share
     << "\nimitation_learning_rate=" << c.imitation_learning_rate
-    << "\nreward_success=" << c.reward_success << "\nreward_step=" << c.reward_step
-    << "\nreward_move=" << c.reward_move << "\nlearning_rate=" << c.optimiser.learning_rate
+    << "\nreward_success=" << c.reward.success << "\nreward_step=" << c.reward.step
+    << "\nreward_move=" << c.reward.move << "\nlearning_rate=" << c.optimiser.learning_rate
     << "\ngamma=" << c.optimiser.gamma << "\ngae_lambda=" << c.optimiser.gae_lambda
     << "\nentropy_weight=" << c.optimiser.entropy_weight
     << "\nvalue_weight=" << c.optimiser.value_weight
@@ -571,12 +572,8 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
           ++env_steps;
           ++slot.steps;
           const StepTruth& truth = slot.env->truth();
-          float reward = config.reward_step;
-          if (a == static_cast<int>(Action::MoveAhead) && truth.success_action) {
-            reward += config.reward_move;
-          }
-          const bool success = truth.done && truth.target_visible;
-          if (success) reward += config.reward_success;
+          const float reward = step_reward(config.reward, static_cast<Action>(a), truth);
+          const bool success = step_succeeded(truth);
           slot.episode_return += reward;
           const bool ended = truth.done || slot.steps >= config.episode_steps;
           actions[static_cast<std::size_t>(b)] = a;

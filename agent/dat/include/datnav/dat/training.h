@@ -21,6 +21,7 @@
 #include "datnav/dat/trainer.h"
 #include "datnav/sim/environment.h"
 #include "datnav/sim/expected.h"
+#include "datnav/sim/task.h"
 
 namespace datnav::dat {
 
@@ -48,9 +49,7 @@ struct TrainConfig {
   std::string algorithm = "ppo";
   int threads = 1;  // LibTorch intra-op threads (1: bit-identical runs on any machine)
 
-  float reward_success = 5.0f;  // Done while the target is visible
-  float reward_step = -0.01f;   // every action
-  float reward_move = 0.01f;    // a MoveAhead that moved
+  TaskReward reward;  // sim/task.h: +5 success, -0.01 a step, +0.01 a MoveAhead that moved
 
   int checkpoint_every = 50;  // updates (imitation and actor-critic counted together)
   int validate_every = 100;   // updates; 0: only at the end
