@@ -128,19 +128,7 @@ Expected<RunFacts> run_facts(const std::string& records_file) {
   RunFacts facts;
   auto config_text = read_all(dir / "config.txt");
   if (!config_text) return config_text.error();
-  // config.txt is the model's config text, then the training's schedule
-  // (datnav train: actor_critic_updates, checkpoint_every, validate_every,
-  // log_every), which the model's parser does not know.
-  std::string model_text;
-  std::istringstream lines(*config_text);
-  for (std::string line; std::getline(lines, line);) {
-    bool schedule = false;
-    for (const char* key :
-         {"actor_critic_updates=", "checkpoint_every=", "validate_every=", "log_every="})
-      schedule = schedule || line.rfind(key, 0) == 0;
-    if (!schedule) model_text += line + "\n";
-  }
-  auto config = dat::config_from_text(model_text);
+  auto config = dat::run_config_from_text(*config_text);
   if (!config) return make_error((dir / "config.txt").string(), config.error().message);
   facts.memory_bytes = config->memory_bytes_per_agent();
   auto rate = rl_steps_per_second(dir / "log.csv");

@@ -106,6 +106,30 @@ TEST(DatConfig, TextRoundTripAndRefusals) {
   EXPECT_NE(b.error().message.find("lstm_hidden"), std::string::npos);
 }
 
+// A run's config.txt: the model's text, then the schedule's lines.
+TEST(DatConfig, ARunsConfigReadsBackWithoutItsSchedule) {
+  auto c = variant_config("cpu", "memory-object-20");
+  ASSERT_TRUE(c.ok());
+  const std::string text = config_to_text(*c) +
+                           "actor_critic_updates=800\ncheckpoint_every=50\nvalidate_every=100\n"
+                           "log_every=10\n";
+  auto back = run_config_from_text(text);
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(config_to_text(*back), config_to_text(*c));
+  EXPECT_EQ(run_schedule_keys(),
+            (std::vector<std::string>{"actor_critic_updates", "checkpoint_every", "validate_every",
+                                      "log_every"}));
+  // Only those four keys are left out: anything else still fails by name,
+  // and a model key that merely starts like one is kept.
+  auto other = run_config_from_text(text + "learning_rate=0.1\n");
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.error().message.find("learning_rate"), std::string::npos);
+  auto prefix = run_config_from_text(text + "log_everything=1\n");
+  ASSERT_FALSE(prefix.ok());
+  EXPECT_NE(prefix.error().message.find("log_everything"), std::string::npos);
+  EXPECT_FALSE(run_config_from_text("actor_critic_updates=800\n").ok());  // no model at all
+}
+
 TEST(DatConfig, TargetSetSizesTheCategoriesAndOldCheckpointsAreAi2thor) {
   DatConfig c;
   EXPECT_EQ(c.target_set, "ai2thor");

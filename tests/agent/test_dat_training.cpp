@@ -160,6 +160,13 @@ TEST(DatTraining, ImitationLowersTheLossAndTheRunWritesItsFiles) {
   auto model = DatModel::load((dir / "checkpoint.pt").string());
   ASSERT_TRUE(model.ok()) << model.error().message;
   EXPECT_EQ(model->config().preset, "cpu");
+  // config.txt: the model's text, then the schedule, which reads back as the model.
+  const std::string config_txt = slurp(dir / "config.txt");
+  EXPECT_EQ(config_txt, config_to_text(model->config()) + train_config_to_text(config));
+  EXPECT_NE(train_config_to_text(config).find("actor_critic_updates=2\n"), std::string::npos);
+  auto read_back = run_config_from_text(config_txt);
+  ASSERT_TRUE(read_back.ok()) << read_back.error().message;
+  EXPECT_EQ(config_to_text(*read_back), config_to_text(model->config()));
 
   const auto rows = read_log(dir / "log.csv");
   ASSERT_EQ(rows.size(), 102u);

@@ -292,6 +292,24 @@ std::string config_to_text(const DatConfig& config) {
   return text;
 }
 
+const std::vector<std::string>& run_schedule_keys() {
+  static const std::vector<std::string> keys = {"actor_critic_updates", "checkpoint_every",
+                                                "validate_every", "log_every"};
+  return keys;
+}
+
+Expected<DatConfig> run_config_from_text(const std::string& text) {
+  std::string model;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    bool schedule = false;
+    for (const std::string& key : run_schedule_keys())
+      schedule = schedule || line.rfind(key + "=", 0) == 0;
+    if (!schedule) model += line + "\n";
+  }
+  return config_from_text(model);
+}
+
 Expected<DatConfig> config_from_text(const std::string& text) {
   DatConfig config;
   std::set<std::string> seen;

@@ -205,10 +205,13 @@ int expert_action(const EnvironmentInterface& env, const std::vector<int>& dista
 }
 
 std::string train_config_to_text(const TrainConfig& config) {
+  // The keys of run_schedule_keys() (config.h), in its order.
+  const std::vector<std::string>& keys = run_schedule_keys();
   std::ostringstream o;
-  o << "actor_critic_updates=" << config.actor_critic_updates
-    << "\ncheckpoint_every=" << config.checkpoint_every
-    << "\nvalidate_every=" << config.validate_every << "\nlog_every=" << config.log_every << "\n";
+  o << keys[0] << "=" << config.actor_critic_updates << "\n"
+    << keys[1] << "=" << config.checkpoint_every << "\n"
+    << keys[2] << "=" << config.validate_every << "\n"
+    << keys[3] << "=" << config.log_every << "\n";
   return o.str();
 }
 

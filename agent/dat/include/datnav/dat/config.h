@@ -169,6 +169,14 @@ std::vector<std::string> variant_names();
 std::string config_to_text(const DatConfig& config);
 Expected<DatConfig> config_from_text(const std::string& text);
 
+// A training run's config.txt (datnav train) is the model's text form, then
+// the schedule's key=value lines (train_config_to_text() in training.h), whose
+// keys are these.
+const std::vector<std::string>& run_schedule_keys();
+// The model config of a run's config.txt text: its schedule lines left out,
+// the rest parsed by config_from_text().
+Expected<DatConfig> run_config_from_text(const std::string& text);
+
 // Programmer-facing check of sizes (positive, heads dividing hidden sizes...);
 // returns an error naming the first bad field.
 Expected<bool> validate_config(const DatConfig& config);

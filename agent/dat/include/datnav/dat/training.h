@@ -105,7 +105,9 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
 // kAllActions order whose successor is one step closer; -1 when unreachable.
 int expert_action(const EnvironmentInterface& env, const std::vector<int>& distance, int state);
 
-// The text form of a TrainConfig (key=value lines), for train.txt.
+// The schedule of a TrainConfig as key=value lines (the keys of
+// run_schedule_keys(), config.h), written after the model's text form into a
+// run's config.txt; run_config_from_text() reads the model back from it.
 std::string train_config_to_text(const TrainConfig& config);
 
 }  // namespace datnav::dat
