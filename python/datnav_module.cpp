@@ -966,7 +966,7 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
   config.seed = seed;
   config.render = render;
   config.resume = resume;
-  config.progress = progress;
+  if (progress) config.progress = draw_run_progress;
   config.max_steps = max_steps.is_none() ? 0 : max_steps.cast<int>();
   config.environment.render_config.egl.device = device;
   config.environment.render_config.cull_back_faces = cull_back_faces;

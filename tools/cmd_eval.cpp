@@ -128,7 +128,7 @@ Runner add_eval(CLI::App& app) {
     config->follow_agent_image_size = command->count("--size") == 0;
     config->follow_agent_detector = command->count("--detector") == 0;
     config->render = !*no_render;
-    config->progress = !*quiet;
+    if (!*quiet) config->progress = draw_run_progress;
     std::signal(SIGINT, on_interrupt);
     std::signal(SIGTERM, on_interrupt);
     auto summary = run_evaluation(*config, &g_interrupted);

@@ -312,7 +312,6 @@ Runner add_train(CLI::App& app) {
         run.workers = workers;
         run.seed = seed;
         run.environment = env_config;
-        run.progress = false;
         auto summary = run_evaluation(run, nullptr);
         if (!summary) return summary.error();
         return summary->finished

@@ -234,6 +234,20 @@ Expected<std::pair<int, int>> parse_shard(const std::string& text) {
   return std::make_pair(i, n);
 }
 
+void draw_run_progress(const RunProgress& p) {
+  if (p.total == 0) return;
+  const double rate = p.seconds > 0 ? p.finished / p.seconds : 0;
+  const int width = 30;
+  const int filled = static_cast<int>(width * double(p.finished) / p.total);
+  std::fprintf(stderr, "\r[%s%s] %d/%zu episodes  %.1f ep/s  ETA %s  SR %.1f%%   ",
+               std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(),
+               p.finished, p.total, rate,
+               format_duration(rate > 0 ? (p.total - p.finished) / rate : NAN).c_str(),
+               p.finished ? 100.0 * p.successes / p.finished : 0.0);
+  if (p.last) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
 Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bool>* stop) {
   RunConfig config = given;  // the agent's detector may replace the run's (follow_agent_detector)
   if (config.workers < 1 || config.workers > 256)
@@ -545,17 +559,9 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
       finished = output.finished;
       successes = output.successes;
     }
-    if (config.progress && todo > 0) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - start_time).count();
-      const double rate = elapsed > 0 ? finished / elapsed : 0;
-      const int width = 30;
-      const int filled = static_cast<int>(width * double(finished) / todo);
-      std::fprintf(stderr, "\r[%s%s] %d/%zu episodes  %.1f ep/s  ETA %s  SR %.1f%%   ",
-                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(),
-                   finished, todo, rate,
-                   format_duration(rate > 0 ? (todo - finished) / rate : NAN).c_str(),
-                   finished ? 100.0 * successes / finished : 0.0);
-      std::fflush(stderr);
+    if (config.progress && !(all_done || stopping)) {
+      config.progress({finished, todo, successes,
+                       std::chrono::duration<double>(Clock::now() - start_time).count(), false});
     }
     if (all_done || stopping) break;
     // Progress every 200 ms; the moment the last worker returns, no later.
@@ -564,7 +570,10 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
                             [&] { return output.running == 0; });
   }
   for (auto& t : threads) t.join();
-  if (config.progress && todo > 0) std::fprintf(stderr, "\n");
+  if (config.progress) {
+    config.progress({output.finished, todo, output.successes,
+                     std::chrono::duration<double>(Clock::now() - start_time).count(), true});
+  }
   if (auto closed = output.file.close(); !closed && !failure) failure = closed.error();
   summary.finished = output.finished;
   summary.successes = output.successes;

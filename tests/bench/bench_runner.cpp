@@ -100,7 +100,7 @@ void BM_RenderingRun(benchmark::State& state) {
   config.workers = static_cast<int>(state.range(0));
   config.max_steps = env_int("DATNAV_BENCH_STEPS", 50);
   config.render = true;
-  config.progress = false;
+  config.progress = nullptr;
   config.environment.render_config.width = config.environment.render_config.height =
       env_int("DATNAV_BENCH_SIZE", 128);
   double cpu = 0;

@@ -77,7 +77,6 @@ class OfflineCache : public ::testing::Test {
     c.workers = 2;
     c.seed = 9;
     c.render = render;
-    c.progress = false;
     c.environment.render_config.width = c.environment.render_config.height = kSize;
     c.environment.render_config.egl.device = "cpu";
     c.environment.detector.box_jitter = 0.05f;

@@ -52,7 +52,6 @@ class Runner : public ::testing::Test {
     c.out = (*dir_ / out).string();
     c.workers = workers;
     c.seed = 5;
-    c.progress = false;
     c.environment.render_config.width = c.environment.render_config.height = 64;
     std::filesystem::remove(c.out);
     return c;
@@ -84,6 +83,42 @@ TEST_F(Runner, OracleScoresFullMarks) {
         << "the oracle is done the moment it first sees the target";
     EXPECT_EQ(r.collisions, 0);
   }
+}
+
+// Progress goes to the caller's callback (the library prints nothing): counts
+// that only grow, and one last call with the run's totals.
+TEST_F(Runner, ProgressIsReportedToTheCallerAndEndsWithTheTotals) {
+  auto c = config("random", "progress.jsonl", 2);
+  std::vector<RunProgress> calls;
+  c.progress = [&](const RunProgress& p) { calls.push_back(p); };
+  ::testing::internal::CaptureStderr();
+  auto summary = run_evaluation(c);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  ASSERT_FALSE(calls.empty());
+  EXPECT_TRUE(calls.back().last);
+  EXPECT_EQ(calls.back().finished, 24);
+  EXPECT_EQ(calls.back().total, 24u);
+  EXPECT_EQ(calls.back().successes, summary->successes);
+  for (std::size_t i = 0; i + 1 < calls.size(); ++i) {
+    EXPECT_FALSE(calls[i].last);
+    EXPECT_LE(calls[i].finished, calls[i + 1].finished);
+    EXPECT_LE(calls[i].seconds, calls[i + 1].seconds);
+  }
+}
+
+// The CLI's bar, worked by hand: 3 of 10 in 1.5 s is 2.0 ep/s, 7 left is 3.5 s
+// (shown rounded, 0m04s), 1 success of 3 is 33.3 %.
+TEST(RunProgressBar, DrawsTheCountsRateEtaAndSr) {
+  ::testing::internal::CaptureStderr();
+  draw_run_progress({3, 10, 1, 1.5, false});
+  draw_run_progress({10, 10, 4, 5.0, true});
+  draw_run_progress({0, 0, 0, 1.0, true});  // nothing to run: nothing drawn
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(),
+            "\r[" + std::string(9, '=') + std::string(21, ' ') +
+                "] 3/10 episodes  2.0 ep/s  ETA 0m04s  SR 33.3%   "
+                "\r[" +
+                std::string(30, '=') + "] 10/10 episodes  2.0 ep/s  ETA 0m00s  SR 40.0%   \n");
 }
 
 TEST_F(Runner, SameRecordsWhateverTheNumberOfWorkers) {

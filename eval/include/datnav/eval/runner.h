@@ -19,6 +19,20 @@
 
 namespace datnav {
 
+// Where a run stands, for RunConfig::progress.
+struct RunProgress {
+  int finished = 0;       // episodes written by this run so far
+  std::size_t total = 0;  // episodes this run runs (those already in the file excluded)
+  int successes = 0;      // of the finished ones
+  double seconds = 0;     // since the run started
+  bool last = false;      // the final call: every worker has returned
+};
+
+// The CLI's progress bar on stderr: "[====   ] 40/100 episodes  2.1 ep/s  ETA
+// 0m29s  SR 45.0%", redrawn in place, a newline after the last call. Nothing
+// when total is 0.
+void draw_run_progress(const RunProgress& progress);
+
 struct RunConfig {
   std::string scenes_dir;
   // A state cache (`datnav cache`, offline.h): when set, episodes run on the
@@ -44,7 +58,10 @@ struct RunConfig {
   // set, a different one is refused.
   bool follow_agent_detector = false;
   ProtocolConfig protocol;
-  bool progress = true;  // progress bar on stderr
+  // Called on the calling thread about every 200 ms while the workers run and
+  // once more (RunProgress::last) when they have all returned; empty: no
+  // progress (the library prints nothing). draw_run_progress() is the CLI's bar.
+  std::function<void(const RunProgress&)> progress;
   // Learned agents sample their actions (--sample) instead of taking the
   // argmax (the default, the authors' test protocol).
   bool sample = false;
