@@ -48,6 +48,7 @@ add_library(datnav_sim
   src/environment.cpp
   src/planning.cpp
   src/task.cpp
+  src/worker_pool.cpp
 )
 target_include_directories(datnav_sim PUBLIC include PRIVATE src)
 # Eigen (geometry types) and nlohmann-json (json_checked.h) appear in public

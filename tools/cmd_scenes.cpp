@@ -16,6 +16,7 @@
 #include "datnav/scenes/apartment_generator.h"
 #include "datnav/scenes/room_generator.h"
 #include "datnav/scenes/sh3d_catalog.h"
+#include "datnav/sim/worker_pool.h"
 #include "datnav/sim/world.h"
 
 namespace datnav::cli {
@@ -233,13 +234,16 @@ Runner add_gen_scenes(CLI::App& app) {
     auto elapsed = [&] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
-    std::atomic<std::size_t> next{0};
+    WorkQueue queue(jobs.size());
     std::atomic<bool> failed{false};
     std::mutex mutex;
     std::size_t done = 0, max_triangles = 0, sum_triangles = 0;
     std::vector<std::string> errors;
-    auto worker = [&] {
-      for (std::size_t i = next++; i < jobs.size() && !failed; i = next++) {
+    auto worker = [&](int) {
+      while (!failed) {
+        const auto next = queue.next();
+        if (!next) break;
+        const std::size_t i = *next;
         std::string name;
         std::size_t triangles = 0;
         Expected<std::string> written = std::string();
@@ -269,10 +273,7 @@ Runner add_gen_scenes(CLI::App& app) {
     int threads =
         args->jobs > 0 ? args->jobs : static_cast<int>(std::thread::hardware_concurrency());
     threads = std::clamp(threads, 1, static_cast<int>(jobs.size()));
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(threads));
-    for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
+    run_workers(threads, worker);
     if (!args->quiet) std::cerr << "\n";
     if (!errors.empty()) {
       for (std::size_t e = 1; e < errors.size(); ++e) std::cerr << "datnav: " << errors[e] << "\n";

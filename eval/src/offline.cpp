@@ -18,6 +18,7 @@
 #include "datnav/sim/egl_context.h"
 #include "datnav/sim/file_io.h"
 #include "datnav/sim/offline_export.h"
+#include "datnav/sim/worker_pool.h"
 #include "datnav/sim/world.h"
 #include "pickle_writer.h"
 
@@ -148,7 +149,6 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
       work.push_back(&s);
   }
 
-  std::atomic<std::size_t> next{0};
   std::atomic<long> states_done{0};
   std::atomic<int> scenes_done{0};
   std::mutex error_mutex, feature_mutex;
@@ -162,13 +162,14 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
       return config.features(rgb, w, h);
     };
   }
-  auto worker = [&]() {
+  WorkQueue queue(work.size());
+  auto worker = [&](int) {
     WorldOptions options;
     options.protocol = config.protocol;
     while (!failed && !(stop && stop->load())) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= work.size()) return;
-      const SceneEntry& s = *work[i];
+      const auto i = queue.next();
+      if (!i) return;
+      const SceneEntry& s = *work[*i];
       auto fail = [&](const Error& e) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!failure) failure = e;
@@ -189,29 +190,32 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
       ++scenes_done;
     }
   };
-  std::vector<std::thread> threads;
   const int jobs = std::min<int>(config.jobs, std::max<int>(1, static_cast<int>(work.size())));
   if (config.cache.render_size > 0) size_software_rasteriser(jobs);  // before the first renderer
-  for (int j = 0; j < jobs && !work.empty(); ++j) threads.emplace_back(worker);
   const std::size_t todo = work.size();
-  while (!work.empty()) {
+  auto draw = [&] {
+    if (!config.progress) return;
     const int done = scenes_done.load();
-    if (config.progress) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-      // Wall time per finished scene (the jobs run in parallel, so no / jobs).
-      const double per_scene = done > 0 ? elapsed / done : NAN;
-      const int width = 30;
-      const int filled = static_cast<int>(width * double(done) / todo);
-      std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
-                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
-                   todo, states_done.load(), elapsed > 0 ? states_done.load() / elapsed : 0.0,
-                   eta_text(per_scene * double(todo - done)).c_str());
-      std::fflush(stderr);
-    }
-    if (static_cast<std::size_t>(done) >= todo || failed || (stop && stop->load())) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    // Wall time per finished scene (the jobs run in parallel, so no / jobs).
+    const double per_scene = done > 0 ? elapsed / done : NAN;
+    const int width = 30;
+    const int filled = static_cast<int>(width * double(done) / todo);
+    std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
+                 std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
+                 todo, states_done.load(), elapsed > 0 ? states_done.load() / elapsed : 0.0,
+                 eta_text(per_scene * double(todo - done)).c_str());
+    std::fflush(stderr);
+  };
+  if (!work.empty()) {
+    run_workers(
+        jobs, worker,
+        [&] {
+          if (!failed && !(stop && stop->load())) draw();
+        },
+        std::chrono::milliseconds(250));
+    if (!failed && !(stop && stop->load())) draw();  // the final counts
   }
-  for (auto& t : threads) t.join();
   if (config.progress && !work.empty()) std::fprintf(stderr, "\n");
   summary.built = scenes_done.load();
   summary.states = states_done.load();

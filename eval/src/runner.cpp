@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -25,6 +24,7 @@
 #include "datnav/sim/hash.h"
 #include "datnav/sim/json_checked.h"
 #include "datnav/sim/task.h"
+#include "datnav/sim/worker_pool.h"
 #include "planner.h"
 
 namespace datnav {
@@ -36,11 +36,9 @@ using Clock = std::chrono::steady_clock;
 
 struct Output {
   std::mutex mutex;
-  std::condition_variable changed;  // a worker stopped (the progress loop waits on it)
   AppendFile file;
   int finished = 0, successes = 0;
   long steps = 0;
-  int running = 0;  // workers not yet returned
   // Appends one record; a failed write (disk full) leaves the file ending
   // after the last complete record.
   Expected<bool> write(const EpisodeRecord& r) {
@@ -396,7 +394,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
                      [](const SceneBlock& a, const SceneBlock& b) { return a.budget > b.budget; });
   }
 
-  std::atomic<std::size_t> next_block{0};
+  WorkQueue next_block(blocks.size());
   std::atomic<int> scenes_built{0};
   std::mutex error_mutex;
   std::optional<Error> failure;
@@ -421,9 +419,9 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
     while (true) {
       if ((stop && stop->load()) || failed.load()) return;
       if (index == block.end) {  // claim the next scene
-        const std::size_t b = next_block.fetch_add(1);
-        if (b >= blocks.size()) return;
-        block = blocks[b];
+        const auto b = next_block.next();
+        if (!b) return;
+        block = blocks[*b];
         index = block.begin;
       }
       const Episode& e = *work[index++];
@@ -524,52 +522,34 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
   // renderer (LP_NUM_THREADS, unless the user set it).
   if (config.render && !cached)
     size_software_rasteriser(std::min<int>(config.workers, blocks.size()));
-  std::vector<std::thread> threads;
-  threads.reserve(config.workers);
-  output.running = config.workers;
   std::vector<double> worker_cpu(config.workers, 0.0);
-  for (int w = 0; w < config.workers; ++w) {
-    threads.emplace_back([&, w] {
-      worker();
-      timespec cpu{};
-      if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
-        worker_cpu[w] = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
-      {
-        std::lock_guard<std::mutex> lock(output.mutex);
-        --output.running;
-      }
-      output.changed.notify_all();
-    });
-  }
-  // Progress on stderr: done, rate, ETA, running SR.
   const std::size_t todo = work.size();
-  while (true) {
-    bool all_done;
-    {
-      std::lock_guard<std::mutex> lock(output.mutex);
-      all_done = static_cast<std::size_t>(output.finished) >= todo || output.running == 0;
-    }
+  // Progress to the caller while the workers run: done, time, successes.
+  auto report = [&] {
     const bool stopping = (stop && stop->load()) || [&] {
       std::lock_guard<std::mutex> lock(error_mutex);
       return failure.has_value();
     }();
+    if (!config.progress || stopping) return;
     int finished, successes;
     {
       std::lock_guard<std::mutex> lock(output.mutex);
+      if (static_cast<std::size_t>(output.finished) >= todo) return;
       finished = output.finished;
       successes = output.successes;
     }
-    if (config.progress && !(all_done || stopping)) {
-      config.progress({finished, todo, successes,
-                       std::chrono::duration<double>(Clock::now() - start_time).count(), false});
-    }
-    if (all_done || stopping) break;
-    // Progress every 200 ms; the moment the last worker returns, no later.
-    std::unique_lock<std::mutex> lock(output.mutex);
-    output.changed.wait_for(lock, std::chrono::milliseconds(200),
-                            [&] { return output.running == 0; });
-  }
-  for (auto& t : threads) t.join();
+    config.progress({finished, todo, successes,
+                     std::chrono::duration<double>(Clock::now() - start_time).count(), false});
+  };
+  run_workers(
+      config.workers,
+      [&](int w) {
+        worker();
+        timespec cpu{};
+        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
+          worker_cpu[w] = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+      },
+      report, std::chrono::milliseconds(200));
   if (config.progress) {
     config.progress({output.finished, todo, output.successes,
                      std::chrono::duration<double>(Clock::now() - start_time).count(), true});
