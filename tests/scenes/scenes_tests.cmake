@@ -1,5 +1,7 @@
 # Scene library tests (included from tests/CMakeLists.txt).
 datnav_add_test(test_asset_pack scenes/test_asset_pack.cpp)
+datnav_add_test(test_builtin_geometry scenes/test_builtin_geometry.cpp)
+target_include_directories(test_builtin_geometry PRIVATE ${PROJECT_SOURCE_DIR}/scenes/src)
 datnav_add_test(test_shell_textures scenes/test_shell_textures.cpp)
 datnav_add_test(test_room_generator scenes/test_room_generator.cpp)
 target_link_libraries(test_room_generator PRIVATE nlohmann_json::nlohmann_json)
