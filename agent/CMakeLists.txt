@@ -1,14 +1,14 @@
 # datnav_agent: the Agent interface and simple agents (no LibTorch).
 add_library(datnav_agent src/agent.cpp)
 target_include_directories(datnav_agent PUBLIC include)
-target_link_libraries(datnav_agent PUBLIC datnav_sim PRIVATE datnav_warnings)
+target_link_libraries(datnav_agent PUBLIC datnav_env PRIVATE datnav_warnings)
 
 # datnav_dat_config: DatConfig, its presets and the checkpoint header text
 # (config_to_text / config_from_text). Plain data, no LibTorch: built in every
 # configuration, so its tests and fuzz harness run without LibTorch too.
 add_library(datnav_dat_config dat/src/config.cpp)
 target_include_directories(datnav_dat_config PUBLIC dat/include)
-target_link_libraries(datnav_dat_config PUBLIC datnav_sim PRIVATE datnav_warnings)
+target_link_libraries(datnav_dat_config PUBLIC datnav_base PRIVATE datnav_warnings datnav_render)
 
 # datnav_dat: the DAT model family (the only library that includes LibTorch).
 if(DATNAV_WITH_TORCH)

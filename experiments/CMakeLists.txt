@@ -4,7 +4,7 @@
 add_library(datnav_experiments src/tables.cpp src/records.cpp src/reproduce.cpp)
 target_include_directories(datnav_experiments PUBLIC include)
 target_link_libraries(datnav_experiments
-  PUBLIC datnav_sim nlohmann_json::nlohmann_json
+  PUBLIC datnav_env nlohmann_json::nlohmann_json
   PRIVATE datnav_warnings datnav_eval datnav_dat_config ZLIB::ZLIB)
 # The manifest records the version of the datnav that made it.
 target_compile_definitions(datnav_experiments PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")

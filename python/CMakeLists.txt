@@ -1,5 +1,5 @@
 # The pybind11 module `datnav` (docs/python.md): a thin binding over
-# datnav_sim, datnav_agent and datnav_eval. Built into build/python
+# datnav_env, datnav_agent and datnav_eval. Built into build/python
 # (PYTHONPATH=build/python) and installed by `cmake --install` into
 # DATNAV_PYTHON_INSTALL_DIR.
 #
@@ -14,13 +14,13 @@ find_package(pybind11 CONFIG REQUIRED)
 set(DATNAV_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "interpreter of the datnav module")
 
 # The static libraries the module links go into a shared object.
-set_target_properties(datnav_sim datnav_mesh_read datnav_agent datnav_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(datnav_base datnav_assets datnav_nav datnav_render datnav_env datnav_mesh_read datnav_agent datnav_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 pybind11_add_module(datnav_python MODULE datnav_module.cpp)
 set_target_properties(datnav_python PROPERTIES OUTPUT_NAME datnav
                                                LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_features(datnav_python PRIVATE cxx_std_20)
-target_link_libraries(datnav_python PRIVATE datnav_warnings datnav_eval datnav_agent datnav_sim
+target_link_libraries(datnav_python PRIVATE datnav_warnings datnav_eval datnav_agent datnav_env
                                             nlohmann_json::nlohmann_json Threads::Threads)
 # With LibTorch: learned detectors (detector="learned:FILE") and dat: agents in
 # the module, as in the CLI (docs/detector.md); datnav_dat stays the only
@@ -40,9 +40,9 @@ if(DATNAV_BUILD_TESTS)
   # comparison of observations and truth.
   add_executable(datnav_env_reference tests/env_reference.cpp)
   target_compile_features(datnav_env_reference PRIVATE cxx_std_20)
-  target_link_libraries(datnav_env_reference PRIVATE datnav_warnings datnav_eval datnav_sim)
+  target_link_libraries(datnav_env_reference PRIVATE datnav_warnings datnav_eval datnav_env)
   # The Env.step loop of bench/bench_env.py in C++ (steps per second).
   add_executable(bench_env_cpp bench/bench_env.cpp)
   target_compile_features(bench_env_cpp PRIVATE cxx_std_20)
-  target_link_libraries(bench_env_cpp PRIVATE datnav_warnings datnav_eval datnav_sim)
+  target_link_libraries(bench_env_cpp PRIVATE datnav_warnings datnav_eval datnav_env)
 endif()

@@ -30,18 +30,18 @@
 #include <vector>
 
 #include "datnav/agent/agent.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/heap.h"
+#include "datnav/env/cached_environment.h"
+#include "datnav/env/environment.h"
+#include "datnav/env/planning.h"
+#include "datnav/env/task.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/metrics.h"
 #include "datnav/eval/runner.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/egl_context.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/heap.h"
-#include "datnav/sim/planning.h"
-#include "datnav/sim/task.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/egl_context.h"
 #ifdef DATNAV_PYTHON_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
 #include "datnav/dat/learned_detector.h"
@@ -1153,7 +1153,7 @@ EnvSpec env_spec(const std::string& path, int size, bool render, bool depth, boo
 PYBIND11_MODULE(datnav, m) {
   using namespace datnav;
   using namespace datnav::python;
-  keep_freed_memory();  // as the CLI does (datnav/sim/heap.h)
+  keep_freed_memory();  // as the CLI does (datnav/base/heap.h)
   register_agent_factory("python", make_python_agent);
 #ifdef DATNAV_PYTHON_HAVE_TORCH
   // As the CLI registers them (tools/main.cpp): DAT checkpoints and learned detectors.

@@ -5,6 +5,6 @@ add_library(datnav_scenes src/primitive_room.cpp src/sh3d_catalog.cpp src/asset_
                           src/shell_textures.cpp)
 target_include_directories(datnav_scenes PUBLIC include)
 target_link_libraries(datnav_scenes
-  PUBLIC datnav_sim
+  PUBLIC datnav_nav
   PRIVATE datnav_warnings assimp::assimp nlohmann_json::nlohmann_json PkgConfig::MINIZIP
           meshoptimizer::meshoptimizer opencv_core opencv_imgproc)

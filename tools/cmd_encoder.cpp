@@ -2,10 +2,10 @@
 #include <iostream>
 
 #include "commands.h"
+#include "datnav/base/categories.h"
 #include "datnav/dat/encoder_training.h"
 #include "datnav/dat/learned_detector.h"
 #include "datnav/eval/episodes.h"
-#include "datnav/sim/categories.h"
 
 namespace datnav::cli {
 

@@ -6,11 +6,11 @@
 
 #include "commands.h"
 #include "common.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/image_codec.h"
-#include "datnav/sim/pixel_visibility.h"
-#include "datnav/sim/renderer.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/image_codec.h"
+#include "datnav/render/pixel_visibility.h"
+#include "datnav/render/renderer.h"
 
 namespace datnav::cli {
 namespace {

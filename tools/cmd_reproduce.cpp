@@ -7,7 +7,7 @@
 #include "commands.h"
 #include "common.h"
 #include "datnav/experiments/reproduce.h"
-#include "datnav/sim/detector.h"
+#include "datnav/render/detector.h"
 
 namespace datnav::cli {
 

@@ -13,11 +13,11 @@
 #include <thread>
 
 #include "commands.h"
+#include "datnav/base/worker_pool.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/apartment_generator.h"
 #include "datnav/scenes/room_generator.h"
 #include "datnav/scenes/sh3d_catalog.h"
-#include "datnav/sim/worker_pool.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::cli {
 namespace {

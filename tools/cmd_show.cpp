@@ -12,11 +12,11 @@
 
 #include "commands.h"
 #include "common.h"
+#include "datnav/base/file_io.h"
 #include "datnav/eval/episode_video.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/metrics.h"
 #include "datnav/eval/trajectory_figure.h"
-#include "datnav/sim/file_io.h"
 
 namespace datnav::cli {
 namespace {

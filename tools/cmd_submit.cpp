@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "commands.h"
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
 
 namespace datnav::cli {
 namespace {

@@ -8,10 +8,10 @@
 #include "commands.h"
 #include "common.h"
 #include "datnav/dat/training.h"
+#include "datnav/env/cached_environment.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 
 namespace datnav::cli {
 namespace {

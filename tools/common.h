@@ -4,8 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
-#include "datnav/sim/environment.h"
-#include "datnav/sim/world.h"
+#include "datnav/env/environment.h"
+#include "datnav/nav/world.h"
 
 namespace datnav::cli {
 

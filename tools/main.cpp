@@ -3,7 +3,7 @@
 #include <map>
 
 #include "commands.h"
-#include "datnav/sim/heap.h"
+#include "datnav/base/heap.h"
 #ifdef DATNAV_HAVE_TORCH
 #include "datnav/dat/dat_agent.h"
 #include "datnav/dat/learned_detector.h"
@@ -13,7 +13,7 @@
 namespace {
 
 int run(int argc, char** argv) {
-  datnav::keep_freed_memory();  // datnav/sim/heap.h: no page faults per frame or step
+  datnav::keep_freed_memory();  // datnav/base/heap.h: no page faults per frame or step
   CLI::App app{
       "datnav: a Bullet + assimp + EGL benchmark harness for embodied object navigation.\n"
       "Run 'datnav COMMAND --help' for the options of a command."};

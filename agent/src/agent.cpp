@@ -1,6 +1,6 @@
 #include "datnav/agent/agent.h"
-#include "datnav/sim/hash.h"
-#include "datnav/sim/random.h"
+#include "datnav/base/hash.h"
+#include "datnav/base/random.h"
 
 #include <map>
 #include <mutex>
@@ -10,7 +10,7 @@
 namespace datnav {
 namespace {
 
-constexpr auto splitmix = splitmix64;  // datnav/sim/random.h
+constexpr auto splitmix = splitmix64;  // datnav/base/random.h
 
 // Uniform over the first `choices` actions, keyed by (seed, episode, step).
 // "random": all 6. "walk": the 5 other than Done, so that every episode runs

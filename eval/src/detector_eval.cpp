@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "datnav/agent/agent.h"
-#include "datnav/sim/pixel_visibility.h"
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/pixel_visibility.h"
+#include "datnav/render/renderer.h"
 
 namespace datnav {
 namespace {

@@ -9,11 +9,11 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
-#include "datnav/sim/categories.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/image_codec.h"
-#include "datnav/sim/task.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/image_codec.h"
+#include "datnav/env/environment.h"
+#include "datnav/env/task.h"
 #include "figure_drawing.h"
 #include "planner.h"
 

@@ -15,10 +15,10 @@
 #include <type_traits>
 
 #include "datnav/agent/agent.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/json_checked.h"
-#include "datnav/sim/world.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/json_checked.h"
+#include "datnav/nav/world.h"
 
 namespace datnav {
 namespace {

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/categories.h"
 #include "datnav/eval/trajectory_figure.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/detector.h"
+#include "datnav/render/detector.h"
 
 namespace datnav::figure {
 

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <tuple>
 
-#include "datnav/sim/file_io.h"
+#include "datnav/base/file_io.h"
 
 namespace datnav {
 namespace {

@@ -13,13 +13,13 @@
 #include <set>
 #include <thread>
 
-#include "datnav/sim/categories.h"
-#include "datnav/sim/detector.h"
-#include "datnav/sim/egl_context.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/offline_export.h"
-#include "datnav/sim/worker_pool.h"
-#include "datnav/sim/world.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/worker_pool.h"
+#include "datnav/env/offline_export.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/detector.h"
+#include "datnav/render/egl_context.h"
 #include "pickle_writer.h"
 
 namespace datnav {

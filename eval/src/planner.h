@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "datnav/agent/agent.h"
-#include "datnav/sim/planning.h"
+#include "datnav/env/planning.h"
 
 namespace datnav {
 

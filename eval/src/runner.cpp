@@ -16,15 +16,15 @@
 #include <thread>
 
 #include "datnav/agent/agent.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/hash.h"
+#include "datnav/base/json_checked.h"
+#include "datnav/base/worker_pool.h"
+#include "datnav/env/cached_environment.h"
+#include "datnav/env/task.h"
 #include "datnav/eval/offline.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/egl_context.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/hash.h"
-#include "datnav/sim/json_checked.h"
-#include "datnav/sim/task.h"
-#include "datnav/sim/worker_pool.h"
+#include "datnav/render/egl_context.h"
 #include "planner.h"
 
 namespace datnav {

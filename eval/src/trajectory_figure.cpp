@@ -7,11 +7,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "datnav/agent/agent.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/image_codec.h"
-#include "datnav/sim/renderer.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/image_codec.h"
+#include "datnav/env/environment.h"
+#include "datnav/render/renderer.h"
 #include "figure_drawing.h"
 
 namespace datnav {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "datnav/base/file_io.h"
+#include "datnav/base/hash.h"
 #include "datnav/eval/episodes.h"
-#include "datnav/sim/detector.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/hash.h"
+#include "datnav/render/detector.h"
 
 namespace datnav {
 namespace {

@@ -21,12 +21,12 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/base/file_io.h"
 #include "datnav/dat/config.h"
 #include "datnav/eval/runner.h"
 #include "datnav/experiments/records.h"
 #include "datnav/experiments/reproduce.h"
 #include "datnav/experiments/tables.h"
-#include "datnav/sim/file_io.h"
 
 namespace datnav {
 namespace {

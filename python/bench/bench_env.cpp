@@ -10,9 +10,9 @@
 #include <string>
 
 #include "datnav/agent/agent.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/environment.h"
+#include "datnav/base/categories.h"
+#include "datnav/env/cached_environment.h"
+#include "datnav/env/environment.h"
 
 using namespace datnav;
 

@@ -17,10 +17,10 @@
 #include <sstream>
 #include <string>
 
+#include "datnav/env/cached_environment.h"
+#include "datnav/env/environment.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/environment.h"
 
 using namespace datnav;
 

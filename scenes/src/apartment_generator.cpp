@@ -6,9 +6,9 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "datnav/base/random.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/shell_textures.h"
-#include "datnav/sim/random.h"
-#include "datnav/sim/world.h"
 #include "room_furnishing.h"
 
 namespace datnav::scenes {

@@ -4,8 +4,8 @@
 
 #include <string_view>
 
-#include "datnav/sim/mesh_import.h"
-#include "datnav/sim/scene.h"
+#include "datnav/assets/mesh_import.h"
+#include "datnav/assets/scene.h"
 
 namespace datnav::scenes {
 

@@ -1,6 +1,6 @@
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/image_codec.h"
+#include "datnav/base/file_io.h"
+#include "datnav/base/image_codec.h"
 
 #include <assimp/material.h>
 #include <assimp/scene.h>

@@ -8,11 +8,11 @@
 #include <string_view>
 #include <vector>
 
+#include "datnav/base/expected.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/room_generator.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::scenes::detail {
 

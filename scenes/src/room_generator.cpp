@@ -1,5 +1,5 @@
 #include "datnav/scenes/room_generator.h"
-#include "datnav/sim/random.h"
+#include "datnav/base/random.h"
 #include "room_furnishing.h"
 
 #include <unistd.h>
@@ -13,11 +13,11 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "datnav/assets/scene_loader.h"
+#include "datnav/nav/physics.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/shell_textures.h"
-#include "datnav/sim/physics.h"
-#include "datnav/sim/scene_loader.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::scenes {
 
@@ -87,7 +87,7 @@ constexpr float kGrid = 0.25f;
 constexpr float kAgentRadius = 0.2f;
 constexpr float kGap = 0.02f;  // between pieces of furniture, m
 
-constexpr auto mix = splitmix64;  // datnav/sim/random.h
+constexpr auto mix = splitmix64;  // datnav/base/random.h
 
 struct Rng {
   std::uint64_t key = 0;

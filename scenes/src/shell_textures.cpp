@@ -5,7 +5,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "datnav/sim/random.h"
+#include "datnav/base/random.h"
 
 namespace datnav::scenes {
 namespace {

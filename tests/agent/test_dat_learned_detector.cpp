@@ -10,11 +10,11 @@
 #include <fstream>
 
 #include "../sim/test_files.h"
+#include "datnav/env/cached_environment.h"
+#include "datnav/env/environment.h"
+#include "datnav/env/state_cache.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/state_cache.h"
-#include "datnav/sim/world.h"
 #include "detector_net.h"
 #include "tiny_rooms.h"
 

@@ -9,9 +9,9 @@
 #include <filesystem>
 
 #include "../sim/test_files.h"
+#include "datnav/env/environment.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::dat {
 namespace {

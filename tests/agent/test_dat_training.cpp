@@ -8,8 +8,8 @@
 
 #include "../sim/hand_room.h"
 #include "../sim/test_files.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/world.h"
+#include "datnav/base/categories.h"
+#include "datnav/nav/world.h"
 
 namespace datnav::dat {
 namespace {

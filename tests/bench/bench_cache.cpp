@@ -11,10 +11,10 @@
 #include <memory>
 #include <vector>
 
+#include "datnav/base/random.h"
+#include "datnav/env/cached_environment.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/cached_environment.h"
-#include "datnav/sim/random.h"
-#include "datnav/sim/world.h"
 
 namespace datnav {
 namespace {

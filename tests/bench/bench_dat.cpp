@@ -4,13 +4,13 @@
 
 #include <random>
 
+#include "datnav/base/heap.h"
 #include "datnav/dat/model.h"
 #include "datnav/dat/trainer.h"
-#include "datnav/sim/heap.h"
 
 namespace {
 
-// As the datnav CLI: freed memory stays in the heap (datnav/sim/heap.h).
+// As the datnav CLI: freed memory stays in the heap (datnav/base/heap.h).
 const bool kHeapKept = [] {
   datnav::keep_freed_memory();
   return true;

@@ -11,7 +11,7 @@
 //   --pose x,z,rot,hor camera pose in --scene (default: the middle reachable
 //                      position, facing +z, looking 30 degrees down)
 //   --heap keep|glibc  keep: freed memory stays in the heap, as in every datnav
-//                      process (datnav/sim/heap.h; the default); glibc: the C
+//                      process (datnav/base/heap.h; the default); glibc: the C
 //                      library's defaults, which return it to the kernel
 //   --no-textures      drop the scene's textures (materials keep their base
 //                      colour): the renderer without texture lookups, which
@@ -47,13 +47,13 @@
 #include <tuple>
 #include <vector>
 
+#include "datnav/assets/mesh_import.h"
+#include "datnav/base/hash.h"
+#include "datnav/base/heap.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/renderer.h"
 #include "datnav/scenes/primitive_room.h"
 #include "datnav/scenes/sh3d_catalog.h"
-#include "datnav/sim/hash.h"
-#include "datnav/sim/heap.h"
-#include "datnav/sim/mesh_import.h"
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/world.h"
 
 namespace datnav {
 namespace {
@@ -203,7 +203,7 @@ Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stage
   return *slot;
 }
 
-// FNV-1a 64 over a buffer's bytes (datnav/sim/hash.h).
+// FNV-1a 64 over a buffer's bytes (datnav/base/hash.h).
 std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t bytes) {
   return fnv1a64(std::string_view(static_cast<const char*>(data), bytes), h);
 }

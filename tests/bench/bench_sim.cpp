@@ -3,8 +3,8 @@
 // and one BFS over it. Figures go into the issue notes.
 #include <benchmark/benchmark.h>
 
+#include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/world.h"
 
 namespace datnav {
 namespace {

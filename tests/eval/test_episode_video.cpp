@@ -10,7 +10,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "../sim/hand_room.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 
 namespace datnav {
 namespace {

@@ -8,8 +8,8 @@
 #include <set>
 
 #include "../sim/test_files.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/world.h"
+#include "datnav/base/categories.h"
+#include "datnav/nav/world.h"
 #include "eval_fixture.h"
 
 namespace datnav {

@@ -11,8 +11,8 @@
 
 #include "../sim/test_files.h"
 #include "datnav/agent/agent.h"
+#include "datnav/base/file_io.h"
 #include "datnav/eval/metrics.h"
-#include "datnav/sim/file_io.h"
 #include "eval_fixture.h"
 
 namespace datnav {

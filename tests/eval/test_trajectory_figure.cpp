@@ -13,7 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../sim/hand_room.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 
 namespace datnav {
 namespace {

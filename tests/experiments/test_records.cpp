@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "datnav/sim/detector.h"
+#include "datnav/render/detector.h"
 
 namespace datnav {
 namespace {

@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "datnav/sim/state_cache.h"
+#include "datnav/env/state_cache.h"
 #include "fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -12,7 +12,7 @@
 #include <cstdio>
 #include <string>
 
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 #include "fuzz_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

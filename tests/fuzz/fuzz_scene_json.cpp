@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "datnav/sim/scene_loader.h"
+#include "datnav/assets/scene_loader.h"
 #include "fuzz_input.h"
 
 namespace {

@@ -11,13 +11,13 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/assets/scene_loader.h"
+#include "datnav/base/categories.h"
+#include "datnav/nav/motion.h"
+#include "datnav/nav/physics.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/scenes/shell_textures.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/motion.h"
-#include "datnav/sim/physics.h"
-#include "datnav/sim/scene_loader.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::scenes {
 namespace {

@@ -7,8 +7,8 @@
 #include <iostream>
 
 #include "../sim/test_files.h"
+#include "datnav/base/categories.h"
 #include "datnav/scenes/sh3d_catalog.h"
-#include "datnav/sim/categories.h"
 
 namespace datnav::scenes {
 namespace {

@@ -10,12 +10,12 @@
 
 #include "../sim/render_test_scene.h"
 #include "../sim/test_files.h"
+#include "datnav/assets/scene_loader.h"
+#include "datnav/base/categories.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/renderer.h"
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/sh3d_catalog.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/scene_loader.h"
-#include "datnav/sim/world.h"
 
 namespace datnav {
 namespace {

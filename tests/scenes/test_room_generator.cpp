@@ -10,11 +10,11 @@
 #include <set>
 #include <sstream>
 
+#include "datnav/assets/scene_loader.h"
+#include "datnav/nav/physics.h"
+#include "datnav/nav/world.h"
 #include "datnav/scenes/sh3d_catalog.h"
 #include "datnav/scenes/shell_textures.h"
-#include "datnav/sim/physics.h"
-#include "datnav/sim/scene_loader.h"
-#include "datnav/sim/world.h"
 
 namespace datnav::scenes {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <filesystem>
 
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 
 namespace datnav {
 namespace {

@@ -1,9 +1,8 @@
 # The codec module and its loader (issue 13); included from tests/CMakeLists.txt.
 datnav_add_test(test_helper_files sim/test_helper_files.cpp)
-target_include_directories(test_helper_files PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 datnav_add_test(test_image_codec sim/test_image_codec.cpp ${CMAKE_DL_LIBS})
 datnav_add_test(test_codec_module sim/test_codec_module.cpp ${CMAKE_DL_LIBS})
-target_include_directories(test_codec_module PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
+target_include_directories(test_codec_module PRIVATE ${PROJECT_SOURCE_DIR}/sim/base/src/io)
 target_compile_definitions(test_codec_module PRIVATE DATNAV_CODEC_MODULE="$<TARGET_FILE:datnav_codec>")
 add_dependencies(test_codec_module datnav_codec)
 

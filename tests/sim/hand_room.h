@@ -14,8 +14,8 @@
 #include <cmath>
 #include <vector>
 
-#include "datnav/sim/motion.h"
-#include "datnav/sim/scene.h"
+#include "datnav/assets/scene.h"
+#include "datnav/nav/motion.h"
 
 namespace datnav::testing {
 

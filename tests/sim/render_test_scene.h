@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/scene.h"
+#include "datnav/assets/scene.h"
+#include "datnav/render/renderer.h"
 
 namespace datnav::testing {
 

@@ -1,12 +1,12 @@
-#include "datnav/sim/cached_environment.h"
+#include "datnav/env/cached_environment.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "datnav/sim/planning.h"
-#include "datnav/sim/random.h"
-#include "datnav/sim/world.h"
+#include "datnav/base/random.h"
+#include "datnav/env/planning.h"
+#include "datnav/nav/world.h"
 #include "hand_room.h"
 #include "test_files.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/categories.h"
+#include "datnav/base/categories.h"
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <string>
 
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 
 namespace datnav::render {
 namespace {

@@ -1,4 +1,4 @@
-#include "datnav/sim/detector.h"
+#include "datnav/render/detector.h"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "datnav/sim/environment.h"
+#include "datnav/env/environment.h"
 
 #include "render_test_scene.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/egl_context.h"
+#include "datnav/render/egl_context.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/environment.h"
+#include "datnav/env/environment.h"
 
 #include <gtest/gtest.h>
 

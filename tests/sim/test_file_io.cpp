@@ -1,4 +1,4 @@
-#include "datnav/sim/file_io.h"
+#include "datnav/base/file_io.h"
 
 #include <gtest/gtest.h>
 

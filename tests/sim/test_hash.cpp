@@ -1,6 +1,6 @@
-// datnav/sim/hash.h against FNV-1a's published test vectors and values
+// datnav/base/hash.h against FNV-1a's published test vectors and values
 // computed independently (Python's integers, by hand).
-#include "datnav/sim/hash.h"
+#include "datnav/base/hash.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The HDF5 layer (sim/src/hdf5_file.h): what it writes reads back, and the same
+// The HDF5 layer (sim/env/src/hdf5_file.h): what it writes reads back, and the same
 // content gives the same bytes whenever it is written (no object times).
 #include "hdf5_file.h"
 

@@ -1,5 +1,5 @@
 // Where datnav finds datnav-mesh-check and libdatnav_codec.so.
-#include "helper_files.h"
+#include "datnav/base/helper_files.h"
 
 #include <gtest/gtest.h>
 

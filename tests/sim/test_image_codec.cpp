@@ -1,6 +1,6 @@
 // The codec module through its loader: real textures, PNG and JPEG round
 // trips, an MP4, and the one message a missing module gives.
-#include "datnav/sim/image_codec.h"
+#include "datnav/base/image_codec.h"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 #include "test_files.h"
 
 namespace datnav {

@@ -1,4 +1,4 @@
-#include "datnav/sim/json_checked.h"
+#include "datnav/base/json_checked.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 
 #include <gtest/gtest.h>
 

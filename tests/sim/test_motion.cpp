@@ -1,8 +1,8 @@
-#include "datnav/sim/motion.h"
+#include "datnav/nav/motion.h"
 
 #include <gtest/gtest.h>
 
-#include "datnav/sim/physics.h"
+#include "datnav/nav/physics.h"
 #include "hand_room.h"
 
 namespace datnav {

@@ -1,4 +1,4 @@
-#include "datnav/sim/nav_graph.h"
+#include "datnav/nav/nav_graph.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <queue>
 #include <set>
 
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 #include "hand_room.h"
 #include "test_files.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/offline_export.h"
+#include "datnav/env/offline_export.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 #include "hand_room.h"
 #include "test_files.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/physics.h"
+#include "datnav/nav/physics.h"
 
 #include <gtest/gtest.h>
 

@@ -1,11 +1,11 @@
-#include "datnav/sim/pixel_visibility.h"
+#include "datnav/render/pixel_visibility.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
+#include "datnav/assets/mesh_import.h"
 #include "datnav/scenes/primitive_room.h"
-#include "datnav/sim/mesh_import.h"
 #include "hand_room.h"
 #include "render_test_scene.h"
 #include "test_files.h"

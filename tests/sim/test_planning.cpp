@@ -1,10 +1,10 @@
-#include "datnav/sim/planning.h"
+#include "datnav/env/planning.h"
 
 #include <gtest/gtest.h>
 
 #include <optional>
 
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 #include "hand_room.h"
 
 namespace datnav {

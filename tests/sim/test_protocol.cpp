@@ -1,4 +1,4 @@
-#include "datnav/sim/protocol.h"
+#include "datnav/base/protocol.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/renderer.h"
+#include "datnav/render/renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -8,10 +8,10 @@
 #include <cstdio>
 #include <thread>
 
+#include "datnav/nav/world.h"
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/room_generator.h"
 #include "datnav/scenes/sh3d_catalog.h"
-#include "datnav/sim/world.h"
 #include "render_test_scene.h"
 #include "test_files.h"
 

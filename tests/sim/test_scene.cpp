@@ -1,4 +1,4 @@
-#include "datnav/sim/scene.h"
+#include "datnav/assets/scene.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/scene_loader.h"
+#include "datnav/assets/scene_loader.h"
 
 #include <gtest/gtest.h>
 

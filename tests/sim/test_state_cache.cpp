@@ -1,6 +1,6 @@
-#include "datnav/sim/state_cache.h"
+#include "datnav/env/state_cache.h"
 
-#include "datnav/sim/cached_environment.h"
+#include "datnav/env/cached_environment.h"
 
 #include <gtest/gtest.h>
 
@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "datnav/sim/detector.h"
-#include "datnav/sim/pixel_visibility.h"
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/detector.h"
+#include "datnav/render/pixel_visibility.h"
+#include "datnav/render/renderer.h"
 #include "hand_room.h"
 #include "test_files.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/sim/task.h"
+#include "datnav/env/task.h"
 
 #include <gtest/gtest.h>
 

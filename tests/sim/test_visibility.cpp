@@ -1,8 +1,8 @@
-#include "datnav/sim/visibility.h"
+#include "datnav/nav/visibility.h"
 
 #include <gtest/gtest.h>
 
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 #include "hand_room.h"
 
 namespace datnav {

@@ -1,4 +1,4 @@
-#include "datnav/sim/worker_pool.h"
+#include "datnav/base/worker_pool.h"
 
 #include <gtest/gtest.h>
 

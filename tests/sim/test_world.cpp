@@ -1,4 +1,4 @@
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <minizip/zip.h>
 
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
 #include "test_files.h"
 
 namespace datnav {

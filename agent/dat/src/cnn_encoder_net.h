@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
 
 namespace datnav::dat {
 

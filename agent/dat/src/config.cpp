@@ -1,7 +1,7 @@
 #include "datnav/dat/config.h"
 
-#include "datnav/sim/categories.h"
-#include "datnav/sim/detector.h"
+#include "datnav/base/categories.h"
+#include "datnav/render/detector.h"
 
 #include <charconv>
 #include <functional>

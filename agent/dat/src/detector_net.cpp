@@ -8,8 +8,8 @@
 
 #include "blas.h"
 #include "cnn_encoder_net.h"
+#include "datnav/base/categories.h"
 #include "datnav/dat/learned_detector.h"
-#include "datnav/sim/categories.h"
 #include "torch_text.h"
 
 namespace datnav::dat {

@@ -6,8 +6,8 @@
 
 #include <string>
 
-#include "datnav/sim/detector.h"
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
+#include "datnav/render/detector.h"
 
 namespace datnav::dat {
 

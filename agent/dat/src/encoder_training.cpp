@@ -9,11 +9,11 @@
 
 #include "cnn_encoder_net.h"
 #include "datnav/agent/agent.h"
+#include "datnav/base/categories.h"
 #include "datnav/dat/torch_info.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/pixel_visibility.h"
-#include "datnav/sim/renderer.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/pixel_visibility.h"
+#include "datnav/render/renderer.h"
 
 namespace datnav::dat {
 namespace {

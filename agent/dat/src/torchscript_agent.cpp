@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "blas.h"
-#include "datnav/sim/categories.h"
+#include "datnav/base/categories.h"
 
 namespace datnav::dat {
 namespace {

@@ -10,13 +10,13 @@
 #include <sstream>
 
 #include "datnav/agent/agent.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/file_io.h"
 #include "datnav/dat/dat_agent.h"
 #include "datnav/dat/image_encoder.h"
 #include "datnav/dat/torch_info.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/file_io.h"
-#include "datnav/sim/planning.h"
-#include "datnav/sim/task.h"
+#include "datnav/env/planning.h"
+#include "datnav/env/task.h"
 
 namespace datnav::dat {
 namespace {

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/environment.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/motion.h"
+#include "datnav/base/expected.h"
+#include "datnav/env/environment.h"
+#include "datnav/nav/motion.h"
 
 namespace datnav {
 

@@ -25,9 +25,9 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/categories.h"
-#include "datnav/sim/detector.h"
-#include "datnav/sim/expected.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/expected.h"
+#include "datnav/render/detector.h"
 
 namespace datnav {
 

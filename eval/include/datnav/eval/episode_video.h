@@ -11,11 +11,11 @@
 #include <string>
 
 #include "datnav/agent/agent.h"
+#include "datnav/base/expected.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
 #include "datnav/eval/trajectory_figure.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/world.h"
 
 namespace datnav {
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/expected.h"
-#include "datnav/sim/motion.h"
-#include "datnav/sim/protocol.h"
+#include "datnav/base/expected.h"
+#include "datnav/base/protocol.h"
+#include "datnav/nav/motion.h"
 
 namespace datnav {
 

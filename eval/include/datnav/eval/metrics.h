@@ -9,8 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "datnav/base/expected.h"
 #include "datnav/eval/runner.h"
-#include "datnav/sim/expected.h"
 
 namespace datnav {
 

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/expected.h"
+#include "datnav/env/state_cache.h"
 #include "datnav/eval/episodes.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/state_cache.h"
 
 namespace datnav {
 

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/expected.h"
+#include "datnav/env/environment.h"
 #include "datnav/eval/episodes.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/expected.h"
 
 namespace datnav {
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/expected.h"
 #include "datnav/eval/runner.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/motion.h"
-#include "datnav/sim/world.h"
+#include "datnav/nav/motion.h"
+#include "datnav/nav/world.h"
 
 namespace datnav {
 

@@ -22,7 +22,7 @@
 #include <utility>
 #include <vector>
 
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
 
 namespace datnav {
 
@@ -36,7 +36,7 @@ std::string training_name(const std::string& variant, int seed);
 // {"/tmp/out/cache", "$CACHE"}) has it replaced by the role (longest path
 // first); --jobs, --workers, --val-workers and their values and --quiet
 // and --resume are dropped (they change how fast, not what); a --detector
-// value is replaced by its canonical text (datnav/sim/detector.h). Joined by
+// value is replaced by its canonical text (datnav/render/detector.h). Joined by
 // single spaces.
 std::string normalized_command(const std::vector<std::string>& argv,
                                const std::vector<std::pair<std::string, std::string>>& roles);

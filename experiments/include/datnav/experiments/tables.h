@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
 
 namespace datnav {
 

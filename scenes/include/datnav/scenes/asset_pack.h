@@ -22,8 +22,8 @@
 #include <string_view>
 #include <vector>
 
-#include "datnav/sim/expected.h"
-#include "datnav/sim/mesh_import.h"
+#include "datnav/assets/mesh_import.h"
+#include "datnav/base/expected.h"
 
 namespace datnav::scenes {
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/expected.h"
-#include "datnav/sim/scene.h"
+#include "datnav/assets/scene.h"
+#include "datnav/base/expected.h"
 
 namespace datnav::scenes {
 

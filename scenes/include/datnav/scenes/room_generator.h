@@ -17,10 +17,10 @@
 #include <string_view>
 #include <vector>
 
+#include "datnav/assets/scene.h"
+#include "datnav/base/categories.h"
+#include "datnav/base/expected.h"
 #include "datnav/scenes/asset_pack.h"
-#include "datnav/sim/categories.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/scene.h"
 
 namespace datnav::scenes {
 

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "datnav/sim/scene.h"
+#include "datnav/assets/scene.h"
 
 namespace datnav::scenes {
 

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/expected.h"
+#include "datnav/base/expected.h"
 
 namespace datnav::dat {
 
@@ -69,7 +69,7 @@ enum class MemoryFeature {
 
 struct DatConfig {
   // --- inputs ---
-  // The target set (datnav/sim/categories.h) the model's detector rows and
+  // The target set (datnav/base/categories.h) the model's detector rows and
   // target one-hot follow: "ai2thor" (22 rows, the paper's) or "robothor" (13,
   // apartments). Checkpoints written before target sets have none: ai2thor.
   std::string target_set = "ai2thor";

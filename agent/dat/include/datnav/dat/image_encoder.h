@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "datnav/sim/expected.h"
-#include "datnav/sim/file_io.h"
+#include "datnav/base/expected.h"
+#include "datnav/base/file_io.h"
 
 namespace datnav::dat {
 
@@ -68,7 +68,7 @@ bool is_image_encoder_spec(const std::string& spec);
 // Side of the square image a "torchscript:" encoder receives, pixels.
 inline constexpr int kTorchScriptEncoderSize = 224;
 
-// "builtin:NAME" is NAME.pt found by find_model_file() (datnav/sim/file_io.h).
+// "builtin:NAME" is NAME.pt found by find_model_file() (datnav/base/file_io.h).
 using datnav::find_model_file;
 
 }  // namespace datnav::dat

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/expected.h"
 #include "datnav/dat/config.h"
-#include "datnav/sim/expected.h"
 
 namespace datnav::dat {
 

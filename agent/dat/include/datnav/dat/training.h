@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
+#include "datnav/base/expected.h"
 #include "datnav/dat/trainer.h"
-#include "datnav/sim/environment.h"
-#include "datnav/sim/expected.h"
-#include "datnav/sim/task.h"
+#include "datnav/env/environment.h"
+#include "datnav/env/task.h"
 
 namespace datnav::dat {
 

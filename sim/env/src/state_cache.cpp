@@ -1,0 +1,776 @@
+#include "datnav/env/state_cache.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+
+#include "datnav/base/file_io.h"
+#include "datnav/base/json_checked.h"
+#include "datnav/nav/shortest_paths.h"
+#include "datnav/nav/world.h"
+#include "datnav/render/detector.h"
+#include "datnav/render/pixel_visibility.h"
+#include "datnav/render/renderer.h"
+#include "hdf5_file.h"
+
+#ifndef DATNAV_VERSION
+#define DATNAV_VERSION "unknown"
+#endif
+
+namespace datnav {
+namespace {
+
+namespace fs = std::filesystem;
+using hdf5::File;
+using nlohmann::json;
+
+json protocol_json(const ProtocolConfig& p) {
+  return {{"grid_size", p.grid_size},
+          {"rotate_step_deg", p.rotate_step_deg},
+          {"look_step_deg", p.look_step_deg},
+          {"horizon_min_deg", p.horizon_min_deg},
+          {"horizon_max_deg", p.horizon_max_deg},
+          {"max_floor_slope_deg", p.max_floor_slope_deg},
+          {"vertical_fov_deg", p.vertical_fov_deg},
+          {"aspect", p.aspect},
+          {"visibility_distance", p.visibility_distance},
+          {"body",
+           {{"radius", p.body.radius},
+            {"height", p.body.height},
+            {"step_height", p.body.step_height},
+            {"camera_height", p.body.camera_height}}}};
+}
+
+// cache.json's members, range-checked: an Error names the file and the field.
+class MetaReader {
+ public:
+  explicit MetaReader(const std::string& file) : file_(file) {}
+  const std::optional<Error>& error() const { return error_; }
+
+  const json* member(const json& j, const std::string& parent, const char* key) {
+    if (error_) return nullptr;
+    const std::string field = parent.empty() ? key : parent + "." + key;
+    if (!j.is_object()) return fail(parent.empty() ? "the file" : parent, "must be an object");
+    const auto it = j.find(key);
+    if (it == j.end()) return fail(field, "missing");
+    return &*it;
+  }
+  int integer(const json& j, const std::string& parent, const char* key, int min, int max) {
+    const json* v = member(j, parent, key);
+    if (!v) return 0;
+    const std::string field = parent.empty() ? key : parent + "." + key;
+    auto n = json_int(*v, file_, field);
+    if (!n) return set(n.error()), 0;
+    if (*n < min || *n > max)
+      return fail(field, std::to_string(*n) + " is out of range [" + std::to_string(min) + ", " +
+                             std::to_string(max) + "]"),
+             0;
+    return *n;
+  }
+  float number(const json& j, const std::string& parent, const char* key) {
+    const json* v = member(j, parent, key);
+    if (!v) return 0;
+    auto n = json_float(*v, file_, parent.empty() ? key : parent + "." + key);
+    if (!n) return set(n.error()), 0.0f;
+    return *n;
+  }
+  std::string text(const json& j, const std::string& parent, const char* key) {
+    const json* v = member(j, parent, key);
+    if (!v) return {};
+    if (!v->is_string())
+      return fail(parent.empty() ? key : parent + "." + key, "must be a string"), "";
+    return v->get<std::string>();
+  }
+  std::nullptr_t fail(const std::string& field, const std::string& what) {
+    if (!error_) error_ = make_error(file_, field + ": " + what);
+    return nullptr;
+  }
+
+ private:
+  void set(Error e) {
+    if (!error_) error_ = std::move(e);
+  }
+  std::string file_;
+  std::optional<Error> error_;
+};
+
+ProtocolConfig protocol_from_json(MetaReader& r, const json& j) {
+  ProtocolConfig p;
+  const std::string at = "protocol";
+  p.grid_size = r.number(j, at, "grid_size");
+  p.rotate_step_deg = r.integer(j, at, "rotate_step_deg", 1, 360);
+  p.look_step_deg = r.integer(j, at, "look_step_deg", 1, 180);
+  p.horizon_min_deg = r.integer(j, at, "horizon_min_deg", -90, 90);
+  p.horizon_max_deg = r.integer(j, at, "horizon_max_deg", -90, 90);
+  p.max_floor_slope_deg = r.number(j, at, "max_floor_slope_deg");
+  p.vertical_fov_deg = r.number(j, at, "vertical_fov_deg");
+  p.aspect = r.number(j, at, "aspect");
+  p.visibility_distance = r.number(j, at, "visibility_distance");
+  if (const json* b = r.member(j, at, "body")) {
+    const std::string body = at + ".body";
+    p.body.radius = r.number(*b, body, "radius");
+    p.body.height = r.number(*b, body, "height");
+    p.body.step_height = r.number(*b, body, "step_height");
+    p.body.camera_height = r.number(*b, body, "camera_height");
+  }
+  return p;
+}
+
+// Derived per-action flags must match what motion.h's step() reported while
+// caching; a cached environment recomputes them from the transition alone.
+bool flags_derivable(Action a, int state, int next, const StepResult& r) {
+  const bool success = a == Action::Done || next != state;
+  const bool collided = a == Action::MoveAhead && next == state;
+  return r.success == success && r.collided == collided && r.done == (a == Action::Done);
+}
+
+Expected<bool> write_json(const fs::path& path, const json& j) {
+  return write_file_atomic(path.string(), j.dump() + "\n");
+}
+
+}  // namespace
+
+const TargetSet& StateCache::targets() const {
+  const TargetSet* set = find_target_set(target_set);
+  return set ? *set : ai2thor_target_set();
+}
+
+int StateCache::state_index(const AgentPose& pose) const {
+  const int cx = pose.ix - min_ix, cz = pose.iz - min_iz;
+  if (cx < 0 || cz < 0 || cx >= span_x || cz >= span_z) return -1;
+  const int first = position_lookup[std::size_t(cx) * span_z + cz];
+  if (first < 0) return -1;
+  const ProtocolConfig& c = protocol;
+  if (pose.rotation < 0 || pose.rotation >= 360 || pose.rotation % c.rotate_step_deg) return -1;
+  const int dh = pose.horizon - c.horizon_min_deg;
+  if (dh < 0 || dh % c.look_step_deg || dh / c.look_step_deg >= c.horizon_count()) return -1;
+  return first + (pose.rotation / c.rotate_step_deg) * c.horizon_count() + dh / c.look_step_deg;
+}
+
+namespace {
+
+Expected<bool> write_state_cache_files(const World& world, const std::string& dir,
+                                       const CacheSceneInfo& info, const StateCacheConfig& config,
+                                       const std::function<void(int, int)>& progress,
+                                       const StateFeatureFunction& features,
+                                       const std::string& features_spec) {
+  if (config.render_size < 0 || config.render_size > 4096)
+    return make_error("--size", "must be in 0..4096");
+  const int image_size = config.image_size < 0 ? config.render_size : config.image_size;
+  if (image_size > 0 && config.render_size == 0)
+    return make_error("--image-size", "images need rendering (--size > 0)");
+  if (image_size > 4096) return make_error("--image-size", "must be in 0..4096");
+  if (features && config.render_size == 0)
+    return make_error("--features", "features need rendering (--size > 0)");
+  const Scene& scene = *world.scene;
+  const NavGraph& graph = world.graph;
+  const ProtocolConfig& protocol = world.protocol;
+  const int n = graph.state_count();
+  const int objects = static_cast<int>(scene.objects.size());
+
+  const fs::path final_dir(dir);
+  const fs::path partial = fs::path(dir + ".partial");
+  std::error_code ec;
+  fs::remove_all(partial, ec);
+  fs::create_directories(partial, ec);
+  if (ec) return make_error(partial.string(), "cannot be created: " + ec.message());
+
+  std::optional<Renderer> renderer;
+  if (config.render_size > 0) {
+    RenderConfig rc;
+    rc.width = rc.height = config.render_size;
+    rc.egl = config.egl;
+    rc.cull_back_faces = config.cull_back_faces;
+    auto created = Renderer::create(scene, rc);
+    if (!created) return created.error();
+    renderer.emplace(std::move(created).value());
+  }
+  const Detector detector(scene, DetectorConfig{});  // noise-free, min_pixels 1
+  const TargetSet& targets = scene.targets();
+  const int rows = targets.size();
+  std::unique_ptr<PixelDetector> learned;
+  if (!config.learned_detector.empty()) {
+    if (config.render_size == 0)
+      return make_error("--detector", "a learned detector needs rendering (--size > 0)");
+    auto made = make_pixel_detector(config.learned_detector, targets);
+    if (!made) return made.error();
+    learned = std::move(made).value();
+  }
+  const int learned_dim = learned ? learned->appearance_dim() : 0;
+  std::vector<std::uint8_t> learned_present;
+  std::vector<float> learned_confidence, learned_box, learned_appearance;
+  if (learned) {
+    learned_present.assign(std::size_t(n) * rows, 0);
+    learned_confidence.assign(std::size_t(n) * rows, 0.0f);
+    learned_box.assign(std::size_t(n) * rows * 4, 0.0f);
+    learned_appearance.assign(std::size_t(n) * rows * learned_dim, 0.0f);
+  }
+  Detections learned_rows;
+  std::vector<float> learned_values;
+  static_assert(sizeof(std::uint32_t) * 8 >= 22, "ray_targets holds one bit per row");
+  std::vector<int> target_of(objects, -1);
+  for (int o = 0; o < objects; ++o) {
+    if (auto t = targets.index(scene.objects[o].category)) target_of[o] = *t;
+  }
+
+  std::optional<File> images;
+  const std::string images_path = (partial / "images.h5").string();
+  if (image_size > 0) {
+    auto created = File::create(images_path);
+    if (!created) return created.error();
+    images.emplace(std::move(created).value());
+    const hsize_t s = hsize_t(image_size);
+    auto made = images->create_dataset<std::uint8_t>("images", {hsize_t(n), s, s, 3}, {1, s, s, 3},
+                                                     std::clamp(config.compression, 0, 9));
+    if (!made) return made.error();
+  }
+
+  std::vector<std::int32_t> transitions(std::size_t(n) * kNumActions);
+  std::vector<std::int32_t> ray_offsets{0}, ray_objects, pixel_offsets, pixel_objects;
+  if (renderer) pixel_offsets.push_back(0);
+  std::vector<std::uint32_t> ray_targets(n, 0);
+  std::vector<std::int16_t> det_object(std::size_t(n) * rows, -1);
+  std::vector<std::int32_t> det_pixels(std::size_t(n) * rows, 0);
+  std::vector<std::int16_t> det_box(std::size_t(n) * rows * 4, 0);
+  std::vector<float> det_confidence(std::size_t(n) * rows, 0.0f);
+  std::vector<float> feature_rows;
+  int feature_size = 0;
+  std::vector<std::int32_t> ix(n), iz(n), rotation(n), horizon(n);
+  std::vector<float> floor_y(n);
+  cv::Mat resized;
+  PixelVisibilityConfig pixel_config;
+  pixel_config.min_pixels = config.pixel_min_pixels;
+  pixel_config.max_distance_m = protocol.visibility_distance;
+
+  for (int s = 0; s < n; ++s) {
+    const AgentPose pose = graph.pose(s);
+    ix[s] = pose.ix;
+    iz[s] = pose.iz;
+    rotation[s] = pose.rotation;
+    horizon[s] = pose.horizon;
+    floor_y[s] = pose.floor_y;
+    for (Action a : kAllActions) {
+      AgentPose p = pose;
+      const StepResult r = step(world.physics, protocol, p, a);
+      const int t = graph.state_of(p);
+      if (t < 0 || !flags_derivable(a, s, t, r))
+        return make_error(scene.source, "state " + state_key(pose, protocol) + ": " +
+                                            std::string(action_name(a)) +
+                                            " leaves the navigation grid (internal error)");
+      transitions[std::size_t(s) * kNumActions + static_cast<int>(a)] = t;
+    }
+    for (int o : world.visibility.visible_objects(world.physics, pose)) {
+      ray_objects.push_back(o);
+      if (target_of[o] >= 0) ray_targets[s] |= 1u << target_of[o];
+    }
+    ray_offsets.push_back(static_cast<std::int32_t>(ray_objects.size()));
+    if (renderer) {
+      const Frame& frame = renderer->render(pose, protocol, kSensorAll);
+      for (int o : pixel_visible_objects(frame, objects, pixel_config)) pixel_objects.push_back(o);
+      pixel_offsets.push_back(static_cast<std::int32_t>(pixel_objects.size()));
+      const Detections d = detector.detect(frame, 0);
+      for (int c = 0; c < rows; ++c) {
+        if (!d[c].present) continue;
+        const std::size_t k = std::size_t(s) * rows + c;
+        det_object[k] = static_cast<std::int16_t>(d[c].object);
+        det_pixels[k] = d[c].pixels;
+        det_confidence[k] = d[c].confidence;
+        for (int j = 0; j < 4; ++j) det_box[k * 4 + j] = static_cast<std::int16_t>(d[c].box[j]);
+      }
+      if (learned) {
+        learned->detect(frame.rgb.data(), frame.width, frame.height, learned_rows, learned_values);
+        for (int c = 0; c < rows && c < static_cast<int>(learned_rows.size()); ++c) {
+          const std::size_t k = std::size_t(s) * rows + c;
+          learned_present[k] = learned_rows[c].present ? 1 : 0;
+          learned_confidence[k] = learned_rows[c].confidence;
+          for (int j = 0; j < 4; ++j) learned_box[k * 4 + j] = learned_rows[c].box[j];
+        }
+        if (learned_values.size() == std::size_t(rows) * learned_dim)
+          std::copy(
+              learned_values.begin(), learned_values.end(),
+              learned_appearance.begin() + std::ptrdiff_t(std::size_t(s) * rows * learned_dim));
+      }
+      if (images) {
+        const std::uint8_t* rgb = frame.rgb.data();
+        if (image_size != frame.width || image_size != frame.height) {
+          const cv::Mat source(frame.height, frame.width, CV_8UC3,
+                               const_cast<std::uint8_t*>(frame.rgb.data()));
+          cv::resize(source, resized, cv::Size(image_size, image_size), 0, 0, cv::INTER_AREA);
+          rgb = resized.data;
+        }
+        auto written = images->write_rows<std::uint8_t>("images", hsize_t(s), 1, rgb);
+        if (!written) return written.error();
+      }
+      if (features) {
+        auto f = features(frame.rgb.data(), frame.width, frame.height);
+        if (!f) return f.error();
+        if (s == 0) feature_size = static_cast<int>(f->size());
+        if (static_cast<int>(f->size()) != feature_size || feature_size == 0)
+          return make_error("--features", "the encoder returned " + std::to_string(f->size()) +
+                                              " values for state " + std::to_string(s) + ", not " +
+                                              std::to_string(feature_size));
+        if (s == 0) feature_rows.reserve(std::size_t(n) * feature_size);
+        feature_rows.insert(feature_rows.end(), f->begin(), f->end());
+      }
+    }
+    if (progress) progress(s + 1, n);
+  }
+
+  // Optimal actions towards every target category (the runner's oracle rule).
+  std::vector<std::int8_t> optimal(std::size_t(n) * rows, -1);
+  std::vector<std::int16_t> distance(std::size_t(n) * rows, -1);
+  for (int c = 0; c < rows; ++c) {
+    std::vector<std::uint8_t> goal(n, 0);
+    bool any = false;
+    for (int s = 0; s < n; ++s) {
+      goal[s] = (ray_targets[s] >> c) & 1u;
+      any = any || goal[s];
+    }
+    if (!any) continue;
+    const std::vector<int> d = distances_to_goal(graph, goal);
+    for (int s = 0; s < n; ++s) {
+      const std::size_t k = std::size_t(s) * rows + c;
+      if (d[s] < 0) continue;
+      distance[k] = static_cast<std::int16_t>(std::min(d[s], 32767));
+      const auto a = detail::first_shortest_path_action(
+          [&graph](int from, Action action) { return graph.next(from, action); }, d, s);
+      if (a) optimal[k] = static_cast<std::int8_t>(*a);
+    }
+  }
+
+  // states.h5
+  {
+    auto file = File::create((partial / "states.h5").string());
+    if (!file) return file.error();
+    const hsize_t N = hsize_t(n), C = hsize_t(rows);
+    std::vector<Expected<bool>> results;
+    results.push_back(file->set_attribute("format", kStateCacheFormat));
+    results.push_back(file->write("ix", {N}, ix.data()));
+    results.push_back(file->write("iz", {N}, iz.data()));
+    results.push_back(file->write("rotation", {N}, rotation.data()));
+    results.push_back(file->write("horizon", {N}, horizon.data()));
+    results.push_back(file->write("floor_y", {N}, floor_y.data()));
+    results.push_back(file->write("transitions", {N, hsize_t(kNumActions)}, transitions.data()));
+    results.push_back(file->write("visible_ray_offsets", {N + 1}, ray_offsets.data()));
+    results.push_back(
+        file->write("visible_ray_objects", {hsize_t(ray_objects.size())}, ray_objects.data()));
+    results.push_back(file->write("visible_ray_targets", {N}, ray_targets.data()));
+    if (renderer) {
+      results.push_back(file->write("visible_pixel_offsets", {N + 1}, pixel_offsets.data()));
+      results.push_back(file->write("visible_pixel_objects", {hsize_t(pixel_objects.size())},
+                                    pixel_objects.data()));
+      results.push_back(file->write("detection_object", {N, C}, det_object.data()));
+      results.push_back(file->write("detection_pixels", {N, C}, det_pixels.data()));
+      results.push_back(file->write("detection_box", {N, C, 4}, det_box.data()));
+      results.push_back(file->write("detection_confidence", {N, C}, det_confidence.data()));
+    }
+    results.push_back(file->write("optimal_action", {N, C}, optimal.data()));
+    results.push_back(file->write("distance", {N, C}, distance.data()));
+    results.push_back(file->close());
+    for (const auto& r : results) {
+      if (!r) return r.error();
+    }
+  }
+  if (images) {
+    auto closed = images->close();
+    if (!closed) return closed.error();
+  }
+  if (features) {
+    auto file = File::create((partial / "features.h5").string());
+    if (!file) return file.error();
+    auto w = file->write("features", {hsize_t(n), hsize_t(feature_size)}, feature_rows.data(),
+                         {std::min<hsize_t>(hsize_t(n), 64), hsize_t(feature_size)}, 0);
+    if (!w) return w.error();
+    auto closed = file->close();
+    if (!closed) return closed.error();
+  }
+
+  if (learned) {
+    auto file = File::create((partial / "learned.h5").string());
+    if (!file) return file.error();
+    const hsize_t N = hsize_t(n), C = hsize_t(rows);
+    std::vector<Expected<bool>> results;
+    results.push_back(file->write("present", {N, C}, learned_present.data()));
+    results.push_back(file->write("confidence", {N, C}, learned_confidence.data()));
+    results.push_back(file->write("box", {N, C, 4}, learned_box.data()));
+    results.push_back(
+        file->write("appearance", {N, C, hsize_t(learned_dim)}, learned_appearance.data()));
+    results.push_back(file->close());
+    for (const auto& r : results) {
+      if (!r) return r.error();
+    }
+  }
+
+  // graph.json: the state graph (keys and successors by action).
+  {
+    json states = json::array(), next = json::array();
+    for (int s = 0; s < n; ++s) {
+      states.push_back(state_key(graph.pose(s), protocol));
+      json row = json::array();
+      for (int a = 0; a < kNumActions; ++a)
+        row.push_back(transitions[std::size_t(s) * kNumActions + a]);
+      next.push_back(std::move(row));
+    }
+    json actions = json::array();
+    for (Action a : kAllActions) actions.push_back(std::string(action_name(a)));
+    auto w = write_json(
+        partial / "graph.json",
+        {{"format", kStateCacheFormat}, {"actions", actions}, {"states", states}, {"next", next}});
+    if (!w) return w.error();
+  }
+  // cache.json: metadata, written last in the partial folder.
+  {
+    json objs = json::array();
+    for (const SceneObject& o : scene.objects) {
+      const Eigen::Vector3f c = o.world_bounds.center();
+      objs.push_back({{"id", o.id}, {"category", o.category}, {"centre", {c.x(), c.y(), c.z()}}});
+    }
+    json meta = {
+        {"format", kStateCacheFormat},
+        {"datnav_version", DATNAV_VERSION},
+        {"scene_id", info.scene_id},
+        {"scene_name", scene.name},
+        {"room_type", info.room_type},
+        {"target_set", std::string(targets.name)},
+        {"split", info.split},
+        {"floorplan", info.floorplan},
+        {"source", scene.source},
+        {"states", n},
+        {"positions", graph.position_count()},
+        {"render_size", config.render_size},
+        {"cull_back_faces", config.cull_back_faces},
+        {"image_size", images ? image_size : 0},
+        {"image_compression", images ? std::clamp(config.compression, 0, 9) : 0},
+        {"pixel_min_pixels", config.pixel_min_pixels},
+        {"feature_size", feature_size},
+        {"features_spec", features ? features_spec : ""},
+        {"learned_detector", learned ? learned->spec() : ""},
+        {"learned_appearance", learned_dim},
+        {"protocol", protocol_json(protocol)},
+        {"objects", objs},
+        {"state_order", "NavGraph order: position-major, then rotation index, then horizon index"}};
+    auto w = write_json(partial / "cache.json", meta);
+    if (!w) return w.error();
+  }
+  fs::remove_all(final_dir, ec);
+  fs::rename(partial, final_dir, ec);
+  if (ec)
+    return make_error(final_dir.string(), "cannot rename the finished cache: " + ec.message());
+  return true;
+}
+
+}  // namespace
+
+Expected<bool> write_state_cache(const World& world, const std::string& dir,
+                                 const CacheSceneInfo& info, const StateCacheConfig& config,
+                                 const std::function<void(int, int)>& progress,
+                                 const StateFeatureFunction& features,
+                                 const std::string& features_spec) {
+  auto written =
+      write_state_cache_files(world, dir, info, config, progress, features, features_spec);
+  // A failed scene (disk full, a renderer error) leaves nothing behind: its
+  // partial folder is removed, which also gives the space back.
+  if (!written) {
+    std::error_code ec;
+    fs::remove_all(dir + ".partial", ec);
+  }
+  return written;
+}
+
+Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std::string& file) {
+  auto parsed = parse_json_checked(text, file);
+  if (!parsed) return parsed.error();
+  const json& meta = *parsed;
+  MetaReader r(file);
+  StateCacheMeta out;
+  StateCache& c = out.cache;
+  const std::string format = r.text(meta, "", "format");
+  if (!r.error() && format != kStateCacheFormat)
+    return make_error(file, "format \"" + format + "\", this datnav reads \"" + kStateCacheFormat +
+                                "\"; rebuild it with datnav cache");
+  c.info.scene_id = r.text(meta, "", "scene_id");
+  c.info.room_type = r.text(meta, "", "room_type");
+  c.info.split = r.text(meta, "", "split");
+  c.info.floorplan = r.integer(meta, "", "floorplan", std::numeric_limits<int>::min(),
+                               std::numeric_limits<int>::max());
+  if (meta.is_object() && meta.contains("target_set")) {
+    c.target_set = r.text(meta, "", "target_set");
+    if (!r.error() && !find_target_set(c.target_set))
+      r.fail("target_set",
+             "\"" + c.target_set + "\" is not a target set (" + target_set_names() + ")");
+  }
+  c.scene_name = r.text(meta, "", "scene_name");
+  c.datnav_version = r.text(meta, "", "datnav_version");
+  if (const json* p = r.member(meta, "", "protocol")) c.protocol = protocol_from_json(r, *p);
+  constexpr int kMaxSize = 1 << 14;  // pixels a side
+  c.render_size = r.integer(meta, "", "render_size", 0, kMaxSize);
+  c.image_size = r.integer(meta, "", "image_size", 0, kMaxSize);
+  c.feature_size = r.integer(meta, "", "feature_size", 0, 1 << 24);
+  c.features_spec = r.text(meta, "", "features_spec");
+  // Caches written before learned detectors have neither key.
+  if (meta.is_object() && meta.contains("learned_detector")) {
+    c.learned_detector = r.text(meta, "", "learned_detector");
+    c.learned_appearance = r.integer(meta, "", "learned_appearance", 0, 1 << 16);
+  }
+  out.states = r.integer(meta, "", "states", 1, std::numeric_limits<int>::max());
+  if (const json* objects = r.member(meta, "", "objects")) {
+    if (!objects->is_array()) r.fail("objects", "must be an array");
+    for (std::size_t i = 0; !r.error() && i < objects->size(); ++i) {
+      const json& o = (*objects)[i];
+      const std::string at = "objects[" + std::to_string(i) + "]";
+      CachedObject obj;
+      obj.id = r.text(o, at, "id");
+      obj.category = r.text(o, at, "category");
+      const auto t = c.targets().index(obj.category);
+      obj.target = t ? *t : -1;
+      if (const json* centre = r.member(o, at, "centre")) {
+        if (!centre->is_array() || centre->size() != 3) {
+          r.fail(at + ".centre", "needs 3 numbers");
+        } else {
+          for (int k = 0; k < 3; ++k) {
+            auto v = json_float((*centre)[k], file, at + ".centre[" + std::to_string(k) + "]");
+            if (!v) return v.error();
+            obj.centre[k] = *v;
+          }
+        }
+      }
+      c.objects.push_back(std::move(obj));
+    }
+    if (!r.error() && c.objects.size() > std::size_t(std::numeric_limits<std::int16_t>::max()))
+      r.fail("objects", "more than 32767 objects");
+  }
+  if (r.error()) return *r.error();
+  if (const std::string bad = c.protocol.validate(); !bad.empty())
+    return make_error(file, "protocol: " + bad);
+  return out;
+}
+
+Expected<StateCache> read_state_cache(const std::string& dir) {
+  StateCache c;
+  c.dir = dir;
+  const fs::path root(dir);
+  const std::string meta_path = (root / "cache.json").string();
+  if (!fs::is_directory(root)) return make_error(dir, "no such cache folder");
+  if (!fs::exists(meta_path)) {
+    if (fs::exists(dir + ".partial"))
+      return make_error(meta_path,
+                        "missing: the cache of this scene was interrupted; rerun "
+                        "datnav cache to finish it");
+    return make_error(meta_path, "missing (not a datnav state cache folder)");
+  }
+  std::string text;
+  {
+    std::ifstream in(meta_path, std::ios::binary);
+    if (!in) return make_error(meta_path, std::string("cannot be read: ") + std::strerror(errno));
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (in.bad())
+      return make_error(meta_path, std::string("cannot be read: ") + std::strerror(errno));
+  }
+  auto parsed = parse_state_cache_meta(text, meta_path);
+  if (!parsed) return parsed.error();
+  const int n = parsed->states;
+  c = std::move(parsed->cache);
+  c.dir = dir;
+
+  const std::string states_path = (root / "states.h5").string();
+  auto file = File::open(states_path);
+  if (!file) return file.error();
+  auto format = file->attribute("format");
+  if (!format) return format.error();
+  if (*format != kStateCacheFormat)
+    return make_error(states_path,
+                      "format \"" + *format + "\", expected \"" + kStateCacheFormat + "\"");
+  const hsize_t N = hsize_t(n), C = hsize_t(c.target_count());
+  auto ix = file->read<std::int32_t>("ix", {N});
+  auto iz = file->read<std::int32_t>("iz", {N});
+  auto rotation = file->read<std::int32_t>("rotation", {N});
+  auto horizon = file->read<std::int32_t>("horizon", {N});
+  auto floor_y = file->read<float>("floor_y", {N});
+  auto transitions = file->read<std::int32_t>("transitions", {N, hsize_t(kNumActions)});
+  auto ray_offsets = file->read<std::int32_t>("visible_ray_offsets", {N + 1});
+  auto ray_objects = file->read<std::int32_t>("visible_ray_objects");
+  auto ray_targets = file->read<std::uint32_t>("visible_ray_targets", {N});
+  auto optimal = file->read<std::int8_t>("optimal_action", {N, C});
+  auto distance = file->read<std::int16_t>("distance", {N, C});
+  for (const Error* e :
+       {ix ? nullptr : &ix.error(), iz ? nullptr : &iz.error(),
+        rotation ? nullptr : &rotation.error(), horizon ? nullptr : &horizon.error(),
+        floor_y ? nullptr : &floor_y.error(), transitions ? nullptr : &transitions.error(),
+        ray_offsets ? nullptr : &ray_offsets.error(), ray_objects ? nullptr : &ray_objects.error(),
+        ray_targets ? nullptr : &ray_targets.error(), optimal ? nullptr : &optimal.error(),
+        distance ? nullptr : &distance.error()}) {
+    if (e) return *e;
+  }
+  c.transitions = std::move(transitions).value();
+  c.ray_offsets = std::move(ray_offsets).value();
+  c.ray_objects = std::move(ray_objects).value();
+  c.ray_targets = std::move(ray_targets).value();
+  c.optimal_action = std::move(optimal).value();
+  c.distance = std::move(distance).value();
+  if (c.render_size > 0) {
+    auto po = file->read<std::int32_t>("visible_pixel_offsets", {N + 1});
+    auto pv = file->read<std::int32_t>("visible_pixel_objects");
+    auto dobj = file->read<std::int16_t>("detection_object", {N, C});
+    auto dpix = file->read<std::int32_t>("detection_pixels", {N, C});
+    auto dbox = file->read<std::int16_t>("detection_box", {N, C, 4});
+    auto dconf = file->read<float>("detection_confidence", {N, C});
+    for (const Error* e : {po ? nullptr : &po.error(), pv ? nullptr : &pv.error(),
+                           dobj ? nullptr : &dobj.error(), dpix ? nullptr : &dpix.error(),
+                           dbox ? nullptr : &dbox.error(), dconf ? nullptr : &dconf.error()}) {
+      if (e) return *e;
+    }
+    c.pixel_offsets = std::move(po).value();
+    c.pixel_objects = std::move(pv).value();
+    c.det_object = std::move(dobj).value();
+    c.det_pixels = std::move(dpix).value();
+    c.det_box = std::move(dbox).value();
+    c.det_confidence = std::move(dconf).value();
+  }
+
+  // Consistency: indices in range, CSR monotone, states in NavGraph order.
+  const int objects = static_cast<int>(c.objects.size());
+  auto bad = [&](const std::string& what) { return make_error(states_path, what); };
+  for (std::int32_t t : c.transitions) {
+    if (t < 0 || t >= n) return bad("transitions: state index out of range");
+  }
+  auto check_csr = [&](const std::vector<std::int32_t>& offsets,
+                       const std::vector<std::int32_t>& values, const char* name) -> bool {
+    if (offsets.empty() || offsets.front() != 0 ||
+        offsets.back() != static_cast<std::int32_t>(values.size()))
+      return false;
+    for (std::size_t i = 1; i < offsets.size(); ++i) {
+      if (offsets[i] < offsets[i - 1]) return false;
+    }
+    for (std::int32_t o : values) {
+      if (o < 0 || o >= objects) return false;
+    }
+    (void)name;
+    return true;
+  };
+  if (!check_csr(c.ray_offsets, c.ray_objects, "ray"))
+    return bad("visible_ray_offsets/objects: inconsistent");
+  if (c.render_size > 0 && !check_csr(c.pixel_offsets, c.pixel_objects, "pixel"))
+    return bad("visible_pixel_offsets/objects: inconsistent");
+  for (std::int16_t o : c.det_object) {
+    if (o < -1 || o >= objects) return bad("detection_object: object index out of range");
+  }
+  const int per_position = c.protocol.rotation_count() * c.protocol.horizon_count();
+  if (n % per_position) return bad("state count is not a multiple of the states per position");
+  c.poses.resize(n);
+  int min_x = 1 << 30, min_z = 1 << 30, max_x = -(1 << 30), max_z = -(1 << 30);
+  for (int s = 0; s < n; ++s) {
+    AgentPose& p = c.poses[s];
+    p.ix = (*ix)[s];
+    p.iz = (*iz)[s];
+    p.rotation = (*rotation)[s];
+    p.horizon = (*horizon)[s];
+    p.floor_y = (*floor_y)[s];
+    const int k = s % per_position;
+    const int base = s - k;
+    if (p.rotation != (k / c.protocol.horizon_count()) * c.protocol.rotate_step_deg ||
+        p.horizon != c.protocol.horizon_min_deg +
+                         (k % c.protocol.horizon_count()) * c.protocol.look_step_deg ||
+        (*ix)[s] != (*ix)[base] || (*iz)[s] != (*iz)[base])
+      return bad("states are not in NavGraph order (corrupt cache)");
+    min_x = std::min(min_x, p.ix), max_x = std::max(max_x, p.ix);
+    min_z = std::min(min_z, p.iz), max_z = std::max(max_z, p.iz);
+  }
+  c.min_ix = min_x;
+  c.min_iz = min_z;
+  c.span_x = max_x - min_x + 1;
+  c.span_z = max_z - min_z + 1;
+  c.position_lookup.assign(std::size_t(c.span_x) * c.span_z, -1);
+  for (int s = 0; s < n; s += per_position) {
+    auto& cell =
+        c.position_lookup[std::size_t(c.poses[s].ix - min_x) * c.span_z + (c.poses[s].iz - min_z)];
+    if (cell >= 0) return bad("a grid position appears twice (corrupt cache)");
+    cell = s;
+  }
+  if (!fs::exists(root / "graph.json"))
+    return make_error((root / "graph.json").string(), "missing");
+  return c;
+}
+
+struct StateImageReader::Impl {
+  File file;
+  int size = 0;
+  int states = 0;
+};
+
+StateImageReader::StateImageReader(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+StateImageReader::StateImageReader(StateImageReader&&) noexcept = default;
+StateImageReader& StateImageReader::operator=(StateImageReader&&) noexcept = default;
+StateImageReader::~StateImageReader() = default;
+int StateImageReader::size() const { return impl_->size; }
+
+Expected<StateImageReader> StateImageReader::open(const StateCache& cache) {
+  const std::string path = (fs::path(cache.dir) / "images.h5").string();
+  if (cache.image_size <= 0)
+    return make_error(cache.dir, "this cache holds no images (built with --image-size 0)");
+  auto file = File::open(path);
+  if (!file) return file.error();
+  const hsize_t s = hsize_t(cache.image_size);
+  auto shape = file->shape("images");
+  if (!shape) return shape.error();
+  if (*shape != std::vector<hsize_t>{hsize_t(cache.state_count()), s, s, 3})
+    return make_error(path, "images: shape does not match cache.json (states " +
+                                std::to_string(cache.state_count()) + ", size " +
+                                std::to_string(cache.image_size) + ")");
+  auto impl =
+      std::make_unique<Impl>(Impl{std::move(file).value(), cache.image_size, cache.state_count()});
+  return StateImageReader(std::move(impl));
+}
+
+Expected<bool> StateImageReader::read(int state, std::vector<std::uint8_t>& rgb) const {
+  if (state < 0 || state >= impl_->states)
+    return make_error(impl_->file.path(), "state " + std::to_string(state) + " out of range");
+  rgb.resize(std::size_t(impl_->size) * impl_->size * 3);
+  return impl_->file.read_rows<std::uint8_t>("images", hsize_t(state), 1, rgb.data());
+}
+
+Expected<std::vector<float>> read_state_features(const StateCache& cache) {
+  const std::string path = (fs::path(cache.dir) / "features.h5").string();
+  if (cache.feature_size <= 0) return make_error(cache.dir, "this cache holds no features");
+  auto file = File::open(path);
+  if (!file) return file.error();
+  return file->read<float>("features", {hsize_t(cache.state_count()), hsize_t(cache.feature_size)});
+}
+
+Expected<bool> load_learned_rows(StateCache& cache) {
+  if (cache.learned) return true;
+  if (cache.learned_detector.empty())
+    return make_error(cache.dir, "this cache holds no learned detector's rows");
+  const std::string path = (fs::path(cache.dir) / "learned.h5").string();
+  auto file = File::open(path);
+  if (!file) return file.error();
+  const hsize_t N = hsize_t(cache.state_count()), C = hsize_t(cache.target_count());
+  auto present = file->read<std::uint8_t>("present", {N, C});
+  auto confidence = file->read<float>("confidence", {N, C});
+  auto box = file->read<float>("box", {N, C, 4});
+  auto appearance = file->read<float>("appearance", {N, C, hsize_t(cache.learned_appearance)});
+  for (const Error* e :
+       {present ? nullptr : &present.error(), confidence ? nullptr : &confidence.error(),
+        box ? nullptr : &box.error(), appearance ? nullptr : &appearance.error()}) {
+    if (e) return *e;
+  }
+  auto rows = std::make_shared<StateCache::LearnedRows>();
+  rows->present = std::move(present).value();
+  rows->confidence = std::move(confidence).value();
+  rows->box = std::move(box).value();
+  rows->appearance = std::move(appearance).value();
+  cache.learned = std::move(rows);
+  return true;
+}
+
+Expected<bool> load_feature_rows(StateCache& cache) {
+  if (cache.feature_rows) return true;
+  auto rows = read_state_features(cache);
+  if (!rows) return rows.error();
+  cache.feature_rows = std::make_shared<const std::vector<float>>(std::move(rows).value());
+  return true;
+}
+
+}  // namespace datnav
