@@ -22,24 +22,17 @@ function(datnav_add_test name source)
   target_compile_definitions(${name} PRIVATE DATNAV_SHARED_DIR="${DATNAV_SHARED_DIR}"
                                              DATNAV_BINARY_DIR="${PROJECT_BINARY_DIR}"
                                              DATNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # tests/support: the fixtures shared by the folders (test_files.h, hand_room.h, ...).
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/support)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-datnav_add_test(test_categories sim/test_categories.cpp)
-datnav_add_test(test_hash sim/test_hash.cpp)
-datnav_add_test(test_scene sim/test_scene.cpp)
-datnav_add_test(test_protocol sim/test_protocol.cpp)
-datnav_add_test(test_zip_io sim/test_zip_io.cpp)
-target_include_directories(test_zip_io PRIVATE ${PROJECT_SOURCE_DIR}/sim/assets/src)
-target_link_libraries(test_zip_io PRIVATE assimp::assimp PkgConfig::MINIZIP)
-datnav_add_test(test_mesh_import sim/test_mesh_import.cpp)
-datnav_add_test(test_scene_loader sim/test_scene_loader.cpp)
-datnav_add_test(test_physics sim/test_physics.cpp)
-datnav_add_test(test_motion sim/test_motion.cpp)
-datnav_add_test(test_nav_graph sim/test_nav_graph.cpp)
-datnav_add_test(test_worker_pool sim/test_worker_pool.cpp)
-datnav_add_test(test_visibility sim/test_visibility.cpp)
-datnav_add_test(test_world sim/test_world.cpp)
+# One folder per library of the simulator (sim/base ... sim/env), as in sim/.
+include(base/tests.cmake)
+include(assets/tests.cmake)
+include(nav/tests.cmake)
+include(render/tests.cmake)
+include(env/tests.cmake)
 datnav_add_test(test_primitive_room scenes/test_primitive_room.cpp)
 datnav_add_test(test_sh3d_catalog scenes/test_sh3d_catalog.cpp)
 datnav_add_test(test_dat_config agent/test_dat_config.cpp datnav_dat_config)  # no LibTorch
@@ -61,12 +54,8 @@ add_test(NAME cli_end_to_end
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh)
 add_test(NAME cli_scene_regions COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_scene_regions.sh)
 
-include(sim/render_tests.cmake OPTIONAL)
 include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
-include(sim/cache_tests.cmake)
-include(sim/io_tests.cmake)
-include(sim/codec_tests.cmake)  # the codec module loaded at run time (issue 13)
 include(fuzz/fuzz_tests.cmake)
 include(${PROJECT_SOURCE_DIR}/python/tests/python_tests.cmake)  # pytest of the Python module
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include "../sim/test_files.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -9,7 +9,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/dat/image_encoder.h"
 #include "datnav/scenes/primitive_room.h"
 #include "tiny_rooms.h"

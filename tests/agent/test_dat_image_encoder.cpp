@@ -10,7 +10,7 @@
 #include <fstream>
 #include <random>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/dat/config.h"
 #include "datnav/dat/encoder_training.h"
 #include "datnav/dat/model.h"

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/env/cached_environment.h"
 #include "datnav/env/environment.h"
 #include "datnav/env/state_cache.h"

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <random>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/dat/tomg.h"
 
 namespace datnav::dat {

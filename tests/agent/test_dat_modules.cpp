@@ -13,7 +13,7 @@
 #include <map>
 #include <sstream>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/dat/model.h"
 #include "model_impl.h"
 

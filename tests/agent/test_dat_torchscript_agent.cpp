@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/env/environment.h"
 #include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
-#include "../sim/test_files.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -6,8 +6,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "../sim/hand_room.h"
-#include "../sim/test_files.h"
+#include "hand_room.h"
+#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"
 

@@ -3,7 +3,7 @@
 # region (area, level, indoor or outdoor, a start for --start), the default is
 # the indoor floor, --start picks another region, --objects-from-nodes turns
 # named nodes into objects, and bad flag combinations give one clear message.
-# The house is tests/sim/test_nav_graph.cpp's make_house_on_terrain(), written
+# The house is tests/nav/test_nav_graph.cpp's make_house_on_terrain(), written
 # as an OBJ: the areas below are worked out there by hand.
 set -u
 . "$(dirname "$0")/lib.sh"

@@ -1,7 +1,4 @@
 datnav_add_test(test_agent agent/test_agent.cpp datnav_agent)
-datnav_add_test(test_environment sim/test_environment.cpp)
-datnav_add_test(test_planning sim/test_planning.cpp)
-datnav_add_test(test_task sim/test_task.cpp)
 datnav_add_test(test_episodes eval/test_episodes.cpp datnav_eval)
 datnav_add_test(test_runner eval/test_runner.cpp datnav_eval)
 datnav_add_test(test_metrics eval/test_metrics.cpp datnav_eval)

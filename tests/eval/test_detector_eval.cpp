@@ -6,7 +6,7 @@
 
 #include <filesystem>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/scenes/primitive_room.h"
 
 namespace datnav {

@@ -9,7 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "../sim/hand_room.h"
+#include "hand_room.h"
 #include "datnav/nav/world.h"
 
 namespace datnav {

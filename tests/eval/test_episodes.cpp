@@ -7,7 +7,7 @@
 #include <map>
 #include <set>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"
 #include "eval_fixture.h"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/eval/runner.h"
 #include "eval_fixture.h"
 

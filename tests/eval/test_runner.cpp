@@ -9,7 +9,7 @@
 #include <set>
 #include <sstream>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/agent/agent.h"
 #include "datnav/base/file_io.h"
 #include "datnav/eval/metrics.h"

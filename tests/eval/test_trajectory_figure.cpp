@@ -1,4 +1,4 @@
-// Trajectory figures on the hand room (tests/sim/hand_room.h), where every
+// Trajectory figures on the hand room (tests/support/hand_room.h), where every
 // position's pixel follows from the map geometry: path pixels and phase
 // colours at known coordinates, markers, the record checks, the comparison
 // and the picking rules.
@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "../sim/hand_room.h"
+#include "hand_room.h"
 #include "datnav/nav/world.h"
 
 namespace datnav {

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "../sim/test_files.h"
+#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/scenes/sh3d_catalog.h"
 

@@ -8,8 +8,8 @@
 #include <optional>
 #include <sstream>
 
-#include "../sim/render_test_scene.h"
-#include "../sim/test_files.h"
+#include "render_test_scene.h"
+#include "test_files.h"
 #include "datnav/assets/scene_loader.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"

@@ -1,5 +1,5 @@
-# Renderer tests (issue 3); included from tests/CMakeLists.txt, which defines
-# datnav_add_test(). Paths are relative to this file, whoever includes it.
+# datnav_render's tests (issue 3); included from tests/CMakeLists.txt, which
+# defines datnav_add_test(). Paths are relative to this file, whoever includes it.
 set(DATNAV_RENDER_TEST_DIR ${CMAKE_CURRENT_LIST_DIR})
 datnav_add_test(test_egl_context ${DATNAV_RENDER_TEST_DIR}/test_egl_context.cpp)
 datnav_add_test(test_renderer ${DATNAV_RENDER_TEST_DIR}/test_renderer.cpp)
@@ -7,9 +7,6 @@ datnav_add_test(test_closed_surface ${DATNAV_RENDER_TEST_DIR}/test_closed_surfac
 target_include_directories(test_closed_surface PRIVATE ${PROJECT_SOURCE_DIR}/sim/render/src)
 datnav_add_test(test_detector ${DATNAV_RENDER_TEST_DIR}/test_detector.cpp)
 datnav_add_test(test_pixel_visibility ${DATNAV_RENDER_TEST_DIR}/test_pixel_visibility.cpp)
-target_include_directories(test_renderer PRIVATE ${DATNAV_RENDER_TEST_DIR})
-target_include_directories(test_detector PRIVATE ${DATNAV_RENDER_TEST_DIR})
-target_include_directories(test_pixel_visibility PRIVATE ${DATNAV_RENDER_TEST_DIR})
 
 # Without an EGL vendor library `datnav render` must exit non-zero with the
 # diagnostic (not crash): point glvnd at an empty vendor directory.

@@ -1,7 +1,16 @@
+# datnav_base's tests; included from tests/CMakeLists.txt, which defines
+# datnav_add_test(). Paths are relative to tests/.
+datnav_add_test(test_categories base/test_categories.cpp)
+datnav_add_test(test_hash base/test_hash.cpp)
+datnav_add_test(test_protocol base/test_protocol.cpp)
+datnav_add_test(test_worker_pool base/test_worker_pool.cpp)
+# Checked writes and range-checked JSON (issue 10).
+datnav_add_test(test_file_io base/test_file_io.cpp)
+datnav_add_test(test_json_checked base/test_json_checked.cpp)
 # The codec module and its loader (issue 13); included from tests/CMakeLists.txt.
-datnav_add_test(test_helper_files sim/test_helper_files.cpp)
-datnav_add_test(test_image_codec sim/test_image_codec.cpp ${CMAKE_DL_LIBS})
-datnav_add_test(test_codec_module sim/test_codec_module.cpp ${CMAKE_DL_LIBS})
+datnav_add_test(test_helper_files base/test_helper_files.cpp)
+datnav_add_test(test_image_codec base/test_image_codec.cpp ${CMAKE_DL_LIBS})
+datnav_add_test(test_codec_module base/test_codec_module.cpp ${CMAKE_DL_LIBS})
 target_include_directories(test_codec_module PRIVATE ${PROJECT_SOURCE_DIR}/sim/base/src/io)
 target_compile_definitions(test_codec_module PRIVATE DATNAV_CODEC_MODULE="$<TARGET_FILE:datnav_codec>")
 add_dependencies(test_codec_module datnav_codec)
