@@ -16,7 +16,8 @@ set(DATNAV_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "interpreter o
 # The static libraries the module links go into a shared object.
 set_target_properties(datnav_base datnav_assets datnav_nav datnav_render datnav_env datnav_mesh_read datnav_agent datnav_eval PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-pybind11_add_module(datnav_python MODULE datnav_module.cpp)
+pybind11_add_module(datnav_python MODULE src/module.cpp src/core.cpp src/env.cpp src/vector_env.cpp
+                                         src/evaluate.cpp)
 set_target_properties(datnav_python PROPERTIES OUTPUT_NAME datnav
                                                LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_features(datnav_python PRIVATE cxx_std_20)
