@@ -7,6 +7,8 @@ find_path(DATNAV_GLCOREARB_INCLUDE_DIR GL/glcorearb.h REQUIRED)
 add_library(datnav_render
   src/egl_context.cpp
   src/renderer.cpp
+  src/pixel_loops.cpp
+  src/camera_math.cpp
   src/closed_surface.cpp
   src/pixel_visibility.cpp
   src/detector.cpp

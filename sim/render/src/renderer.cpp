@@ -13,11 +13,16 @@
 #include <cstring>
 #include <map>
 
+#include "camera_math.h"
 #include "closed_surface.h"
 #include "gl_api.h"
+#include "pixel_loops.h"
+#include "shaders.h"
 
 namespace datnav {
 namespace {
+
+using namespace render;  // pixel_loops.h, shaders.h
 
 constexpr float kDegToRad = float(M_PI) / 180.0f;
 using Clock = std::chrono::steady_clock;
@@ -29,65 +34,6 @@ double ms_since(Clock::time_point& since) {
   return ms;
 }
 
-// The read-back loops run once a frame over every pixel: vectorised (GCC's -O2
-// does not, and -O2 builds are the default) and with an AVX2 clone picked at
-// load time where the CPU has it. Both give the same bytes as scalar code
-// (the same IEEE operations on each pixel).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define DATNAV_PIXEL_LOOP \
-  __attribute__((optimize("tree-vectorize"), target_clones("avx2", "default")))
-#elif defined(__x86_64__) && defined(__clang__)
-#define DATNAV_PIXEL_LOOP __attribute__((target_clones("avx2", "default")))
-#else
-#define DATNAV_PIXEL_LOOP
-#endif
-
-// RGBA rows to RGB rows (glReadPixels' own RGBA -> RGB conversion on llvmpipe
-// is a generic per-pixel path, several times slower than reading RGBA).
-DATNAV_PIXEL_LOOP void rgba_to_rgb(const std::uint8_t* rgba, std::uint8_t* rgb,
-                                   std::size_t pixels) {
-  for (std::size_t i = 0; i < pixels; ++i) {
-    rgb[3 * i + 0] = rgba[4 * i + 0];
-    rgb[3 * i + 1] = rgba[4 * i + 1];
-    rgb[3 * i + 2] = rgba[4 * i + 2];
-  }
-}
-
-// Window depth in [0, 1] to metres along the view axis, 0 where nothing was
-// drawn (d = 1). The division is never by zero (its divisor lies in [2n, 2f]);
-// the mask instead of a branch lets it be vectorised.
-DATNAV_PIXEL_LOOP void perspective_depth_to_metres(float* depth, std::size_t pixels, float n,
-                                                   float f) {
-  for (std::size_t i = 0; i < pixels; ++i) {
-    const float d = depth[i];
-    const float metres = 2.0f * n * f / (f + n - (2.0f * d - 1.0f) * (f - n));
-    const std::uint32_t keep = 0u - std::uint32_t(d < 1.0f);
-    depth[i] = std::bit_cast<float>(std::bit_cast<std::uint32_t>(metres) & keep);
-  }
-}
-
-DATNAV_PIXEL_LOOP void orthographic_depth_to_metres(float* depth, std::size_t pixels, float n,
-                                                    float f) {
-  const float scale = f - n;
-  for (std::size_t i = 0; i < pixels; ++i) {
-    const float d = depth[i];
-    const float metres = n + d * scale;
-    const std::uint32_t keep = 0u - std::uint32_t(d < 1.0f);
-    depth[i] = std::bit_cast<float>(std::bit_cast<std::uint32_t>(metres) & keep);
-  }
-}
-
-// Alpha codes of the instance ids (INSTANCE_IN_ALPHA): id + 2, so 0..255 holds
-// architecture (-2), background (-1) and objects 0..253.
-constexpr int kMaxAlphaObjects = 254;
-constexpr float kBackgroundAlpha = (1.0f + 0.25f) / 255.0f;  // as the shader writes codes
-
-// The alpha channel of RGBA rows to instance ids (code - 2).
-DATNAV_PIXEL_LOOP void alpha_to_instance(const std::uint8_t* rgba, std::int32_t* instance,
-                                         std::size_t pixels) {
-  for (std::size_t i = 0; i < pixels; ++i) instance[i] = std::int32_t(rgba[4 * i + 3]) - 2;
-}
-
 struct Vertex {
   float position[3];
   float normal[3];
@@ -96,148 +42,6 @@ struct Vertex {
   std::int32_t instance;
 };
 static_assert(sizeof(Vertex) == 40);
-
-// Program variants (Impl::Variant), since llvmpipe's cost per triangle and per
-// fragment grows with the varyings and outputs: untextured (colour: 3
-// varyings), TEXTURED (colour + uv: 5), CUTOUT (textures with alpha: alpha
-// too, and a discard, which costs llvmpipe its early depth test), INSTANCE
-// (the flat instance id and the second colour attachment; left out when the
-// frame reads no instance mask), INSTANCE_IN_ALPHA (instead of INSTANCE where
-// the scene has at most kMaxAlphaObjects objects: the id as the colour's alpha,
-// so one attachment is written and read back instead of two), NO_RGB (with
-// INSTANCE_IN_ALPHA, a frame that reads no RGB: no colour computed, unless a
-// cut-out needs the texel's alpha). Lighting per vertex: normals turned towards
-// the viewer (meshes from the wild have inconsistent winding; all vertices of
-// a flat face agree), ambient + directional + hemispheric light. Texture alpha
-// below 0.5 is a cut-out. Every variant computes the same colour, depth and id.
-const char* kVertexShader = R"(
-layout(location = 0) in vec3 a_position;
-layout(location = 1) in vec3 a_normal;
-layout(location = 2) in vec2 a_uv;
-layout(location = 3) in vec4 a_color;
-layout(location = 4) in int a_instance;
-uniform mat4 u_view_proj;
-uniform vec3 u_eye;
-uniform vec3 u_view_dir;
-uniform int u_orthographic;
-uniform vec3 u_light_dir;
-uniform float u_ambient;
-#if defined(CUTOUT)
-out vec4 v_color;
-#elif COLOUR
-out vec3 v_color;
-#endif
-#ifdef TEXTURED
-out vec2 v_uv;
-#endif
-#ifdef INSTANCE
-flat out int v_instance;
-#endif
-#ifdef INSTANCE_IN_ALPHA
-flat out float v_instance_code;
-#endif
-void main() {
-  gl_Position = u_view_proj * vec4(a_position, 1.0);
-#if COLOUR
-  vec3 to_eye = u_orthographic != 0 ? -u_view_dir : u_eye - a_position;
-  vec3 n = dot(a_normal, to_eye) < 0.0 ? -a_normal : a_normal;
-  float directional = max(dot(n, u_light_dir), 0.0);
-  float hemispheric = 0.5 + 0.5 * n.y;
-  float light = u_ambient + (1.0 - u_ambient) * (0.6 * directional + 0.4 * hemispheric);
-#ifdef CUTOUT
-  v_color = vec4(a_color.rgb * light, a_color.a);
-#else
-  v_color = a_color.rgb * light;
-#endif
-#endif
-#ifdef TEXTURED
-  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
-#endif
-#ifdef INSTANCE
-  v_instance = a_instance;
-#endif
-#ifdef INSTANCE_IN_ALPHA
-  // Code id + 2 (architecture -2 -> 0, background -1 -> 1), a quarter step
-  // above the unorm8 value so that rounding and truncation both give the code.
-  v_instance_code = (float(a_instance) + 2.25) / 255.0;
-#endif
-}
-)";
-
-const char* kFragmentShader = R"(
-layout(location = 0) out vec4 o_color;
-#ifdef INSTANCE
-flat in int v_instance;
-layout(location = 1) out int o_instance;
-#endif
-#ifdef INSTANCE_IN_ALPHA
-flat in float v_instance_code;
-#define ALPHA v_instance_code
-#else
-#define ALPHA 1.0
-#endif
-#if defined(CUTOUT)
-in vec4 v_color;
-#elif COLOUR
-in vec3 v_color;
-#endif
-#ifdef TEXTURED
-uniform sampler2D u_texture;
-in vec2 v_uv;
-#endif
-void main() {
-#if defined(CUTOUT)
-  vec4 c = v_color * texture(u_texture, v_uv);
-  if (c.a < 0.5) discard;
-  o_color = vec4(c.rgb, ALPHA);
-#elif defined(TEXTURED)
-  o_color = vec4(v_color * texture(u_texture, v_uv).rgb, ALPHA);
-#elif COLOUR
-  o_color = vec4(v_color, ALPHA);
-#else
-  o_color = vec4(0.0, 0.0, 0.0, ALPHA);
-#endif
-#ifdef INSTANCE
-  o_instance = v_instance;
-#endif
-}
-)";
-
-const char* kBareVertexShader = R"(
-layout(location = 0) in vec3 a_position;
-uniform mat4 u_view_proj;
-void main() { gl_Position = u_view_proj * vec4(a_position, 1.0); }
-)";
-const char* kBareFragmentShader = R"(
-layout(location = 0) out vec4 o_color;
-void main() { o_color = vec4(0.8, 0.8, 0.8, 1.0); }
-)";
-// The textured bare loop's shaders: position and uv in, the texel out (the
-// CUTOUT define adds the alpha test the scene's textures with alpha need).
-const char* kBareTexturedVertexShader = R"(
-layout(location = 0) in vec3 a_position;
-layout(location = 2) in vec2 a_uv;
-uniform mat4 u_view_proj;
-out vec2 v_uv;
-void main() {
-  gl_Position = u_view_proj * vec4(a_position, 1.0);
-  v_uv = vec2(a_uv.x, 1.0 - a_uv.y);
-}
-)";
-const char* kBareTexturedFragmentShader = R"(
-layout(location = 0) out vec4 o_color;
-uniform sampler2D u_texture;
-in vec2 v_uv;
-void main() {
-#ifdef CUTOUT
-  vec4 c = texture(u_texture, v_uv);
-  if (c.a < 0.5) discard;
-  o_color = c;
-#else
-  o_color = texture(u_texture, v_uv);
-#endif
-}
-)";
 
 // A contiguous index range of one object (or architecture piece) and texture:
 // one run of closed_surface_runs() in one part.
@@ -271,52 +75,6 @@ struct Group {
 };
 
 std::uint8_t unorm8(float v) { return std::uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255)); }
-
-Eigen::Matrix4f view_matrix(const CameraFrame& c) {
-  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-  m.block<1, 3>(0, 0) = c.right.transpose();
-  m.block<1, 3>(1, 0) = c.up.transpose();
-  m.block<1, 3>(2, 0) = -c.forward.transpose();
-  m(0, 3) = -c.right.dot(c.position);
-  m(1, 3) = -c.up.dot(c.position);
-  m(2, 3) = c.forward.dot(c.position);
-  return m;
-}
-
-// Standard GL projections with y negated, so that GL's bottom-up read-back
-// order yields rows top to bottom without a copy (winding is unused).
-Eigen::Matrix4f perspective(float vertical_fov_deg, float aspect, float n, float f) {
-  const float t = 1.0f / std::tan(0.5f * vertical_fov_deg * kDegToRad);
-  Eigen::Matrix4f m = Eigen::Matrix4f::Zero();
-  m(0, 0) = t / aspect;
-  m(1, 1) = -t;
-  m(2, 2) = -(f + n) / (f - n);
-  m(2, 3) = -2.0f * f * n / (f - n);
-  m(3, 2) = -1.0f;
-  return m;
-}
-
-Eigen::Matrix4f orthographic(float half_w, float half_h, float n, float f) {
-  Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-  m(0, 0) = 1.0f / half_w;
-  m(1, 1) = -1.0f / half_h;
-  m(2, 2) = -2.0f / (f - n);
-  m(2, 3) = -(f + n) / (f - n);
-  return m;
-}
-
-// Gribb-Hartmann frustum planes; a box is outside when it lies fully behind one.
-bool box_outside(const Eigen::Matrix4f& view_proj, const Eigen::AlignedBox3f& box) {
-  for (int i = 0; i < 3; ++i) {
-    for (float s : {1.0f, -1.0f}) {
-      const Eigen::Vector4f plane = view_proj.row(3) + s * view_proj.row(i);
-      Eigen::Vector3f p;
-      for (int k = 0; k < 3; ++k) p[k] = plane[k] >= 0 ? box.max()[k] : box.min()[k];
-      if (plane.head<3>().dot(p) + plane[3] < 0) return true;
-    }
-  }
-  return false;
-}
 
 }  // namespace
 
