@@ -1,48 +1,15 @@
-#include "datnav/experiments/reproduce.h"
+// One invocation of datnav reproduce (reproduction.h): the stages run in order,
+// chains side by side (--parallel), the manifest and the committed records
+// (--results) kept up to date as each stage ends.
+#include "reproduction.h"
 
-#include <fcntl.h>
-#include <sys/prctl.h>
-#include <sys/resource.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <csignal>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <map>
-#include <nlohmann/json.hpp>
-#include <optional>
-#include <set>
-#include <sstream>
-
-#include "datnav/base/file_io.h"
-#include "datnav/dat/config.h"
-#include "datnav/eval/runner.h"
-#include "datnav/experiments/records.h"
-#include "datnav/experiments/reproduce.h"
-#include "datnav/experiments/tables.h"
-
-namespace datnav {
-namespace {
-
-namespace fs = std::filesystem;
+namespace datnav::reproduction {
 
 std::atomic<bool> g_reproduce_stop{false};
-extern "C" void on_reproduce_interrupt(int) { g_reproduce_stop = true; }
 
-struct Stage {
-  std::string name;
-  std::vector<std::string> argv;  // datnav arguments (without the program)
-  fs::path done;                  // marker written when the stage succeeded
-  fs::path stdout_file;           // the command's output, when it is a product
-  int chain = -1;  // stages of one chain run in order, chains side by side; -1: alone
-};
+namespace {
+extern "C" void on_reproduce_interrupt(int) { g_reproduce_stop = true; }
+}  // namespace
 
 std::string quoted(const std::vector<std::string>& argv) {
   std::string line = "datnav";
@@ -122,249 +89,16 @@ int fail(const std::string& message) {
   return 1;
 }
 
-}  // namespace
-
-int run_reproduction(const ReproduceConfig& config) {
-  const ReproduceConfig* args = &config;
-  TrainingBudget budget = training_budget(args->budget);
+int Reproduction::run() {
+  budget = training_budget(args->budget);
   if (args->imitation_updates >= 0) budget.imitation_updates = args->imitation_updates;
   if (args->updates >= 0) budget.updates = args->updates;
   if (args->envs > 0) budget.envs = args->envs;
   if (args->rollout > 0) budget.rollout = args->rollout;
   if (args->val_every > 0) budget.val_every = args->val_every;
-
-  std::vector<TableRow> rows = table_rows(args->table);
-  if (!args->rows.empty()) {
-    std::vector<TableRow> chosen;
-    std::stringstream list(args->rows);
-    std::string want;
-    while (std::getline(list, want, ',')) {
-      bool found = false;
-      for (const auto& r : rows) {
-        if (r.name == want || (!r.variant.empty() && r.variant == want) ||
-            (r.variant.empty() && want == "random")) {
-          chosen.push_back(r);
-          found = true;
-        }
-      }
-      if (!found) return fail("--rows: '" + want + "' is not a row of --table " + args->table);
-    }
-    rows = chosen;
-  }
-  if (!args->add_rows.empty()) {
-    std::stringstream list(args->add_rows);
-    std::string variant;
-    while (std::getline(list, variant, ',')) {
-      if (auto known = dat::variant_config("cpu", variant); !known)
-        return fail("--add-rows: " + known.error().message);
-      for (const auto& r : rows)
-        if (r.variant == variant) return fail("--add-rows: " + variant + " is a row already");
-      rows.push_back({variant == "dat-spatial" ? "DAT (spatial)" : variant, variant});
-    }
-  }
-
-  const fs::path out = args->out;
-  const fs::path stages_dir = out / "stages";
-  const fs::path scenes = args->scenes.empty() ? out / "scenes" : fs::path(args->scenes);
-  const fs::path cache = out / "cache", val = out / "val.json.gz", test = out / "test.json.gz";
-  auto preset = dat::preset_config(budget.preset);
-  if (!preset) return fail(preset.error().message);
-  const std::string features = preset->image_encoder;
-  const std::string feature_shape =
-      std::to_string(preset->image_channels) + "," + std::to_string(preset->image_grid);
-
-  std::vector<Stage> plan;
-  if (args->scenes.empty()) {
-    plan.push_back({"scenes",
-                    {"gen-scenes", "--out", scenes.string(), "--types", args->types, "--floorplans",
-                     args->floorplans, "--seed", "0", "--pack", args->pack, "--jobs",
-                     std::to_string(args->jobs), "--quiet"},
-                    stages_dir / "scenes.done",
-                    {}});
-  }
-  const std::string per_type = std::to_string(args->per_type);
-  plan.push_back({"val episodes",
-                  {"gen-episodes", "--scenes", scenes.string(), "--split", "val", "--per-type",
-                   per_type, "--seed", "1", "--out", val.string()},
-                  stages_dir / "val.done",
-                  {}});
-  plan.push_back({"test episodes",
-                  {"gen-episodes", "--scenes", scenes.string(), "--split", "test", "--per-type",
-                   per_type, "--seed", "2", "--out", test.string()},
-                  stages_dir / "test.done",
-                  {}});
-  plan.push_back({"cache",
-                  {"cache", "--scenes", scenes.string(), "--out", cache.string(), "--jobs",
-                   std::to_string(args->jobs), "--size", std::to_string(args->size), "--image-size",
-                   "0", "--features", features, "--feature-shape", feature_shape, "--detector",
-                   args->detector, "--quiet"},
-                  stages_dir / "cache.done",
-                  {}});
-  struct RunFiles {
-    std::string row, variant;
-    int seed;
-    fs::path dir, results;
-    std::uint64_t eval_seed;
-    std::vector<std::string> train, test;  // the stages' commands (train empty: random)
-  };
-  std::vector<RunFiles> runs;
-  for (const auto& row : rows) {
-    for (int s = 1; s <= args->seeds; ++s) {
-      const std::string id =
-          (row.variant.empty() ? "random" : row.variant) + "-seed" + std::to_string(s);
-      RunFiles rf{row.name,
-                  row.variant,
-                  s,
-                  out / "runs" / id,
-                  out / "results" / (id + ".jsonl"),
-                  // The eval seed follows the training seed, so that seeds differ in
-                  // both the weights and the sampled actions.
-                  static_cast<std::uint64_t>(1000 + s),
-                  {},
-                  {}};
-      runs.push_back(rf);
-      if (!row.variant.empty()) {
-        auto variant = dat::variant_config(budget.preset, row.variant);
-        if (!variant) return fail(variant.error().message);
-        const bool imitate = variant->pretrain || args->protocol == "equal-start";
-        std::vector<std::string> train = {"train",
-                                          "--scenes",
-                                          scenes.string(),
-                                          "--cache",
-                                          cache.string(),
-                                          "--out",
-                                          rf.dir.string(),
-                                          "--preset",
-                                          budget.preset,
-                                          "--variant",
-                                          row.variant,
-                                          "--seed",
-                                          std::to_string(s),
-                                          "--envs",
-                                          std::to_string(budget.envs),
-                                          "--rollout",
-                                          std::to_string(budget.rollout),
-                                          "--updates",
-                                          std::to_string(budget.updates),
-                                          "--val-every",
-                                          std::to_string(budget.val_every),
-                                          "--val-episodes",
-                                          val.string(),
-                                          "--val-workers",
-                                          std::to_string(args->jobs),
-                                          "--size",
-                                          std::to_string(args->size),
-                                          "--detector",
-                                          args->detector,
-                                          "--quiet"};
-        if (args->table == "robothor") {
-          // Apartment paths are about 2.5 times a single room's (docs/apartments.md):
-          // training episodes get a third of their 300-step limit, as single
-          // rooms get 30 of 100.
-          train.push_back("--episode-steps");
-          train.push_back("100");
-        }
-        if (imitate) {
-          train.push_back("--imitation-updates");
-          train.push_back(std::to_string(budget.imitation_updates));
-          if (!variant->pretrain) train.push_back("--warm-start");
-        }
-        runs.back().train = train;
-        plan.push_back({"train " + row.name + " seed " + std::to_string(s),
-                        train,
-                        rf.dir / "train.done",
-                        {},
-                        static_cast<int>(runs.size())});
-      }
-      const std::string agent =
-          row.variant.empty() ? "random" : "dat:" + (rf.dir / "best.pt").string();
-      std::vector<std::string> test_argv = {"eval",
-                                            "--cache",
-                                            cache.string(),
-                                            "--episodes",
-                                            test.string(),
-                                            "--agent",
-                                            agent,
-                                            "--seed",
-                                            std::to_string(rf.eval_seed),
-                                            "--size",
-                                            std::to_string(args->size),
-                                            "--workers",
-                                            std::to_string(args->jobs),
-                                            "--detector",
-                                            args->detector};
-      if (args->sample) test_argv.push_back("--sample");
-      test_argv.insert(test_argv.end(), {"--out", rf.results.string()});  // last (resume check)
-      runs.back().test = test_argv;
-      plan.push_back({"test " + row.name + " seed " + std::to_string(s),
-                      test_argv,
-                      out / "results" / (fs::path(rf.results).stem().string() + ".done"),
-                      {},
-                      static_cast<int>(runs.size())});
-    }
-  }
-  std::vector<std::string> table_runs, learned_runs;
-  for (const auto& row : rows) {
-    std::string files;
-    for (const auto& rf : runs) {
-      if (rf.row == row.name) files += (files.empty() ? "" : ",") + rf.results.string();
-    }
-    table_runs.push_back(row.name + "=" + files);
-    if (!row.variant.empty()) learned_runs.push_back(row.name + "=" + files);
-  }
-  const std::string kind = args->table;
-  for (const char* format : {"md", "latex", "csv"}) {
-    std::vector<std::string> argv = {"table", "--kind", kind, "--format", format};
-    for (const auto& r : table_runs) {
-      argv.push_back("--run");
-      argv.push_back(r);
-    }
-    plan.push_back(
-        {std::string("table ") + format,
-         argv,
-         {},
-         out / ("table." + std::string(format == std::string("latex") ? "tex" : format))});
-  }
-  // Where the tables compare learned agents (the baseline first): what the
-  // detector saw, SR after its first sight, the share of successes that
-  // lost the target, and each row minus the first with its standard error.
-  if ((kind == "sota" || kind == "robothor") && !learned_runs.empty()) {
-    std::vector<std::string> argv = {"table", "--kind", "sight", "--format", "md"};
-    for (const auto& r : learned_runs) {
-      argv.push_back("--run");
-      argv.push_back(r);
-    }
-    plan.push_back({"table sight", argv, {}, out / "sight.md"});
-  }
-
-  // The stages every row shares come before the first chain; the tables after the last.
-  const auto first_chain = static_cast<std::size_t>(
-      std::find_if(plan.begin(), plan.end(), [](const Stage& st) { return st.chain >= 0; }) -
-      plan.begin());
-  std::pair<int, int> shard{0, 1};
-  if (!args->shard.empty()) {
-    auto parsed = parse_shard(args->shard);
-    if (!parsed) return fail("--shard: " + parsed.error().message);
-    shard = *parsed;
-  }
-  if (args->prepare_only) {
-    plan.resize(first_chain);
-  } else if (!args->shard.empty()) {
-    if (!args->dry_run) {
-      for (std::size_t i = 0; i < first_chain; ++i) {
-        if (!fs::exists(plan[i].done))
-          return fail(out.string() + ": the shared stage '" + plan[i].name +
-                      "' has not finished; run the same command with --prepare-only first, "
-                      "then the shards");
-      }
-    }
-    std::vector<Stage> mine;
-    for (const Stage& st : plan) {
-      if (st.chain >= 0 && (st.chain - 1) % shard.second == shard.first) mine.push_back(st);
-    }
-    plan = std::move(mine);
-  }
-  const bool partial = args->prepare_only || !args->shard.empty();
+  if (auto code = choose_rows()) return *code;
+  if (auto code = plan_stages()) return *code;
+  if (auto code = select_stages()) return *code;
 
   if (args->dry_run) {
     for (const auto& stage : plan) {
@@ -375,6 +109,22 @@ int run_reproduction(const ReproduceConfig& config) {
     return 0;
   }
 
+  if (auto code = open_manifest()) return *code;
+
+  // No SA_RESTART: waitpid() returns on the signal, so that it can be forwarded.
+  struct sigaction action {};
+  action.sa_handler = on_reproduce_interrupt;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = 0;
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  started = Clock::now();
+  with_results = !args->results.empty();
+  run_stages();
+  return finish();
+}
+
+std::optional<int> Reproduction::open_manifest() {
   std::error_code ec;
   fs::create_directories(stages_dir, ec);
   fs::create_directories(out / "runs", ec);
@@ -384,31 +134,10 @@ int run_reproduction(const ReproduceConfig& config) {
   // The manifest keeps what earlier invocations recorded (wall times of skipped stages).
   // A shard keeps its records in a manifest of its own (the shards run at
   // the same time); the run without --shard merges them into manifest.json.
-  const fs::path main_manifest = out / "manifest.json";
-  const fs::path manifest_file = args->shard.empty()
-                                     ? main_manifest
-                                     : out / ("manifest.shard-" + std::to_string(shard.first) +
-                                              "-of-" + std::to_string(shard.second) + ".json");
-  // Reads a manifest of this folder, refused when it is of another reproduction.
-  auto load_manifest = [&](const fs::path& file, nlohmann::json& into) -> std::optional<int> {
-    if (!fs::exists(file)) return std::nullopt;
-    std::ifstream in(file);
-    into = nlohmann::json::parse(in, nullptr, false);
-    if (into.is_discarded() || !into.is_object()) {
-      return fail(file.string() + ": not a reproduce manifest (remove it or choose another --out)");
-    }
-    const auto previous = into.value("table", kind);
-    if (previous != kind || into.value("budget", args->budget) != args->budget ||
-        into.value("protocol", args->protocol) != args->protocol) {
-      return fail(file.string() + ": this folder holds a " + previous + " / " +
-                  into.value("budget", std::string("?")) + " / " +
-                  into.value("protocol", std::string("?")) +
-                  " reproduction; use another --out for --table " + kind + " --budget " +
-                  args->budget + " --protocol " + args->protocol);
-    }
-    return std::nullopt;
-  };
-  nlohmann::json manifest;
+  main_manifest = out / "manifest.json";
+  manifest_file = args->shard.empty() ? main_manifest
+                                      : out / ("manifest.shard-" + std::to_string(shard.first) +
+                                               "-of-" + std::to_string(shard.second) + ".json");
   if (manifest_file != main_manifest) {
     nlohmann::json shared;
     if (auto refused = load_manifest(main_manifest, shared)) return *refused;
@@ -446,308 +175,319 @@ int run_reproduction(const ReproduceConfig& config) {
       {"rollout", budget.rollout}, {"val_every", budget.val_every}};
   manifest["eval_seed_rule"] = "test evaluation of training seed s uses --seed 1000 + s";
   if (!manifest.contains("stages")) manifest["stages"] = nlohmann::json::object();
-  auto save_manifest = [&]() {
-    if (!write_atomic(manifest_file, manifest.dump(2) + "\n")) {
-      std::cerr << "datnav: " << manifest_file.string() << ": cannot write\n";
-      return false;
-    }
-    return true;
-  };
+  return std::nullopt;
+}
 
-  // No SA_RESTART: waitpid() returns on the signal, so that it can be forwarded.
-  struct sigaction action {};
-  action.sa_handler = on_reproduce_interrupt;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = 0;
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-  const auto started = std::chrono::steady_clock::now();
-  using Clock = std::chrono::steady_clock;
-  struct Running {
-    std::size_t stage;
-    std::vector<std::string> argv;
-    Clock::time_point t0;
-  };
-  std::map<pid_t, Running> running;
-  std::optional<std::string> failure;
-  bool interrupted = false;
-  double invocation_cpu_s = 0;  // CPU time of the commands this invocation ran
-  // --- Committed records (--results) ---
-  const bool with_results = !args->results.empty();
-  bool resolved = false;
-  std::map<std::size_t, nlohmann::json> run_keys;  // run index -> its key
-  auto roles_of = [&](const RunFiles* rf) {
-    std::vector<std::pair<std::string, std::string>> roles = {{scenes.string(), "$SCENES"},
-                                                              {cache.string(), "$CACHE"},
-                                                              {val.string(), "$VAL"},
-                                                              {test.string(), "$TEST"}};
-    if (rf) {
-      roles.emplace_back(rf->dir.string(), "$RUN");
-      roles.emplace_back(rf->results.string(), "$RESULTS");
+// Reads a manifest of this folder, refused when it is of another reproduction.
+std::optional<int> Reproduction::load_manifest(const fs::path& file, nlohmann::json& into) {
+  if (!fs::exists(file)) return std::nullopt;
+  std::ifstream in(file);
+  into = nlohmann::json::parse(in, nullptr, false);
+  if (into.is_discarded() || !into.is_object()) {
+    return fail(file.string() + ": not a reproduce manifest (remove it or choose another --out)");
+  }
+  const auto previous = into.value("table", kind);
+  if (previous != kind || into.value("budget", args->budget) != args->budget ||
+      into.value("protocol", args->protocol) != args->protocol) {
+    return fail(file.string() + ": this folder holds a " + previous + " / " +
+                into.value("budget", std::string("?")) + " / " +
+                into.value("protocol", std::string("?")) +
+                " reproduction; use another --out for --table " + kind + " --budget " +
+                args->budget + " --protocol " + args->protocol);
+  }
+  return std::nullopt;
+}
+
+bool Reproduction::save_manifest() {
+  if (!write_atomic(manifest_file, manifest.dump(2) + "\n")) {
+    std::cerr << "datnav: " << manifest_file.string() << ": cannot write\n";
+    return false;
+  }
+  return true;
+}
+
+std::vector<std::pair<std::string, std::string>> Reproduction::roles_of(const RunFiles* rf) const {
+  std::vector<std::pair<std::string, std::string>> roles = {{scenes.string(), "$SCENES"},
+                                                            {cache.string(), "$CACHE"},
+                                                            {val.string(), "$VAL"},
+                                                            {test.string(), "$TEST"}};
+  if (rf) {
+    roles.emplace_back(rf->dir.string(), "$RUN");
+    roles.emplace_back(rf->results.string(), "$RESULTS");
+  }
+  return roles;
+}
+
+std::string Reproduction::name_of(const RunFiles& rf) const {
+  return record_name(rf.variant, rf.seed, args->sample);
+}
+
+std::string Reproduction::training_of(const RunFiles& rf) const {
+  return rf.variant.empty() ? std::string() : training_name(rf.variant, rf.seed);
+}
+
+std::vector<std::size_t> Reproduction::stages_of(std::size_t r) const {
+  std::vector<std::size_t> mine;
+  for (std::size_t k = 0; k < plan.size(); ++k)
+    if (plan[k].chain == static_cast<int>(r + 1)) mine.push_back(k);
+  return mine;
+}
+
+// The first folder's manifest.json: what it held, with this invocation's
+// records of the stages that ran here (or are not there yet).
+bool Reproduction::merge_manifest_into(const fs::path& folder) {
+  nlohmann::json merged = nlohmann::json::object();
+  if (std::ifstream in(folder / "manifest.json"); in) {
+    merged = nlohmann::json::parse(in, nullptr, false);
+    if (merged.is_discarded() || !merged.is_object()) merged = nlohmann::json::object();
+  }
+  for (const auto& [k, v] : manifest.items())
+    if (k != "stages") merged[k] = v;
+  if (!merged.contains("stages") || !merged["stages"].is_object())
+    merged["stages"] = nlohmann::json::object();
+  for (const auto& [name, record] : manifest["stages"].items()) {
+    if (record.contains("exit") || record.contains("imported_from") ||
+        !merged["stages"].contains(name))
+      merged["stages"][name] = record;
+  }
+  return write_atomic(folder / "manifest.json", merged.dump(2) + "\n");
+}
+
+bool Reproduction::publish(std::size_t r) {
+  const RunFiles& rf = runs[r];
+  const fs::path folder = args->results.front();
+  auto written = publish_run(folder.string(), name_of(rf), training_of(rf), rf.results.string(),
+                             rf.dir.string(), run_keys[r]);
+  if (!written) {
+    failure = written.error().message;
+    return false;
+  }
+  if (*written) std::cerr << "  " << name_of(rf) << ": written to " << folder.string() << "\n";
+  if (!merge_manifest_into(folder)) {
+    failure = (folder / "manifest.json").string() + ": cannot write";
+    return false;
+  }
+  return true;
+}
+
+// What a committed manifest recorded of a run's train or test stage
+// (found by its folders: the row's name may differ between tables).
+nlohmann::json Reproduction::committed_record(const fs::path& folder, const RunFiles& rf,
+                                              bool train) {
+  std::ifstream in(folder / "manifest.json");
+  const auto m = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
+  if (m.is_discarded() || !m.is_object() || !m.contains("stages")) return nlohmann::json();
+  const std::string id = fs::path(rf.results).stem().string();
+  const std::string needle = train ? "/runs/" + training_of(rf) + " " : "/results/" + id + ".jsonl";
+  for (const auto& [name, record] : m["stages"].items()) {
+    const std::string command = record.value("command", std::string());
+    if (command.rfind(train ? "datnav train " : "datnav eval ", 0) == 0 &&
+        command.find(needle) != std::string::npos)
+      return record;
+  }
+  return nlohmann::json();
+}
+
+// Once the episodes exist: every run's key; runs committed with the same
+// key are taken, runs done here before are written to the first folder.
+bool Reproduction::resolve_committed() {
+  resolved = true;
+  auto library = library_digest(scenes.string());
+  auto val_digest = content_digest(val.string());
+  auto test_digest = content_digest(test.string());
+  for (const auto* d : {&library, &val_digest, &test_digest}) {
+    if (!*d) {
+      failure = d->error().message;
+      return false;
     }
-    return roles;
-  };
-  auto name_of = [&](const RunFiles& rf) { return record_name(rf.variant, rf.seed, args->sample); };
-  auto training_of = [&](const RunFiles& rf) {
-    return rf.variant.empty() ? std::string() : training_name(rf.variant, rf.seed);
-  };
-  auto stages_of = [&](std::size_t r) {
-    std::vector<std::size_t> mine;
-    for (std::size_t k = 0; k < plan.size(); ++k)
-      if (plan[k].chain == static_cast<int>(r + 1)) mine.push_back(k);
-    return mine;
-  };
-  // The first folder's manifest.json: what it held, with this invocation's
-  // records of the stages that ran here (or are not there yet).
-  auto merge_manifest_into = [&](const fs::path& folder) -> bool {
-    nlohmann::json merged = nlohmann::json::object();
-    if (std::ifstream in(folder / "manifest.json"); in) {
-      merged = nlohmann::json::parse(in, nullptr, false);
-      if (merged.is_discarded() || !merged.is_object()) merged = nlohmann::json::object();
+  }
+  const fs::path first = args->results.front();
+  std::error_code ec;
+  fs::create_directories(first, ec);
+  const fs::path committed_test = first / "test.json.gz";
+  if (fs::exists(committed_test)) {
+    auto there = content_digest(committed_test.string());
+    if (!there || *there != *test_digest) {
+      failure = committed_test.string() + ": holds other test episodes than " + test.string() +
+                " (another library or --per-type); give another first --results folder";
+      return false;
     }
-    for (const auto& [k, v] : manifest.items())
-      if (k != "stages") merged[k] = v;
-    if (!merged.contains("stages") || !merged["stages"].is_object())
-      merged["stages"] = nlohmann::json::object();
-    for (const auto& [name, record] : manifest["stages"].items()) {
-      if (record.contains("exit") || record.contains("imported_from") ||
-          !merged["stages"].contains(name))
-        merged["stages"][name] = record;
+  } else {
+    fs::copy_file(test, committed_test, ec);
+    if (ec) {
+      failure = committed_test.string() + ": cannot write: " + ec.message();
+      return false;
     }
-    return write_atomic(folder / "manifest.json", merged.dump(2) + "\n");
-  };
-  auto publish = [&](std::size_t r) -> bool {
+  }
+  std::string cache_command;
+  for (const auto& st : plan)
+    if (st.name == "cache") cache_command = normalized_command(st.argv, roles_of(nullptr));
+  for (std::size_t r = 0; r < runs.size(); ++r) {
     const RunFiles& rf = runs[r];
-    const fs::path folder = args->results.front();
-    auto written = publish_run(folder.string(), name_of(rf), training_of(rf), rf.results.string(),
-                               rf.dir.string(), run_keys[r]);
-    if (!written) {
-      failure = written.error().message;
-      return false;
-    }
-    if (*written) std::cerr << "  " << name_of(rf) << ": written to " << folder.string() << "\n";
-    if (!merge_manifest_into(folder)) {
-      failure = (folder / "manifest.json").string() + ": cannot write";
-      return false;
-    }
-    return true;
-  };
-  // What a committed manifest recorded of a run's train or test stage
-  // (found by its folders: the row's name may differ between tables).
-  auto committed_record = [&](const fs::path& folder, const RunFiles& rf, bool train) {
-    std::ifstream in(folder / "manifest.json");
-    const auto m = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
-    if (m.is_discarded() || !m.is_object() || !m.contains("stages")) return nlohmann::json();
-    const std::string id = fs::path(rf.results).stem().string();
-    const std::string needle =
-        train ? "/runs/" + training_of(rf) + " " : "/results/" + id + ".jsonl";
-    for (const auto& [name, record] : m["stages"].items()) {
-      const std::string command = record.value("command", std::string());
-      if (command.rfind(train ? "datnav train " : "datnav eval ", 0) == 0 &&
-          command.find(needle) != std::string::npos)
-        return record;
-    }
-    return nlohmann::json();
-  };
-  // Once the episodes exist: every run's key; runs committed with the same
-  // key are taken, runs done here before are written to the first folder.
-  auto resolve_committed = [&]() -> bool {
-    resolved = true;
-    auto library = library_digest(scenes.string());
-    auto val_digest = content_digest(val.string());
-    auto test_digest = content_digest(test.string());
-    for (const auto* d : {&library, &val_digest, &test_digest}) {
-      if (!*d) {
-        failure = d->error().message;
-        return false;
-      }
-    }
-    const fs::path first = args->results.front();
-    std::error_code ec;
-    fs::create_directories(first, ec);
-    const fs::path committed_test = first / "test.json.gz";
-    if (fs::exists(committed_test)) {
-      auto there = content_digest(committed_test.string());
-      if (!there || *there != *test_digest) {
-        failure = committed_test.string() + ": holds other test episodes than " + test.string() +
-                  " (another library or --per-type); give another first --results folder";
-        return false;
-      }
-    } else {
-      fs::copy_file(test, committed_test, ec);
-      if (ec) {
-        failure = committed_test.string() + ": cannot write: " + ec.message();
-        return false;
-      }
-    }
-    std::string cache_command;
-    for (const auto& st : plan)
-      if (st.name == "cache") cache_command = normalized_command(st.argv, roles_of(nullptr));
-    for (std::size_t r = 0; r < runs.size(); ++r) {
-      const RunFiles& rf = runs[r];
-      run_keys[r] = {
-          {"format", "datnav-run-key/1"},
-          {"library", *library},
-          {"val_episodes", *val_digest},
-          {"test_episodes", *test_digest},
-          {"cache", cache_command},
-          {"train", rf.train.empty() ? nlohmann::json()
-                                     : nlohmann::json(normalized_command(rf.train, roles_of(&rf)))},
-          {"test", normalized_command(rf.test, roles_of(&rf))},
-          {"model_version",
-           rf.variant.empty() ? nlohmann::json() : nlohmann::json(dat::kModelVersion)}};
-      const auto mine = stages_of(r);
-      if (mine.empty()) continue;
-      bool done = true, same = true;
-      for (std::size_t k : mine) {
-        if (!fs::exists(plan[k].done)) {
-          done = false;
-          break;
-        }
-        std::string line = read_first_line(plan[k].done);
-        if (const auto at = line.find(" --resume"); at != std::string::npos) line.erase(at, 9);
-        same = same && line == quoted(plan[k].argv);
-      }
-      if (done) {
-        // Finished here before: written to the first folder when its
-        // markers are this plan's commands (not a run imported before).
-        if (same && !publish(r)) return false;
-        continue;
-      }
-      for (const auto& folder : args->results) {
-        const CommittedRun c =
-            find_committed_run(folder, name_of(rf), training_of(rf), run_keys[r]);
-        if (c.state == CommittedRun::State::Differs) {
-          std::cerr << "  " << name_of(rf) << ": " << folder
-                    << " holds it under another configuration (" << c.why << "); it runs again\n";
-          continue;
-        }
-        if (c.state == CommittedRun::State::Missing) continue;
-        if (auto copied = import_run(c, rf.results.string(), rf.dir.string()); !copied) {
-          failure = copied.error().message;
-          return false;
-        }
-        for (std::size_t k : mine) {
-          auto record = committed_record(folder, rf, plan[k].argv[0] == "train");
-          if (!record.is_object()) record = nlohmann::json::object();
-          record["imported_from"] = folder;
-          record["command"] = quoted(plan[k].argv);
-          manifest["stages"][plan[k].name] = record;
-          if (!write_atomic(plan[k].done, "imported from " + folder + "\n")) {
-            failure = plan[k].done.string() + ": cannot write";
-            return false;
-          }
-        }
-        std::cerr << "  " << name_of(rf) << ": taken from " << folder
-                  << " (committed with this configuration)\n";
-        if (fs::path(folder) != first && !publish(r)) return false;
+    run_keys[r] = {
+        {"format", "datnav-run-key/1"},
+        {"library", *library},
+        {"val_episodes", *val_digest},
+        {"test_episodes", *test_digest},
+        {"cache", cache_command},
+        {"train", rf.train.empty() ? nlohmann::json()
+                                   : nlohmann::json(normalized_command(rf.train, roles_of(&rf)))},
+        {"test", normalized_command(rf.test, roles_of(&rf))},
+        {"model_version",
+         rf.variant.empty() ? nlohmann::json() : nlohmann::json(dat::kModelVersion)}};
+    const auto mine = stages_of(r);
+    if (mine.empty()) continue;
+    bool done = true, same = true;
+    for (std::size_t k : mine) {
+      if (!fs::exists(plan[k].done)) {
+        done = false;
         break;
       }
+      std::string line = read_first_line(plan[k].done);
+      if (const auto at = line.find(" --resume"); at != std::string::npos) line.erase(at, 9);
+      same = same && line == quoted(plan[k].argv);
     }
-    return save_manifest();
-  };
-
-  // Starts stage i (or marks it done before); false when it could not start.
-  auto start = [&](std::size_t i, bool& skipped) -> bool {
-    const Stage& stage = plan[i];
-    auto& record = manifest["stages"][stage.name];
-    record["command"] =
-        quoted(stage.argv) + (stage.stdout_file.empty() ? "" : " > " + stage.stdout_file.string());
-    skipped = !stage.done.empty() && fs::exists(stage.done);
-    if (skipped) {
-      std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": done before\n";
-      return true;
+    if (done) {
+      // Finished here before: written to the first folder when its
+      // markers are this plan's commands (not a run imported before).
+      if (same && !publish(r)) return false;
+      continue;
     }
-    std::vector<std::string> argv = stage.argv;
-    // Resumable commands continue what an interrupted invocation left.
-    if (argv[0] == "train" && fs::exists(fs::path(argv[6]) / "checkpoint.pt")) {
-      argv.push_back("--resume");
-    }
-    if (argv[0] == "eval" && fs::exists(argv.back()) && fs::file_size(argv.back()) > 0) {
-      argv.push_back("--resume");
-    }
-    std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": " << quoted(argv)
-              << "\n";
-    const pid_t pid = spawn_child(argv, stage.stdout_file);
-    if (pid < 0) {
-      failure = "cannot start stage '" + stage.name + "'";
-      return false;
-    }
-    running[pid] = {i, argv, Clock::now()};
-    return true;
-  };
-  // Waits for one child and records it; false on a failure or interruption.
-  auto reap = [&]() -> bool {
-    int status = 0;
-    pid_t pid = -1;
-    bool forwarded = false;
-    struct rusage usage {};
-    while ((pid = wait4(-1, &status, 0, &usage)) < 0) {
-      if (errno != EINTR) {
-        failure = std::string("waitpid: ") + std::strerror(errno);
+    for (const auto& folder : args->results) {
+      const CommittedRun c = find_committed_run(folder, name_of(rf), training_of(rf), run_keys[r]);
+      if (c.state == CommittedRun::State::Differs) {
+        std::cerr << "  " << name_of(rf) << ": " << folder
+                  << " holds it under another configuration (" << c.why << "); it runs again\n";
+        continue;
+      }
+      if (c.state == CommittedRun::State::Missing) continue;
+      if (auto copied = import_run(c, rf.results.string(), rf.dir.string()); !copied) {
+        failure = copied.error().message;
         return false;
       }
-      // A signal sent to this process alone reaches the running commands too.
-      if (g_reproduce_stop && !forwarded) {
-        for (const auto& [child, r] : running) kill(child, SIGINT);
-        forwarded = true;
+      for (std::size_t k : mine) {
+        auto record = committed_record(folder, rf, plan[k].argv[0] == "train");
+        if (!record.is_object()) record = nlohmann::json::object();
+        record["imported_from"] = folder;
+        record["command"] = quoted(plan[k].argv);
+        manifest["stages"][plan[k].name] = record;
+        if (!write_atomic(plan[k].done, "imported from " + folder + "\n")) {
+          failure = plan[k].done.string() + ": cannot write";
+          return false;
+        }
       }
+      std::cerr << "  " << name_of(rf) << ": taken from " << folder
+                << " (committed with this configuration)\n";
+      if (fs::path(folder) != first && !publish(r)) return false;
+      break;
     }
-    auto it = running.find(pid);
-    if (it == running.end()) return true;
-    const Running r = it->second;
-    running.erase(it);
-    const Stage& stage = plan[r.stage];
-    const int code = finish_child(status, stage.stdout_file);
-    auto& record = manifest["stages"][stage.name];
-    record["wall_s"] =
-        record.value("wall_s", 0.0) + std::chrono::duration<double>(Clock::now() - r.t0).count();
-    record["exit"] = code;
-    // CPU time of the command and every process it waited for (user + system).
-    const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
-                       1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
-    record["cpu_s"] = record.value("cpu_s", 0.0) + cpu;
-    invocation_cpu_s += cpu;
-    if (r.argv[0] == "train") {
-      const fs::path dir = r.argv[6];
-      // best.txt: "SR UPDATE" of the checkpoint kept as best.pt (val split).
-      std::istringstream best(read_first_line(dir / "best.txt"));
-      double sr = -1;
-      long long update = -1;
-      best >> sr >> update;
-      record["checkpoint"] = (dir / "best.pt").string();
-      record["val_sr"] = sr >= 0 ? nlohmann::json(100.0 * sr) : nlohmann::json();
-      record["checkpoint_update"] = update >= 0 ? nlohmann::json(update) : nlohmann::json();
-    }
-    if (!save_manifest()) {
-      failure = manifest_file.string() + ": cannot write";
-      return false;
-    }
-    if (code != 0) {
-      if (g_reproduce_stop || code == 130) {
-        interrupted = true;
-        std::cerr << "datnav: '" << stage.name << "' stopped\n";
-      } else {
-        failure = "stage '" + stage.name + "' failed (exit " + std::to_string(code) +
-                  "): " + quoted(r.argv);
-      }
-      return false;
-    }
-    if (r.argv[0] == "train" && !fs::exists(fs::path(r.argv[6]) / "best.pt")) {
-      failure = stage.name + ": training wrote no best.pt (no validation ran)";
-      return false;
-    }
-    if (!stage.done.empty() && !write_atomic(stage.done, quoted(r.argv) + "\n")) {
-      failure = stage.done.string() + ": cannot write";
-      return false;
-    }
-    // A finished run goes into the first --results folder at once.
-    if (with_results && r.argv[0] == "eval" && stage.chain > 0 &&
-        !publish(static_cast<std::size_t>(stage.chain - 1)))
-      return false;
-    return true;
-  };
+  }
+  return save_manifest();
+}
 
+// Starts stage i (or marks it done before); false when it could not start.
+bool Reproduction::start(std::size_t i, bool& skipped) {
+  const Stage& stage = plan[i];
+  auto& record = manifest["stages"][stage.name];
+  record["command"] =
+      quoted(stage.argv) + (stage.stdout_file.empty() ? "" : " > " + stage.stdout_file.string());
+  skipped = !stage.done.empty() && fs::exists(stage.done);
+  if (skipped) {
+    std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": done before\n";
+    return true;
+  }
+  std::vector<std::string> argv = stage.argv;
+  // Resumable commands continue what an interrupted invocation left.
+  if (argv[0] == "train" && fs::exists(fs::path(argv[6]) / "checkpoint.pt")) {
+    argv.push_back("--resume");
+  }
+  if (argv[0] == "eval" && fs::exists(argv.back()) && fs::file_size(argv.back()) > 0) {
+    argv.push_back("--resume");
+  }
+  std::cerr << "[" << i + 1 << "/" << plan.size() << "] " << stage.name << ": " << quoted(argv)
+            << "\n";
+  const pid_t pid = spawn_child(argv, stage.stdout_file);
+  if (pid < 0) {
+    failure = "cannot start stage '" + stage.name + "'";
+    return false;
+  }
+  running[pid] = {i, argv, Clock::now()};
+  return true;
+}
+
+// Waits for one child and records it; false on a failure or interruption.
+bool Reproduction::reap() {
+  int status = 0;
+  pid_t pid = -1;
+  bool forwarded = false;
+  struct rusage usage {};
+  while ((pid = wait4(-1, &status, 0, &usage)) < 0) {
+    if (errno != EINTR) {
+      failure = std::string("waitpid: ") + std::strerror(errno);
+      return false;
+    }
+    // A signal sent to this process alone reaches the running commands too.
+    if (g_reproduce_stop && !forwarded) {
+      for (const auto& [child, r] : running) kill(child, SIGINT);
+      forwarded = true;
+    }
+  }
+  auto it = running.find(pid);
+  if (it == running.end()) return true;
+  const Running r = it->second;
+  running.erase(it);
+  const Stage& stage = plan[r.stage];
+  const int code = finish_child(status, stage.stdout_file);
+  auto& record = manifest["stages"][stage.name];
+  record["wall_s"] =
+      record.value("wall_s", 0.0) + std::chrono::duration<double>(Clock::now() - r.t0).count();
+  record["exit"] = code;
+  // CPU time of the command and every process it waited for (user + system).
+  const double cpu = static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                     1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+  record["cpu_s"] = record.value("cpu_s", 0.0) + cpu;
+  invocation_cpu_s += cpu;
+  if (r.argv[0] == "train") {
+    const fs::path dir = r.argv[6];
+    // best.txt: "SR UPDATE" of the checkpoint kept as best.pt (val split).
+    std::istringstream best(read_first_line(dir / "best.txt"));
+    double sr = -1;
+    long long update = -1;
+    best >> sr >> update;
+    record["checkpoint"] = (dir / "best.pt").string();
+    record["val_sr"] = sr >= 0 ? nlohmann::json(100.0 * sr) : nlohmann::json();
+    record["checkpoint_update"] = update >= 0 ? nlohmann::json(update) : nlohmann::json();
+  }
+  if (!save_manifest()) {
+    failure = manifest_file.string() + ": cannot write";
+    return false;
+  }
+  if (code != 0) {
+    if (g_reproduce_stop || code == 130) {
+      interrupted = true;
+      std::cerr << "datnav: '" << stage.name << "' stopped\n";
+    } else {
+      failure = "stage '" + stage.name + "' failed (exit " + std::to_string(code) +
+                "): " + quoted(r.argv);
+    }
+    return false;
+  }
+  if (r.argv[0] == "train" && !fs::exists(fs::path(r.argv[6]) / "best.pt")) {
+    failure = stage.name + ": training wrote no best.pt (no validation ran)";
+    return false;
+  }
+  if (!stage.done.empty() && !write_atomic(stage.done, quoted(r.argv) + "\n")) {
+    failure = stage.done.string() + ": cannot write";
+    return false;
+  }
+  // A finished run goes into the first --results folder at once.
+  if (with_results && r.argv[0] == "eval" && stage.chain > 0 &&
+      !publish(static_cast<std::size_t>(stage.chain - 1)))
+    return false;
+  return true;
+}
+
+void Reproduction::run_stages() {
   // Stages alone in order; between them, chains side by side (--parallel).
   std::size_t i = 0;
   while (i < plan.size() && !failure && !interrupted && !g_reproduce_stop) {
@@ -823,6 +563,9 @@ int run_reproduction(const ReproduceConfig& config) {
     }
     i = end;
   }
+}
+
+int Reproduction::finish() {
   // Whatever stopped the run, the commands still running stop cleanly first.
   if (!running.empty()) {
     for (const auto& [pid, r] : running) kill(pid, SIGINT);
@@ -873,6 +616,14 @@ int run_reproduction(const ReproduceConfig& config) {
   std::cerr << "tables: " << (out / "table.md").string()
             << ", table.tex, table.csv; manifest: " << manifest_file.string() << "\n";
   return 0;
+}
+
+}  // namespace datnav::reproduction
+
+namespace datnav {
+
+int run_reproduction(const ReproduceConfig& config) {
+  return reproduction::Reproduction(config).run();
 }
 
 }  // namespace datnav
