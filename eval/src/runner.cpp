@@ -13,7 +13,6 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
-#include <thread>
 
 #include "datnav/agent/agent.h"
 #include "datnav/base/categories.h"
@@ -246,15 +245,24 @@ void draw_run_progress(const RunProgress& p) {
   std::fflush(stderr);
 }
 
-Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bool>* stop) {
-  RunConfig config = given;  // the agent's detector may replace the run's (follow_agent_detector)
-  if (config.workers < 1 || config.workers > 256)
-    return make_error("--workers", "must be in 1..256");
-  if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
-  const AgentOptions agent_options{.sample = config.sample};
-  auto agent_check = make_agent(config.agent, agent_options);
-  if (!agent_check) return agent_check.error();
-  if (const std::string trained = (*agent_check)->detector(); !trained.empty() && config.render) {
+namespace {
+
+// A run of episodes of one scene in the work list, claimed by one worker.
+struct SceneBlock {
+  std::size_t begin = 0, end = 0;  // in the work list
+  long budget = 0;                 // sum of the episodes' step limits
+};
+
+int step_limit(const RunConfig& config, const Episode& e) {
+  return config.max_steps > 0 ? config.max_steps : evaluation_step_limit(e.room_type);
+}
+
+// The size of the images the run renders (the agent's where
+// follow_agent_image_size is set); refused where the agent was trained on
+// another detector or image size. May replace the run's detector by the
+// agent's (follow_agent_detector).
+Expected<int> check_agent(RunConfig& config, const Agent& agent) {
+  if (const std::string trained = agent.detector(); !trained.empty() && config.render) {
     if (config.follow_agent_detector) {
       auto spec = parse_detector_spec(trained);
       if (!spec) return make_error(config.agent, "records a bad detector: " + spec.error().message);
@@ -265,7 +273,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
     }
   }
   int image_side = config.environment.render_config.width;
-  if (const int trained = (*agent_check)->image_size(); config.render && trained > 0) {
+  if (const int trained = agent.image_size(); config.render && trained > 0) {
     if (config.follow_agent_image_size) {
       image_side = trained;
     } else if (trained != config.environment.render_config.width ||
@@ -278,13 +286,18 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
                                           " (pass --size " + std::to_string(trained) + ")");
     }
   }
-  const bool cached = !config.cache_dir.empty();
-  std::map<std::string, std::string> scene_path;  // scene id -> scene folder or cache folder
+  return image_side;
+}
+
+// The run's episodes, checked against the agent's target set and against the
+// scenes or the cache; scene_path gets each scene's folder or cache folder.
+Expected<std::vector<Episode>> read_run_episodes(const RunConfig& config, const Agent& agent,
+                                                 std::map<std::string, std::string>& scene_path) {
   auto episodes = read_episodes(config.episodes_file);
   if (!episodes) return episodes.error();
   // An agent trained on one target set cannot take another's rows: refuse the
   // run before any episode (each scene's own set is checked again when built).
-  if (const std::string trained = (*agent_check)->target_set(); !trained.empty()) {
+  if (const std::string trained = agent.target_set(); !trained.empty()) {
     for (const Episode& e : *episodes) {
       const TargetSet& set = target_set_of_room_type(e.room_type);
       if (set.name != trained)
@@ -295,7 +308,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
                                             std::to_string(set.size()) + " categories)");
     }
   }
-  if (cached) {
+  if (!config.cache_dir.empty()) {
     auto cache = discover_cache(config.cache_dir);
     if (!cache) return cache.error();
     auto valid = validate_against_cache(*episodes, *cache, config.protocol, config.episodes_file);
@@ -308,6 +321,287 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
     if (!valid) return valid.error();
     for (const auto& s : *scenes) scene_path[s.scene_id] = s.path;
   }
+  return episodes;
+}
+
+// The schedule: `work` in scene-major order, cut into one block of episodes
+// per scene. A worker claims a whole block, so that each scene is built once
+// per run whatever the number of workers, and no two workers hold the same
+// scene. Records do not depend on which worker runs an episode (the agent and
+// the detector are keyed by (seed, episode)), so any assignment gives the same
+// records.
+std::vector<SceneBlock> schedule_blocks(const RunConfig& config,
+                                        std::vector<const Episode*>& work) {
+  std::stable_sort(work.begin(), work.end(),
+                   [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
+  std::vector<SceneBlock> blocks;
+  for (std::size_t i = 0; i < work.size(); ++i) {
+    if (blocks.empty() || work[i]->scene_id != work[blocks.back().begin]->scene_id)
+      blocks.push_back({i, i, 0});
+    blocks.back().end = i + 1;
+    blocks.back().budget += step_limit(config, *work[i]);
+  }
+  // Fewer scenes than workers: split the largest block in two until every
+  // worker has one (such a scene is then built once per block holding it), so
+  // that one scene and 8 workers still keeps 8 workers busy.
+  while (blocks.size() < static_cast<std::size_t>(std::max(config.workers, 1))) {
+    const auto largest = std::max_element(
+        blocks.begin(), blocks.end(),
+        [](const SceneBlock& a, const SceneBlock& b) { return a.end - a.begin < b.end - b.begin; });
+    if (largest == blocks.end() || largest->end - largest->begin < 2) break;
+    const std::size_t middle = largest->begin + (largest->end - largest->begin) / 2;
+    SceneBlock second{middle, largest->end, 0};
+    largest->end = middle;
+    largest->budget = 0;
+    for (std::size_t i = largest->begin; i < largest->end; ++i)
+      largest->budget += step_limit(config, *work[i]);
+    for (std::size_t i = second.begin; i < second.end; ++i)
+      second.budget += step_limit(config, *work[i]);
+    blocks.insert(largest + 1, second);
+  }
+  // With several workers, longest blocks first (ties in scene order), so that
+  // the last block to start is a short one and the workers finish close
+  // together; one worker keeps scene order (the file order of earlier runs).
+  if (config.workers > 1) {
+    std::stable_sort(blocks.begin(), blocks.end(),
+                     [](const SceneBlock& a, const SceneBlock& b) { return a.budget > b.budget; });
+  }
+  return blocks;
+}
+
+// One episode from its reset to Done or its step limit, as its record.
+EpisodeRecord run_episode(EnvironmentInterface& env, Agent& agent, const Episode& e,
+                          const EpisodeSpec& spec, const RunConfig& config,
+                          const std::string& run) {
+  agent.reset(spec);
+  const Observation* obs =
+      &env.reset(e.start, spec.target, episode_frame_key(config.seed, e.episode_id));
+  EpisodeRecord r;
+  r.episode_id = e.episode_id;
+  r.scene_id = e.scene_id;
+  r.room_type = e.room_type;
+  r.object_category = e.object_category;
+  r.agent = agent.name();
+  r.seed = config.seed;
+  r.run = run;
+  r.optimal = e.optimal_actions;
+  r.poses.push_back(state_key(env.pose(), config.protocol));
+  if (env.truth().target_visible) r.seen_step_gt = 0;
+  if (env.truth().detector_sees) r.seen_step_detector = 0;
+  const int limit = step_limit(config, e);
+  r.actions.reserve(limit);
+  r.poses.reserve(limit + 1);
+  for (int step = 0; step < limit; ++step) {
+    const Action a = agent.act(*obs);
+    obs = &env.step(a);
+    const StepTruth& truth = env.truth();
+    r.actions.emplace_back(action_name(a));
+    r.poses.push_back(state_key(env.pose(), config.protocol));
+    r.collisions += truth.collided;
+    if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
+    if (r.seen_step_detector < 0) {
+      if (truth.detector_sees) r.seen_step_detector = step + 1;
+    } else if (r.lost_step_detector < 0 && !truth.detector_sees) {
+      r.lost_step_detector = step + 1;
+    }
+    if (truth.done) {
+      r.called_done = true;
+      r.success = step_succeeded(truth);
+      break;
+    }
+  }
+  r.length = static_cast<int>(r.actions.size());
+  return r;
+}
+
+// The workers of one run: each claims blocks of the schedule, builds their
+// scene, runs their episodes and appends the records; the first error stops
+// them all.
+class Workers {
+ public:
+  Workers(const RunConfig& config, const std::atomic<bool>* stop, const AgentOptions& options,
+          int image_side, const std::map<std::string, std::string>& scene_path,
+          const std::vector<const Episode*>& work, const std::vector<SceneBlock>& blocks,
+          const std::string& run, Output& output)
+      : config_(config),
+        stop_(stop),
+        agent_options_(options),
+        image_side_(image_side),
+        scene_path_(scene_path),
+        work_(work),
+        blocks_(blocks),
+        run_(run),
+        output_(output),
+        next_block_(blocks.size()) {}
+
+  // Runs the workers (config.workers threads) to the end, reporting progress
+  // through config.progress; fills `summary`'s counts and times.
+  void run(RunSummary& summary);
+  std::optional<Error>& failure() { return failure_; }
+
+ private:
+  void work();
+  void fail(Error e) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    failure_ = std::move(e);
+    failed_ = true;
+  }
+  void report(std::size_t todo);
+
+  const RunConfig& config_;
+  const std::atomic<bool>* stop_;
+  const AgentOptions agent_options_;
+  const int image_side_;
+  const std::map<std::string, std::string>& scene_path_;
+  const std::vector<const Episode*>& work_;
+  const std::vector<SceneBlock>& blocks_;
+  const std::string& run_;
+  Output& output_;
+  WorkQueue next_block_;
+  std::atomic<int> scenes_built_{0};
+  std::mutex error_mutex_;
+  std::optional<Error> failure_;
+  std::atomic<bool> failed_{false};
+  Clock::time_point start_time_ = Clock::now();
+};
+
+void Workers::work() {
+  const bool cached = !config_.cache_dir.empty();
+  auto agent_or = make_agent(config_.agent, agent_options_);
+  std::unique_ptr<Agent> agent = std::move(agent_or).value();
+  std::string loaded_scene;
+  std::unique_ptr<EnvironmentInterface> env;
+  std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
+  EnvironmentConfig env_config = config_.environment;
+  env_config.render = config_.render;
+  env_config.render_config.width = env_config.render_config.height = image_side_;
+  env_config.detector.seed = config_.seed;
+  // A cache with the agent's encoder features serves them instead of images.
+  if (cached) env_config.cached_features_spec = agent->image_features_spec();
+  WorldOptions world_options;
+  world_options.protocol = config_.protocol;
+  SceneBlock block;
+  std::size_t index = 0;
+  while (true) {
+    if ((stop_ && stop_->load()) || failed_.load()) return;
+    if (index == block.end) {  // claim the next scene
+      const auto b = next_block_.next();
+      if (!b) return;
+      block = blocks_[*b];
+      index = block.begin;
+    }
+    const Episode& e = *work_[index++];
+    if (e.scene_id != loaded_scene) {
+      env.reset();
+      distances.clear();
+      const std::string& path = scene_path_.at(e.scene_id);
+      auto created = cached ? open_cached_environment(path, env_config)
+                            : open_live_environment(path, world_options, env_config);
+      if (!created) return fail(created.error());
+      env = std::move(created).value();
+      loaded_scene = e.scene_id;
+      ++scenes_built_;
+    }
+    const TargetSet& targets = env->target_set();
+    const auto target = targets.index(e.object_category);
+    const std::string trained = agent->target_set();
+    if (!target || (!trained.empty() && trained != targets.name)) {
+      return fail(make_error(
+          config_.episodes_file,
+          "episode " + e.episode_id + ": " +
+              (!target ? "target " + e.object_category + " is not in scene " + e.scene_id +
+                             "'s target set " + std::string(targets.name)
+                       : "scene " + e.scene_id + " uses the " + std::string(targets.name) +
+                             " target set but " + config_.agent + " was trained on " + trained)));
+    }
+    auto& distance = distances[e.object_category];
+    if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
+    ShortestPathPlanner planner(*env, distance);
+    if (agent->privileged()) agent->attach(&planner);
+    EpisodeSpec spec;
+    spec.episode_id = e.episode_id;
+    spec.scene_id = e.scene_id;
+    spec.room_type = e.room_type;
+    spec.target = *target;
+    spec.target_name = e.object_category;
+    spec.target_set = std::string(targets.name);
+    spec.seed = config_.seed;
+    const EpisodeRecord r = run_episode(*env, *agent, e, spec, config_, run_);
+    if (auto written = output_.write(r); !written) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      if (!failure_)
+        failure_ = Error{written.error().message +
+                         "; every complete record is kept: free some space and rerun with "
+                         "--resume"};
+      failed_ = true;
+      return;
+    }
+  }
+}
+
+// Progress to the caller while the workers run: done, time, successes.
+void Workers::report(std::size_t todo) {
+  const bool stopping = (stop_ && stop_->load()) || [&] {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    return failure_.has_value();
+  }();
+  if (!config_.progress || stopping) return;
+  int finished, successes;
+  {
+    std::lock_guard<std::mutex> lock(output_.mutex);
+    if (static_cast<std::size_t>(output_.finished) >= todo) return;
+    finished = output_.finished;
+    successes = output_.successes;
+  }
+  config_.progress({finished, todo, successes,
+                    std::chrono::duration<double>(Clock::now() - start_time_).count(), false});
+}
+
+void Workers::run(RunSummary& summary) {
+  start_time_ = Clock::now();
+  // llvmpipe sized for the workers that render at once, before the first
+  // renderer (LP_NUM_THREADS, unless the user set it).
+  if (config_.render && config_.cache_dir.empty())
+    size_software_rasteriser(std::min<int>(config_.workers, blocks_.size()));
+  std::vector<double> worker_cpu(config_.workers, 0.0);
+  const std::size_t todo = work_.size();
+  run_workers(
+      config_.workers,
+      [&](int w) {
+        work();
+        timespec cpu{};
+        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
+          worker_cpu[w] = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
+      },
+      [&] { report(todo); }, std::chrono::milliseconds(200));
+  if (config_.progress) {
+    config_.progress({output_.finished, todo, output_.successes,
+                      std::chrono::duration<double>(Clock::now() - start_time_).count(), true});
+  }
+  if (auto closed = output_.file.close(); !closed && !failure_) failure_ = closed.error();
+  summary.finished = output_.finished;
+  summary.successes = output_.successes;
+  summary.steps = output_.steps;
+  summary.scenes_built = scenes_built_.load();
+  summary.worker_cpu_seconds = std::move(worker_cpu);
+  summary.seconds = std::chrono::duration<double>(Clock::now() - start_time_).count();
+}
+
+}  // namespace
+
+Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bool>* stop) {
+  RunConfig config = given;  // the agent's detector may replace the run's (follow_agent_detector)
+  if (config.workers < 1 || config.workers > 256)
+    return make_error("--workers", "must be in 1..256");
+  if (config.max_steps < 0) return make_error("--max-steps", "must be positive");
+  const AgentOptions agent_options{.sample = config.sample};
+  auto agent_check = make_agent(config.agent, agent_options);
+  if (!agent_check) return agent_check.error();
+  auto image_side = check_agent(config, **agent_check);
+  if (!image_side) return image_side.error();
+  std::map<std::string, std::string> scene_path;  // scene id -> scene folder or cache folder
+  auto episodes = read_run_episodes(config, **agent_check, scene_path);
+  if (!episodes) return episodes.error();
 
   RunSummary summary;
   std::vector<const Episode*> work;
@@ -348,221 +642,12 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
                work.end());
     summary.skipped = static_cast<int>(before - work.size());
   }
-  // Scene-major order, then one block of episodes per scene: a worker claims a
-  // whole block, so that each scene is built once per run whatever the number
-  // of workers, and no two workers hold the same scene. Records do not depend
-  // on which worker runs an episode (the agent and the detector are keyed by
-  // (seed, episode)), so any assignment gives the same records.
-  std::stable_sort(work.begin(), work.end(),
-                   [](const Episode* a, const Episode* b) { return a->scene_id < b->scene_id; });
-  auto step_limit = [&](const Episode& e) {
-    return config.max_steps > 0 ? config.max_steps : evaluation_step_limit(e.room_type);
-  };
-  struct SceneBlock {
-    std::size_t begin = 0, end = 0;  // in `work`
-    long budget = 0;                 // sum of the episodes' step limits
-  };
-  std::vector<SceneBlock> blocks;
-  for (std::size_t i = 0; i < work.size(); ++i) {
-    if (blocks.empty() || work[i]->scene_id != work[blocks.back().begin]->scene_id)
-      blocks.push_back({i, i, 0});
-    blocks.back().end = i + 1;
-    blocks.back().budget += step_limit(*work[i]);
-  }
-  // Fewer scenes than workers: split the largest block in two until every
-  // worker has one (such a scene is then built once per block holding it), so
-  // that one scene and 8 workers still keeps 8 workers busy.
-  while (blocks.size() < static_cast<std::size_t>(std::max(config.workers, 1))) {
-    const auto largest = std::max_element(
-        blocks.begin(), blocks.end(),
-        [](const SceneBlock& a, const SceneBlock& b) { return a.end - a.begin < b.end - b.begin; });
-    if (largest == blocks.end() || largest->end - largest->begin < 2) break;
-    const std::size_t middle = largest->begin + (largest->end - largest->begin) / 2;
-    SceneBlock second{middle, largest->end, 0};
-    largest->end = middle;
-    largest->budget = 0;
-    for (std::size_t i = largest->begin; i < largest->end; ++i)
-      largest->budget += step_limit(*work[i]);
-    for (std::size_t i = second.begin; i < second.end; ++i) second.budget += step_limit(*work[i]);
-    blocks.insert(largest + 1, second);
-  }
-  // With several workers, longest blocks first (ties in scene order), so that
-  // the last block to start is a short one and the workers finish close
-  // together; one worker keeps scene order (the file order of earlier runs).
-  if (config.workers > 1) {
-    std::stable_sort(blocks.begin(), blocks.end(),
-                     [](const SceneBlock& a, const SceneBlock& b) { return a.budget > b.budget; });
-  }
-
-  WorkQueue next_block(blocks.size());
-  std::atomic<int> scenes_built{0};
-  std::mutex error_mutex;
-  std::optional<Error> failure;
-  std::atomic<bool> failed{false};
-  const auto start_time = Clock::now();
-  auto worker = [&]() {
-    auto agent_or = make_agent(config.agent, agent_options);
-    std::unique_ptr<Agent> agent = std::move(agent_or).value();
-    std::string loaded_scene;
-    std::unique_ptr<EnvironmentInterface> env;
-    std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
-    EnvironmentConfig env_config = config.environment;
-    env_config.render = config.render;
-    env_config.render_config.width = env_config.render_config.height = image_side;
-    env_config.detector.seed = config.seed;
-    // A cache with the agent's encoder features serves them instead of images.
-    if (cached) env_config.cached_features_spec = agent->image_features_spec();
-    WorldOptions world_options;
-    world_options.protocol = config.protocol;
-    SceneBlock block;
-    std::size_t index = 0;
-    while (true) {
-      if ((stop && stop->load()) || failed.load()) return;
-      if (index == block.end) {  // claim the next scene
-        const auto b = next_block.next();
-        if (!b) return;
-        block = blocks[*b];
-        index = block.begin;
-      }
-      const Episode& e = *work[index++];
-      if (e.scene_id != loaded_scene) {
-        env.reset();
-        distances.clear();
-        const std::string& path = scene_path.at(e.scene_id);
-        auto created = cached ? open_cached_environment(path, env_config)
-                              : open_live_environment(path, world_options, env_config);
-        if (!created) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          failure = created.error();
-          failed = true;
-          return;
-        }
-        env = std::move(created).value();
-        loaded_scene = e.scene_id;
-        ++scenes_built;
-      }
-      const TargetSet& targets = env->target_set();
-      const auto target = targets.index(e.object_category);
-      const std::string trained = agent->target_set();
-      if (!target || (!trained.empty() && trained != targets.name)) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        failure = make_error(
-            config.episodes_file,
-            "episode " + e.episode_id + ": " +
-                (!target ? "target " + e.object_category + " is not in scene " + e.scene_id +
-                               "'s target set " + std::string(targets.name)
-                         : "scene " + e.scene_id + " uses the " + std::string(targets.name) +
-                               " target set but " + config.agent + " was trained on " + trained));
-        failed = true;
-        return;
-      }
-      auto& distance = distances[e.object_category];
-      if (distance.empty()) distance = distances_to_goal(*env, env->goal_states(e.object_category));
-      ShortestPathPlanner planner(*env, distance);
-      if (agent->privileged()) agent->attach(&planner);
-      EpisodeSpec spec;
-      spec.episode_id = e.episode_id;
-      spec.scene_id = e.scene_id;
-      spec.room_type = e.room_type;
-      spec.target = *target;
-      spec.target_name = e.object_category;
-      spec.target_set = std::string(targets.name);
-      spec.seed = config.seed;
-      agent->reset(spec);
-      const Observation* obs =
-          &env->reset(e.start, spec.target, episode_frame_key(config.seed, e.episode_id));
-      EpisodeRecord r;
-      r.episode_id = e.episode_id;
-      r.scene_id = e.scene_id;
-      r.room_type = e.room_type;
-      r.object_category = e.object_category;
-      r.agent = agent->name();
-      r.seed = config.seed;
-      r.run = identity.run;
-      r.optimal = e.optimal_actions;
-      r.poses.push_back(state_key(env->pose(), config.protocol));
-      if (env->truth().target_visible) r.seen_step_gt = 0;
-      if (env->truth().detector_sees) r.seen_step_detector = 0;
-      const int limit = step_limit(e);
-      r.actions.reserve(limit);
-      r.poses.reserve(limit + 1);
-      for (int step = 0; step < limit; ++step) {
-        const Action a = agent->act(*obs);
-        obs = &env->step(a);
-        const StepTruth& truth = env->truth();
-        r.actions.emplace_back(action_name(a));
-        r.poses.push_back(state_key(env->pose(), config.protocol));
-        r.collisions += truth.collided;
-        if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
-        if (r.seen_step_detector < 0) {
-          if (truth.detector_sees) r.seen_step_detector = step + 1;
-        } else if (r.lost_step_detector < 0 && !truth.detector_sees) {
-          r.lost_step_detector = step + 1;
-        }
-        if (truth.done) {
-          r.called_done = true;
-          r.success = step_succeeded(truth);
-          break;
-        }
-      }
-      r.length = static_cast<int>(r.actions.size());
-      if (auto written = output.write(r); !written) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!failure)
-          failure = Error{written.error().message +
-                          "; every complete record is kept: free some space and rerun with "
-                          "--resume"};
-        failed = true;
-        return;
-      }
-    }
-  };
-
-  // llvmpipe sized for the workers that render at once, before the first
-  // renderer (LP_NUM_THREADS, unless the user set it).
-  if (config.render && !cached)
-    size_software_rasteriser(std::min<int>(config.workers, blocks.size()));
-  std::vector<double> worker_cpu(config.workers, 0.0);
-  const std::size_t todo = work.size();
-  // Progress to the caller while the workers run: done, time, successes.
-  auto report = [&] {
-    const bool stopping = (stop && stop->load()) || [&] {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      return failure.has_value();
-    }();
-    if (!config.progress || stopping) return;
-    int finished, successes;
-    {
-      std::lock_guard<std::mutex> lock(output.mutex);
-      if (static_cast<std::size_t>(output.finished) >= todo) return;
-      finished = output.finished;
-      successes = output.successes;
-    }
-    config.progress({finished, todo, successes,
-                     std::chrono::duration<double>(Clock::now() - start_time).count(), false});
-  };
-  run_workers(
-      config.workers,
-      [&](int w) {
-        worker();
-        timespec cpu{};
-        if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu) == 0)
-          worker_cpu[w] = static_cast<double>(cpu.tv_sec) + 1e-9 * static_cast<double>(cpu.tv_nsec);
-      },
-      report, std::chrono::milliseconds(200));
-  if (config.progress) {
-    config.progress({output.finished, todo, output.successes,
-                     std::chrono::duration<double>(Clock::now() - start_time).count(), true});
-  }
-  if (auto closed = output.file.close(); !closed && !failure) failure = closed.error();
-  summary.finished = output.finished;
-  summary.successes = output.successes;
-  summary.steps = output.steps;
-  summary.scenes_built = scenes_built.load();
-  summary.worker_cpu_seconds = std::move(worker_cpu);
-  summary.seconds = std::chrono::duration<double>(Clock::now() - start_time).count();
+  const std::vector<SceneBlock> blocks = schedule_blocks(config, work);
+  Workers workers(config, stop, agent_options, *image_side, scene_path, work, blocks, identity.run,
+                  output);
+  workers.run(summary);
   summary.interrupted = stop && stop->load() && summary.finished + summary.skipped < summary.total;
-  if (failure) return *failure;
+  if (workers.failure()) return *workers.failure();
   return summary;
 }
 
