@@ -9,11 +9,11 @@
 #include <set>
 #include <sstream>
 
-#include "test_files.h"
 #include "datnav/agent/agent.h"
 #include "datnav/base/file_io.h"
 #include "datnav/eval/metrics.h"
 #include "eval_fixture.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {
@@ -43,6 +43,12 @@ class Runner : public ::testing::Test {
     auto episodes = generate_episodes(*entries, config);
     episodes_ = new std::string((*dir_ / "test.json.gz").string());
     (void)write_episodes(*episodes, *episodes_, config);
+  }
+  // The folder stays only where a test failed (to look at what it wrote).
+  static void TearDownTestSuite() {
+    const auto* suite = ::testing::UnitTest::GetInstance()->current_test_suite();
+    std::error_code ec;
+    if (suite && !suite->Failed()) std::filesystem::remove_all(*dir_, ec);
   }
   RunConfig config(const std::string& agent, const std::string& out, int workers) const {
     RunConfig c;

@@ -6,11 +6,18 @@
 // as skipped tests. Here such a test stops the executable at its start, with
 // a message and exit status 1, before anything says "skipped": ctest counts
 // it as failed.
+//
+// And the folder a test made with temp_folder() (test_files.h) is removed
+// when the test ends without failing; a failed test's folder stays for a
+// look at what it wrote.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <string>
 
 namespace {
 
@@ -27,11 +34,24 @@ class SuiteSetUpFailureIsAFailure : public testing::EmptyTestEventListener {
   }
 };
 
+class RemovePassedTestFolders : public testing::EmptyTestEventListener {
+  void OnTestEnd(const testing::TestInfo& test) override {
+    if (test.result()->Failed()) return;
+    // The name temp_folder() gives this test's folder.
+    const auto dir = std::filesystem::temp_directory_path() /
+                     (std::string("datnav_") + test.test_suite_name() + "_" + test.name() + "_" +
+                      std::to_string(getpid()));
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   // After the default printer, which has printed "[ RUN      ]" by then.
   testing::UnitTest::GetInstance()->listeners().Append(new SuiteSetUpFailureIsAFailure);
+  testing::UnitTest::GetInstance()->listeners().Append(new RemovePassedTestFolders);
   return RUN_ALL_TESTS();
 }
