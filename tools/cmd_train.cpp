@@ -254,9 +254,11 @@ Runner add_train(CLI::App& app) {
     const std::string cache = args->cache;
     // Each scene's cache is read once and shared by the slots that use it.
     auto caches = std::make_shared<std::map<std::string, std::shared_ptr<const StateCache>>>();
+    // Live, the slots on one scene share its World.
+    auto worlds = std::make_shared<WorldShare>();
     dat::EnvironmentOpener open =
-        [env_config, cache,
-         caches](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
+        [env_config, cache, caches,
+         worlds](const std::string& scene) -> Expected<std::unique_ptr<EnvironmentInterface>> {
       if (!cache.empty()) {
         const auto id = std::filesystem::path(scene).filename().string();
         auto it = caches->find(id);
@@ -270,7 +272,9 @@ Runner add_train(CLI::App& app) {
         }
         return make_cached_environment(it->second, env_config);
       }
-      return open_live_environment(scene, WorldOptions{}, env_config);
+      auto world = worlds->open(scene);
+      if (!world) return world.error();
+      return open_live_environment(std::move(world).value(), env_config);
     };
 
     // The validation slice: val-split episodes, drawn once and kept in the run folder.

@@ -173,4 +173,19 @@ EnvSpec env_spec(const std::string& path, int size, bool render, bool depth, boo
   return s;
 }
 
+Expected<std::shared_ptr<const World>> shared_world(const std::string& path,
+                                                    const WorldOptions& options) {
+  // One share per load option the module exposes (up axis, objects from nodes).
+  static std::mutex mutex;
+  static std::map<std::pair<int, bool>, std::unique_ptr<WorldShare>> shares;
+  WorldShare* share = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto& slot = shares[{static_cast<int>(options.load.up), options.load.objects_from_nodes}];
+    if (!slot) slot = std::make_unique<WorldShare>(options);
+    share = slot.get();
+  }
+  return share->open(path);
+}
+
 }  // namespace datnav::python

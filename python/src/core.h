@@ -98,6 +98,12 @@ Action parse_action_object(const py::handle& action);
 // A target of the environment's target set, by name or row.
 int parse_target(const py::handle& target, const TargetSet& set);
 
+// The World of a scene, shared by every Env and VectorEnv slot of this
+// process open on it with the same options (its collision queries are
+// thread-safe).
+Expected<std::shared_ptr<const World>> shared_world(const std::string& path,
+                                                    const WorldOptions& options);
+
 // One environment and its episode bookkeeping (limit, reward, termination),
 // shared by Env and VectorEnv. Not thread-safe; VectorEnv gives each to one thread.
 class EnvCore {
@@ -124,7 +130,7 @@ class EnvCore {
         raise("up \"" + spec_.up + "\"", "expected y or z");
       }
       options.load.objects_from_nodes = spec_.objects_from_nodes;
-      env_ = unwrap(open_live_environment(spec_.path, options, config));
+      env_ = unwrap(open_live_environment(unwrap(shared_world(spec_.path, options)), config));
     }
   }
 

@@ -139,6 +139,46 @@ BENCHMARK(BM_OpenEightEnvironmentsCopied);
 void BM_OpenEightEnvironmentsShared(benchmark::State& state) { open_eight(state, true); }
 BENCHMARK(BM_OpenEightEnvironmentsShared);
 
+// Eight live environments on one scene (rendering at 64 px, the oracle
+// detector): each on its own World (`separate`, what open_live_environment(path)
+// gives) or all on one (`shared`, WorldShare). The World is built inside the
+// measured region both ways; the counter is the heap each environment adds.
+void open_eight_live(benchmark::State& state, bool shared) {
+  EnvironmentConfig config;
+  config.render_config.width = config.render_config.height = 64;
+  config.render_config.egl.device = "cpu";
+  double heap = 0;
+  for (auto _ : state) {
+    const auto in_use = [] {
+      const struct mallinfo2 m = mallinfo2();
+      return double(m.uordblks) + double(m.hblkhd);
+    };
+    const double before = in_use();
+    std::vector<std::unique_ptr<EnvironmentInterface>> envs;
+    std::shared_ptr<const World> world;
+    for (int i = 0; i < 8; ++i) {
+      if (!world || !shared) {
+        auto made = make_world(scenes::make_primitive_room());
+        if (!made) std::abort();
+        world = std::move(made).value();
+      }
+      auto env = open_live_environment(world, config);
+      if (!env) std::abort();
+      envs.push_back(std::move(env).value());
+    }
+    world.reset();
+    heap = (in_use() - before) / 8;
+    benchmark::DoNotOptimize(envs.data());
+  }
+  state.counters["heap_bytes/env"] = heap;
+}
+void BM_OpenEightLiveEnvironmentsSeparate(benchmark::State& state) {
+  open_eight_live(state, false);
+}
+BENCHMARK(BM_OpenEightLiveEnvironmentsSeparate)->Unit(benchmark::kMillisecond);
+void BM_OpenEightLiveEnvironmentsShared(benchmark::State& state) { open_eight_live(state, true); }
+BENCHMARK(BM_OpenEightLiveEnvironmentsShared)->Unit(benchmark::kMillisecond);
+
 void BM_LiveStepBlind(benchmark::State& state) {
   EnvironmentConfig config;
   config.render = false;

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "datnav/base/random.h"
 #include "hand_room.h"
 
 namespace datnav {
@@ -71,6 +76,61 @@ TEST_F(EnvironmentTest, TruthFollowsTheHandRoom) {
   const auto& goal = env_->goal_states("Bowl");
   EXPECT_EQ(&goal, &env_->goal_states("Bowl"));
   EXPECT_EQ(goal[env_->state()], 1);
+}
+
+// The poses and truths of a fixed walk (random actions, a reset every 60
+// steps), one line per step.
+std::vector<std::string> walk(EnvironmentInterface& env, std::uint64_t seed, int steps) {
+  std::vector<std::string> lines;
+  const int bowl = *target_category_index("Bowl");
+  std::uint64_t k = seed;
+  for (int i = 0; i < steps; ++i) {
+    if (i % 60 == 0) {
+      k = splitmix64(k);
+      env.reset(env.state_pose(static_cast<int>(k % std::uint64_t(env.state_count()))), bowl, k);
+    }
+    k = splitmix64(k);
+    env.step(static_cast<Action>(k % 5));
+    const AgentPose& p = env.pose();
+    const StepTruth& t = env.truth();
+    lines.push_back(std::to_string(p.ix) + "," + std::to_string(p.iz) + "," +
+                    std::to_string(p.rotation) + "," + std::to_string(p.horizon) + " " +
+                    std::to_string(t.collided) + std::to_string(t.success_action) +
+                    std::to_string(t.target_visible) + std::to_string(t.done));
+  }
+  return lines;
+}
+
+// Two environments on one World, stepped from two threads at once, walk as an
+// environment on a World of its own does: the shared model's collision and
+// visibility queries do not interfere.
+TEST(Environment, EnvironmentsSharingAWorldAcrossThreadsWalkAsSeparateOnes) {
+  EnvironmentConfig config;
+  config.render = false;
+  auto own_world = make_world(testing::make_hand_room());
+  ASSERT_TRUE(own_world.ok());
+  auto alone =
+      open_live_environment(std::shared_ptr<const World>(std::move(own_world).value()), config);
+  ASSERT_TRUE(alone.ok()) << alone.error().message;
+  constexpr int kSteps = 3000;
+  const auto expected_a = walk(**alone, 11, kSteps);
+  const auto expected_b = walk(**alone, 12, kSteps);
+  ASSERT_NE(expected_a, expected_b);
+
+  auto made = make_world(testing::make_hand_room());
+  ASSERT_TRUE(made.ok());
+  const std::shared_ptr<const World> world = std::move(made).value();
+  auto a = open_live_environment(world, config);
+  auto b = open_live_environment(world, config);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(world.use_count(), 3);
+  std::vector<std::string> got_a, got_b;
+  std::thread ta([&] { got_a = walk(**a, 11, kSteps); });
+  std::thread tb([&] { got_b = walk(**b, 12, kSteps); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(got_a, expected_a);
+  EXPECT_EQ(got_b, expected_b);
 }
 
 }  // namespace

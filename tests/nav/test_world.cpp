@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <thread>
+#include <vector>
 
 #include "hand_room.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {
@@ -106,6 +109,71 @@ TEST_F(WorldTest, PathToCategory) {
   auto absent = path_to_category(*world_, *start, "Fridge");
   ASSERT_FALSE(absent.ok());
   EXPECT_NE(absent.error().message.find("no object of category"), std::string::npos);
+}
+
+// Habitat's simple_room.glb is z-up: the share's options must reach the World.
+WorldOptions z_up() {
+  WorldOptions options;
+  options.load.up = UpAxis::Z;
+  return options;
+}
+
+TEST(WorldShare, OneWorldPerPathWhileHeldThenFreed) {
+  WorldShare share(z_up());
+  const std::string path = testing::shared_asset("simple_room.glb");
+  auto a = share.open(path);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  auto b = share.open(path);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  std::shared_ptr<const World> first = std::move(a).value();
+  std::shared_ptr<const World> second = std::move(b).value();
+  EXPECT_EQ(first.get(), second.get());
+  EXPECT_EQ(share.open_count(), 1);
+  // The same World open_world() builds with those options.
+  auto direct = open_world(path, z_up());
+  ASSERT_TRUE(direct.ok()) << direct.error().message;
+  EXPECT_EQ(summarize(*first).states, summarize(**direct).states);
+  EXPECT_EQ(summarize(*first).triangles, summarize(**direct).triangles);
+  EXPECT_GT(summarize(*first).states, 0);
+  // Released by everyone: freed, and opened afresh when asked again.
+  const std::weak_ptr<const World> weak = first;
+  first.reset();
+  EXPECT_FALSE(weak.expired());  // `second` still holds it
+  second.reset();
+  EXPECT_TRUE(weak.expired());
+  EXPECT_EQ(share.open_count(), 0);
+  auto again = share.open(path);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(share.open_count(), 1);
+}
+
+TEST(WorldShare, AMissingSceneIsAnErrorNamingItThatIsNotKept) {
+  WorldShare share;
+  auto missing = share.open("/nonexistent/datnav/room.glb");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("/nonexistent/datnav/room.glb"), std::string::npos)
+      << missing.error().message;
+  EXPECT_EQ(share.open_count(), 0);
+  EXPECT_FALSE(share.open("/nonexistent/datnav/room.glb").ok());  // tried again, still missing
+}
+
+TEST(WorldShare, ThreadsOpeningOnePathAtOnceGetOneWorld) {
+  WorldShare share(z_up());
+  const std::string path = testing::shared_asset("simple_room.glb");
+  std::vector<std::shared_ptr<const World>> got(6);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    threads.emplace_back([&, i] {
+      auto w = share.open(path);
+      if (w.ok()) got[i] = std::move(w).value();
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& w : got) {
+    ASSERT_NE(w, nullptr);
+    EXPECT_EQ(w.get(), got[0].get());
+  }
+  EXPECT_EQ(share.open_count(), 1);
 }
 
 }  // namespace

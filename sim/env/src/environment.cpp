@@ -41,7 +41,7 @@ DetectorSpec detector_spec_of(const EnvironmentConfig& config) {
   return spec;
 }
 
-Expected<Environment> Environment::create(std::unique_ptr<World> world,
+Expected<Environment> Environment::create(std::shared_ptr<const World> world,
                                           const EnvironmentConfig& config) {
   Environment env;
   env.config_ = config;
@@ -74,17 +74,18 @@ const std::vector<std::uint8_t>& Environment::goal_states(const std::string& cat
   return goals_.back().second;
 }
 
-void Environment::observe() {
+void Environment::move(Action action) {
+  const StepResult r = datnav::step(world_->physics, world_->protocol, pose_, action);
+  truth_.collided = r.collided;
+  truth_.success_action = r.success;
+  truth_.done = r.done;
+  observation_.last_action_success = r.success;
+  ++observation_.step;
+}
+
+void Environment::sense() {
   Observation& o = observation_;
   o.pose = relative_pose(start_, pose_, world_->protocol);
-  truth_.target_visible = false;
-  for (int object : target_objects_) {
-    if (world_->visibility.is_visible(world_->physics, pose_, object)) {
-      truth_.target_visible = true;
-      break;
-    }
-  }
-  truth_.detector_sees = false;
   if (!renderer_) return;
   unsigned sensors = kSensorRgb | kSensorInstance;
   if (config_.depth) sensors |= kSensorDepth;
@@ -101,7 +102,19 @@ void Environment::observe() {
   } else {
     o.detections = detector_->detect(frame, frame_key_ * 4096 + static_cast<std::uint64_t>(o.step));
   }
-  truth_.detector_sees = o.target >= 0 && o.target < static_cast<int>(o.detections.size()) &&
+}
+
+void Environment::judge() {
+  truth_.target_visible = false;
+  for (int object : target_objects_) {
+    if (world_->visibility.is_visible(world_->physics, pose_, object)) {
+      truth_.target_visible = true;
+      break;
+    }
+  }
+  const Observation& o = observation_;
+  truth_.detector_sees = renderer_ && o.target >= 0 &&
+                         o.target < static_cast<int>(o.detections.size()) &&
                          o.detections[o.target].confidence > config_.detector_seen_confidence;
 }
 
@@ -120,18 +133,15 @@ const Observation& Environment::reset(const AgentPose& start, int target, std::u
     if (scene.objects[i].category == observation_.target_name) target_objects_.push_back(i);
   }
   truth_ = StepTruth{};
-  observe();
+  sense();
+  judge();
   return observation_;
 }
 
 const Observation& Environment::step(Action action) {
-  const StepResult r = datnav::step(world_->physics, world_->protocol, pose_, action);
-  truth_.collided = r.collided;
-  truth_.success_action = r.success;
-  truth_.done = r.done;
-  observation_.last_action_success = r.success;
-  ++observation_.step;
-  observe();
+  move(action);
+  sense();
+  judge();
   return observation_;
 }
 
@@ -141,6 +151,13 @@ Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
   auto world = open_world(scene_path, world_options);
   if (!world) return world.error();
   auto env = Environment::create(std::move(world).value(), config);
+  if (!env) return env.error();
+  return std::unique_ptr<EnvironmentInterface>(new Environment(std::move(env).value()));
+}
+
+Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
+    std::shared_ptr<const World> world, const EnvironmentConfig& config) {
+  auto env = Environment::create(std::move(world), config);
   if (!env) return env.error();
   return std::unique_ptr<EnvironmentInterface>(new Environment(std::move(env).value()));
 }

@@ -82,6 +82,10 @@ struct PhysicsWorld::Impl {
   // MoveAhead); cleared when simulate() moves the dynamic objects.
   std::mutex sweeps_mutex;
   std::unordered_map<SweepKey, bool, SweepKeyHash> sweeps;
+  // Bullet's queries are not safe to run at once on one collision world (its
+  // broadphase keeps one ray-test stack, and the capsule object is moved for
+  // contact tests): environments sharing one World take turns here.
+  std::mutex query_mutex;
   static constexpr std::size_t kMaxSweeps = 1 << 18;  // then it starts again
 
   ~Impl() {
@@ -195,8 +199,9 @@ Eigen::AlignedBox3f PhysicsWorld::bounds() const { return impl_->bounds; }
 bool PhysicsWorld::capsule_fits(const Eigen::Vector3f& floor) const {
   btTransform t = btTransform::getIdentity();
   t.setOrigin(bt(floor + Eigen::Vector3f(0, impl_->capsule_centre_height, 0)));
-  impl_->capsule_object.setWorldTransform(t);
   PenetrationCallback callback;
+  std::lock_guard<std::mutex> lock(impl_->query_mutex);
+  impl_->capsule_object.setWorldTransform(t);
   impl_->world.contactTest(&impl_->capsule_object, callback);
   return !callback.touching;
 }
@@ -214,7 +219,10 @@ bool PhysicsWorld::capsule_sweep_free(const Eigen::Vector3f& from,
   a.setOrigin(bt(from + lift));
   b.setOrigin(bt(to + lift));
   AnyConvexHit callback;
-  impl_->world.convexSweepTest(impl_->capsule.get(), a, b, callback, 0);
+  {
+    std::lock_guard<std::mutex> lock(impl_->query_mutex);
+    impl_->world.convexSweepTest(impl_->capsule.get(), a, b, callback, 0);
+  }
   const bool free = !callback.hasHit();
   std::lock_guard<std::mutex> lock(impl_->sweeps_mutex);
   if (impl_->sweeps.size() >= Impl::kMaxSweeps) impl_->sweeps.clear();
@@ -226,7 +234,10 @@ std::optional<RayHit> PhysicsWorld::ray_cast(const Eigen::Vector3f& from,
                                              const Eigen::Vector3f& to) const {
   btCollisionWorld::ClosestRayResultCallback callback(bt(from), bt(to));
   callback.m_flags |= btTriangleRaycastCallback::kF_KeepUnflippedNormal;
-  impl_->world.rayTest(bt(from), bt(to), callback);
+  {
+    std::lock_guard<std::mutex> lock(impl_->query_mutex);
+    impl_->world.rayTest(bt(from), bt(to), callback);
+  }
   if (!callback.hasHit()) return std::nullopt;
   RayHit hit;
   hit.fraction = float(callback.m_closestHitFraction);
@@ -240,7 +251,10 @@ std::vector<RayHit> PhysicsWorld::ray_cast_all(const Eigen::Vector3f& from,
                                                const Eigen::Vector3f& to) const {
   btCollisionWorld::AllHitsRayResultCallback callback(bt(from), bt(to));
   callback.m_flags |= btTriangleRaycastCallback::kF_KeepUnflippedNormal;
-  impl_->world.rayTest(bt(from), bt(to), callback);
+  {
+    std::lock_guard<std::mutex> lock(impl_->query_mutex);
+    impl_->world.rayTest(bt(from), bt(to), callback);
+  }
   std::vector<RayHit> hits;
   for (int i = 0; i < callback.m_hitFractions.size(); ++i) {
     RayHit hit;
@@ -261,6 +275,7 @@ void PhysicsWorld::simulate(float seconds, float time_step) {
     impl_->sweeps.clear();
   }
   const int steps = std::max(1, static_cast<int>(std::lround(seconds / time_step)));
+  std::lock_guard<std::mutex> lock(impl_->query_mutex);
   for (int i = 0; i < steps; ++i) impl_->world.stepSimulation(time_step, 0, time_step);
 }
 
@@ -285,6 +300,7 @@ float PhysicsWorld::max_dynamic_speed() const {
 }
 
 int PhysicsWorld::count_penetrations(float depth) const {
+  std::lock_guard<std::mutex> lock(impl_->query_mutex);
   impl_->world.getCollisionWorld()->performDiscreteCollisionDetection();
   int count = 0;
   btDispatcher* dispatcher = impl_->world.getDispatcher();

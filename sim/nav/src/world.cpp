@@ -17,6 +17,41 @@ Error name_scene(const Scene& scene, const Error& error) {
 
 }  // namespace
 
+struct WorldShare::Entry {
+  std::mutex mutex;  // held while this path loads
+  std::weak_ptr<const World> world;
+};
+
+WorldShare::WorldShare(WorldOptions options) : options_(std::move(options)) {}
+WorldShare::~WorldShare() = default;
+
+Expected<std::shared_ptr<const World>> WorldShare::open(const std::string& path) {
+  std::shared_ptr<Entry> entry;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& slot = entries_[path];
+    if (!slot) slot = std::make_shared<Entry>();
+    entry = slot;
+  }
+  std::lock_guard<std::mutex> lock(entry->mutex);
+  if (auto world = entry->world.lock()) return world;
+  auto opened = open_world(path, options_);
+  if (!opened) return opened.error();
+  std::shared_ptr<const World> world = std::move(opened).value();
+  entry->world = world;
+  return world;
+}
+
+int WorldShare::open_count() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  int n = 0;
+  for (const auto& [path, entry] : entries_) {
+    std::lock_guard<std::mutex> hold(entry->mutex);
+    n += entry->world.expired() ? 0 : 1;
+  }
+  return n;
+}
+
 Expected<std::unique_ptr<World>> make_world(Scene scene, const WorldOptions& options) {
   if (const std::string problem = options.protocol.validate(); !problem.empty()) {
     return make_error("protocol config", problem);

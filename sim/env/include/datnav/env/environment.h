@@ -1,8 +1,12 @@
 // The live environment of one scene: physics motion, rendering, the detector,
 // and the ground truth an evaluator needs (kept out of the agent's observation).
 //
-// step(const model, mutable state) style: the World is the immutable model,
-// the pose and step count are this object's mutable state.
+// step(const model, mutable state) style: the World is the immutable model
+// (scene, collision world, navigation graph, visibility), shared by every
+// environment opened on it; the pose, step count, renderer and detector are
+// this object's own state. A step runs in named stages: motion (the agent's
+// pose through the collision world), sensing (render, then detect), truth
+// (what the evaluator is told: target visible, detector sees it).
 #pragma once
 
 #include <array>
@@ -126,8 +130,10 @@ class EnvironmentInterface {
 
 class Environment : public EnvironmentInterface {
  public:
-  // Takes a world (owned) and, when rendering, creates its renderer.
-  static Expected<Environment> create(std::unique_ptr<World> world,
+  // Takes a world (shared: N environments on one scene hold one World; its
+  // collision queries are safe from several threads) and, when rendering,
+  // creates this environment's renderer and detector.
+  static Expected<Environment> create(std::shared_ptr<const World> world,
                                       const EnvironmentConfig& config);
   Environment(Environment&&) noexcept;
   Environment& operator=(Environment&&) noexcept;
@@ -160,9 +166,12 @@ class Environment : public EnvironmentInterface {
 
  private:
   Environment() = default;
-  void observe();
+  // The stages of reset() and step(), in this order.
+  void move(Action action);  // motion: pose through the collision world
+  void sense();              // sensing: render the pose, then detect
+  void judge();              // truth: target visible; the detector sees it
 
-  std::unique_ptr<World> world_;
+  std::shared_ptr<const World> world_;
   EnvironmentConfig config_;
   std::optional<Renderer> renderer_;
   std::optional<Detector> detector_;
@@ -184,5 +193,10 @@ RelativePose relative_pose(const AgentPose& start, const AgentPose& pose,
 Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
     const std::string& scene_path, const WorldOptions& world_options,
     const EnvironmentConfig& config);
+// A live environment on a world already open (shared with every other
+// environment made from it: the memory of N environments on one scene is one
+// World and N renderers).
+Expected<std::unique_ptr<EnvironmentInterface>> open_live_environment(
+    std::shared_ptr<const World> world, const EnvironmentConfig& config);
 
 }  // namespace datnav

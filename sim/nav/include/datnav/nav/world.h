@@ -4,6 +4,7 @@
 
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -42,6 +43,29 @@ Expected<std::unique_ptr<World>> open_world(const std::string& path,
                                             const WorldOptions& options = {});
 // The same for a scene built in code.
 Expected<std::unique_ptr<World>> make_world(Scene scene, const WorldOptions& options = {});
+
+// Opens each scene's World once while something holds it: open() of a path
+// already open returns that same World, so N environments on one scene hold
+// one model (a World nothing holds any more is freed, and opened again when
+// asked for). Every World gets the options given here. Thread-safe; two
+// threads opening different paths load at once.
+class WorldShare {
+ public:
+  explicit WorldShare(WorldOptions options = {});
+  WorldShare(const WorldShare&) = delete;
+  WorldShare& operator=(const WorldShare&) = delete;
+  ~WorldShare();
+
+  Expected<std::shared_ptr<const World>> open(const std::string& path);
+  // Worlds open now (held by someone).
+  int open_count() const;
+
+ private:
+  struct Entry;
+  WorldOptions options_;
+  mutable std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<Entry>> entries_;
+};
 
 struct CategorySummary {
   std::string category;
