@@ -301,117 +301,117 @@ Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
   return true;
 }
 
-Expected<ExportSummary> export_offline(const ExportConfig& config) {
-  auto detector = parse_detector_spec(config.detector);
-  if (!detector) return detector.error();
-  if (detector->kind == DetectorSpec::Kind::Noisy)
-    return make_error("--detector " + detector->text(),
-                      "export-offline writes the oracle's or a cached learned detector's rows");
-  const bool learned = detector->kind == DetectorSpec::Kind::Learned;
-  auto entries = discover_cache(config.cache_dir);
-  if (!entries) return entries.error();
+namespace {
+
+// Per scene id, what the episode lists need of the exported scenes (not their
+// whole tables: one scene in memory at a time).
+struct ExportIndex {
+  std::map<std::string, std::string> folder_of;
+  std::map<std::string, std::vector<std::string>> object_ids;  // thor ids (cache order)
+  std::map<std::string, std::vector<CachedObject>> objects_of;
+  // Whether each object is ray-visible from some state (its
+  // visible_object_map_1.5.json list is not empty).
+  std::map<std::string, std::vector<bool>> seen_from_some_state;
+  std::map<std::string, ProtocolConfig> protocol_of;
+};
+
+// The episode files, each checked against the cache.
+Expected<std::vector<Episode>> read_export_episodes(const ExportConfig& config,
+                                                    const std::vector<CacheEntry>& entries) {
   std::vector<Episode> episodes;
   for (const std::string& f : config.episode_files) {
     auto read = read_episodes(f);
     if (!read) return read.error();
     // Against the protocol the cache was built with (that of its first scene).
-    auto first = read_state_cache(entries->front().dir);
+    auto first = read_state_cache(entries.front().dir);
     if (!first) return first.error();
-    auto valid = validate_against_cache(*read, *entries, first->protocol, f);
+    auto valid = validate_against_cache(*read, entries, first->protocol, f);
     if (!valid) return valid.error();
     episodes.insert(episodes.end(), read->begin(), read->end());
   }
-  std::error_code ec;
-  fs::create_directories(config.out_dir, ec);
-  if (ec) return make_error(config.out_dir, "cannot be created: " + ec.message());
-  ExportSummary summary;
-  json scenes = json::array();
-  std::map<std::string, std::string> folder_of;
-  std::map<std::string, std::vector<std::string>> object_ids;  // scene -> thor ids (cache order)
-  // Per scene what the episode lists need (not the whole tables: one scene in memory at a time).
-  std::map<std::string, std::vector<CachedObject>> objects_of;
-  // Per scene, whether each object is ray-visible from some state (its
-  // visible_object_map_1.5.json list is not empty).
-  std::map<std::string, std::vector<bool>> seen_from_some_state;
-  std::map<std::string, ProtocolConfig> protocol_of;
-  std::set<std::string> folders;
-  const auto start = Clock::now();
-  for (std::size_t i = 0; i < entries->size(); ++i) {
-    const CacheEntry& e = (*entries)[i];
-    auto cache = read_state_cache(e.dir);
-    if (!cache) return cache.error();
-    if (&cache->targets() != &ai2thor_target_set())
-      return make_error(e.dir, "its target set is " + cache->target_set +
-                                   "; export-offline writes the DAT code's AI2-THOR format, whose "
-                                   "targets are the 22 of ai2thor (leave this scene out)");
-    std::string folder = thor_scene_name(e.room_type, e.floorplan);
-    if (folder.empty() || folders.count(folder)) folder = e.scene_id;
-    folders.insert(folder);
-    if (learned) {
-      if (cache->learned_detector.empty())
-        return make_error(e.dir,
-                          "holds no learned detector's rows; build the cache with "
-                          "datnav cache --detector " +
-                              detector->text());
-      if (auto same = check_same_detector(e.dir, cache->learned_detector, *detector); !same)
-        return make_error(e.dir, "holds the rows of " + cache->learned_detector +
-                                     ", the export asks for " + detector->text());
-      if (auto loaded = load_learned_rows(*cache); !loaded) return loaded.error();
-    }
-    auto exported =
-        export_offline_scene(*cache, (fs::path(config.out_dir) / folder).string(), learned);
-    if (!exported) return exported.error();
-    summary.bytes += exported->bytes;
-    summary.states += exported->states;
-    ++summary.scenes;
-    folder_of[e.scene_id] = folder;
-    object_ids[e.scene_id] = exported->object_ids;
-    scenes.push_back({{"scene_id", e.scene_id},
-                      {"folder", folder},
-                      {"room_type", e.room_type},
-                      {"split", e.split},
-                      {"floorplan", e.floorplan},
-                      {"states", e.states},
-                      {"files", exported->files}});
-    if (config.progress) {
-      const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-      const int width = 30;
-      const int filled = static_cast<int>(width * double(i + 1) / entries->size());
-      std::fprintf(stderr, "\r[%s%s] %zu/%zu scenes  %.1f MB  ETA %s   ",
-                   std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(),
-                   i + 1, entries->size(), summary.bytes / 1e6,
-                   eta_text(elapsed / (i + 1) * (entries->size() - i - 1)).c_str());
-      std::fflush(stderr);
-    }
-    if (cache->render_size > 0 && cache->render_size != kDatImageSize)
-      summary.warnings.push_back(
-          e.scene_id + " was cached at " + std::to_string(cache->render_size) + " x " +
-          std::to_string(cache->render_size) + " px; the DAT code normalises DETR boxes by " +
-          std::to_string(kDatImageSize) +
-          " px (models/DAT.py), so its box inputs are off: "
-          "cache with --size " +
-          std::to_string(kDatImageSize) + " for it");
-    objects_of[e.scene_id] = cache->objects;
-    std::vector<bool>& seen = seen_from_some_state[e.scene_id];
-    seen.assign(cache->objects.size(), false);
-    for (const std::int32_t o : cache->ray_objects) seen[static_cast<std::size_t>(o)] = true;
-    protocol_of[e.scene_id] = cache->protocol;
+  return episodes;
+}
+
+void print_export_progress(std::size_t done, std::size_t total, double bytes,
+                           Clock::time_point start) {
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  const int width = 30;
+  const int filled = static_cast<int>(width * double(done) / total);
+  std::fprintf(stderr, "\r[%s%s] %zu/%zu scenes  %.1f MB  ETA %s   ",
+               std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
+               total, bytes / 1e6, eta_text(elapsed / done * (total - done)).c_str());
+  std::fflush(stderr);
+}
+
+// One cached scene into its folder under config.out_dir; its entry of
+// scenes.json into `scenes`, what its episodes need into `index`.
+Expected<bool> export_one_scene(const CacheEntry& e, const ExportConfig& config,
+                                const DetectorSpec& detector, std::set<std::string>& folders,
+                                json& scenes, ExportIndex& index, ExportSummary& summary) {
+  const bool learned = detector.kind == DetectorSpec::Kind::Learned;
+  auto cache = read_state_cache(e.dir);
+  if (!cache) return cache.error();
+  if (&cache->targets() != &ai2thor_target_set())
+    return make_error(e.dir, "its target set is " + cache->target_set +
+                                 "; export-offline writes the DAT code's AI2-THOR format, whose "
+                                 "targets are the 22 of ai2thor (leave this scene out)");
+  std::string folder = thor_scene_name(e.room_type, e.floorplan);
+  if (folder.empty() || folders.count(folder)) folder = e.scene_id;
+  folders.insert(folder);
+  if (learned) {
+    if (cache->learned_detector.empty())
+      return make_error(e.dir,
+                        "holds no learned detector's rows; build the cache with "
+                        "datnav cache --detector " +
+                            detector.text());
+    if (auto same = check_same_detector(e.dir, cache->learned_detector, detector); !same)
+      return make_error(e.dir, "holds the rows of " + cache->learned_detector +
+                                   ", the export asks for " + detector.text());
+    if (auto loaded = load_learned_rows(*cache); !loaded) return loaded.error();
   }
-  if (config.progress) std::fprintf(stderr, "\n");
-  {
-    auto written =
-        write_file_atomic((fs::path(config.out_dir) / "scenes.json").string(), scenes.dump(1));
-    if (!written) return written.error();
-  }
-  // test_val_split/{room_type}_{split}.json
+  auto exported =
+      export_offline_scene(*cache, (fs::path(config.out_dir) / folder).string(), learned);
+  if (!exported) return exported.error();
+  summary.bytes += exported->bytes;
+  summary.states += exported->states;
+  ++summary.scenes;
+  index.folder_of[e.scene_id] = folder;
+  index.object_ids[e.scene_id] = exported->object_ids;
+  scenes.push_back({{"scene_id", e.scene_id},
+                    {"folder", folder},
+                    {"room_type", e.room_type},
+                    {"split", e.split},
+                    {"floorplan", e.floorplan},
+                    {"states", e.states},
+                    {"files", exported->files}});
+  if (cache->render_size > 0 && cache->render_size != kDatImageSize)
+    summary.warnings.push_back(e.scene_id + " was cached at " + std::to_string(cache->render_size) +
+                               " x " + std::to_string(cache->render_size) +
+                               " px; the DAT code normalises DETR boxes by " +
+                               std::to_string(kDatImageSize) +
+                               " px (models/DAT.py), so its box inputs are off: "
+                               "cache with --size " +
+                               std::to_string(kDatImageSize) + " for it");
+  index.objects_of[e.scene_id] = cache->objects;
+  std::vector<bool>& seen = index.seen_from_some_state[e.scene_id];
+  seen.assign(cache->objects.size(), false);
+  for (const std::int32_t o : cache->ray_objects) seen[static_cast<std::size_t>(o)] = true;
+  index.protocol_of[e.scene_id] = cache->protocol;
+  return true;
+}
+
+// test_val_split/{room_type}_{split}.json and the pickles the DAT code opens.
+Expected<bool> write_split_files(const ExportConfig& config, const std::vector<CacheEntry>& entries,
+                                 const std::vector<Episode>& episodes, const ExportIndex& index,
+                                 ExportSummary& summary) {
   std::map<std::string, json> splits;
   std::map<std::string, std::string> split_of;
-  for (const auto& e : *entries) split_of[e.scene_id] = e.split;
+  for (const auto& e : entries) split_of[e.scene_id] = e.split;
   for (const Episode& e : episodes) {
-    const std::vector<CachedObject>& objects = objects_of.at(e.scene_id);
+    const std::vector<CachedObject>& objects = index.objects_of.at(e.scene_id);
     json task = json::array();
-    const auto& ids = object_ids.at(e.scene_id);
-    const std::vector<bool>& seen = seen_from_some_state.at(e.scene_id);
+    const auto& ids = index.object_ids.at(e.scene_id);
+    const std::vector<bool>& seen = index.seen_from_some_state.at(e.scene_id);
     // Only instances visible from some state: the authors' compute_spl takes an
     // instance's empty visibility list as a shortest path of 0, so a never-visible
     // one would give SPL 0 to a successful episode. Their visibility map keeps
@@ -421,34 +421,71 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
     }
     const std::string split = split_of[e.scene_id].empty() ? "test" : split_of[e.scene_id];
     splits[e.room_type + "_" + split].push_back(
-        {{"scene", folder_of.at(e.scene_id)},
+        {{"scene", index.folder_of.at(e.scene_id)},
          {"goal_object_type", e.object_category},
          {"task_data", task},
-         {"state", thor_state_key(e.start, protocol_of.at(e.scene_id))},
+         {"state", thor_state_key(e.start, index.protocol_of.at(e.scene_id))},
          {"episode_id", e.episode_id},
          {"optimal_actions", e.optimal_actions}});
     ++summary.episodes;
   }
-  if (!splits.empty()) {
-    const fs::path dir = fs::path(config.out_dir) / "test_val_split";
-    fs::create_directories(dir, ec);
-    for (const auto& [name, list] : splits) {
-      auto written = write_file_atomic((dir / (name + ".json")).string(), list.dump());
-      if (!written) return written.error();
-      summary.split_files.push_back("test_val_split/" + name + ".json");
-      // The pickle the DAT code opens: test_val_split/{type}_{test|val}_22.pkl.
-      const std::string pickle_name = name + "_22.pkl";
-      auto pickled = write_file_atomic((dir / pickle_name).string(), split_pickle(list));
-      if (!pickled) return pickled.error();
-      summary.split_files.push_back("test_val_split/" + pickle_name);
-      if (static_cast<int>(list.size()) < kDatEpisodesPerType)
-        summary.warnings.push_back(
-            "test_val_split/" + pickle_name + " holds " + std::to_string(list.size()) +
-            " episodes; the DAT code runs " + std::to_string(kDatEpisodesPerType) +
-            " per room type (main_eval.py) and fails past the end of the list: generate " +
-            std::to_string(kDatEpisodesPerType) + " (gen-episodes --per-type) or lower its count");
-    }
+  if (splits.empty()) return true;
+  const fs::path dir = fs::path(config.out_dir) / "test_val_split";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  for (const auto& [name, list] : splits) {
+    auto written = write_file_atomic((dir / (name + ".json")).string(), list.dump());
+    if (!written) return written.error();
+    summary.split_files.push_back("test_val_split/" + name + ".json");
+    // The pickle the DAT code opens: test_val_split/{type}_{test|val}_22.pkl.
+    const std::string pickle_name = name + "_22.pkl";
+    auto pickled = write_file_atomic((dir / pickle_name).string(), split_pickle(list));
+    if (!pickled) return pickled.error();
+    summary.split_files.push_back("test_val_split/" + pickle_name);
+    if (static_cast<int>(list.size()) < kDatEpisodesPerType)
+      summary.warnings.push_back(
+          "test_val_split/" + pickle_name + " holds " + std::to_string(list.size()) +
+          " episodes; the DAT code runs " + std::to_string(kDatEpisodesPerType) +
+          " per room type (main_eval.py) and fails past the end of the list: generate " +
+          std::to_string(kDatEpisodesPerType) + " (gen-episodes --per-type) or lower its count");
   }
+  return true;
+}
+
+}  // namespace
+
+Expected<ExportSummary> export_offline(const ExportConfig& config) {
+  auto detector = parse_detector_spec(config.detector);
+  if (!detector) return detector.error();
+  if (detector->kind == DetectorSpec::Kind::Noisy)
+    return make_error("--detector " + detector->text(),
+                      "export-offline writes the oracle's or a cached learned detector's rows");
+  auto entries = discover_cache(config.cache_dir);
+  if (!entries) return entries.error();
+  auto episodes = read_export_episodes(config, *entries);
+  if (!episodes) return episodes.error();
+  std::error_code ec;
+  fs::create_directories(config.out_dir, ec);
+  if (ec) return make_error(config.out_dir, "cannot be created: " + ec.message());
+  ExportSummary summary;
+  ExportIndex index;
+  json scenes = json::array();
+  std::set<std::string> folders;
+  const auto start = Clock::now();
+  for (std::size_t i = 0; i < entries->size(); ++i) {
+    auto exported =
+        export_one_scene((*entries)[i], config, *detector, folders, scenes, index, summary);
+    if (!exported) return exported.error();
+    if (config.progress) print_export_progress(i + 1, entries->size(), summary.bytes, start);
+  }
+  if (config.progress) std::fprintf(stderr, "\n");
+  {
+    auto written =
+        write_file_atomic((fs::path(config.out_dir) / "scenes.json").string(), scenes.dump(1));
+    if (!written) return written.error();
+  }
+  auto splits = write_split_files(config, *entries, *episodes, index, summary);
+  if (!splits) return splits.error();
   return summary;
 }
 

@@ -172,6 +172,12 @@ class Layout {
 
   // --- room parts ---
   int shell_material(const char* name, float r, float g, float b);
+  // Materials of the floor, walls and ceiling (palettes drawn in that order),
+  // the floor and wall textured when config_.textures.
+  struct ShellMaterials {
+    int floor, wall, ceiling;
+  };
+  ShellMaterials shell_materials();
   void texture_shell(int floor_mat, int wall_mat);
   void box_shell(int floor_mat, int wall_mat, int ceiling_mat);
   // A box of the shell (architecture) centred at `centre`, world uvs where its
@@ -193,6 +199,7 @@ class Layout {
   bool open_window() const { return !plan_ && config_.windows == WindowStyle::Opening; }
   void door_opening(const Asset& door);
   void window_opening(int wall, float s, float y);
+  void window_backdrop(int wall, float s, float ow);
   void open_walls();
   void shell();
   void apartment_shell();

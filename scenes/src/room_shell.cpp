@@ -3,6 +3,80 @@
 #include "room_layout.h"
 
 namespace datnav::scenes::room_layout {
+namespace {
+
+// A generated window: its model, its two materials (frame, glass) and the
+// glass texture when there is one.
+struct WindowModel {
+  Model model;
+  std::vector<Material> materials;
+  std::vector<Texture> textures;
+};
+
+// The window: frame and glazing bars in the wall's thickness t (a sill proud
+// of it), and the glass between them, for an opening ow x oh m; model frame as
+// an asset's (pivot at the base centre on the wall's inner face, front +z
+// into the room). Textured glass (highlights, the rest cut out) when asked.
+WindowModel make_window_model(float ow, float oh, float t, bool with_textures) {
+  WindowModel w;
+  Model& model = w.model;
+  model.source = "window_opening";
+  std::vector<Material>& materials = w.materials;
+  materials.resize(2);
+  materials[0].name = "window_frame";
+  materials[0].base_color = {0.93f, 0.93f, 0.91f, 1};
+  materials[1].name = "window_glass";
+  materials[1].base_color = {0.80f, 0.88f, 0.94f, 1};
+  MeshPart frame;
+  frame.material = 0;
+  const auto box = [](MeshPart& part, const V& box_size, const V& centre) {
+    MeshPart b = std::move(make_box_model(box_size, centre, part.material).parts[0]);
+    const auto base = static_cast<std::uint32_t>(part.positions.size());
+    part.positions.insert(part.positions.end(), b.positions.begin(), b.positions.end());
+    part.normals.insert(part.normals.end(), b.normals.begin(), b.normals.end());
+    for (const auto index : b.indices) part.indices.push_back(base + index);
+  };
+  constexpr float f = 0.05f, bar = 0.03f;
+  box(frame, V(ow + 0.08f, 0.04f, t + 0.06f), V(0, 0.02f, 0.06f - (t + 0.06f) / 2));  // sill
+  box(frame, V(ow, f, t), V(0, oh - f / 2, -t / 2));
+  box(frame, V(f, oh - 0.04f, t), V(-ow / 2 + f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
+  box(frame, V(f, oh - 0.04f, t), V(ow / 2 - f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
+  box(frame, V(bar, oh - f - 0.04f, bar), V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2));
+  box(frame, V(ow - 2 * f, bar, bar), V(0, 0.04f + 0.6f * (oh - f - 0.04f), -t / 2));
+  model.parts.push_back(std::move(frame));
+  std::vector<Texture>& textures = w.textures;
+  if (with_textures) {
+    // Clear glass with a few opaque highlights: texels of alpha 0 are cut out
+    // (the renderer draws no blending), so the backdrop shows through.
+    constexpr int kSide = 32;
+    Texture glass;
+    glass.source = "datnav window glass";
+    glass.width = glass.height = kSide;
+    glass.rgba.assign(std::size_t(kSide) * kSide * 4, 0);
+    for (int row = 0; row < kSide; ++row) {
+      for (int col = 0; col < kSide; ++col) {
+        const int diagonal = (row + col) % kSide;
+        if (diagonal < 9 || diagonal > 12) continue;
+        std::uint8_t* texel = &glass.rgba[(std::size_t(row) * kSide + col) * 4];
+        texel[0] = 225, texel[1] = 238, texel[2] = 246, texel[3] = 255;
+      }
+    }
+    textures.push_back(std::move(glass));
+    materials[1].texture = 0;
+    materials[1].base_color = {1, 1, 1, 1};
+    MeshPart pane =
+        std::move(make_box_model(V(ow - 2 * f, oh - f - 0.04f, 0.006f),
+                                 V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2 - bar / 2 - 0.004f), 1)
+                      .parts[0]);
+    planar_uvs(pane, V::Zero(), std::max(ow, oh));
+    model.parts.push_back(std::move(pane));
+  }
+  for (const auto& part : model.parts)
+    for (const auto& q : part.positions) model.bounds.extend(q);
+  return w;
+}
+
+}  // namespace
 
 // ------------------------------------------------------------------ rooms --
 
@@ -66,6 +140,16 @@ void Layout::texture_shell(int floor_mat, int wall_mat) {
   wall_style_ = shell_style_name(wall);
 }
 
+Layout::ShellMaterials Layout::shell_materials() {
+  const Palette& floor = kFloors[rng_.below(std::size(kFloors))];
+  const int floor_mat = shell_material("floor", floor.r, floor.g, floor.b);
+  const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
+  const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
+  const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
+  if (config_.textures) texture_shell(floor_mat, wall_mat);
+  return {floor_mat, wall_mat, ceiling_mat};
+}
+
 void Layout::shell_piece(const std::string& name, const V& size, const V& centre, int material) {
   scene_.models.push_back(make_box_model(size, V::Zero(), material, "shell_" + name));
   if (const auto it = shell_metres_.find(material); it != shell_metres_.end())
@@ -112,12 +196,7 @@ void Layout::shell() {
   width_ = rng_.grid(lo_w, hi_w, kGrid);
   depth_ = rng_.grid(lo_d, hi_d, kGrid);
   height_ = rng_.grid(2.5f, 3.0f, 0.1f);
-  const Palette& floor = kFloors[rng_.below(std::size(kFloors))];
-  const int floor_mat = shell_material("floor", floor.r, floor.g, floor.b);
-  const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
-  const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
-  const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
-  if (config_.textures) texture_shell(floor_mat, wall_mat);
+  const auto [floor_mat, wall_mat, ceiling_mat] = shell_materials();
   floor_mat_ = floor_mat, wall_mat_ = wall_mat, ceiling_mat_ = ceiling_mat;
   box_shell(floor_mat, wall_mat, ceiling_mat);
 
@@ -220,65 +299,10 @@ void Layout::window_opening(int wall, float s, float y) {
   blocks_.push_back({r, y, y + oh, Mode::Mounted});
   window_ = {wall, s - ow / 2, s + ow / 2, y, y + oh};
   openings_.push_back({wall, s - ow / 2, s + ow / 2, y, y + oh});
-  const float t = kRoomWallThickness;
 
-  // The window: frame and glazing bars in the wall's thickness (a sill proud
-  // of it), and the glass between them; model frame as an asset's (pivot at
-  // the base centre on the wall's inner face, front +z into the room).
-  Model model;
-  model.source = "window_opening";
-  std::vector<Material> materials(2);
-  materials[0].name = "window_frame";
-  materials[0].base_color = {0.93f, 0.93f, 0.91f, 1};
-  materials[1].name = "window_glass";
-  materials[1].base_color = {0.80f, 0.88f, 0.94f, 1};
-  MeshPart frame;
-  frame.material = 0;
-  const auto box = [](MeshPart& part, const V& box_size, const V& centre) {
-    MeshPart b = std::move(make_box_model(box_size, centre, part.material).parts[0]);
-    const auto base = static_cast<std::uint32_t>(part.positions.size());
-    part.positions.insert(part.positions.end(), b.positions.begin(), b.positions.end());
-    part.normals.insert(part.normals.end(), b.normals.begin(), b.normals.end());
-    for (const auto index : b.indices) part.indices.push_back(base + index);
-  };
-  constexpr float f = 0.05f, bar = 0.03f;
-  box(frame, V(ow + 0.08f, 0.04f, t + 0.06f), V(0, 0.02f, 0.06f - (t + 0.06f) / 2));  // sill
-  box(frame, V(ow, f, t), V(0, oh - f / 2, -t / 2));
-  box(frame, V(f, oh - 0.04f, t), V(-ow / 2 + f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
-  box(frame, V(f, oh - 0.04f, t), V(ow / 2 - f / 2, 0.04f + (oh - 0.04f) / 2, -t / 2));
-  box(frame, V(bar, oh - f - 0.04f, bar), V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2));
-  box(frame, V(ow - 2 * f, bar, bar), V(0, 0.04f + 0.6f * (oh - f - 0.04f), -t / 2));
-  model.parts.push_back(std::move(frame));
-  std::vector<Texture> textures;
-  if (config_.textures) {
-    // Clear glass with a few opaque highlights: texels of alpha 0 are cut out
-    // (the renderer draws no blending), so the backdrop shows through.
-    constexpr int kSide = 32;
-    Texture glass;
-    glass.source = "datnav window glass";
-    glass.width = glass.height = kSide;
-    glass.rgba.assign(std::size_t(kSide) * kSide * 4, 0);
-    for (int row = 0; row < kSide; ++row) {
-      for (int col = 0; col < kSide; ++col) {
-        const int diagonal = (row + col) % kSide;
-        if (diagonal < 9 || diagonal > 12) continue;
-        std::uint8_t* texel = &glass.rgba[(std::size_t(row) * kSide + col) * 4];
-        texel[0] = 225, texel[1] = 238, texel[2] = 246, texel[3] = 255;
-      }
-    }
-    textures.push_back(std::move(glass));
-    materials[1].texture = 0;
-    materials[1].base_color = {1, 1, 1, 1};
-    MeshPart pane =
-        std::move(make_box_model(V(ow - 2 * f, oh - f - 0.04f, 0.006f),
-                                 V(0, 0.04f + (oh - f - 0.04f) / 2, -t / 2 - bar / 2 - 0.004f), 1)
-                      .parts[0]);
-    planar_uvs(pane, V::Zero(), std::max(ow, oh));
-    model.parts.push_back(std::move(pane));
-  }
-  for (const auto& part : model.parts)
-    for (const auto& q : part.positions) model.bounds.extend(q);
-  const int m = add_model(scene_, std::move(model), std::move(materials), std::move(textures));
+  WindowModel w = make_window_model(ow, oh, kRoomWallThickness, config_.textures);
+  const int m =
+      add_model(scene_, std::move(w.model), std::move(w.materials), std::move(w.textures));
   int count = 0;
   for (const auto& o : scene_.objects) count += o.category == "Window";
   SceneObject o;
@@ -292,12 +316,17 @@ void Layout::window_opening(int wall, float s, float y) {
   source_.push_back("datnav window opening (frame and glass)");
   license_.push_back("CC0-1.0");
   yaw_.push_back(wall_yaw(wall));
+  window_backdrop(wall, s, ow);
+}
 
-  // The backdrop: a back plane kBack beyond the wall and two side planes
-  // joining it to the wall, facing the window, tall and wide enough that
-  // every view out through the opening ends on them (a view that grazes the
-  // wall runs sideways onto a side plane): bands of ground, a hedge and sky.
-  // Vertical planes only, so that no floor lies outside.
+// The backdrop of a window ow m wide at s on `wall`: a back plane kBack
+// beyond the wall and two side planes joining it to the wall, facing the
+// window, tall and wide enough that every view out through the opening ends
+// on them (a view that grazes the wall runs sideways onto a side plane):
+// bands of ground, a hedge and sky. Vertical planes only, so that no floor
+// lies outside.
+void Layout::window_backdrop(int wall, float s, float ow) {
+  const float t = kRoomWallThickness;
   constexpr float kBack = 2.0f, kSide = 3.0f, kBottom = -5.0f;
   const float top = height_ + 6.0f, horizon = 1.1f, hedge = 1.9f;
   Model backdrop;
@@ -370,12 +399,7 @@ void Layout::apartment_shell() {
   width_ = plan_->width;
   depth_ = plan_->depth;
   height_ = plan_->height;
-  const Palette& floor = kFloors[rng_.below(std::size(kFloors))];
-  const int floor_mat = shell_material("floor", floor.r, floor.g, floor.b);
-  const Palette& wall = kWalls[rng_.below(std::size(kWalls))];
-  const int wall_mat = shell_material("wall", wall.r, wall.g, wall.b);
-  const int ceiling_mat = shell_material("ceiling", 0.95f, 0.95f, 0.93f);
-  if (config_.textures) texture_shell(floor_mat, wall_mat);
+  const auto [floor_mat, wall_mat, ceiling_mat] = shell_materials();
   box_shell(floor_mat, wall_mat, ceiling_mat);
   assert(!plan_->openings.empty());
   for (const auto& o : plan_->openings) {

@@ -548,9 +548,10 @@ Expected<StateCacheMeta> parse_state_cache_meta(std::string_view text, const std
   return out;
 }
 
-Expected<StateCache> read_state_cache(const std::string& dir) {
-  StateCache c;
-  c.dir = dir;
+namespace {
+
+// cache.json of `dir` into `c`; returns the state count it gives.
+Expected<int> read_cache_meta(const std::string& dir, StateCache& c) {
   const fs::path root(dir);
   const std::string meta_path = (root / "cache.json").string();
   if (!fs::is_directory(root)) return make_error(dir, "no such cache folder");
@@ -574,8 +575,17 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
   const int n = parsed->states;
   c = std::move(parsed->cache);
   c.dir = dir;
+  return n;
+}
 
-  const std::string states_path = (root / "states.h5").string();
+// The per-state pose columns of states.h5 (they become StateCache::poses).
+struct PoseColumns {
+  std::vector<std::int32_t> ix, iz, rotation, horizon;
+  std::vector<float> floor_y;
+};
+
+// states.h5's tables of `n` states into `c`; its pose columns returned.
+Expected<PoseColumns> read_state_tables(const std::string& states_path, int n, StateCache& c) {
   auto file = File::open(states_path);
   if (!file) return file.error();
   auto format = file->attribute("format");
@@ -629,15 +639,24 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
     c.det_box = std::move(dbox).value();
     c.det_confidence = std::move(dconf).value();
   }
+  PoseColumns columns;
+  columns.ix = std::move(ix).value();
+  columns.iz = std::move(iz).value();
+  columns.rotation = std::move(rotation).value();
+  columns.horizon = std::move(horizon).value();
+  columns.floor_y = std::move(floor_y).value();
+  return columns;
+}
 
-  // Consistency: indices in range, CSR monotone, states in NavGraph order.
+// Consistency: indices in range, CSR monotone.
+Expected<bool> check_state_tables(const StateCache& c, int n, const std::string& states_path) {
   const int objects = static_cast<int>(c.objects.size());
   auto bad = [&](const std::string& what) { return make_error(states_path, what); };
   for (std::int32_t t : c.transitions) {
     if (t < 0 || t >= n) return bad("transitions: state index out of range");
   }
   auto check_csr = [&](const std::vector<std::int32_t>& offsets,
-                       const std::vector<std::int32_t>& values, const char* name) -> bool {
+                       const std::vector<std::int32_t>& values) -> bool {
     if (offsets.empty() || offsets.front() != 0 ||
         offsets.back() != static_cast<std::int32_t>(values.size()))
       return false;
@@ -647,33 +666,40 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
     for (std::int32_t o : values) {
       if (o < 0 || o >= objects) return false;
     }
-    (void)name;
     return true;
   };
-  if (!check_csr(c.ray_offsets, c.ray_objects, "ray"))
+  if (!check_csr(c.ray_offsets, c.ray_objects))
     return bad("visible_ray_offsets/objects: inconsistent");
-  if (c.render_size > 0 && !check_csr(c.pixel_offsets, c.pixel_objects, "pixel"))
+  if (c.render_size > 0 && !check_csr(c.pixel_offsets, c.pixel_objects))
     return bad("visible_pixel_offsets/objects: inconsistent");
   for (std::int16_t o : c.det_object) {
     if (o < -1 || o >= objects) return bad("detection_object: object index out of range");
   }
+  return true;
+}
+
+// The poses from their columns (states in NavGraph order, checked) and the
+// grid-position lookup.
+Expected<bool> index_poses(const PoseColumns& columns, int n, const std::string& states_path,
+                           StateCache& c) {
+  auto bad = [&](const std::string& what) { return make_error(states_path, what); };
   const int per_position = c.protocol.rotation_count() * c.protocol.horizon_count();
   if (n % per_position) return bad("state count is not a multiple of the states per position");
   c.poses.resize(n);
   int min_x = 1 << 30, min_z = 1 << 30, max_x = -(1 << 30), max_z = -(1 << 30);
   for (int s = 0; s < n; ++s) {
     AgentPose& p = c.poses[s];
-    p.ix = (*ix)[s];
-    p.iz = (*iz)[s];
-    p.rotation = (*rotation)[s];
-    p.horizon = (*horizon)[s];
-    p.floor_y = (*floor_y)[s];
+    p.ix = columns.ix[s];
+    p.iz = columns.iz[s];
+    p.rotation = columns.rotation[s];
+    p.horizon = columns.horizon[s];
+    p.floor_y = columns.floor_y[s];
     const int k = s % per_position;
     const int base = s - k;
     if (p.rotation != (k / c.protocol.horizon_count()) * c.protocol.rotate_step_deg ||
         p.horizon != c.protocol.horizon_min_deg +
                          (k % c.protocol.horizon_count()) * c.protocol.look_step_deg ||
-        (*ix)[s] != (*ix)[base] || (*iz)[s] != (*iz)[base])
+        columns.ix[s] != columns.ix[base] || columns.iz[s] != columns.iz[base])
       return bad("states are not in NavGraph order (corrupt cache)");
     min_x = std::min(min_x, p.ix), max_x = std::max(max_x, p.ix);
     min_z = std::min(min_z, p.iz), max_z = std::max(max_z, p.iz);
@@ -689,6 +715,22 @@ Expected<StateCache> read_state_cache(const std::string& dir) {
     if (cell >= 0) return bad("a grid position appears twice (corrupt cache)");
     cell = s;
   }
+  return true;
+}
+
+}  // namespace
+
+Expected<StateCache> read_state_cache(const std::string& dir) {
+  StateCache c;
+  c.dir = dir;
+  auto n = read_cache_meta(dir, c);
+  if (!n) return n.error();
+  const fs::path root(dir);
+  const std::string states_path = (root / "states.h5").string();
+  auto columns = read_state_tables(states_path, *n, c);
+  if (!columns) return columns.error();
+  if (auto checked = check_state_tables(c, *n, states_path); !checked) return checked.error();
+  if (auto indexed = index_poses(*columns, *n, states_path, c); !indexed) return indexed.error();
   if (!fs::exists(root / "graph.json"))
     return make_error((root / "graph.json").string(), "missing");
   return c;
