@@ -8,3 +8,11 @@ target_link_libraries(datnav_experiments
   PRIVATE datnav_warnings datnav_eval datnav_dat_config ZLIB::ZLIB)
 # The manifest records the version of the datnav that made it.
 target_compile_definitions(datnav_experiments PRIVATE DATNAV_VERSION="${PROJECT_VERSION}")
+
+# datnav_experiments_training: the training session of `datnav train`
+# (training_session.h): LibTorch builds only, since it runs datnav_dat's trainer.
+if(DATNAV_WITH_TORCH)
+  add_library(datnav_experiments_training src/training_session.cpp)
+  target_include_directories(datnav_experiments_training PUBLIC include)
+  target_link_libraries(datnav_experiments_training PUBLIC datnav_dat PRIVATE datnav_warnings datnav_eval)
+endif()

@@ -34,7 +34,7 @@ add_dependencies(datnav datnav-core)
 if(DATNAV_WITH_TORCH)
   add_executable(datnav-torch ${DATNAV_CLI_PER_BACKEND} cmd_encoder.cpp cmd_train.cpp
                               cmd_reproduce.cpp $<TARGET_OBJECTS:datnav_cli_shared>)
-  target_link_libraries(datnav-torch PRIVATE ${DATNAV_CLI_LIBS} datnav_dat)
+  target_link_libraries(datnav-torch PRIVATE ${DATNAV_CLI_LIBS} datnav_dat datnav_experiments_training)
   target_compile_definitions(datnav-torch PRIVATE ${DATNAV_CLI_DEFINITIONS} DATNAV_HAVE_TORCH=1)
   target_compile_definitions(datnav PRIVATE DATNAV_TORCH_VERSION="${DATNAV_TORCH_VERSION}")
   add_dependencies(datnav datnav-torch)
