@@ -1,7 +1,9 @@
 # datnav_experiments: the paper's experiments above eval and agent: the tables'
 # rows and budgets, the committed records of finished runs (results/), and
-# the reproduction of a table as a plan of datnav commands (reproduce.h).
-add_library(datnav_experiments src/tables.cpp src/records.cpp src/reproduce.cpp src/reproduce_plan.cpp)
+# the reproduction of a table as a plan of datnav commands (reproduce.h), and
+# the Slurm job arrays of a command (slurm.h).
+add_library(datnav_experiments src/tables.cpp src/records.cpp src/reproduce.cpp src/reproduce_plan.cpp
+                               src/slurm.cpp)
 target_include_directories(datnav_experiments PUBLIC include)
 target_link_libraries(datnav_experiments
   PUBLIC datnav_env nlohmann_json::nlohmann_json

@@ -70,6 +70,7 @@ target_link_libraries(bench_cache PRIVATE datnav_warnings datnav_sim datnav_scen
 # datnav_experiments: the tables' rows and the committed records of finished runs.
 datnav_add_test(test_tables experiments/test_tables.cpp datnav_experiments datnav_dat_config)
 datnav_add_test(test_records experiments/test_records.cpp datnav_experiments ZLIB::ZLIB)
+datnav_add_test(test_slurm experiments/test_slurm.cpp datnav_experiments)
 if(DATNAV_WITH_TORCH)
   datnav_add_test(test_training_session experiments/test_training_session.cpp datnav_experiments_training)
 endif()
