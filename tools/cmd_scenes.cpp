@@ -1,21 +1,17 @@
 // gen-scenes and scene-stats: the procedural scene library.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
 
 #include "commands.h"
-#include "datnav/base/worker_pool.h"
 #include "datnav/nav/world.h"
 #include "datnav/scenes/apartment_generator.h"
+#include "datnav/scenes/library.h"
 #include "datnav/scenes/room_generator.h"
 #include "datnav/scenes/sh3d_catalog.h"
 
@@ -36,69 +32,6 @@ struct GenArgs {
   std::string textures = "on";
   std::string doors = "opening", windows = "opening";
 };
-
-std::vector<std::string> split(const std::string& text, char sep) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, sep)) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-struct LibraryTypes {
-  std::vector<RoomType> rooms;
-  bool apartments = false;
-};
-
-Expected<LibraryTypes> parse_types(const std::string& text) {
-  LibraryTypes out;
-  for (const auto& name : split(text, ',')) {
-    if (name == scenes::kApartmentType) {
-      out.apartments = true;
-      continue;
-    }
-    const auto type = parse_room_type(name);
-    if (!type) {
-      return make_error("--types",
-                        "unknown room type \"" + name +
-                            "\" (expected kitchen, living_room, bedroom, bathroom or apartment)");
-    }
-    if (std::find(out.rooms.begin(), out.rooms.end(), *type) == out.rooms.end())
-      out.rooms.push_back(*type);
-  }
-  if (out.rooms.empty() && !out.apartments) return make_error("--types", "no room type given");
-  return out;
-}
-
-// "1-30", "3", "1,5,21-25"; floorplans run from 1 to `last`.
-Expected<std::vector<int>> parse_floorplans(const std::string& text, int last) {
-  std::vector<int> out;
-  for (const auto& item : split(text, ',')) {
-    const auto dash = item.find('-');
-    const std::string first = item.substr(0, dash);
-    const std::string second = dash == std::string::npos ? first : item.substr(dash + 1);
-    const auto digits = [](const std::string& t) {
-      return !t.empty() && t.size() < 6 &&
-             std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
-    };
-    if (!digits(first) || !digits(second)) {
-      return make_error("--floorplans", "\"" + item + "\" is not a number or a range like 1-30");
-    }
-    const int a = std::stoi(first), b = std::stoi(second);
-    if (a < 1 || b > last || a > b) {
-      return make_error("--floorplans", "\"" + item + "\" is out of range (floorplans are 1-" +
-                                            std::to_string(last) + ")");
-    }
-    for (int f = a; f <= b; ++f) {
-      if (std::find(out.begin(), out.end(), f) == out.end()) out.push_back(f);
-    }
-  }
-  if (out.empty()) return make_error("--floorplans", "no floorplan given");
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 void progress(std::size_t done, std::size_t total, const std::string& last, double seconds) {
   constexpr int kWidth = 30;
@@ -159,133 +92,51 @@ Runner add_gen_scenes(CLI::App& app) {
       ->capture_default_str();
   command->add_flag("--quiet", args->quiet, "No progress bar");
   return [args]() {
-    const auto types = parse_types(args->types);
+    const auto types = scenes::parse_library_types(args->types);
     if (!types) return fail(types.error().message);
     // Apartments alone number 1-89; with single rooms, floorplans are 1-30.
     const int last =
         types->rooms.empty() ? scenes::kApartmentFloorplans : scenes::kFloorplansPerType;
-    Expected<std::vector<int>> floorplans = std::vector<int>{};
+    scenes::LibraryConfig config;
+    config.out = args->out;
+    config.types = *types;
     if (!args->floorplans.empty()) {
-      floorplans = parse_floorplans(args->floorplans, last);
+      auto floorplans = scenes::parse_floorplans(args->floorplans, last);
       if (!floorplans) return fail(floorplans.error().message);
+      config.floorplans = std::move(floorplans).value();
     }
-    std::unique_ptr<scenes::AssetPack> pack;
-    if (args->pack == "builtin" ||
-        (args->pack == "auto" && scenes::sh3d_archives(args->assets).empty())) {
-      pack = scenes::make_builtin_pack();
-    } else {
-      auto sh3d = scenes::make_sh3d_pack(args->assets);
-      if (!sh3d) return fail(sh3d.error().message);
-      pack = std::move(sh3d).value();
-    }
-    std::error_code ec;
-    fs::create_directories(args->out, ec);
-    if (ec || !fs::is_directory(args->out)) {
-      return fail(args->out + ": cannot create the output folder" +
-                  (ec ? ": " + ec.message() : ""));
-    }
-    {
-      // An unwritable folder fails here, before any room is generated.
-      const fs::path probe = fs::path(args->out) / ".datnav-write-test";
-      std::ofstream test(probe);
-      if (!test) return fail(args->out + ": output folder is not writable");
-      test.close();
-      fs::remove(probe, ec);
-    }
-    auto every = [](int n) {
-      std::vector<int> all(static_cast<std::size_t>(n));
-      for (int f = 0; f < n; ++f) all[static_cast<std::size_t>(f)] = f + 1;
-      return all;
+    auto pack = scenes::open_asset_pack(args->pack, args->assets);
+    if (!pack) return fail(pack.error().message);
+    config.seed = args->seed;
+    config.textures = args->textures == "on";
+    config.doors = args->doors == "panel" ? scenes::DoorStyle::Panel : scenes::DoorStyle::Opening;
+    config.windows =
+        args->windows == "panel" ? scenes::WindowStyle::Panel : scenes::WindowStyle::Opening;
+    config.threads = args->jobs;
+    scenes::LibraryCallbacks callbacks;
+    callbacks.starting = [&](std::size_t total) {
+      std::cout << "generating " << total << (types->apartments ? " scenes" : " rooms")
+                << " with the " << (*pack)->name() << " asset pack into " << args->out << "\n";
     };
-    struct Job {
-      bool apartment = false;
-      scenes::GenerateConfig room;
-      scenes::ApartmentConfig flat;
-    };
-    std::vector<Job> jobs;
-    for (RoomType type : types->rooms) {
-      for (int floorplan : floorplans->empty() ? every(scenes::kFloorplansPerType) : *floorplans) {
-        Job j;
-        j.room.type = type;
-        j.room.floorplan = floorplan;
-        j.room.seed = args->seed;
-        j.room.textures = args->textures == "on";
-        j.room.doors =
-            args->doors == "panel" ? scenes::DoorStyle::Panel : scenes::DoorStyle::Opening;
-        j.room.windows =
-            args->windows == "panel" ? scenes::WindowStyle::Panel : scenes::WindowStyle::Opening;
-        jobs.push_back(j);
-      }
+    if (!args->quiet) {
+      callbacks.progress = [](const scenes::LibraryProgress& p) {
+        progress(p.done, p.total, p.last, p.seconds);
+      };
     }
-    if (types->apartments) {
-      for (int floorplan :
-           floorplans->empty() ? every(scenes::kApartmentFloorplans) : *floorplans) {
-        Job j;
-        j.apartment = true;
-        j.flat.floorplan = floorplan;
-        j.flat.seed = args->seed;
-        j.flat.textures = args->textures == "on";
-        jobs.push_back(j);
-      }
-    }
-    std::cout << "generating " << jobs.size() << (types->apartments ? " scenes" : " rooms")
-              << " with the " << pack->name() << " asset pack into " << args->out << "\n";
-    const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    };
-    WorkQueue queue(jobs.size());
-    std::atomic<bool> failed{false};
-    std::mutex mutex;
-    std::size_t done = 0, max_triangles = 0, sum_triangles = 0;
-    std::vector<std::string> errors;
-    auto worker = [&](int) {
-      while (!failed) {
-        const auto next = queue.next();
-        if (!next) break;
-        const std::size_t i = *next;
-        std::string name;
-        std::size_t triangles = 0;
-        Expected<std::string> written = std::string();
-        if (jobs[i].apartment) {
-          auto flat = scenes::generate_apartment(*pack, jobs[i].flat);
-          written = flat ? scenes::write_apartment(*flat, args->out)
-                         : Expected<std::string>(flat.error());
-          if (flat) name = flat->scene.name, triangles = flat->scene.triangle_count();
-        } else {
-          auto room = scenes::generate_room(*pack, jobs[i].room);
-          written =
-              room ? scenes::write_room(*room, args->out) : Expected<std::string>(room.error());
-          if (room) name = room->scene.name, triangles = room->scene.triangle_count();
-        }
-        std::lock_guard lock(mutex);
-        if (!written) {
-          errors.push_back(written.error().message);
-          failed = true;
-          continue;
-        }
-        max_triangles = std::max(max_triangles, triangles);
-        sum_triangles += triangles;
-        ++done;
-        if (!args->quiet) progress(done, jobs.size(), name, elapsed());
-      }
-    };
-    int threads =
-        args->jobs > 0 ? args->jobs : static_cast<int>(std::thread::hardware_concurrency());
-    threads = std::clamp(threads, 1, static_cast<int>(jobs.size()));
-    run_workers(threads, worker);
+    auto summary = scenes::generate_library(**pack, config, callbacks);
+    if (!summary) return fail(summary.error().message);
     if (!args->quiet) std::cerr << "\n";
+    const auto& errors = summary->errors;
     if (!errors.empty()) {
       for (std::size_t e = 1; e < errors.size(); ++e) std::cerr << "datnav: " << errors[e] << "\n";
       return fail(errors.front());
     }
-    std::cout << std::fixed << std::setprecision(1) << "wrote " << done
-              << (types->apartments ? " scenes in " : " rooms in ") << elapsed() << " s ("
-              << threads << " threads, pack " << pack->name()
+    std::cout << std::fixed << std::setprecision(1) << "wrote " << summary->written
+              << (types->apartments ? " scenes in " : " rooms in ") << summary->seconds << " s ("
+              << summary->threads << " threads, pack " << (*pack)->name()
               << (types->apartments ? "); triangles per scene: mean "
                                     : "); triangles per room: mean ")
-              << sum_triangles / std::max<std::size_t>(done, 1) << ", max " << max_triangles
-              << "\n";
+              << summary->mean_triangles << ", max " << summary->max_triangles << "\n";
     return 0;
   };
 }

@@ -10,3 +10,4 @@ target_link_libraries(test_apartment_generator PRIVATE nlohmann_json::nlohmann_j
 add_test(NAME scenes_cli_end_to_end
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/scenes/test_scenes_cli.sh)
+datnav_add_test(test_library scenes/test_library.cpp)
