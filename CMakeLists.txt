@@ -49,6 +49,7 @@ add_subdirectory(sim)
 add_subdirectory(scenes)
 add_subdirectory(agent)
 add_subdirectory(eval)
+add_subdirectory(pictures)  # trajectory figures and episode videos
 add_subdirectory(experiments)  # the paper's tables as experiments: rows, budgets, records
 add_subdirectory(tools)
 add_subdirectory(python)  # the datnav Python module (pybind11; docs/python.md)

@@ -1,6 +1,6 @@
-# datnav_eval: episodes, runner, metrics, tables, trajectory pictures and videos.
+# datnav_eval: episodes, runner, metrics, the offline export, detector evaluation.
 add_library(datnav_eval src/episodes.cpp src/runner.cpp src/metrics.cpp src/offline.cpp
-                        src/trajectory_figure.cpp src/episode_video.cpp src/detector_eval.cpp)
+                        src/detector_eval.cpp)
 target_include_directories(datnav_eval PUBLIC include)
 target_link_libraries(datnav_eval
   PUBLIC datnav_env datnav_agent

@@ -56,6 +56,7 @@ add_test(NAME cli_scene_regions COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_
 
 include(scenes/scenes_tests.cmake OPTIONAL)
 include(eval/eval_tests.cmake)
+include(pictures/tests.cmake)
 include(fuzz/fuzz_tests.cmake)
 include(${PROJECT_SOURCE_DIR}/python/tests/python_tests.cmake)  # pytest of the Python module
 

@@ -7,11 +7,11 @@
 # main.cpp, cmd_misc.cpp and cmd_cache.cpp differ between them
 # (DATNAV_HAVE_TORCH), the rest is compiled once.
 set(DATNAV_CLI_SHARED common.cpp cmd_scene.cpp cmd_eval.cpp cmd_submit.cpp
-                      cmd_show.cpp  # show, video (datnav_eval's figures and videos)
+                      cmd_show.cpp  # show, video (datnav_pictures' figures and videos)
                       cmd_render.cpp  # render, topdown, egl-info
                       cmd_scenes.cpp)  # gen-scenes, scene-stats
 set(DATNAV_CLI_PER_BACKEND main.cpp cmd_misc.cpp cmd_cache.cpp)
-set(DATNAV_CLI_LIBS datnav_warnings datnav_env datnav_scenes datnav_eval datnav_experiments CLI11::CLI11
+set(DATNAV_CLI_LIBS datnav_warnings datnav_env datnav_scenes datnav_eval datnav_pictures datnav_experiments CLI11::CLI11
                     nlohmann_json::nlohmann_json opencv_core opencv_imgproc)
 set(DATNAV_CLI_DEFINITIONS DATNAV_VERSION="${PROJECT_VERSION}" DATNAV_HAVE_RENDER_COMMANDS=1
                            DATNAV_HAVE_SCENE_COMMANDS=1

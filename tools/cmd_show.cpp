@@ -1,5 +1,5 @@
 // show and video: pictures and videos of episodes from result records
-// (eval/include/datnav/eval/trajectory_figure.h, episode_video.h).
+// (pictures/include/datnav/pictures/trajectory_figure.h, episode_video.h).
 #include <unistd.h>
 
 #include <cstdlib>
@@ -13,10 +13,10 @@
 #include "commands.h"
 #include "common.h"
 #include "datnav/base/file_io.h"
-#include "datnav/eval/episode_video.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/metrics.h"
-#include "datnav/eval/trajectory_figure.h"
+#include "datnav/pictures/episode_video.h"
+#include "datnav/pictures/trajectory_figure.h"
 
 namespace datnav::cli {
 namespace {

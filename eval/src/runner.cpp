@@ -15,6 +15,7 @@
 #include <set>
 
 #include "datnav/agent/agent.h"
+#include "datnav/agent/shortest_path_planner.h"
 #include "datnav/base/categories.h"
 #include "datnav/base/file_io.h"
 #include "datnav/base/hash.h"
@@ -24,7 +25,6 @@
 #include "datnav/env/task.h"
 #include "datnav/eval/offline.h"
 #include "datnav/render/egl_context.h"
-#include "planner.h"
 
 namespace datnav {
 namespace {

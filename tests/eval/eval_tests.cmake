@@ -13,10 +13,6 @@ add_test(NAME offline_export_python
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav>
                  bash ${CMAKE_CURRENT_SOURCE_DIR}/eval/check_offline_export.sh ${CMAKE_CURRENT_SOURCE_DIR}/eval)
 set_tests_properties(offline_export_python PROPERTIES TIMEOUT 600)
-# Trajectory figures and episode videos (datnav show / video), on the hand room.
-datnav_add_test(test_trajectory_figure eval/test_trajectory_figure.cpp datnav_eval opencv_imgcodecs)
-datnav_add_test(test_episode_video eval/test_episode_video.cpp datnav_eval opencv_imgcodecs
-                opencv_videoio)
 # datnav show / video end to end, with every bad-input path.
 add_test(NAME cli_show_video
          COMMAND ${CMAKE_COMMAND} -E env DATNAV=$<TARGET_FILE:datnav> bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_show.sh)

@@ -2,7 +2,7 @@
 // position's pixel follows from the map geometry: path pixels and phase
 // colours at known coordinates, markers, the record checks, the comparison
 // and the picking rules.
-#include "datnav/eval/trajectory_figure.h"
+#include "datnav/pictures/trajectory_figure.h"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "hand_room.h"
 #include "datnav/nav/world.h"
+#include "hand_room.h"
 
 namespace datnav {
 namespace {

@@ -1,5 +1,5 @@
-// Internal to datnav_eval: the ground-truth planner handed to privileged
-// agents (the oracle), in eval's episodes and in videos alike.
+// The ground-truth planner handed to privileged agents (the oracle), in
+// eval's episodes and in the pictures' videos alike.
 #pragma once
 
 #include <vector>

@@ -1,7 +1,7 @@
 // Episode videos on the hand room: the MP4 read back with OpenCV (frame
 // count, size, codec), the PNG frames, the live oracle, and failures that
 // leave no file behind.
-#include "datnav/eval/episode_video.h"
+#include "datnav/pictures/episode_video.h"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "hand_room.h"
 #include "datnav/nav/world.h"
+#include "hand_room.h"
 
 namespace datnav {
 namespace {

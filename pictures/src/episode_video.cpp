@@ -1,4 +1,4 @@
-#include "datnav/eval/episode_video.h"
+#include "datnav/pictures/episode_video.h"
 
 #include <unistd.h>
 
@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
+#include "datnav/agent/shortest_path_planner.h"
 #include "datnav/base/categories.h"
 #include "datnav/base/file_io.h"
 #include "datnav/base/image_codec.h"
 #include "datnav/env/environment.h"
 #include "datnav/env/task.h"
 #include "figure_drawing.h"
-#include "planner.h"
 
 namespace datnav {
 namespace {

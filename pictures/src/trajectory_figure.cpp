@@ -1,4 +1,4 @@
-#include "datnav/eval/trajectory_figure.h"
+#include "datnav/pictures/trajectory_figure.h"
 
 #include <algorithm>
 #include <cmath>

@@ -14,8 +14,8 @@
 #include "datnav/base/expected.h"
 #include "datnav/eval/episodes.h"
 #include "datnav/eval/runner.h"
-#include "datnav/eval/trajectory_figure.h"
 #include "datnav/nav/world.h"
+#include "datnav/pictures/trajectory_figure.h"
 
 namespace datnav {
 

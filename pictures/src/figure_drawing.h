@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "datnav/base/categories.h"
-#include "datnav/eval/trajectory_figure.h"
+#include "datnav/pictures/trajectory_figure.h"
 #include "datnav/render/detector.h"
 
 namespace datnav::figure {
