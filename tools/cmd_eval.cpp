@@ -124,7 +124,7 @@ Runner add_eval(CLI::App& app) {
     if (!parsed) return fail(parsed.error().message);
     config->shard_index = parsed->first;
     config->shard_count = parsed->second;
-    config->environment.render_config.height = config->environment.render_config.width;
+    config->environment.render_config.set_image_size(config->environment.render_config.width);
     config->follow_agent_image_size = command->count("--size") == 0;
     config->follow_agent_detector = command->count("--detector") == 0;
     config->render = !*no_render;

@@ -115,7 +115,7 @@ Runner add_render(CLI::App& app) {
     auto pose = parse_pose(**world, args->pose);
     if (!pose) return fail(pose.error().message);
     RenderConfig config;
-    config.width = config.height = args->size;
+    config.set_image_size(args->size);
     config.egl.device = args->device;
     config.cull_back_faces = args->cull_back_faces;
     auto renderer = Renderer::create(*(*world)->scene, config);
@@ -186,7 +186,7 @@ Runner add_topdown(CLI::App& app) {
     if (!world) return fail(world.error().message);
     const World& w = **world;
     RenderConfig config;
-    config.width = config.height = 16;
+    config.set_image_size(16);
     config.egl.device = args->device;
     auto renderer = Renderer::create(*w.scene, config);
     if (!renderer) return fail(renderer.error().message);

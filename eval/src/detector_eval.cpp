@@ -153,7 +153,7 @@ Expected<std::vector<DetectionFigures>> evaluate_detectors(
                                   std::string(targets->name));
     targets = &scene.targets();
     RenderConfig rc;
-    rc.width = rc.height = config.render_size;
+    rc.set_image_size(config.render_size);
     auto renderer = Renderer::create(scene, rc);
     if (!renderer) return make_error(path, renderer.error().message);
     std::vector<Detector> rule;

@@ -474,7 +474,7 @@ void Workers::work() {
   std::map<std::string, std::vector<int>> distances;  // per category of the loaded scene
   EnvironmentConfig env_config = config_.environment;
   env_config.render = config_.render;
-  env_config.render_config.width = env_config.render_config.height = image_side_;
+  env_config.render_config.set_image_size(image_side_);
   env_config.detector.seed = config_.seed;
   // A cache with the agent's encoder features serves them instead of images.
   if (cached) env_config.cached_features_spec = agent->image_features_spec();

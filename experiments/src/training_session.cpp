@@ -42,8 +42,7 @@ Expected<std::string> complete_config(TrainingSession& session) {
   const std::string encoder_spec =
       config.image_encoder.empty() ? variant->image_encoder : config.image_encoder;
   config.environment.render = true;
-  config.environment.render_config.width = session.size;
-  config.environment.render_config.height = session.size;
+  config.environment.render_config.set_image_size(session.size);
   config.environment.render_config.egl.device = session.device;
   config.environment.render_config.cull_back_faces = session.cull_back_faces;
   config.environment.detector.seed = config.seed;

@@ -214,7 +214,7 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
   int render_size = config.render_size > 0 ? config.render_size : config.size;
   if (source.agent && source.agent->image_size() > 0) render_size = source.agent->image_size();
   EnvironmentConfig env_config;
-  env_config.render_config.width = env_config.render_config.height = render_size;
+  env_config.render_config.set_image_size(render_size);
   env_config.render_config.egl.device = config.device;
   env_config.detector.seed = spec.seed;
   auto detector = parse_detector_spec(config.detector);

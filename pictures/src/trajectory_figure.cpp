@@ -456,7 +456,7 @@ int first_differing_step(const EpisodeRecord& a, const EpisodeRecord& b) {
 Expected<BaseMap> render_base_map(const World& world, float pixels_per_metre,
                                   const std::string& device) {
   RenderConfig config;
-  config.width = config.height = 16;
+  config.set_image_size(16);
   config.egl.device = device;
   auto renderer = Renderer::create(*world.scene, config);
   if (!renderer) return renderer.error();
@@ -503,7 +503,7 @@ Expected<std::vector<Picture>> detector_views(const World& world, const std::str
   auto path = episode_path(world, record, where);
   if (!path) return path.error();
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = render_size;
+  config.render_config.set_image_size(render_size);
   config.render_config.egl.device = style.device;
   config.detector.seed = record.seed;
   apply_detector_spec(*spec, config);
@@ -604,7 +604,7 @@ Expected<TrajectoryFigure> draw_comparison(const World& world, const BaseMap& ma
     caption.push_back("first differing step " + std::to_string(k) + ": A " + action_at(a) + ", B " +
                       action_at(b) + "; frames: each agent's view after it");
     RenderConfig config;
-    config.width = config.height = style.view_size;
+    config.set_image_size(style.view_size);
     config.egl.device = style.device;
     auto renderer = Renderer::create(*world.scene, config);
     if (!renderer) return renderer.error();

@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
   }
   const std::string path = argv[1];
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = std::stoi(argv[2]);
+  config.render_config.set_image_size(std::stoi(argv[2]));
   config.render = std::stoi(argv[3]) != 0;
   const long steps = std::stol(argv[4]);
   const bool cached = std::filesystem::exists(std::filesystem::path(path) / "cache.json");

@@ -115,7 +115,7 @@ class EnvCore {
     config.render = spec_.render;
     config.depth = spec_.depth;
     config.instance_to_agent = spec_.instance;
-    config.render_config.width = config.render_config.height = spec_.size;
+    config.render_config.set_image_size(spec_.size);
     config.render_config.egl.device = spec_.device;
     config.render_config.cull_back_faces = spec_.cull_back_faces;
     config.detector.seed = spec_.seed;

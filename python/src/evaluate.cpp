@@ -213,8 +213,7 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
   config.environment.render_config.egl.device = device;
   config.environment.render_config.cull_back_faces = cull_back_faces;
   config.follow_agent_image_size = size.is_none();
-  config.environment.render_config.width = config.environment.render_config.height =
-      size.is_none() ? 300 : size.cast<int>();
+  config.environment.render_config.set_image_size(size.is_none() ? 300 : size.cast<int>());
   // `scenes` is a scene library, or a state cache (folders with cache.json).
   bool scenes_is_cache = false;
   if (cache.empty()) {

@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   const int size = std::stoi(argv[2]);
   const std::uint64_t seed = std::stoull(argv[3]);
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = size;
+  config.render_config.set_image_size(size);
   config.detector.seed = seed;
   const bool cached = std::filesystem::exists(std::filesystem::path(path) / "cache.json");
   auto env = cached ? open_cached_environment(path, config)

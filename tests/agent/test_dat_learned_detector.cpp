@@ -9,13 +9,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "test_files.h"
 #include "datnav/env/cached_environment.h"
 #include "datnav/env/environment.h"
 #include "datnav/env/state_cache.h"
 #include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
 #include "detector_net.h"
+#include "test_files.h"
 #include "tiny_rooms.h"
 
 namespace datnav::dat {
@@ -79,7 +79,7 @@ std::pair<Detections, std::vector<float>> rows_on(const std::string& file,
   auto detector = make_learned_detector(file, ai2thor_target_set());
   EXPECT_TRUE(detector) << (detector ? "" : detector.error().message);
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   auto env = open_live_environment(scene, WorldOptions{}, config);
   EXPECT_TRUE(env);
   (*env)->reset((*env)->state_pose(0), 0, 0);
@@ -146,7 +146,7 @@ TEST(LearnedDetector, RowsOnARealRenderDifferFromTheOraclesAndCarryAppearance) {
   ASSERT_TRUE(write_untrained_detector(file, tiny_config()));
   register_pixel_detector_factory(make_learned_detector);
   EnvironmentConfig learned, oracle;
-  learned.render_config.width = learned.render_config.height = 64;
+  learned.render_config.set_image_size(64);
   oracle.render_config = learned.render_config;
   apply_detector_spec(*parse_detector_spec("learned:" + file), learned);
   auto le = open_live_environment(set.val[0], WorldOptions{}, learned);
@@ -193,7 +193,7 @@ TEST(LearnedDetector, ACacheServesTheLiveRows) {
   ASSERT_TRUE(write_state_cache(**world, plain_dir, {"plain", "", "", 0}, cache_config));
 
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   apply_detector_spec(*parse_detector_spec("learned:" + file), config);
   auto live = open_live_environment(set.val[0], WorldOptions{}, config);
   auto cached = open_cached_environment(cache_dir, config);

@@ -6,10 +6,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "hand_room.h"
-#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"
+#include "hand_room.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {
@@ -22,8 +22,7 @@ namespace fs = std::filesystem;
 EnvironmentConfig hand_env_config() {
   EnvironmentConfig config;
   config.render = true;
-  config.render_config.width = 48;
-  config.render_config.height = 48;
+  config.render_config.set_image_size(48);
   config.detector.seed = 3;
   return config;
 }

@@ -84,7 +84,7 @@ BENCHMARK(BM_CachedStepBlind);
 
 void BM_CachedStepDetectionsNoisy(benchmark::State& state) {
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   config.detector.box_jitter = 0.05f;
   config.detector.confidence_noise = 0.05f;
   config.detector.miss_rate = 0.1f;
@@ -97,7 +97,7 @@ BENCHMARK(BM_CachedStepDetectionsNoisy);
 
 void BM_CachedStepWithImages(benchmark::State& state) {
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   auto env = open_cached_environment(cache_dir(true), config);
   if (!env) std::abort();
   run_steps(state, **env);
@@ -110,7 +110,7 @@ BENCHMARK(BM_CachedStepWithImages);
 // counters give the time to open the eight and the heap each one adds.
 void open_eight(benchmark::State& state, bool shared) {
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   auto read = read_state_cache(cache_dir(false));
   if (!read) std::abort();
   auto cache = std::make_shared<const StateCache>(std::move(read).value());
@@ -145,7 +145,7 @@ BENCHMARK(BM_OpenEightEnvironmentsShared);
 // measured region both ways; the counter is the heap each environment adds.
 void open_eight_live(benchmark::State& state, bool shared) {
   EnvironmentConfig config;
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   config.render_config.egl.device = "cpu";
   double heap = 0;
   for (auto _ : state) {

@@ -190,7 +190,7 @@ Renderer& renderer_for(const Scene& scene, int size, int thread, bool time_stage
   auto& slot = cache[{&scene, size, time_stages, face_culling}];
   if (!slot) {
     RenderConfig config;
-    config.width = config.height = size;
+    config.set_image_size(size);
     config.time_stages = time_stages;
     config.cull_back_faces = face_culling;
     auto made = Renderer::create(scene, config);

@@ -101,8 +101,7 @@ void BM_RenderingRun(benchmark::State& state) {
   config.max_steps = env_int("DATNAV_BENCH_STEPS", 50);
   config.render = true;
   config.progress = nullptr;
-  config.environment.render_config.width = config.environment.render_config.height =
-      env_int("DATNAV_BENCH_SIZE", 128);
+  config.environment.render_config.set_image_size(env_int("DATNAV_BENCH_SIZE", 128));
   double cpu = 0;
   RunSummary last;
   for (auto _ : state) {

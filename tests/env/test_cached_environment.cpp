@@ -20,7 +20,7 @@ constexpr int kSize = 48;
 EnvironmentConfig noisy_config(bool render) {
   EnvironmentConfig c;
   c.render = render;
-  c.render_config.width = c.render_config.height = kSize;
+  c.render_config.set_image_size(kSize);
   c.render_config.egl.device = "cpu";
   // Every kind of detector noise, so the seeded re-application is exercised.
   c.detector.box_jitter = 0.1f;
@@ -168,7 +168,7 @@ TEST_F(CachedEnvironmentTest, GoalsAndDistancesMatchTheLiveWorld) {
 
 TEST_F(CachedEnvironmentTest, RefusesWhatItCannotServe) {
   EnvironmentConfig config = noisy_config(true);
-  config.render_config.width = config.render_config.height = 64;
+  config.render_config.set_image_size(64);
   auto size = open_cached_environment(cache_dir(), config);
   ASSERT_FALSE(size.ok());
   EXPECT_NE(size.error().message.find("48 x 48"), std::string::npos) << size.error().message;

@@ -93,7 +93,7 @@ TEST_F(StateCacheTest, VisibilityMatchesTheOracleAndTheRenderer) {
   const StateCache c = read();
   auto renderer = Renderer::create(*world_->scene, [] {
     RenderConfig rc;
-    rc.width = rc.height = kSize;
+    rc.set_image_size(kSize);
     rc.egl.device = "cpu";
     return rc;
   }());
@@ -302,7 +302,7 @@ TEST_F(StateCacheTest, AnApartmentsCacheHasRobothorsRowsWithTheSameTablesPerCate
   }
   // The cached environment serves 13 rows and RoboTHOR's names.
   EnvironmentConfig ec;
-  ec.render_config.width = ec.render_config.height = kSize;
+  ec.render_config.set_image_size(kSize);
   auto env = make_cached_environment(robo, ec);
   ASSERT_TRUE(env.ok()) << env.error().message;
   EXPECT_EQ((*env)->target_set().name, "robothor");
@@ -396,7 +396,7 @@ TEST_F(StateCacheTest, FeaturesAreStoredPerStateInOrder) {
   ASSERT_TRUE(rows.ok()) << rows.error().message;
   ASSERT_EQ(rows->size(), std::size_t(c.state_count()) * 2);
   RenderConfig rc;
-  rc.width = rc.height = 16;
+  rc.set_image_size(16);
   rc.egl.device = "cpu";
   auto renderer = Renderer::create(*world_->scene, rc);
   ASSERT_TRUE(renderer.ok());
@@ -410,7 +410,7 @@ TEST_F(StateCacheTest, FeaturesAreStoredPerStateInOrder) {
   // The cached environment serves the rows as Observation::features when the
   // run asks for this spec (and reads no image), and not for another spec.
   EnvironmentConfig ec;
-  ec.render_config.width = ec.render_config.height = 16;
+  ec.render_config.set_image_size(16);
   ec.cached_features_spec = "test:sum";
   auto env = make_cached_environment(c, ec);
   ASSERT_TRUE(env.ok()) << env.error().message;

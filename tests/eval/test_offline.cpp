@@ -7,9 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "test_files.h"
 #include "datnav/eval/runner.h"
 #include "eval_fixture.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {
@@ -77,7 +77,7 @@ class OfflineCache : public ::testing::Test {
     c.workers = 2;
     c.seed = 9;
     c.render = render;
-    c.environment.render_config.width = c.environment.render_config.height = kSize;
+    c.environment.render_config.set_image_size(kSize);
     c.environment.render_config.egl.device = "cpu";
     c.environment.detector.box_jitter = 0.05f;
     c.environment.detector.confidence_noise = 0.1f;
@@ -174,7 +174,7 @@ TEST_F(OfflineCache, DiscoveryRestartAndErrors) {
   EXPECT_NE(valid.error().message.find("living_room_24"), std::string::npos);
   // A run with another render size than the cache's is refused before it starts.
   auto c = run("random", true, true, "wrong_size.jsonl");
-  c.environment.render_config.width = c.environment.render_config.height = 64;
+  c.environment.render_config.set_image_size(64);
   auto wrong = run_evaluation(c);
   ASSERT_FALSE(wrong.ok());
   EXPECT_NE(wrong.error().message.find("--size"), std::string::npos) << wrong.error().message;

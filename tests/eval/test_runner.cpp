@@ -58,7 +58,7 @@ class Runner : public ::testing::Test {
     c.out = (*dir_ / out).string();
     c.workers = workers;
     c.seed = 5;
-    c.environment.render_config.width = c.environment.render_config.height = 64;
+    c.environment.render_config.set_image_size(64);
     std::filesystem::remove(c.out);
     return c;
   }

@@ -97,7 +97,7 @@ TEST(Detector, ConfidenceGrowsWithVisibleArea) {
   for (float z : {3.0f, 2.0f, 1.2f}) {
     const Scene scene = testing::make_box_scene({0, 1.5f, z}, {0.3f, 0.3f, 0.3f});
     RenderConfig rc;
-    rc.width = rc.height = 100;
+    rc.set_image_size(100);
     DATNAV_RENDERER(r, scene, rc);
     const Detections d = Detector(scene, config).detect(r.render(AgentPose{}, ProtocolConfig{}), 0);
     const Detection& bowl = d[row("Bowl")];

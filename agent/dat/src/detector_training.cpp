@@ -108,7 +108,7 @@ Expected<Dataset> render_dataset(const std::vector<std::string>& scenes, int tot
                                   " target set; the detector is trained for " +
                                   std::string(targets.name) + " (--target-set)");
     RenderConfig rc;
-    rc.width = rc.height = c.render_size;
+    rc.set_image_size(c.render_size);
     auto renderer = Renderer::create(*(*world)->scene, rc);
     if (!renderer) return make_error(path, renderer.error().message);
     const int states = (*world)->graph.state_count();

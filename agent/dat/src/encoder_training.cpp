@@ -80,7 +80,7 @@ Expected<Dataset> render_dataset(const std::vector<std::string>& scenes, int tot
     auto world = open_world(scenes[static_cast<std::size_t>(s)]);
     if (!world) return world.error();
     RenderConfig rc;
-    rc.width = rc.height = c.render_size;
+    rc.set_image_size(c.render_size);
     auto renderer = Renderer::create(*(*world)->scene, rc);
     if (!renderer) return make_error(scenes[static_cast<std::size_t>(s)], renderer.error().message);
     const int states = (*world)->graph.state_count();

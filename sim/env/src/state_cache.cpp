@@ -181,7 +181,7 @@ Expected<bool> write_state_cache_files(const World& world, const std::string& di
   std::optional<Renderer> renderer;
   if (config.render_size > 0) {
     RenderConfig rc;
-    rc.width = rc.height = config.render_size;
+    rc.set_image_size(config.render_size);
     rc.egl = config.egl;
     rc.cull_back_faces = config.cull_back_faces;
     auto created = Renderer::create(scene, rc);

@@ -36,6 +36,9 @@ enum Sensor : unsigned {
 struct RenderConfig {
   int width = 300;   // pixels
   int height = 300;  // pixels
+  // The agent's images are square: the image size is their side, in pixels
+  // (the --size / --render-size / image_size of the commands and configs).
+  void set_image_size(int side_px) { width = height = side_px; }
   float near_m = 0.02f;
   float far_m = 40.0f;
   bool cull = true;  // skip objects and architecture pieces outside the view frustum
