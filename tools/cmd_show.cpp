@@ -80,6 +80,116 @@ struct LoadedScene {
 
 }  // namespace
 
+namespace {
+
+// The flags of `datnav show`.
+struct ShowArgs {
+  std::string results, scenes, episode, compare, out, pick = "failures", seen = "detector";
+  std::string device = "auto", detector;
+  int render_size = 300;
+  int episodes = 0;
+  int columns = 0;
+  std::uint64_t seed = 0;
+  float pixels_per_metre = 0;
+};
+
+int run_show(ShowArgs& args) {
+  if (!args.detector.empty() && args.episode.empty())
+    return fail("show: --detector needs --episode ID");
+  if (!args.detector.empty() && !args.compare.empty())
+    return fail("show: --detector and --compare do not go together");
+  if (args.episode.empty() && args.episodes == 0)
+    return fail("show: give --episode ID or --episodes N");
+  if (!args.compare.empty() && args.episode.empty())
+    return fail("show: --compare needs --episode ID");
+  auto pick = parse_episode_pick(args.pick);
+  if (!pick) return fail(pick.error().message);
+  auto seen = parse_seen(args.seen);
+  if (!seen) return fail(seen.error().message);
+  if (auto ok = check_output_file(args.out); !ok) return fail(ok.error().message);
+  auto records = read_results({args.results});
+  if (!records) return fail(records.error().message);
+  auto folders = scene_folders(args.scenes);
+  if (!folders) return fail(folders.error().message);
+  FigureStyle style;
+  style.seen = *seen;
+  style.device = args.device;
+  style.pixels_per_metre =
+      args.pixels_per_metre > 0 ? args.pixels_per_metre : (args.episodes > 0 ? 50 : 100);
+  std::map<std::string, LoadedScene> loaded;
+  std::string scene_path;  // of the last scene loaded
+  auto scene_of = [&](const EpisodeRecord& r) -> Expected<LoadedScene*> {
+    if (auto it = loaded.find(r.scene_id); it != loaded.end()) return &it->second;
+    auto folder = scene_folder_of(*folders, args.scenes, r.scene_id, args.results);
+    if (!folder) return folder.error();
+    scene_path = *folder;
+    auto world = open_world(*folder);
+    if (!world) return world.error();
+    auto map = render_base_map(**world, style.pixels_per_metre, style.device);
+    if (!map) return map.error();
+    LoadedScene& s = loaded[r.scene_id];
+    s.world = std::move(world).value();
+    s.map = std::move(map).value();
+    return &s;
+  };
+
+  Picture picture;
+  if (!args.episode.empty()) {
+    auto record = find_record(*records, args.episode, args.results);
+    if (!record) return fail(record.error().message);
+    auto scene = scene_of(**record);
+    if (!scene) return fail(scene.error().message);
+    if (!args.compare.empty()) {
+      auto others = read_results({args.compare});
+      if (!others) return fail(others.error().message);
+      auto other = find_record(*others, args.episode, args.compare);
+      if (!other) return fail(other.error().message);
+      auto figure = draw_comparison(*(*scene)->world, (*scene)->map, **record, **other, style,
+                                    args.results, args.compare);
+      if (!figure) return fail(figure.error().message);
+      const int k = first_differing_step(**record, **other);
+      std::cout << "episode " << args.episode << ": "
+                << (k ? "first differing step " + std::to_string(k)
+                      : std::string("the same actions"))
+                << "\n";
+      picture = std::move(figure->picture);
+    } else {
+      std::vector<Picture> views;
+      if (!args.detector.empty()) {
+        auto seen_views = detector_views(*(*scene)->world, scene_path, **record, args.detector,
+                                         args.render_size, style, args.results);
+        if (!seen_views) return fail(seen_views.error().message);
+        views = std::move(seen_views).value();
+      }
+      auto figure =
+          draw_trajectory(*(*scene)->world, (*scene)->map, **record, style, args.results, views);
+      if (!figure) return fail(figure.error().message);
+      picture = std::move(figure->picture);
+    }
+  } else {
+    const auto chosen = pick_episodes(*records, *pick, args.episodes, args.seed);
+    if (chosen.empty())
+      return fail(args.results + ": no episode matches --pick " + args.pick + " (" +
+                  std::to_string(records->size()) + " episodes in the file)");
+    style.legend = false;
+    std::vector<Picture> tiles;
+    for (const EpisodeRecord* r : chosen) {
+      auto scene = scene_of(*r);
+      if (!scene) return fail(scene.error().message);
+      auto figure = draw_trajectory(*(*scene)->world, (*scene)->map, *r, style, args.results);
+      if (!figure) return fail(figure.error().message);
+      tiles.push_back(std::move(figure->picture));
+    }
+    picture = contact_sheet(tiles, args.columns, true, style.pixels_per_metre);
+    std::cout << chosen.size() << " episodes (" << args.pick << ")\n";
+  }
+  if (auto ok = write_picture_png(args.out, picture); !ok) return fail(ok.error().message);
+  std::cout << "wrote " << args.out << " (" << picture.width << "x" << picture.height << " px)\n";
+  return 0;
+}
+
+}  // namespace
+
 Runner add_show(CLI::App& app) {
   auto* command = app.add_subcommand(
       "show",
@@ -87,16 +197,7 @@ Runner add_show(CLI::App& app) {
       "coloured search / navigate, start, target instances, goal positions, first sights, "
       "collisions, legend and caption; --episodes N for a contact sheet, --compare for two "
       "agents on one episode");
-  struct Args {
-    std::string results, scenes, episode, compare, out, pick = "failures", seen = "detector";
-    std::string device = "auto", detector;
-    int render_size = 300;
-    int episodes = 0;
-    int columns = 0;
-    std::uint64_t seed = 0;
-    float pixels_per_metre = 0;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<ShowArgs>();
   command->add_option("RESULTS", args->results, "Result records (.jsonl) of datnav eval")
       ->required();
   command->add_option("--scenes", args->scenes, "The scene library the records were made on")
@@ -138,102 +239,94 @@ Runner add_show(CLI::App& app) {
                    "With --detector: the side the eval run rendered at, pixels")
       ->check(CLI::Range(16, 2048))
       ->capture_default_str();
-  return [args]() {
-    if (!args->detector.empty() && args->episode.empty())
-      return fail("show: --detector needs --episode ID");
-    if (!args->detector.empty() && !args->compare.empty())
-      return fail("show: --detector and --compare do not go together");
-    if (args->episode.empty() && args->episodes == 0)
-      return fail("show: give --episode ID or --episodes N");
-    if (!args->compare.empty() && args->episode.empty())
-      return fail("show: --compare needs --episode ID");
-    auto pick = parse_episode_pick(args->pick);
-    if (!pick) return fail(pick.error().message);
-    auto seen = parse_seen(args->seen);
-    if (!seen) return fail(seen.error().message);
-    if (auto ok = check_output_file(args->out); !ok) return fail(ok.error().message);
-    auto records = read_results({args->results});
-    if (!records) return fail(records.error().message);
-    auto folders = scene_folders(args->scenes);
-    if (!folders) return fail(folders.error().message);
-    FigureStyle style;
-    style.seen = *seen;
-    style.device = args->device;
-    style.pixels_per_metre =
-        args->pixels_per_metre > 0 ? args->pixels_per_metre : (args->episodes > 0 ? 50 : 100);
-    std::map<std::string, LoadedScene> loaded;
-    std::string scene_path;  // of the last scene loaded
-    auto scene_of = [&](const EpisodeRecord& r) -> Expected<LoadedScene*> {
-      if (auto it = loaded.find(r.scene_id); it != loaded.end()) return &it->second;
-      auto folder = scene_folder_of(*folders, args->scenes, r.scene_id, args->results);
-      if (!folder) return folder.error();
-      scene_path = *folder;
-      auto world = open_world(*folder);
-      if (!world) return world.error();
-      auto map = render_base_map(**world, style.pixels_per_metre, style.device);
-      if (!map) return map.error();
-      LoadedScene& s = loaded[r.scene_id];
-      s.world = std::move(world).value();
-      s.map = std::move(map).value();
-      return &s;
-    };
-
-    Picture picture;
-    if (!args->episode.empty()) {
-      auto record = find_record(*records, args->episode, args->results);
-      if (!record) return fail(record.error().message);
-      auto scene = scene_of(**record);
-      if (!scene) return fail(scene.error().message);
-      if (!args->compare.empty()) {
-        auto others = read_results({args->compare});
-        if (!others) return fail(others.error().message);
-        auto other = find_record(*others, args->episode, args->compare);
-        if (!other) return fail(other.error().message);
-        auto figure = draw_comparison(*(*scene)->world, (*scene)->map, **record, **other, style,
-                                      args->results, args->compare);
-        if (!figure) return fail(figure.error().message);
-        const int k = first_differing_step(**record, **other);
-        std::cout << "episode " << args->episode << ": "
-                  << (k ? "first differing step " + std::to_string(k)
-                        : std::string("the same actions"))
-                  << "\n";
-        picture = std::move(figure->picture);
-      } else {
-        std::vector<Picture> views;
-        if (!args->detector.empty()) {
-          auto seen_views = detector_views(*(*scene)->world, scene_path, **record, args->detector,
-                                           args->render_size, style, args->results);
-          if (!seen_views) return fail(seen_views.error().message);
-          views = std::move(seen_views).value();
-        }
-        auto figure =
-            draw_trajectory(*(*scene)->world, (*scene)->map, **record, style, args->results, views);
-        if (!figure) return fail(figure.error().message);
-        picture = std::move(figure->picture);
-      }
-    } else {
-      const auto chosen = pick_episodes(*records, *pick, args->episodes, args->seed);
-      if (chosen.empty())
-        return fail(args->results + ": no episode matches --pick " + args->pick + " (" +
-                    std::to_string(records->size()) + " episodes in the file)");
-      style.legend = false;
-      std::vector<Picture> tiles;
-      for (const EpisodeRecord* r : chosen) {
-        auto scene = scene_of(*r);
-        if (!scene) return fail(scene.error().message);
-        auto figure = draw_trajectory(*(*scene)->world, (*scene)->map, *r, style, args->results);
-        if (!figure) return fail(figure.error().message);
-        tiles.push_back(std::move(figure->picture));
-      }
-      picture = contact_sheet(tiles, args->columns, true, style.pixels_per_metre);
-      std::cout << chosen.size() << " episodes (" << args->pick << ")\n";
-    }
-    if (auto ok = write_picture_png(args->out, picture); !ok) return fail(ok.error().message);
-    std::cout << "wrote " << args->out << " (" << picture.width << "x" << picture.height
-              << " px)\n";
-    return 0;
-  };
+  return [args]() { return run_show(*args); };
 }
+
+namespace {
+
+// The flags of `datnav video`.
+struct VideoArgs {
+  std::string results, scenes, episode, episodes_file, agent, seen = "detector";
+  VideoConfig video;
+  std::uint64_t seed = 0;
+  int max_steps = 0;
+  bool sample = false;
+};
+
+int run_video(VideoArgs& args, const CLI::App& command) {
+  const bool live = !args.agent.empty();
+  auto detector = parse_detector_spec(args.video.detector);
+  if (!detector) return fail(detector.error().message);
+  if (live == !args.results.empty())
+    return fail("video: give a RESULTS file to replay, or --agent with --episodes to play live");
+  if (live && args.episodes_file.empty()) return fail("video: --agent needs --episodes FILE");
+  if (args.video.out.empty() && args.video.frames_dir.empty())
+    return fail("video: give --out FILE.mp4 and/or --frames DIR");
+  if (!args.video.out.empty()) {
+    if (auto ok = check_output_file(args.video.out); !ok) return fail(ok.error().message);
+  }
+  auto seen = parse_seen(args.seen);
+  if (!seen) return fail(seen.error().message);
+  args.video.seen = *seen;
+  auto folders = scene_folders(args.scenes);
+  if (!folders) return fail(folders.error().message);
+  Expected<VideoSummary> summary = Error{"unreachable"};
+  if (live) {
+    auto episodes = read_episodes(args.episodes_file);
+    if (!episodes) return fail(episodes.error().message);
+    std::vector<Episode> one;
+    for (const Episode& e : *episodes)
+      if (e.episode_id == args.episode) one.push_back(e);
+    if (one.empty()) return fail(args.episodes_file + ": has no episode \"" + args.episode + "\"");
+    auto scenes = discover_scenes(args.scenes);
+    if (!scenes) return fail(scenes.error().message);
+    if (auto ok = validate_against(one, *scenes, ProtocolConfig{}, args.episodes_file); !ok)
+      return fail(ok.error().message);
+    auto made = make_agent(args.agent, AgentOptions{.sample = args.sample});
+    if (!made) return fail(made.error().message);
+    if (const std::string trained = (*made)->detector(); !trained.empty()) {
+      if (command.count("--detector") == 0) {  // without --detector: the agent's own
+        auto own = parse_detector_spec(trained);
+        if (!own) return fail(args.agent + ": records a bad detector: " + own.error().message);
+        args.video.detector = own->text();
+      } else if (auto same = check_same_detector(args.agent, trained, *detector); !same) {
+        return fail(same.error().message);
+      }
+    }
+    auto world = open_world(folders->at(one[0].scene_id));
+    if (!world) return fail(world.error().message);
+    summary = write_live_video(std::move(world).value(), one[0], **made, args.seed, args.max_steps,
+                               args.video);
+  } else {
+    auto records = read_results({args.results});
+    if (!records) return fail(records.error().message);
+    auto record = find_record(*records, args.episode, args.results);
+    if (!record) return fail(record.error().message);
+    auto folder = scene_folder_of(*folders, args.scenes, (*record)->scene_id, args.results);
+    if (!folder) return fail(folder.error().message);
+    auto world = open_world(*folder);
+    if (!world) return fail(world.error().message);
+    summary = write_replay_video(std::move(world).value(), **record, args.video, args.results);
+    if (summary && summary->replayed_seen_detector != (*record)->seen_step_detector)
+      std::cerr << "datnav: note: the replayed detector first saw the target at step "
+                << summary->replayed_seen_detector << ", the record says "
+                << (*record)->seen_step_detector
+                << " (pass the eval run's --size as --render-size)\n";
+  }
+  if (!summary) return fail(summary.error().message);
+  const EpisodeRecord& r = summary->record;
+  std::cout << "episode " << r.episode_id << " (" << r.agent << ", " << r.object_category
+            << "): " << (r.success ? "success" : "failure") << ", L " << r.length << "\n";
+  for (const std::string& target : {args.video.out, args.video.frames_dir}) {
+    if (target.empty()) continue;
+    std::cout << "wrote " << target << " (" << summary->frames << " frames, " << summary->width
+              << "x" << summary->height << ", " << std::defaultfloat << args.video.fps
+              << " fps) in " << std::fixed << std::setprecision(1) << summary->seconds << " s\n";
+  }
+  return 0;
+}
+
+}  // namespace
 
 Runner add_video(CLI::App& app) {
   auto* command = app.add_subcommand(
@@ -241,14 +334,7 @@ Runner add_video(CLI::App& app) {
       "Video of an episode: per step the first-person RGB with the detector's boxes, the map "
       "with the path so far and a caption line; from result records (replayed), or live with "
       "--agent and --episodes");
-  struct Args {
-    std::string results, scenes, episode, episodes_file, agent, seen = "detector";
-    VideoConfig video;
-    std::uint64_t seed = 0;
-    int max_steps = 0;
-    bool sample = false;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<VideoArgs>();
   command->add_option("RESULTS", args->results, "Result records (.jsonl) to replay");
   command->add_option("--scenes", args->scenes, "Scene library")->required();
   command->add_option("--episode", args->episode, "Episode id")->required();
@@ -285,79 +371,7 @@ Runner add_video(CLI::App& app) {
       ->capture_default_str();
   add_detector_option(*command, args->video.detector);
   add_sample_flag(*command, args->sample);
-  return [args, command]() {
-    const bool live = !args->agent.empty();
-    auto detector = parse_detector_spec(args->video.detector);
-    if (!detector) return fail(detector.error().message);
-    if (live == !args->results.empty())
-      return fail("video: give a RESULTS file to replay, or --agent with --episodes to play live");
-    if (live && args->episodes_file.empty()) return fail("video: --agent needs --episodes FILE");
-    if (args->video.out.empty() && args->video.frames_dir.empty())
-      return fail("video: give --out FILE.mp4 and/or --frames DIR");
-    if (!args->video.out.empty()) {
-      if (auto ok = check_output_file(args->video.out); !ok) return fail(ok.error().message);
-    }
-    auto seen = parse_seen(args->seen);
-    if (!seen) return fail(seen.error().message);
-    args->video.seen = *seen;
-    auto folders = scene_folders(args->scenes);
-    if (!folders) return fail(folders.error().message);
-    Expected<VideoSummary> summary = Error{"unreachable"};
-    if (live) {
-      auto episodes = read_episodes(args->episodes_file);
-      if (!episodes) return fail(episodes.error().message);
-      std::vector<Episode> one;
-      for (const Episode& e : *episodes)
-        if (e.episode_id == args->episode) one.push_back(e);
-      if (one.empty())
-        return fail(args->episodes_file + ": has no episode \"" + args->episode + "\"");
-      auto scenes = discover_scenes(args->scenes);
-      if (!scenes) return fail(scenes.error().message);
-      if (auto ok = validate_against(one, *scenes, ProtocolConfig{}, args->episodes_file); !ok)
-        return fail(ok.error().message);
-      auto made = make_agent(args->agent, AgentOptions{.sample = args->sample});
-      if (!made) return fail(made.error().message);
-      if (const std::string trained = (*made)->detector(); !trained.empty()) {
-        if (command->count("--detector") == 0) {  // without --detector: the agent's own
-          auto own = parse_detector_spec(trained);
-          if (!own) return fail(args->agent + ": records a bad detector: " + own.error().message);
-          args->video.detector = own->text();
-        } else if (auto same = check_same_detector(args->agent, trained, *detector); !same) {
-          return fail(same.error().message);
-        }
-      }
-      auto world = open_world(folders->at(one[0].scene_id));
-      if (!world) return fail(world.error().message);
-      summary = write_live_video(std::move(world).value(), one[0], **made, args->seed,
-                                 args->max_steps, args->video);
-    } else {
-      auto records = read_results({args->results});
-      if (!records) return fail(records.error().message);
-      auto record = find_record(*records, args->episode, args->results);
-      if (!record) return fail(record.error().message);
-      auto folder = scene_folder_of(*folders, args->scenes, (*record)->scene_id, args->results);
-      if (!folder) return fail(folder.error().message);
-      auto world = open_world(*folder);
-      if (!world) return fail(world.error().message);
-      summary = write_replay_video(std::move(world).value(), **record, args->video, args->results);
-      if (summary && summary->replayed_seen_detector != (*record)->seen_step_detector)
-        std::cerr << "datnav: note: the replayed detector first saw the target at step "
-                  << summary->replayed_seen_detector << ", the record says "
-                  << (*record)->seen_step_detector
-                  << " (pass the eval run's --size as --render-size)\n";
-    }
-    if (!summary) return fail(summary.error().message);
-    const EpisodeRecord& r = summary->record;
-    std::cout << "episode " << r.episode_id << " (" << r.agent << ", " << r.object_category
-              << "): " << (r.success ? "success" : "failure") << ", L " << r.length << "\n";
-    for (const std::string& target : {args->video.out, args->video.frames_dir}) {
-      if (target.empty()) continue;
-      std::cout << "wrote " << target << " (" << summary->frames << " frames, " << summary->width
-                << "x" << summary->height << ", " << std::defaultfloat << args->video.fps
-                << " fps) in " << std::fixed << std::setprecision(1) << summary->seconds << " s\n";
-    }
-    return 0;
-  };
+  return [args, command]() { return run_video(*args, *command); };
 }
 
 namespace {

@@ -32,6 +32,84 @@ void print_progress(const dat::TrainProgress& p) {
             << static_cast<long>(p.elapsed_s) << " s\n";
 }
 
+// The reinforcement phase's optimiser flags.
+void add_optimiser_options(CLI::App* command, dat::TrainConfig& c) {
+  command
+      ->add_option("--lr", c.optimiser.learning_rate,
+                   "Adam learning rate of the reinforcement phase (default: 1e-3 with ppo, the "
+                   "authors' 1e-4 with a2c)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
+      ->capture_default_str();
+  command
+      ->add_option("--algorithm", c.algorithm,
+                   "Reinforcement learning: ppo (clipped objective, GAE, epochs x minibatches) or "
+                   "a2c (one advantage actor-critic step per rollout, the paper's A3C analogue)")
+      ->check(CLI::IsMember({"ppo", "a2c"}))
+      ->capture_default_str();
+  command->add_option("--ppo-epochs", c.optimiser.ppo.epochs, "PPO passes over each rollout")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  command
+      ->add_option("--ppo-minibatches", c.optimiser.ppo.minibatches,
+                   "PPO minibatches per epoch (groups of whole environment sequences)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--ppo-clip", c.optimiser.ppo.clip, "PPO ratio clip epsilon")
+      ->check(CLI::Range(0.001, 10.0))
+      ->capture_default_str();
+  command->add_option("--gamma", c.optimiser.gamma, "Discount factor")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  command
+      ->add_option("--gae-lambda", c.optimiser.gae_lambda,
+                   "GAE lambda (default: 0.95 with ppo, the authors' tau 1.0 with a2c)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  command
+      ->add_option("--max-grad-norm", c.optimiser.max_grad_norm,
+                   "Gradient norm clip (default: 0.5 with ppo, the authors' 100 with a2c)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command
+      ->add_option("--threads", c.threads,
+                   "LibTorch threads of the learner (1 gives bit-identical runs everywhere)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+}
+
+// Checkpoints, validation and logging.
+void add_validation_options(CLI::App* command, TrainingSession& session) {
+  auto& c = session.config;
+  command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  command
+      ->add_option("--val-every", c.validate_every,
+                   "Updates between validation runs (0: only at the end)")
+      ->check(CLI::Range(0, 100000000))
+      ->capture_default_str();
+  command
+      ->add_option("--val-per-type", session.val_per_type,
+                   "Validation episodes per room type (val split; 0: no validation)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  command
+      ->add_option("--val-episodes", session.val_episodes,
+                   "Validation episode file (val split) instead of drawing --val-per-type")
+      ->check(CLI::ExistingFile);
+  command->add_option("--val-workers", session.val_workers, "Worker threads of validation runs")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  command->add_option("--log-every", c.log_every, "Updates between log rows")
+      ->check(CLI::Range(1, 100000000))
+      ->capture_default_str();
+  command->add_flag("--warm-start", session.warm_start,
+                    "Imitation updates even for a variant without Pretrain (the equal-start "
+                    "protocol of datnav reproduce: every row starts from an imitation warm start)");
+}
+
 }  // namespace
 
 Runner add_train(CLI::App& app) {
@@ -95,49 +173,7 @@ Runner add_train(CLI::App& app) {
                    "Updates an environment keeps its scene")
       ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
-  command
-      ->add_option("--lr", c.optimiser.learning_rate,
-                   "Adam learning rate of the reinforcement phase (default: 1e-3 with ppo, the "
-                   "authors' 1e-4 with a2c)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  command->add_option("--entropy", c.optimiser.entropy_weight, "Entropy weight")
-      ->capture_default_str();
-  command
-      ->add_option("--algorithm", c.algorithm,
-                   "Reinforcement learning: ppo (clipped objective, GAE, epochs x minibatches) or "
-                   "a2c (one advantage actor-critic step per rollout, the paper's A3C analogue)")
-      ->check(CLI::IsMember({"ppo", "a2c"}))
-      ->capture_default_str();
-  command->add_option("--ppo-epochs", c.optimiser.ppo.epochs, "PPO passes over each rollout")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
-  command
-      ->add_option("--ppo-minibatches", c.optimiser.ppo.minibatches,
-                   "PPO minibatches per epoch (groups of whole environment sequences)")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-  command->add_option("--ppo-clip", c.optimiser.ppo.clip, "PPO ratio clip epsilon")
-      ->check(CLI::Range(0.001, 10.0))
-      ->capture_default_str();
-  command->add_option("--gamma", c.optimiser.gamma, "Discount factor")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  command
-      ->add_option("--gae-lambda", c.optimiser.gae_lambda,
-                   "GAE lambda (default: 0.95 with ppo, the authors' tau 1.0 with a2c)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  command
-      ->add_option("--max-grad-norm", c.optimiser.max_grad_norm,
-                   "Gradient norm clip (default: 0.5 with ppo, the authors' 100 with a2c)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  command
-      ->add_option("--threads", c.threads,
-                   "LibTorch threads of the learner (1 gives bit-identical runs everywhere)")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
+  add_optimiser_options(command, c);
   command->add_option("--size", session.size, "Rendered image width and height, pixels")
       ->check(CLI::Range(16, 2048))
       ->capture_default_str();
@@ -145,32 +181,7 @@ Runner add_train(CLI::App& app) {
       ->capture_default_str();
   add_cull_back_faces_flag(*command, session.cull_back_faces);
   add_detector_option(*command, session.detector);
-  command->add_option("--checkpoint-every", c.checkpoint_every, "Updates between checkpoints")
-      ->check(CLI::Range(1, 100000000))
-      ->capture_default_str();
-  command
-      ->add_option("--val-every", c.validate_every,
-                   "Updates between validation runs (0: only at the end)")
-      ->check(CLI::Range(0, 100000000))
-      ->capture_default_str();
-  command
-      ->add_option("--val-per-type", session.val_per_type,
-                   "Validation episodes per room type (val split; 0: no validation)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
-  command
-      ->add_option("--val-episodes", session.val_episodes,
-                   "Validation episode file (val split) instead of drawing --val-per-type")
-      ->check(CLI::ExistingFile);
-  command->add_option("--val-workers", session.val_workers, "Worker threads of validation runs")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
-  command->add_option("--log-every", c.log_every, "Updates between log rows")
-      ->check(CLI::Range(1, 100000000))
-      ->capture_default_str();
-  command->add_flag("--warm-start", session.warm_start,
-                    "Imitation updates even for a variant without Pretrain (the equal-start "
-                    "protocol of datnav reproduce: every row starts from an imitation warm start)");
+  add_validation_options(command, session);
   command->add_flag("--quiet", args->quiet, "No progress lines");
 
   return [args, command]() {
