@@ -26,6 +26,7 @@ pid_t spawn_child(const std::vector<std::string>& argv, const fs::path& stdout_f
   std::vector<std::string> full = {"datnav"};
   full.insert(full.end(), argv.begin(), argv.end());
   std::vector<char*> pointers;
+  pointers.reserve(full.size() + 1);
   for (auto& a : full) pointers.push_back(a.data());
   pointers.push_back(nullptr);
   const std::string tmp = stdout_file.empty() ? "" : stdout_file.string() + ".tmp";
@@ -526,6 +527,7 @@ void Reproduction::run_stages() {
     // agent's test), so that the last ones to run are short and no core
     // idles long at the end; within a kind, the plan's order.
     std::vector<int> order;
+    order.reserve(chains.size());
     for (const auto& [chain, stages] : chains) order.push_back(chain);
     auto cost = [&](int chain) {
       int c = 0;

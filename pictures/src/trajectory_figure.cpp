@@ -490,6 +490,7 @@ Expected<TrajectoryFigure> draw_trajectory(const World& world, const BaseMap& ma
   draw_scene_marks(image, at, world, record.object_category, path->goal, s);
   draw_path(image, at, world, drawing_of(*path, record, style.seen), s);
   std::vector<cv::Mat> panels;
+  panels.reserve(beside.size());
   for (const Picture& p : beside) panels.push_back(to_mat(p));
   return assemble(image, map, panels, caption_lines(record, style.seen), style, false);
 }
