@@ -9,9 +9,9 @@
 #include <fstream>
 #include <iterator>
 
-#include "test_files.h"
 #include "datnav/dat/image_encoder.h"
 #include "datnav/scenes/primitive_room.h"
+#include "test_files.h"
 #include "tiny_rooms.h"
 
 namespace datnav::dat {

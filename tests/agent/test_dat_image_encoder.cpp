@@ -10,10 +10,10 @@
 #include <fstream>
 #include <random>
 
-#include "test_files.h"
 #include "datnav/dat/config.h"
 #include "datnav/dat/encoder_training.h"
 #include "datnav/dat/model.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <random>
 
-#include "test_files.h"
 #include "datnav/dat/tomg.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -13,9 +13,9 @@
 #include <map>
 #include <sstream>
 
-#include "test_files.h"
 #include "datnav/dat/model.h"
 #include "model_impl.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -8,10 +8,10 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "test_files.h"
 #include "datnav/env/environment.h"
 #include "datnav/nav/world.h"
 #include "datnav/scenes/primitive_room.h"
+#include "test_files.h"
 
 namespace datnav::dat {
 namespace {

@@ -6,8 +6,8 @@
 
 #include <filesystem>
 
-#include "test_files.h"
 #include "datnav/scenes/primitive_room.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {

@@ -7,10 +7,10 @@
 #include <map>
 #include <set>
 
-#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"
 #include "eval_fixture.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {

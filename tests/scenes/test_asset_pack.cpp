@@ -6,9 +6,9 @@
 #include <fstream>
 #include <iostream>
 
-#include "test_files.h"
 #include "datnav/base/categories.h"
 #include "datnav/scenes/sh3d_catalog.h"
+#include "test_files.h"
 
 namespace datnav::scenes {
 namespace {

@@ -8,14 +8,14 @@
 #include <optional>
 #include <sstream>
 
-#include "render_test_scene.h"
-#include "test_files.h"
 #include "datnav/assets/scene_loader.h"
 #include "datnav/base/categories.h"
 #include "datnav/nav/world.h"
 #include "datnav/render/renderer.h"
 #include "datnav/scenes/asset_pack.h"
 #include "datnav/scenes/sh3d_catalog.h"
+#include "render_test_scene.h"
+#include "test_files.h"
 
 namespace datnav {
 namespace {
