@@ -412,6 +412,7 @@ bool Reproduction::start(std::size_t i, bool& skipped) {
     failure = "cannot start stage '" + stage.name + "'";
     return false;
   }
+  if (stage.name.rfind("table ", 0) != 0) ran_work = true;
   running[pid] = {i, argv, Clock::now()};
   return true;
 }
@@ -584,8 +585,12 @@ int Reproduction::finish() {
   }
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  manifest["last_invocation_wall_s"] = wall_s;
-  manifest["last_invocation_cpu_s"] = invocation_cpu_s;
+  // An invocation that only rewrote the tables (every run done before) keeps
+  // the figures of the last one that ran work.
+  if (ran_work || !manifest.contains("last_invocation_cpu_s")) {
+    manifest["last_invocation_wall_s"] = wall_s;
+    manifest["last_invocation_cpu_s"] = invocation_cpu_s;
+  }
   if (!save_manifest()) return 1;
   // How busy the cores were: this invocation's CPU over its wall time, and
   // the CPU every stage has recorded so far (earlier invocations, shards and

@@ -132,6 +132,7 @@ class Reproduction {
   std::optional<std::string> failure;
   bool interrupted = false;
   double invocation_cpu_s = 0;  // CPU time of the commands this invocation ran
+  bool ran_work = false;        // this invocation started a stage other than the tables
   bool with_results = false;
   bool resolved = false;
   std::map<std::size_t, nlohmann::json> run_keys;  // run index -> its key

@@ -83,10 +83,13 @@ PY
 grep -q "^CPU: .* core-hours in .* cores busy on average, --parallel 2" "$work/a.err" \
   || bad "reproduce does not report its CPU use: $(tail -3 "$work/a.err")"
 
-# A rerun does nothing but the tables.
+# A rerun does nothing but the tables, and keeps the CPU figures of the run that did the work.
+cpu_before=$($PY -c "import json,sys; print(json.load(open(sys.argv[1]))['last_invocation_cpu_s'])" "$work/a/manifest.json")
 "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/a" >/dev/null 2>"$work/again.err" \
   || bad "rerun failed"
 [ "$(grep -c 'done before' "$work/again.err")" -ge 10 ] || bad "a rerun redid finished stages"
+cpu_after=$($PY -c "import json,sys; print(json.load(open(sys.argv[1]))['last_invocation_cpu_s'])" "$work/a/manifest.json")
+[ "$cpu_before" = "$cpu_after" ] || bad "a rerun of the tables alone replaced last_invocation_cpu_s ($cpu_before -> $cpu_after)"
 
 # Another table kind into the same folder is refused.
 if "$DATNAV" reproduce --table ablation --scenes "$work/lib" --out "$work/a" --dry-run >/dev/null 2>&1; then
