@@ -129,6 +129,7 @@ Runner add_eval(CLI::App& app) {
     config->follow_agent_detector = command->count("--detector") == 0;
     config->render = !*no_render;
     if (!*quiet) config->progress = draw_run_progress;
+    config->warning = print_run_warning;
     std::signal(SIGINT, on_interrupt);
     std::signal(SIGTERM, on_interrupt);
     auto summary = run_evaluation(*config, &g_interrupted);

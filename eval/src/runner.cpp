@@ -62,8 +62,9 @@ std::string describe_run(const EpisodeRecord& r) {
 // torn write (a crash or a full disk): it is cut off. Every other bad line,
 // and records of another run, are errors; a file that cannot be read is never
 // touched.
-Expected<std::set<std::string>> completed_episodes(const std::string& file,
-                                                   const EpisodeRecord& expected) {
+Expected<std::set<std::string>> completed_episodes(
+    const std::string& file, const EpisodeRecord& expected,
+    const std::function<void(const std::string&)>& warning) {
   std::set<std::string> done;
   std::error_code ec;
   if (!fs::exists(file, ec)) return done;
@@ -82,8 +83,9 @@ Expected<std::set<std::string>> completed_episodes(const std::string& file,
     if (newline == std::string::npos) {  // torn last line: drop it
       fs::resize_file(file, begin, ec);
       if (ec) return make_error(file, "cannot cut off the torn last line: " + ec.message());
-      std::fprintf(stderr, "datnav: %s: dropped an incomplete last line (%zu bytes)\n",
-                   where.c_str(), text.size() - begin);
+      if (warning)
+        warning(where + ": dropped an incomplete last line (" +
+                std::to_string(text.size() - begin) + " bytes)");
       break;
     }
     const std::string line = text.substr(begin, newline - begin);
@@ -231,6 +233,10 @@ Expected<std::pair<int, int>> parse_shard(const std::string& text) {
   return std::make_pair(i, n);
 }
 
+void print_run_warning(const std::string& message) {
+  std::fprintf(stderr, "datnav: %s\n", message.c_str());
+}
+
 void draw_run_progress(const RunProgress& p) {
   if (p.total == 0) return;
   const double rate = p.seconds > 0 ? p.finished / p.seconds : 0;
@@ -369,51 +375,6 @@ std::vector<SceneBlock> schedule_blocks(const RunConfig& config,
   return blocks;
 }
 
-// One episode from its reset to Done or its step limit, as its record.
-EpisodeRecord run_episode(EnvironmentInterface& env, Agent& agent, const Episode& e,
-                          const EpisodeSpec& spec, const RunConfig& config,
-                          const std::string& run) {
-  agent.reset(spec);
-  const Observation* obs =
-      &env.reset(e.start, spec.target, episode_frame_key(config.seed, e.episode_id));
-  EpisodeRecord r;
-  r.episode_id = e.episode_id;
-  r.scene_id = e.scene_id;
-  r.room_type = e.room_type;
-  r.object_category = e.object_category;
-  r.agent = agent.name();
-  r.seed = config.seed;
-  r.run = run;
-  r.optimal = e.optimal_actions;
-  r.poses.push_back(state_key(env.pose(), config.protocol));
-  if (env.truth().target_visible) r.seen_step_gt = 0;
-  if (env.truth().detector_sees) r.seen_step_detector = 0;
-  const int limit = step_limit(config, e);
-  r.actions.reserve(limit);
-  r.poses.reserve(limit + 1);
-  for (int step = 0; step < limit; ++step) {
-    const Action a = agent.act(*obs);
-    obs = &env.step(a);
-    const StepTruth& truth = env.truth();
-    r.actions.emplace_back(action_name(a));
-    r.poses.push_back(state_key(env.pose(), config.protocol));
-    r.collisions += truth.collided;
-    if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
-    if (r.seen_step_detector < 0) {
-      if (truth.detector_sees) r.seen_step_detector = step + 1;
-    } else if (r.lost_step_detector < 0 && !truth.detector_sees) {
-      r.lost_step_detector = step + 1;
-    }
-    if (truth.done) {
-      r.called_done = true;
-      r.success = step_succeeded(truth);
-      break;
-    }
-  }
-  r.length = static_cast<int>(r.actions.size());
-  return r;
-}
-
 // The workers of one run: each claims blocks of the schedule, builds their
 // scene, runs their episodes and appends the records; the first error stops
 // them all.
@@ -526,8 +487,14 @@ void Workers::work() {
     spec.target_name = e.object_category;
     spec.target_set = std::string(targets.name);
     spec.seed = config_.seed;
-    const EpisodeRecord r = run_episode(*env, *agent, e, spec, config_, run_);
-    if (auto written = output_.write(r); !written) {
+    EpisodeSettings settings;
+    settings.seed = config_.seed;
+    settings.limit = step_limit(config_, e);
+    settings.protocol = config_.protocol;
+    settings.run = run_;
+    auto r = run_episode(*env, agent.get(), e, spec, settings);
+    if (!r) return fail(r.error());
+    if (auto written = output_.write(*r); !written) {
       std::lock_guard<std::mutex> lock(error_mutex_);
       if (!failure_)
         failure_ = Error{written.error().message +
@@ -589,6 +556,59 @@ void Workers::run(RunSummary& summary) {
 
 }  // namespace
 
+Expected<EpisodeRecord> run_episode(EnvironmentInterface& env, Agent* agent, const Episode& e,
+                                    const EpisodeSpec& spec, const EpisodeSettings& settings,
+                                    const EpisodeHooks& hooks) {
+  if (!agent && !hooks.action)
+    return make_error(e.episode_id, "run_episode needs an agent or an action source");
+  if (agent) agent->reset(spec);
+  const Observation* obs =
+      &env.reset(e.start, spec.target, episode_frame_key(settings.seed, e.episode_id));
+  EpisodeRecord r;
+  r.episode_id = e.episode_id;
+  r.scene_id = e.scene_id;
+  r.room_type = e.room_type;
+  r.object_category = e.object_category;
+  if (agent) r.agent = agent->name();
+  r.seed = settings.seed;
+  r.run = settings.run;
+  r.optimal = e.optimal_actions;
+  r.poses.push_back(state_key(env.pose(), settings.protocol));
+  if (env.truth().target_visible) r.seen_step_gt = 0;
+  if (env.truth().detector_sees) r.seen_step_detector = 0;
+  if (hooks.observe) {
+    if (auto ok = hooks.observe(EpisodeStep{0, nullptr, obs, &r}); !ok) return ok.error();
+  }
+  const int limit = settings.limit;
+  r.actions.reserve(limit);
+  r.poses.reserve(limit + 1);
+  for (int step = 0; step < limit; ++step) {
+    const Action a = hooks.action ? hooks.action(step) : agent->act(*obs);
+    obs = &env.step(a);
+    const StepTruth& truth = env.truth();
+    r.actions.emplace_back(action_name(a));
+    r.poses.push_back(state_key(env.pose(), settings.protocol));
+    r.collisions += truth.collided;
+    if (r.seen_step_gt < 0 && truth.target_visible) r.seen_step_gt = step + 1;
+    if (r.seen_step_detector < 0) {
+      if (truth.detector_sees) r.seen_step_detector = step + 1;
+    } else if (r.lost_step_detector < 0 && !truth.detector_sees) {
+      r.lost_step_detector = step + 1;
+    }
+    if (truth.done) {
+      r.called_done = true;
+      r.success = step_succeeded(truth);
+    }
+    r.length = static_cast<int>(r.actions.size());
+    if (hooks.observe) {
+      if (auto ok = hooks.observe(EpisodeStep{step + 1, &a, obs, &r}); !ok) return ok.error();
+    }
+    if (truth.done) break;
+  }
+  r.length = static_cast<int>(r.actions.size());
+  return r;
+}
+
 Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bool>* stop) {
   RunConfig config = given;  // the agent's detector may replace the run's (follow_agent_detector)
   if (config.workers < 1 || config.workers > 256)
@@ -634,7 +654,7 @@ Expected<RunSummary> run_evaluation(const RunConfig& given, const std::atomic<bo
   if (!opened) return opened.error();
   output.file = std::move(opened).value();
   if (config.resume) {
-    auto done = completed_episodes(config.out, identity);
+    auto done = completed_episodes(config.out, identity, config.warning);
     if (!done) return done.error();
     const std::size_t before = work.size();
     work.erase(std::remove_if(work.begin(), work.end(),

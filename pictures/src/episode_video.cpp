@@ -229,99 +229,74 @@ Expected<VideoSummary> play(std::unique_ptr<World> world, const EpisodeSpec& spe
   EpisodePath path;
   path.goal = goal;
   path.optimal = optimal;
-  EpisodeRecord r;
-  if (source.record) {
-    r = *source.record;
-  } else {
-    r.episode_id = spec.episode_id;
-    r.scene_id = spec.scene_id;
-    r.room_type = spec.room_type;
-    r.object_category = spec.target_name;
-    r.agent = source.agent->name();
-    r.seed = spec.seed;
-    r.optimal = optimal;
-  }
   std::vector<int> planner_distance;
   std::optional<ShortestPathPlanner> planner;
-  if (source.agent) {
-    if (source.agent->privileged()) {
-      planner_distance = distances_to_goal(env, goal);
-      planner.emplace(env, planner_distance);
-      source.agent->attach(&*planner);
-    }
-    source.agent->reset(spec);
+  if (source.agent && source.agent->privileged()) {
+    planner_distance = distances_to_goal(env, goal);
+    planner.emplace(env, planner_distance);
+    source.agent->attach(&*planner);
   }
-  const Observation* obs =
-      &env.reset(start, spec.target, episode_frame_key(spec.seed, spec.episode_id));
-  path.poses.push_back(env.pose());
-  int seen_gt = env.truth().target_visible ? 0 : -1;
-  int seen_detector = env.truth().detector_sees ? 0 : -1;
-  int lost_detector = -1;
 
   FrameComposer composer(w, *map, goal, spec.target_name, config.size);
   FrameSink sink(config);
   if (auto ok = sink.open(composer.width(), composer.height()); !ok) return ok.error();
-  auto frame = [&](int step, const std::string& action) -> Expected<bool> {
+  // After the reset and each action: the path so far, the replay's pose
+  // check, then the frame.
+  auto observe = [&](const EpisodeStep& at) -> Expected<bool> {
+    const StepTruth& truth = env.truth();
+    const int step = at.step;
+    if (at.action) {
+      path.actions.push_back(*at.action);
+      if (truth.collided) path.collision_steps.push_back(step);
+    }
+    path.poses.push_back(env.pose());
+    if (source.replay && at.action && !(env.pose() == source.replay->poses[step]))
+      return make_error(source.where, "replaying episode " + spec.episode_id + ", step " +
+                                          std::to_string(step) + " reached " +
+                                          state_key(env.pose(), w.protocol) +
+                                          " but the record says " + source.record->poses[step]);
+    const EpisodeRecord& so_far = source.record ? *source.record : *at.record;
     PathDrawing d;
     d.path = &path;
-    d.seen_gt = source.record ? r.seen_step_gt : seen_gt;
-    d.seen_detector = source.record ? r.seen_step_detector : seen_detector;
+    d.seen_gt = so_far.seen_step_gt;
+    d.seen_detector = so_far.seen_step_detector;
     d.phase_step = config.seen == SeenDefinition::Detector ? d.seen_detector : d.seen_gt;
-    d.success = step_succeeded(env.truth());
+    d.success = step_succeeded(truth);
     const bool navigate = d.phase_step >= 0 && step >= d.phase_step;
     // Future first sights of a replay are not drawn before they happen.
     if (d.seen_gt > step) d.seen_gt = -1;
     if (d.seen_detector > step) d.seen_detector = -1;
+    const std::string action = at.action ? std::string(action_name(*at.action)) : "start";
     return sink.add(composer.compose(
-        *obs, d,
-        caption_of(step, limit, action, spec.target_name, navigate, env.truth().target_visible),
+        *at.observation, d,
+        caption_of(step, limit, action, spec.target_name, navigate, truth.target_visible),
         spec.target));
   };
-  if (auto ok = frame(0, "start"); !ok) return ok.error();
-  const int steps = source.replay ? int(source.replay->actions.size()) : limit;
-  for (int step = 0; step < steps; ++step) {
-    const Action a = source.replay ? source.replay->actions[step] : source.agent->act(*obs);
-    obs = &env.step(a);
-    const StepTruth& truth = env.truth();
-    path.actions.push_back(a);
-    path.poses.push_back(env.pose());
-    if (truth.collided) path.collision_steps.push_back(step + 1);
-    if (seen_gt < 0 && truth.target_visible) seen_gt = step + 1;
-    if (seen_detector < 0) {
-      if (truth.detector_sees) seen_detector = step + 1;
-    } else if (lost_detector < 0 && !truth.detector_sees) {
-      lost_detector = step + 1;
-    }
-    if (source.replay && !(env.pose() == source.replay->poses[step + 1]))
-      return make_error(source.where, "replaying episode " + spec.episode_id + ", step " +
-                                          std::to_string(step + 1) + " reached " +
-                                          state_key(env.pose(), w.protocol) +
-                                          " but the record says " + r.poses[step + 1]);
-    if (auto ok = frame(step + 1, std::string(action_name(a))); !ok) return ok.error();
-    if (!source.replay) {
-      r.actions.emplace_back(action_name(a));
-      r.collisions += truth.collided;
-      if (truth.done) {
-        r.called_done = true;
-        r.success = step_succeeded(truth);
-        break;
-      }
-    }
-  }
-  if (!source.replay) {
-    r.length = int(r.actions.size());
-    r.seen_step_gt = seen_gt;
-    r.seen_step_detector = seen_detector;
-    r.lost_step_detector = lost_detector;
-    for (const AgentPose& p : path.poses) r.poses.push_back(state_key(p, w.protocol));
-  }
+  Episode episode;
+  episode.episode_id = spec.episode_id;
+  episode.scene_id = spec.scene_id;
+  episode.room_type = spec.room_type;
+  episode.object_category = spec.target_name;
+  episode.start = start;
+  episode.optimal_actions = optimal;
+  EpisodeSettings settings;
+  settings.seed = spec.seed;
+  settings.limit = source.replay ? int(source.replay->actions.size()) : limit;
+  settings.protocol = w.protocol;
+  EpisodeHooks hooks;
+  hooks.observe = observe;
+  if (source.replay) hooks.action = [&](int step) { return source.replay->actions[step]; };
+  auto played =
+      run_episode(env, source.replay ? nullptr : source.agent, episode, spec, settings, hooks);
+  if (!played) return played.error();
+  const EpisodeRecord r = source.record ? *source.record : *played;
   if (auto ok = sink.finish(); !ok) return ok.error();
   VideoSummary summary;
   summary.frames = sink.frames();
   summary.width = composer.width();
   summary.height = composer.height();
   summary.record = r;
-  summary.replayed_seen_detector = seen_detector;
+  summary.replayed_seen_detector = played->seen_step_detector;
   summary.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;

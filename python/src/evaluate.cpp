@@ -209,6 +209,7 @@ py::dict evaluate(const py::object& agent, const std::string& scenes, const std:
   config.render = render;
   config.resume = resume;
   if (progress) config.progress = draw_run_progress;
+  config.warning = print_run_warning;
   config.max_steps = max_steps.is_none() ? 0 : max_steps.cast<int>();
   config.environment.render_config.egl.device = device;
   config.environment.render_config.cull_back_faces = cull_back_faces;

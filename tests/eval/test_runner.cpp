@@ -325,12 +325,17 @@ TEST_F(Runner, ResumeOnlyDropsAnUnterminatedLastLine) {
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.error().message.find(":25"), std::string::npos) << refused.error().message;
   EXPECT_EQ(testing::file_text(c.out), text + "{\"episode_id\": \"x\"}\n");
-  // An unterminated one is dropped.
+  // An unterminated one is dropped, and the caller is told (the library
+  // itself prints nothing).
   testing::write_file(c.out, text + "{\"episode_id\": \"x\"");
+  std::vector<std::string> warnings;
+  c.warning = [&](const std::string& w) { warnings.push_back(w); };
   auto resumed = run_evaluation(c);
   ASSERT_TRUE(resumed.ok()) << resumed.error().message;
   EXPECT_EQ(resumed->skipped, 24);
   EXPECT_EQ(testing::file_text(c.out), text);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], c.out + ":25: dropped an incomplete last line (18 bytes)");
 }
 
 TEST_F(Runner, AnUnreadableResultFileIsNeverTruncated) {
@@ -468,6 +473,104 @@ TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
   }
   EXPECT_GT(lost, 0) << "some episode must lose the target for the lost step to be tested";
   EXPECT_GT(differs_with_another_key, 0) << "the key must matter for this test to mean anything";
+}
+
+// run_episode as the videos call it: with an observer it gives the batch
+// runner's record and sees the reset and every action in order; with the
+// record's actions as its source and no agent it walks the same poses; an
+// observer's error ends the episode with it.
+TEST_F(Runner, RunEpisodeWithHooksGivesTheRunnersRecordAndSeesEveryStep) {
+  auto c = config("random", "hooks.jsonl", 1);
+  ASSERT_TRUE(run_evaluation(c).ok());
+  auto records = read_results({c.out});
+  ASSERT_TRUE(records.ok());
+  auto episodes = read_episodes(c.episodes_file);
+  ASSERT_TRUE(episodes.ok());
+  auto scenes = discover_scenes(c.scenes_dir);
+  ASSERT_TRUE(scenes.ok());
+  ASSERT_TRUE(validate_against(*episodes, *scenes, c.protocol, c.episodes_file).ok());
+  EnvironmentConfig env_config = c.environment;
+  env_config.detector.seed = c.seed;
+  int checked = 0, longest = 0;
+  for (const EpisodeRecord& want : *records) {
+    if (checked == 4) break;
+    const Episode& e = *std::find_if(episodes->begin(), episodes->end(), [&](const Episode& x) {
+      return x.episode_id == want.episode_id;
+    });
+    auto env = open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, env_config);
+    ASSERT_TRUE(env.ok()) << env.error().message;
+    EpisodeSpec spec;
+    spec.episode_id = e.episode_id;
+    spec.scene_id = e.scene_id;
+    spec.room_type = e.room_type;
+    spec.target = *target_category_index(e.object_category);
+    spec.target_name = e.object_category;
+    spec.target_set = "ai2thor";
+    spec.seed = c.seed;
+    EpisodeSettings settings;
+    settings.seed = c.seed;
+    settings.limit = evaluation_step_limit(e.room_type);
+    settings.protocol = c.protocol;
+    settings.run = want.run;
+    auto agent = make_agent("random");
+    ASSERT_TRUE(agent.ok());
+
+    std::vector<int> steps;
+    EpisodeHooks hooks;
+    hooks.observe = [&](const EpisodeStep& at) -> Expected<bool> {
+      steps.push_back(at.step);
+      EXPECT_EQ(at.action != nullptr, at.step > 0);
+      EXPECT_NE(at.observation, nullptr);
+      EXPECT_EQ(at.record->actions.size(), std::size_t(at.step));
+      EXPECT_EQ(at.record->poses.size(), std::size_t(at.step + 1));
+      EXPECT_EQ(at.record->poses.back(), state_key((*env)->pose(), c.protocol));
+      if (at.action) {
+        EXPECT_EQ(at.record->actions.back(), action_name(*at.action));
+      }
+      return true;
+    };
+    auto got = run_episode(**env, agent->get(), e, spec, settings, hooks);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    EXPECT_EQ(record_to_json_line(*got), record_to_json_line(want)) << e.episode_id;
+    ASSERT_EQ(steps.size(), std::size_t(want.length + 1));
+    for (std::size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], int(i));
+
+    EpisodeHooks replay;
+    replay.action = [&](int step) { return *parse_action(want.actions[std::size_t(step)]); };
+    settings.limit = want.length;
+    auto replayed = run_episode(**env, nullptr, e, spec, settings, replay);
+    ASSERT_TRUE(replayed.ok()) << replayed.error().message;
+    EXPECT_EQ(replayed->poses, want.poses);
+    EXPECT_EQ(replayed->actions, want.actions);
+    EXPECT_EQ(replayed->seen_step_detector, want.seen_step_detector);
+    EXPECT_EQ(replayed->lost_step_detector, want.lost_step_detector);
+    EXPECT_EQ(replayed->success, want.success);
+    EXPECT_EQ(replayed->agent, "");  // no agent played it
+
+    if (want.length >= 3) {
+      int calls = 0;
+      EpisodeHooks failing;
+      failing.observe = [&](const EpisodeStep& at) -> Expected<bool> {
+        ++calls;
+        if (at.step == 2) return make_error("hook", "stop at step 2");
+        return true;
+      };
+      auto stopped = run_episode(**env, agent->get(), e, spec, settings, failing);
+      ASSERT_FALSE(stopped.ok());
+      EXPECT_EQ(stopped.error().message, "hook: stop at step 2");
+      EXPECT_EQ(calls, 3);
+    }
+    longest = std::max(longest, want.length);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 4);
+  EXPECT_GE(longest, 3) << "some episode must be long enough for the failing observer";
+  auto env = open_live_environment(c.scenes_dir + "/" + episodes->front().scene_id, WorldOptions{},
+                                   env_config);
+  ASSERT_TRUE(env.ok());
+  auto neither = run_episode(**env, nullptr, episodes->front(), EpisodeSpec{}, EpisodeSettings{});
+  ASSERT_FALSE(neither.ok());
+  EXPECT_NE(neither.error().message.find("needs an agent or an action source"), std::string::npos);
 }
 
 }  // namespace

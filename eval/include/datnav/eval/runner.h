@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "datnav/agent/agent.h"
 #include "datnav/base/expected.h"
 #include "datnav/env/environment.h"
 #include "datnav/eval/episodes.h"
@@ -32,6 +33,9 @@ struct RunProgress {
 // 0m29s  SR 45.0%", redrawn in place, a newline after the last call. Nothing
 // when total is 0.
 void draw_run_progress(const RunProgress& progress);
+
+// The CLI's warnings: "datnav: MESSAGE" and a newline on stderr.
+void print_run_warning(const std::string& message);
 
 struct RunConfig {
   std::string scenes_dir;
@@ -62,6 +66,10 @@ struct RunConfig {
   // once more (RunProgress::last) when they have all returned; empty: no
   // progress (the library prints nothing). draw_run_progress() is the CLI's bar.
   std::function<void(const RunProgress&)> progress;
+  // Told, in one sentence naming the file, what the run mended by itself (the
+  // torn last line of a resumed file, cut off); empty: nothing is said.
+  // print_run_warning() is the CLI's.
+  std::function<void(const std::string&)> warning;
   // Learned agents sample their actions (--sample) instead of taking the
   // argmax (the default, the authors' test protocol).
   bool sample = false;
@@ -115,6 +123,41 @@ struct RunSummary {
   // the agent; the progress loop excluded): how the work was spread.
   std::vector<double> worker_cpu_seconds;
 };
+
+// One episode's settings beside the episode itself.
+struct EpisodeSettings {
+  std::uint64_t seed = 0;   // the record's seed; keys the detector noise (episode_frame_key)
+  int limit = 100;          // most actions (Done included)
+  ProtocolConfig protocol;  // how the record's poses are written (state keys)
+  std::string run;          // the record's run (run_id()); empty for none
+};
+
+// Where run_episode stands after the reset (step 0) and after each action.
+struct EpisodeStep {
+  int step = 0;                    // actions taken so far
+  const Action* action = nullptr;  // the one just taken; null after the reset
+  const Observation* observation = nullptr;
+  const EpisodeRecord* record = nullptr;  // so far: actions, poses, first sights, collisions
+};
+
+// What a driver other than the batch runner adds to run_episode (`datnav
+// video`: a frame per observation, the replay's actions and its pose checks).
+struct EpisodeHooks {
+  // The action of step `step` (0-based) instead of the agent's; required when
+  // run_episode gets no agent.
+  std::function<Action(int step)> action;
+  // Called after the reset and after each action; an error ends the episode
+  // and is run_episode's result.
+  std::function<Expected<bool>(const EpisodeStep&)> observe;
+};
+
+// One episode from its reset to Done or settings.limit actions, as its record:
+// the agent (may be null with hooks.action) is reset with `spec`, then asked
+// for an action per observation. Shared by the batch runner, the videos and
+// the Python module's evaluate().
+Expected<EpisodeRecord> run_episode(EnvironmentInterface& env, Agent* agent, const Episode& episode,
+                                    const EpisodeSpec& spec, const EpisodeSettings& settings,
+                                    const EpisodeHooks& hooks = {});
 
 // Runs the episodes. `stop` (may be null) is polled between episodes (Ctrl-C).
 Expected<RunSummary> run_evaluation(const RunConfig& config,
