@@ -186,6 +186,12 @@ std::string chain_script(const ScriptContext& c, const SlurmScripts& s) {
   return chain.str();
 }
 
+// Where the scripts go: --scripts, or OUT.slurm beside the command's --out.
+fs::path scripts_folder(const SlurmOptions& options, const std::string& out) {
+  return fs::absolute(options.scripts.empty() ? fs::path(out + ".slurm")
+                                              : fs::path(options.scripts));
+}
+
 }  // namespace
 
 std::vector<std::string> split_equals(const std::vector<std::string>& args) {
@@ -235,8 +241,7 @@ SlurmScripts slurm_scripts(const SlurmCommand& command, const SlurmOptions& opti
   const std::string out = value_of(args, "--out");
   ScriptContext c{command, options, args,       "datnav submit " + command.name, fs::path(cwd),
                   {},      datnav,  written_on, std::to_string(options.shards)};
-  c.scripts =
-      fs::absolute(options.scripts.empty() ? fs::path(out + ".slurm") : fs::path(options.scripts));
+  c.scripts = scripts_folder(options, out);
   c.cpus = options.cpus_per_task;
   if (c.cpus == 0) {
     const std::string workers = value_of(args, command.workers_option);
@@ -282,8 +287,7 @@ Expected<SlurmScripts> write_slurm_scripts(const SlurmCommand& command, const Sl
                                fs::path(out).extension().string());
   std::error_code ec;
   const fs::path cwd = fs::current_path(ec);
-  const fs::path scripts =
-      fs::absolute(options.scripts.empty() ? fs::path(out + ".slurm") : fs::path(options.scripts));
+  const fs::path scripts = scripts_folder(options, out);
   fs::create_directories(scripts / "logs", ec);
   if (ec) return make_error(scripts.string(), "cannot be created: " + ec.message());
   std::string datnav = options.datnav;

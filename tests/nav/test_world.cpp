@@ -157,6 +157,24 @@ TEST(WorldShare, AMissingSceneIsAnErrorNamingItThatIsNotKept) {
   EXPECT_FALSE(share.open("/nonexistent/datnav/room.glb").ok());  // tried again, still missing
 }
 
+TEST(WorldShare, EntriesOfFreedOrFailedWorldsGoAtTheNextOpen) {
+  WorldShare share(z_up());
+  for (int i = 0; i < 5; ++i)
+    EXPECT_FALSE(share.open("/nonexistent/datnav/room_" + std::to_string(i) + ".glb").ok());
+  EXPECT_EQ(share.tracked_paths(), 1u);  // only the last failure, until the next open
+  auto held = share.open(testing::shared_asset("simple_room.glb"));
+  ASSERT_TRUE(held.ok()) << held.error().message;
+  EXPECT_EQ(share.tracked_paths(), 1u);
+  EXPECT_FALSE(share.open("/nonexistent/datnav/other.glb").ok());
+  EXPECT_EQ(share.tracked_paths(), 2u);  // the held World stays
+  const std::weak_ptr<const World> weak = *held;
+  held = make_error("test", "released");
+  EXPECT_TRUE(weak.expired());
+  EXPECT_FALSE(share.open("/nonexistent/datnav/third.glb").ok());
+  EXPECT_EQ(share.tracked_paths(), 1u);
+  EXPECT_EQ(share.open_count(), 0);
+}
+
 TEST(WorldShare, ThreadsOpeningOnePathAtOnceGetOneWorld) {
   WorldShare share(z_up());
   const std::string path = testing::shared_asset("simple_room.glb");

@@ -29,6 +29,14 @@ Expected<std::shared_ptr<const World>> WorldShare::open(const std::string& path)
   std::shared_ptr<Entry> entry;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // Entries of freed Worlds go: nobody holds them (copies are only taken
+    // under mutex_), so none is loading either.
+    for (auto it = entries_.begin(); it != entries_.end();) {
+      if (it->first != path && it->second.use_count() == 1 && it->second->world.expired())
+        it = entries_.erase(it);
+      else
+        ++it;
+    }
     auto& slot = entries_[path];
     if (!slot) slot = std::make_shared<Entry>();
     entry = slot;
@@ -40,6 +48,11 @@ Expected<std::shared_ptr<const World>> WorldShare::open(const std::string& path)
   std::shared_ptr<const World> world = std::move(opened).value();
   entry->world = world;
   return world;
+}
+
+std::size_t WorldShare::tracked_paths() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return entries_.size();
 }
 
 int WorldShare::open_count() const {

@@ -59,6 +59,10 @@ class WorldShare {
   Expected<std::shared_ptr<const World>> open(const std::string& path);
   // Worlds open now (held by someone).
   int open_count() const;
+  // Paths it keeps an entry for: those open or loading, and those freed or
+  // failed since the last open() (each open() drops the others), so a
+  // long-lived process opening many scenes in turn keeps a bounded map.
+  std::size_t tracked_paths() const;
 
  private:
   struct Entry;
