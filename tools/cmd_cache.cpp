@@ -102,7 +102,7 @@ Runner add_cache(CLI::App& app) {
     if (!parsed) return fail(parsed.error().message);
     config->shard_index = parsed->first;
     config->shard_count = parsed->second;
-    config->progress = !*quiet;
+    if (!*quiet) config->progress = draw_cache_progress;
     if (!features->empty()) {
 #ifdef DATNAV_HAVE_TORCH
       int channels = 0, grid = 0;
@@ -160,7 +160,7 @@ Runner add_export_offline(CLI::App& app) {
                    "columns, where DETR's features go)")
       ->capture_default_str();
   return [config, quiet]() {
-    config->progress = !*quiet;
+    if (!*quiet) config->progress = draw_export_progress;
     auto summary = export_offline(*config);
     if (!summary) return fail(summary.error().message);
     std::cout << "exported " << summary->scenes << " scenes, " << summary->states << " states, "

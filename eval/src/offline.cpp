@@ -114,6 +114,40 @@ bool same_protocol(const ProtocolConfig& a, const ProtocolConfig& b) {
 
 }  // namespace
 
+void draw_cache_progress(const CacheProgress& p) {
+  if (p.last) {
+    std::fprintf(stderr, "\n");
+    return;
+  }
+  const int done = p.scenes_done;
+  const std::size_t todo = p.scenes_total;
+  const double elapsed = p.seconds;
+  // Wall time per finished scene (the jobs run in parallel, so no / jobs).
+  const double per_scene = done > 0 ? elapsed / done : NAN;
+  const int width = 30;
+  const int filled = static_cast<int>(width * double(done) / todo);
+  std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
+               std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
+               todo, p.states, elapsed > 0 ? p.states / elapsed : 0.0,
+               eta_text(per_scene * double(todo - done)).c_str());
+  std::fflush(stderr);
+}
+
+void draw_export_progress(const ExportProgress& p) {
+  if (p.last) {
+    std::fprintf(stderr, "\n");
+    return;
+  }
+  const std::size_t done = p.scenes_done, total = p.scenes_total;
+  const double elapsed = p.seconds;
+  const int width = 30;
+  const int filled = static_cast<int>(width * double(done) / total);
+  std::fprintf(stderr, "\r[%s%s] %zu/%zu scenes  %.1f MB  ETA %s   ",
+               std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
+               total, p.bytes / 1e6, eta_text(elapsed / done * (total - done)).c_str());
+  std::fflush(stderr);
+}
+
 Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
                                         const std::atomic<bool>* stop) {
   if (config.jobs < 1 || config.jobs > 64) return make_error("--jobs", "must be in 1..64");
@@ -195,17 +229,12 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
   const std::size_t todo = work.size();
   auto draw = [&] {
     if (!config.progress) return;
-    const int done = scenes_done.load();
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    // Wall time per finished scene (the jobs run in parallel, so no / jobs).
-    const double per_scene = done > 0 ? elapsed / done : NAN;
-    const int width = 30;
-    const int filled = static_cast<int>(width * double(done) / todo);
-    std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
-                 std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
-                 todo, states_done.load(), elapsed > 0 ? states_done.load() / elapsed : 0.0,
-                 eta_text(per_scene * double(todo - done)).c_str());
-    std::fflush(stderr);
+    CacheProgress p;
+    p.scenes_done = scenes_done.load();
+    p.scenes_total = todo;
+    p.states = states_done.load();
+    p.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    config.progress(p);
   };
   if (!work.empty()) {
     run_workers(
@@ -215,8 +244,12 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
         },
         std::chrono::milliseconds(250));
     if (!failed && !(stop && stop->load())) draw();  // the final counts
+    if (config.progress) {
+      CacheProgress end;
+      end.last = true;
+      config.progress(end);
+    }
   }
-  if (config.progress && !work.empty()) std::fprintf(stderr, "\n");
   summary.built = scenes_done.load();
   summary.states = states_done.load();
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
@@ -330,17 +363,6 @@ Expected<std::vector<Episode>> read_export_episodes(const ExportConfig& config,
     episodes.insert(episodes.end(), read->begin(), read->end());
   }
   return episodes;
-}
-
-void print_export_progress(std::size_t done, std::size_t total, double bytes,
-                           Clock::time_point start) {
-  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  const int width = 30;
-  const int filled = static_cast<int>(width * double(done) / total);
-  std::fprintf(stderr, "\r[%s%s] %zu/%zu scenes  %.1f MB  ETA %s   ",
-               std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
-               total, bytes / 1e6, eta_text(elapsed / done * (total - done)).c_str());
-  std::fflush(stderr);
 }
 
 // One cached scene into its folder under config.out_dir; its entry of
@@ -476,9 +498,20 @@ Expected<ExportSummary> export_offline(const ExportConfig& config) {
     auto exported =
         export_one_scene((*entries)[i], config, *detector, folders, scenes, index, summary);
     if (!exported) return exported.error();
-    if (config.progress) print_export_progress(i + 1, entries->size(), summary.bytes, start);
+    if (config.progress) {
+      ExportProgress p;
+      p.scenes_done = i + 1;
+      p.scenes_total = entries->size();
+      p.bytes = summary.bytes;
+      p.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      config.progress(p);
+    }
   }
-  if (config.progress) std::fprintf(stderr, "\n");
+  if (config.progress) {
+    ExportProgress end;
+    end.last = true;
+    config.progress(end);
+  }
   {
     auto written =
         write_file_atomic((fs::path(config.out_dir) / "scenes.json").string(), scenes.dump(1));

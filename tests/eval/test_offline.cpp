@@ -61,7 +61,6 @@ class OfflineCache : public ::testing::Test {
     c.cache.render_size = kSize;
     c.cache.egl.device = "cpu";
     c.jobs = 2;
-    c.progress = false;
     return c;
   }
   static std::string cache_dir() { return (*dir_ / "cache").string(); }
@@ -146,10 +145,22 @@ TEST_F(OfflineCache, DiscoveryRestartAndErrors) {
   fs::rename(copy / "living_room_24", copy / "living_room_24.partial");
   CacheBuildConfig config = build_config();
   config.out_dir = copy.string();
+  std::vector<CacheProgress> calls;
+  config.progress = [&](const CacheProgress& p) { calls.push_back(p); };
   auto summary = build_cache(config);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_EQ(summary->skipped, 2);
   EXPECT_EQ(summary->built, 1);
+  // Progress: the counts of the one scene left (the final ones last), then the end.
+  ASSERT_GE(calls.size(), 2u);
+  EXPECT_TRUE(calls.back().last);
+  const CacheProgress& final_counts = calls[calls.size() - 2];
+  EXPECT_FALSE(final_counts.last);
+  EXPECT_EQ(final_counts.scenes_done, 1);
+  EXPECT_EQ(final_counts.scenes_total, 1u);
+  EXPECT_EQ(final_counts.states, summary->states);
+  for (std::size_t i = 0; i + 1 < calls.size(); ++i) EXPECT_FALSE(calls[i].last);
+  config.progress = nullptr;
   EXPECT_FALSE(fs::exists(copy / "living_room_24.partial"));
   EXPECT_EQ(read_text((copy / "living_room_24" / "graph.json").string()),
             read_text(cache_dir() + "/living_room_24/graph.json"));  // deterministic
@@ -187,10 +198,22 @@ TEST_F(OfflineCache, ExportWritesEveryScene) {
   config.cache_dir = cache_dir();
   config.out_dir = (*dir_ / "export").string();
   config.episode_files = {*episodes_};
-  config.progress = false;
+  std::vector<ExportProgress> calls;
+  config.progress = [&](const ExportProgress& p) { calls.push_back(p); };
   auto summary = export_offline(config);
   ASSERT_TRUE(summary.ok()) << summary.error().message;
   EXPECT_EQ(summary->scenes, 3);
+  // One call per scene, then the end.
+  ASSERT_EQ(calls.size(), 4u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_FALSE(calls[i].last);
+    EXPECT_EQ(calls[i].scenes_done, i + 1);
+    EXPECT_EQ(calls[i].scenes_total, 3u);
+    if (i > 0) {
+      EXPECT_GT(calls[i].bytes, calls[i - 1].bytes);
+    }
+  }
+  EXPECT_TRUE(calls[3].last);
   EXPECT_EQ(summary->episodes, 16);
   for (const char* folder : {"FloorPlan205", "FloorPlan222", "FloorPlan224"}) {
     for (const char* file :

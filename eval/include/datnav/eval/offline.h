@@ -4,6 +4,8 @@
 #pragma once
 
 #include <atomic>
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,19 @@
 #include "datnav/eval/episodes.h"
 
 namespace datnav {
+
+// Where a cache build stands, for CacheBuildConfig::progress.
+struct CacheProgress {
+  int scenes_done = 0;           // cached by this build so far
+  std::size_t scenes_total = 0;  // to cache (those already complete excluded)
+  long states = 0;               // cached so far
+  double seconds = 0;            // since the build started
+  bool last = false;             // the build has ended: no new counts, end the line
+};
+
+// The CLI's bar on stderr: "[===   ] 3/8 scenes  9120 states  410 states/s
+// ETA 0m12s", redrawn in place; a newline on the last call.
+void draw_cache_progress(const CacheProgress& progress);
 
 struct CacheBuildConfig {
   std::string scenes_dir;              // scene library (folders with a scene.json)
@@ -25,7 +40,11 @@ struct CacheBuildConfig {
   StateCacheConfig cache;
   ProtocolConfig protocol;
   int jobs = 1;  // scenes cached in parallel, each with its own renderer
-  bool progress = true;
+  // Called on the calling thread about every 250 ms while the jobs run (and
+  // with the final counts), then once with CacheProgress::last; never when no
+  // scene is left to cache. Empty: nothing is said. draw_cache_progress() is
+  // the CLI's bar.
+  std::function<void(const CacheProgress&)> progress;
   StateFeatureFunction features;  // optional; called from the worker threads one at a time
   std::string features_spec;
 };
@@ -67,11 +86,25 @@ Expected<bool> validate_against_cache(std::vector<Episode>& episodes,
                                       const std::vector<CacheEntry>& cache,
                                       const ProtocolConfig& protocol, const std::string& file);
 
+// Where an export stands, for ExportConfig::progress.
+struct ExportProgress {
+  std::size_t scenes_done = 0, scenes_total = 0;
+  double bytes = 0;    // written so far
+  double seconds = 0;  // since the export started
+  bool last = false;   // the export is written: no new counts, end the line
+};
+
+// The CLI's bar on stderr: "[===   ] 3/8 scenes  12.5 MB  ETA 0m04s"; a
+// newline on the last call.
+void draw_export_progress(const ExportProgress& progress);
+
 struct ExportConfig {
   std::string cache_dir;
   std::string out_dir;
   std::vector<std::string> episode_files;  // val / test episodes -> test_val_split/
-  bool progress = true;
+  // Called after each scene, then once with ExportProgress::last after the
+  // last one; empty: nothing is said. draw_export_progress() is the CLI's bar.
+  std::function<void(const ExportProgress&)> progress;
   // Whose rows detr_features_22cls.hdf5 holds (DetectorSpec text): "oracle"
   // (the cache's rule rows, zero features) or the learned detector the cache
   // was built with (its rows, its appearance embedding in the feature columns).
