@@ -62,6 +62,31 @@ class Runner : public ::testing::Test {
     std::filesystem::remove(c.out);
     return c;
   }
+  // A finished run's records, its episodes (checked against the scenes) and
+  // the environment settings its workers used.
+  struct FinishedRun {
+    std::vector<EpisodeRecord> records;
+    std::vector<Episode> episodes;
+    EnvironmentConfig environment;
+    const Episode& episode(const std::string& id) const {
+      return *std::find_if(episodes.begin(), episodes.end(),
+                           [&](const Episode& e) { return e.episode_id == id; });
+    }
+  };
+  static void run_and_read(const RunConfig& c, FinishedRun& run) {
+    ASSERT_TRUE(run_evaluation(c).ok());
+    auto read = read_results({c.out});
+    ASSERT_TRUE(read.ok());
+    run.records = std::move(read).value();
+    auto episodes = read_episodes(c.episodes_file);
+    ASSERT_TRUE(episodes.ok());
+    run.episodes = std::move(episodes).value();
+    auto scenes = discover_scenes(c.scenes_dir);
+    ASSERT_TRUE(scenes.ok());
+    ASSERT_TRUE(validate_against(run.episodes, *scenes, c.protocol, c.episodes_file).ok());
+    run.environment = c.environment;
+    run.environment.detector.seed = c.seed;
+  }
   static std::filesystem::path* dir_;
   static std::string* scenes_;
   static std::string* episodes_;
@@ -433,22 +458,13 @@ TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
   c.environment.detector.miss_rate = 0.4f;
   c.environment.detector.false_positive_rate = 0.3f;
   c.environment.detector.false_positive_max_confidence = 0.9f;
-  ASSERT_TRUE(run_evaluation(c).ok());
-  auto records = read_results({c.out});
-  ASSERT_TRUE(records.ok());
-  auto episodes = read_episodes(c.episodes_file);
-  ASSERT_TRUE(episodes.ok());
-  auto scenes = discover_scenes(c.scenes_dir);
-  ASSERT_TRUE(scenes.ok());
-  ASSERT_TRUE(validate_against(*episodes, *scenes, c.protocol, c.episodes_file).ok());
-  EnvironmentConfig env_config = c.environment;
-  env_config.detector.seed = c.seed;
+  FinishedRun run;
+  ASSERT_NO_FATAL_FAILURE(run_and_read(c, run));
   int differs_with_another_key = 0, lost = 0;
-  for (const EpisodeRecord& r : *records) {
-    const Episode& e = *std::find_if(episodes->begin(), episodes->end(), [&](const Episode& x) {
-      return x.episode_id == r.episode_id;
-    });
-    auto env = open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, env_config);
+  for (const EpisodeRecord& r : run.records) {
+    const Episode& e = run.episode(r.episode_id);
+    auto env =
+        open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, run.environment);
     ASSERT_TRUE(env.ok()) << env.error().message;
     // The first sight and the first step after it without a sight.
     auto sight = [&](std::uint64_t key) {
@@ -481,23 +497,14 @@ TEST_F(Runner, EpisodeFrameKeyReplaysTheRunnersDetections) {
 // observer's error ends the episode with it.
 TEST_F(Runner, RunEpisodeWithHooksGivesTheRunnersRecordAndSeesEveryStep) {
   auto c = config("random", "hooks.jsonl", 1);
-  ASSERT_TRUE(run_evaluation(c).ok());
-  auto records = read_results({c.out});
-  ASSERT_TRUE(records.ok());
-  auto episodes = read_episodes(c.episodes_file);
-  ASSERT_TRUE(episodes.ok());
-  auto scenes = discover_scenes(c.scenes_dir);
-  ASSERT_TRUE(scenes.ok());
-  ASSERT_TRUE(validate_against(*episodes, *scenes, c.protocol, c.episodes_file).ok());
-  EnvironmentConfig env_config = c.environment;
-  env_config.detector.seed = c.seed;
+  FinishedRun run;
+  ASSERT_NO_FATAL_FAILURE(run_and_read(c, run));
   int checked = 0, longest = 0;
-  for (const EpisodeRecord& want : *records) {
+  for (const EpisodeRecord& want : run.records) {
     if (checked == 4) break;
-    const Episode& e = *std::find_if(episodes->begin(), episodes->end(), [&](const Episode& x) {
-      return x.episode_id == want.episode_id;
-    });
-    auto env = open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, env_config);
+    const Episode& e = run.episode(want.episode_id);
+    auto env =
+        open_live_environment(c.scenes_dir + "/" + e.scene_id, WorldOptions{}, run.environment);
     ASSERT_TRUE(env.ok()) << env.error().message;
     EpisodeSpec spec;
     spec.episode_id = e.episode_id;
@@ -565,10 +572,11 @@ TEST_F(Runner, RunEpisodeWithHooksGivesTheRunnersRecordAndSeesEveryStep) {
   }
   EXPECT_EQ(checked, 4);
   EXPECT_GE(longest, 3) << "some episode must be long enough for the failing observer";
-  auto env = open_live_environment(c.scenes_dir + "/" + episodes->front().scene_id, WorldOptions{},
-                                   env_config);
+  auto env = open_live_environment(c.scenes_dir + "/" + run.episodes.front().scene_id,
+                                   WorldOptions{}, run.environment);
   ASSERT_TRUE(env.ok());
-  auto neither = run_episode(**env, nullptr, episodes->front(), EpisodeSpec{}, EpisodeSettings{});
+  auto neither =
+      run_episode(**env, nullptr, run.episodes.front(), EpisodeSpec{}, EpisodeSettings{});
   ASSERT_FALSE(neither.ok());
   EXPECT_NE(neither.error().message.find("needs an agent or an action source"), std::string::npos);
 }
