@@ -393,7 +393,8 @@ class Workers {
         blocks_(blocks),
         run_(run),
         output_(output),
-        next_block_(blocks.size()) {}
+        next_block_(blocks.size()),
+        worlds_(world_options(config)) {}
 
   // Runs the workers (config.workers threads) to the end, reporting progress
   // through config.progress; fills `summary`'s counts and times.
@@ -408,6 +409,11 @@ class Workers {
     failed_ = true;
   }
   void report(std::size_t todo);
+  static WorldOptions world_options(const RunConfig& config) {
+    WorldOptions options;
+    options.protocol = config.protocol;
+    return options;
+  }
 
   const RunConfig& config_;
   const std::atomic<bool>* stop_;
@@ -419,6 +425,9 @@ class Workers {
   const std::string& run_;
   Output& output_;
   WorkQueue next_block_;
+  // Workers whose blocks are of one scene (a scene split between workers)
+  // share its World.
+  WorldShare worlds_;
   std::atomic<int> scenes_built_{0};
   std::mutex error_mutex_;
   std::optional<Error> failure_;
@@ -439,8 +448,6 @@ void Workers::work() {
   env_config.detector.seed = config_.seed;
   // A cache with the agent's encoder features serves them instead of images.
   if (cached) env_config.cached_features_spec = agent->image_features_spec();
-  WorldOptions world_options;
-  world_options.protocol = config_.protocol;
   SceneBlock block;
   std::size_t index = 0;
   while (true) {
@@ -456,8 +463,12 @@ void Workers::work() {
       env.reset();
       distances.clear();
       const std::string& path = scene_path_.at(e.scene_id);
-      auto created = cached ? open_cached_environment(path, env_config)
-                            : open_live_environment(path, world_options, env_config);
+      auto created = [&]() -> Expected<std::unique_ptr<EnvironmentInterface>> {
+        if (cached) return open_cached_environment(path, env_config);
+        auto world = worlds_.open(path);
+        if (!world) return world.error();
+        return open_live_environment(std::move(world).value(), env_config);
+      }();
       if (!created) return fail(created.error());
       env = std::move(created).value();
       loaded_scene = e.scene_id;
