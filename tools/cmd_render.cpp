@@ -9,6 +9,7 @@
 #include "datnav/base/categories.h"
 #include "datnav/base/file_io.h"
 #include "datnav/base/image_codec.h"
+#include "datnav/pictures/top_down_map.h"
 #include "datnav/render/pixel_visibility.h"
 #include "datnav/render/renderer.h"
 
@@ -185,46 +186,20 @@ Runner add_topdown(CLI::App& app) {
     auto world = open_world(args->scene.path, *options);
     if (!world) return fail(world.error().message);
     const World& w = **world;
-    RenderConfig config;
-    config.set_image_size(16);
-    config.egl.device = args->device;
-    auto renderer = Renderer::create(*w.scene, config);
-    if (!renderer) return fail(renderer.error().message);
-    TopDownConfig td;
-    td.pixels_per_metre = args->pixels_per_metre;
-    td.cut_height = args->cut_height;
-    td.region = map_region(w);
-    const TopDownMap map = renderer->render_top_down(td);
-    cv::Mat image = rgb_image(map.frame);
-    const float ppm = 1.0f / map.metres_per_pixel;
-    auto to_pixel = [&](float x, float z) {
-      const Eigen::Vector2f p = map.pixel_of(x, z);
-      return cv::Point(int(std::lround(p.x())), int(std::lround(p.y())));
-    };
-    for (int o = 0; o < int(w.scene->objects.size()); ++o) {
-      const SceneObject& obj = w.scene->objects[o];
-      const bool target = w.scene->targets().contains(obj.category);
-      const cv::Scalar colour = target ? cv::Scalar(0, 140, 255) : cv::Scalar(255, 120, 40);
-      const auto& b = obj.world_bounds;
-      cv::rectangle(image, to_pixel(b.min().x(), b.min().z()), to_pixel(b.max().x(), b.max().z()),
-                    colour, target ? 2 : 1);
-      if (args->labels && target) {
-        cv::putText(image, obj.category, to_pixel(b.min().x(), b.min().z()) + cv::Point(2, -3),
-                    cv::FONT_HERSHEY_SIMPLEX, std::clamp(ppm / 120.0f, 0.3f, 1.0f), colour, 1,
-                    cv::LINE_AA);
-      }
-    }
-    const ProtocolConfig& c = w.protocol;
-    const int radius = std::max(1, int(ppm * 0.03f));
-    for (int p = 0; p < w.graph.position_count(); ++p) {
-      const GridPosition& g = w.graph.position(p);
-      cv::circle(image, to_pixel(g.ix * c.grid_size, g.iz * c.grid_size), radius,
-                 cv::Scalar(60, 200, 60), cv::FILLED, cv::LINE_AA);
-    }
+    TopDownPictureConfig config;
+    config.pixels_per_metre = args->pixels_per_metre;
+    config.cut_height = args->cut_height;
+    config.labels = args->labels;
+    config.device = args->device;
+    auto map = draw_top_down_map(w, config);
+    if (!map) return fail(map.error().message);
+    cv::Mat image;
+    cv::cvtColor(cv::Mat(map->picture.height, map->picture.width, CV_8UC3, map->picture.rgb.data()),
+                 image, cv::COLOR_RGB2BGR);
     if (auto ok = write_png(args->out, image); !ok) return fail(ok.error().message);
-    std::cout << "wrote " << args->out << " (" << map.frame.width << "x" << map.frame.height
-              << " px, " << std::setprecision(3) << map.metres_per_pixel * 100
-              << " cm per pixel, origin x " << map.origin.x() << " z " << map.origin.y() << ", "
+    std::cout << "wrote " << args->out << " (" << map->picture.width << "x" << map->picture.height
+              << " px, " << std::setprecision(3) << map->metres_per_pixel * 100
+              << " cm per pixel, origin x " << map->origin_x << " z " << map->origin_z << ", "
               << w.graph.position_count() << " reachable positions)\n";
     return 0;
   };
