@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "datnav/agent/agent.h"
@@ -215,13 +216,13 @@ std::string train_config_to_text(const TrainConfig& config) {
   return o.str();
 }
 
-Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::string& out_dir,
-                            const TrainConfig& config, bool resume, const EnvironmentOpener& open,
-                            const Validator& validate, const std::atomic<bool>* stop,
-                            const std::function<void(const TrainProgress&)>& progress) {
-  using Clock = std::chrono::steady_clock;
-  const auto started = Clock::now();
-  if (scenes.empty()) return make_error("--scenes", "no training scenes");
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The flags train() refuses before it touches anything.
+Expected<bool> check_train_config(const TrainConfig& config, std::size_t scenes) {
+  if (scenes == 0) return make_error("--scenes", "no training scenes");
   if (config.envs < 1) return make_error("--envs", "must be at least 1");
   if (config.rollout_steps < 1) return make_error("--rollout", "must be at least 1");
   if (config.episode_steps < 1) return make_error("--episode-steps", "must be at least 1");
@@ -245,9 +246,12 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
   if (!config.environment.render) {
     return make_error("train", "the DAT agent needs rendered observations (render is off)");
   }
+  return true;
+}
 
-  const ScopedTorchThreads threads(config.threads);
-
+// The variant's model config with the run's encoder, target set, image size
+// and detector; a learned detector must give the appearance values it reads.
+Expected<DatConfig> train_model_config(const TrainConfig& config) {
   auto dat_config = variant_config(config.preset, config.variant);
   if (!dat_config) return dat_config.error();
   if (!config.image_encoder.empty()) dat_config->image_encoder = config.image_encoder;
@@ -269,396 +273,494 @@ Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::s
                             " (train-detector --embed " +
                             std::to_string(dat_config->object_appearance) + ")");
   }
-  const std::int64_t imitation =
-      dat_config->pretrain || config.warm_start ? config.imitation_updates : 0;
-  const std::int64_t total = imitation + config.actor_critic_updates;
+  return *dat_config;
+}
 
-  const fs::path dir(out_dir);
-  const fs::path checkpoint = dir / "checkpoint.pt", best = dir / "best.pt",
-                 log_file = dir / "log.csv", run_file = dir / "train.txt",
-                 best_file = dir / "best.txt";
+// One training run of train(): its files, model, trainer and slots, set up
+// (fresh or resumed) by open(), then run update by update.
+class TrainingRun {
+ public:
+  TrainingRun(const std::vector<std::string>& scenes, const std::string& out_dir,
+              const TrainConfig& config, const EnvironmentOpener& open, const Validator& validate)
+      : scenes_(scenes),
+        config_(config),
+        open_(open),
+        validate_(validate),
+        dir_(out_dir),
+        checkpoint_(dir_ / "checkpoint.pt"),
+        best_(dir_ / "best.pt"),
+        log_file_(dir_ / "log.csv"),
+        run_file_(dir_ / "train.txt"),
+        best_file_(dir_ / "best.txt") {
+    result_.checkpoint = checkpoint_.string();
+  }
+
+  // The output folder, the encoder, the model and trainer (from the
+  // checkpoint when resuming), the log and the slots.
+  Expected<bool> open(const DatConfig& dat_config, bool resume);
+  // Updates until the total or the stop flag.
+  Expected<TrainResult> run(bool resume, const std::atomic<bool>* stop,
+                            const std::function<void(const TrainProgress&)>& progress);
+
+ private:
+  Expected<bool> open_model(const DatConfig& dat_config, bool resume, const std::string& run_text);
+  Expected<bool> place_scenes(std::int64_t update);
+  Expected<bool> save();
+  Expected<float> run_validation(std::int64_t update);
+  void imitation_update(std::int64_t u, bool log_now, TrainProgress& p);
+  void start_episode(std::int64_t u, int b);
+  std::vector<StepInput> build_inputs(bool keep_memory);
+  void rollout_step(std::int64_t u, int t, bool ppo, Rollout& r);
+  void actor_critic_update(std::int64_t u, TrainProgress& p);
+  Expected<bool> finish_update(bool log_now, TrainProgress& p,
+                               const std::function<void(const TrainProgress&)>& progress);
+
+  const std::vector<std::string>& scenes_;
+  const TrainConfig& config_;
+  const EnvironmentOpener& open_;
+  const Validator& validate_;
+  const Clock::time_point started_ = Clock::now();
+  const fs::path dir_, checkpoint_, best_, log_file_, run_file_, best_file_;
+  std::int64_t imitation_ = 0, total_ = 0;
+  std::unique_ptr<ImageEncoder> encoder_;
+  std::optional<DatModel> model_;
+  std::optional<Trainer> trainer_;
+  std::ofstream log_;
+  std::vector<Slot> slots_;
+  float best_sr_ = -1;
+  TrainResult result_;
+  std::int64_t env_steps_ = 0;
+  int row_episodes_ = 0, row_successes_ = 0;
+  double row_return_ = 0;
+};
+
+Expected<bool> TrainingRun::open(const DatConfig& dat_config, bool resume) {
+  imitation_ = dat_config.pretrain || config_.warm_start ? config_.imitation_updates : 0;
+  total_ = imitation_ + config_.actor_critic_updates;
   std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) return make_error(out_dir, "cannot create the output folder: " + ec.message());
-  TrainConfig recorded = config;  // train.txt records the imitation updates that run
-  recorded.imitation_updates = imitation;
-  const std::string run_text = trajectory_fields(recorded, scenes);
+  fs::create_directories(dir_, ec);
+  if (ec) return make_error(dir_.string(), "cannot create the output folder: " + ec.message());
+  TrainConfig recorded = config_;  // train.txt records the imitation updates that run
+  recorded.imitation_updates = imitation_;
+  const std::string run_text = trajectory_fields(recorded, scenes_);
 
   // The encoder first: making one may draw from LibTorch's RNG (module
   // initialisation before its weights are loaded), which must not shift the
   // RNG state that a resumed run restores.
-  auto encoder = make_image_encoder(dat_config->image_encoder, dat_config->image_channels,
-                                    dat_config->image_grid);
+  auto encoder = make_image_encoder(dat_config.image_encoder, dat_config.image_channels,
+                                    dat_config.image_grid);
   if (!encoder) return encoder.error();
+  encoder_ = std::move(encoder).value();
+  if (auto opened = open_model(dat_config, resume, run_text); !opened) return opened;
+  log_.open(log_file_, std::ios::app);
+  if (!log_) return make_error(log_file_.string(), "cannot open the training log for appending");
+  auto config_written =
+      write_text(dir_ / "config.txt", config_to_text(dat_config) + train_config_to_text(config_));
+  if (!config_written) return config_written.error();
 
-  // The model and the trainer: fresh, or from the checkpoint.
-  Expected<DatModel> model = Error{""};
-  float best_sr = -1;
+  slots_.resize(static_cast<std::size_t>(config_.envs));
+  for (auto& slot : slots_)
+    slot.inputs = std::make_unique<InputBuilder>(model_->config(), encoder_.get());
+  return true;
+}
+
+// The model and the trainer: fresh, or from the checkpoint.
+Expected<bool> TrainingRun::open_model(const DatConfig& dat_config, bool resume,
+                                       const std::string& run_text) {
   if (resume) {
-    if (!fs::exists(checkpoint)) {
-      return make_error(checkpoint.string(), "no checkpoint to resume from");
+    if (!fs::exists(checkpoint_)) {
+      return make_error(checkpoint_.string(), "no checkpoint to resume from");
     }
-    auto stored = read_text(run_file);
+    auto stored = read_text(run_file_);
     if (!stored) return stored.error();
     if (*stored != run_text) {
       std::istringstream a(*stored), b(run_text);
       std::string la, lb;
       while (std::getline(a, la) && std::getline(b, lb) && la == lb) {
       }
-      return make_error(run_file.string(), "this run was made with '" + la +
-                                               "' but the command asks for '" + lb +
-                                               "' (start a new --out or repeat its options)");
+      return make_error(run_file_.string(), "this run was made with '" + la +
+                                                "' but the command asks for '" + lb +
+                                                "' (start a new --out or repeat its options)");
     }
-    model = DatModel::load(checkpoint.string());
+    auto model = DatModel::load(checkpoint_.string());
     if (!model) return model.error();
-    if (config_to_text(model->config()) != config_to_text(*dat_config)) {
-      return make_error(checkpoint.string(), "the checkpoint's model config differs from " +
-                                                 config.preset + "/" + config.variant);
+    if (config_to_text(model->config()) != config_to_text(dat_config)) {
+      return make_error(checkpoint_.string(), "the checkpoint's model config differs from " +
+                                                  config_.preset + "/" + config_.variant);
     }
-    if (auto b = read_text(best_file)) {
+    model_.emplace(std::move(model).value());
+    if (auto b = read_text(best_file_)) {
       try {
-        best_sr = std::stof(*b);
+        best_sr_ = std::stof(*b);
       } catch (const std::exception&) {
-        return make_error(best_file.string(), "not a number: '" + *b + "'");
+        return make_error(best_file_.string(), "not a number: '" + *b + "'");
       }
     }
   } else {
-    if (fs::exists(checkpoint)) {
-      return make_error(checkpoint.string(),
+    if (fs::exists(checkpoint_)) {
+      return make_error(checkpoint_.string(),
                         "exists: pass --resume to continue that run, or another --out");
     }
-    model = DatModel::create(*dat_config, config.seed);
+    auto model = DatModel::create(dat_config, config_.seed);
     if (!model) return model.error();
-    for (const auto& [file, text] : {std::pair{run_file, run_text}, {log_file, kLogHeader}}) {
+    model_.emplace(std::move(model).value());
+    for (const auto& [file, text] : {std::pair{run_file_, run_text}, {log_file_, kLogHeader}}) {
       auto written = write_text(file, text);
       if (!written) return written.error();
     }
   }
-  model->set_training(true);
-  Trainer trainer(*model, config.optimiser);
+  model_->set_training(true);
+  trainer_.emplace(*model_, config_.optimiser);
   if (resume) {
-    auto resumed = trainer.resume(checkpoint.string());
+    auto resumed = trainer_->resume(checkpoint_.string());
     if (!resumed) return resumed.error();
-    auto cut = truncate_log(log_file, trainer.updates());
+    auto cut = truncate_log(log_file_, trainer_->updates());
     if (!cut) return cut.error();
   }
-  std::ofstream log(log_file, std::ios::app);
-  if (!log) return make_error(log_file.string(), "cannot open the training log for appending");
-  auto config_written =
-      write_text(dir / "config.txt", config_to_text(*dat_config) + train_config_to_text(config));
-  if (!config_written) return config_written.error();
+  return true;
+}
 
-  const DatConfig& c = model->config();
+Expected<bool> TrainingRun::place_scenes(std::int64_t update) {
+  const auto epoch = static_cast<std::uint64_t>(update / config_.scene_switch_updates);
+  for (std::size_t b = 0; b < slots_.size(); ++b) {
+    const auto index = pick(config_.seed, "scene/" + std::to_string(b), epoch, scenes_.size());
+    auto loaded = load_scene(slots_[b], scenes_[index], open_, model_->config());
+    if (!loaded) return loaded.error();
+  }
+  return true;
+}
 
-  std::vector<Slot> slots(static_cast<std::size_t>(config.envs));
-  for (auto& slot : slots) slot.inputs = std::make_unique<InputBuilder>(c, encoder->get());
-  auto place_scenes = [&](std::int64_t update) -> Expected<bool> {
-    const auto epoch = static_cast<std::uint64_t>(update / config.scene_switch_updates);
-    for (std::size_t b = 0; b < slots.size(); ++b) {
-      const auto index = pick(config.seed, "scene/" + std::to_string(b), epoch, scenes.size());
-      auto loaded = load_scene(slots[b], scenes[index], open, c);
-      if (!loaded) return loaded.error();
+Expected<bool> TrainingRun::save() {
+  log_.flush();
+  if (!log_) return make_error(log_file_.string(), "cannot write the training log (disk full?)");
+  auto saved = trainer_->save(checkpoint_.string());
+  if (!saved) return saved.error();
+  return true;
+}
+
+Expected<float> TrainingRun::run_validation(std::int64_t update) {
+  auto saved = save();
+  if (!saved) return saved.error();
+  // Validation builds models (drawing their initial weights from LibTorch's
+  // RNG); the run continues from the RNG state it saved, as a resumed run does.
+  const auto rng = torch_rng_state();
+  auto sr = validate_(checkpoint_.string(), update);
+  set_torch_rng_state(rng);
+  if (!sr) return sr.error();
+  if (*sr > best_sr_) {
+    best_sr_ = *sr;
+    std::error_code ec;
+    const fs::path tmp = best_.string() + ".tmp";
+    fs::copy_file(checkpoint_, tmp, fs::copy_options::overwrite_existing, ec);
+    if (!ec) fs::rename(tmp, best_, ec);
+    if (ec) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      return make_error(best_.string(), "cannot write: " + ec.message());
     }
-    return true;
-  };
+    std::ostringstream text;
+    text << best_sr_ << " " << update << "\n";
+    auto written = write_text(best_file_, text.str());
+    if (!written) return written.error();
+  }
+  return *sr;
+}
 
-  TrainResult result;
-  result.checkpoint = checkpoint.string();
-  std::int64_t env_steps = 0;
-  int row_episodes = 0, row_successes = 0;
-  double row_return = 0;
-  auto save = [&]() -> Expected<bool> {
-    log.flush();
-    if (!log) return make_error(log_file.string(), "cannot write the training log (disk full?)");
-    auto saved = trainer.save(checkpoint.string());
-    if (!saved) return saved.error();
-    return true;
-  };
-  auto run_validation = [&](std::int64_t update) -> Expected<float> {
+// Independent (state, target) samples, each from a zero memory: the expert's
+// next action is the label.
+void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& p) {
+  std::vector<StepInput> inputs;
+  std::vector<int> expert;
+  std::vector<std::vector<std::uint8_t>> images;  // copies: a slot renders several samples
+  std::vector<std::size_t> encode;                // samples whose features are encoded here
+  int width = 0, height = 0;
+  for (int k = 0; k < config_.imitation_batch; ++k) {
+    Slot& slot = slots_[static_cast<std::size_t>(k) % slots_.size()];
+    const std::string key = key_of(u, k);
+    const int target =
+        static_cast<int>(pick(config_.seed, "imitation-target/" + key, 0, slot.targets.size()));
+    // A share of goal states (the expert says Done there), the rest uniform
+    // over the other states: uniform sampling alone almost never shows Done.
+    const bool at_goal =
+        uniform(config_.seed, "imitation-goal/" + key, 0) < config_.imitation_goal_share;
+    const int state = at_goal
+                          ? draw_goal_state(slot, target, config_.seed, "imitation-state/" + key)
+                          : draw_state(slot, target, 1, config_.seed, "imitation-state/" + key, 0);
+    const int category = slot.targets[static_cast<std::size_t>(target)];
+    const auto& obs = slot.env->reset(slot.env->state_pose(state), category,
+                                      keyed_random(config_.seed, "imitation-frame/" + key, 0));
+    ++env_steps_;
+    slot.inputs->reset(category);
+    const bool cached = slot.inputs->uses_features(obs);
+    // Image features: the cache's, or batched through the encoder below.
+    StepInput in = cached ? slot.inputs->build(obs) : slot.inputs->build(obs, {});
+    if (!cached) {
+      encode.push_back(inputs.size());
+      images.push_back(obs.rgb ? *obs.rgb : std::vector<std::uint8_t>{});
+      width = obs.width;
+      height = obs.height;
+    }
+    std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
+    in.tomg_valid = 0;
+    inputs.push_back(std::move(in));
+    expert.push_back(
+        expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
+  }
+  if (!encode.empty()) {
+    std::vector<const std::uint8_t*> pointers;
+    for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
+    auto features = encoder_->encode_batch(pointers, width, height);
+    for (std::size_t k = 0; k < encode.size(); ++k)
+      inputs[encode[k]].image = std::move(features[k]);
+  }
+  if (log_now) {
+    model_->set_training(false);
+    model_->reset(static_cast<int>(inputs.size()));
+    const auto out = model_->step(inputs);
+    int right = 0;
+    for (std::size_t k = 0; k < out.size(); ++k) right += greedy_action(out[k].logits) == expert[k];
+    p.imitation_accuracy = static_cast<float>(right) / static_cast<float>(out.size());
+    model_->set_training(true);
+  }
+  p.loss = trainer_->imitation_update(inputs, expert);
+}
+
+void TrainingRun::start_episode(std::int64_t u, int b) {
+  Slot& slot = slots_[static_cast<std::size_t>(b)];
+  const std::string key = key_of(u, b) + "/" + std::to_string(slot.episodes++);
+  slot.target = static_cast<int>(pick(config_.seed, "target/" + key, 0, slot.targets.size()));
+  const int state = draw_state(slot, slot.target, 1, config_.seed, "start/" + key, 0);
+  const int category = slot.targets[static_cast<std::size_t>(slot.target)];
+  slot.observation = &slot.env->reset(slot.env->state_pose(state), category,
+                                      keyed_random(config_.seed, "frame/" + key, 0));
+  slot.inputs->reset(category);
+  slot.steps = 0;
+  slot.episode_return = 0;
+  model_->reset_agent(b);
+}
+
+// The inputs of every slot's current observation: precomputed features where
+// the observation carries the encoder's, one batched encoder forward for the
+// rest. Without keep_memory the slots' memories do not change.
+std::vector<StepInput> TrainingRun::build_inputs(bool keep_memory) {
+  const auto batch = static_cast<int>(slots_.size());
+  std::vector<StepInput> inputs(static_cast<std::size_t>(batch));
+  std::vector<int> pending;
+  std::vector<const std::uint8_t*> pointers;
+  for (int b = 0; b < batch; ++b) {
+    Slot& slot = slots_[static_cast<std::size_t>(b)];
+    const Observation& o = *slot.observation;
+    if (slot.inputs->uses_features(o)) {
+      if (keep_memory) {
+        inputs[static_cast<std::size_t>(b)] = slot.inputs->build(o);
+      } else {
+        InputBuilder copy = *slot.inputs;  // a throwaway: the memory must not change
+        inputs[static_cast<std::size_t>(b)] = copy.build(o);
+      }
+      continue;
+    }
+    pending.push_back(b);
+    pointers.push_back(o.rgb && !o.rgb->empty() ? o.rgb->data() : nullptr);
+  }
+  if (!pending.empty()) {
+    const Observation& first = *slots_[static_cast<std::size_t>(pending.front())].observation;
+    auto features = encoder_->encode_batch(pointers, first.width, first.height);
+    for (std::size_t k = 0; k < pending.size(); ++k) {
+      Slot& slot = slots_[static_cast<std::size_t>(pending[k])];
+      if (keep_memory) {
+        inputs[static_cast<std::size_t>(pending[k])] =
+            slot.inputs->build(*slot.observation, std::move(features[k]));
+      } else {
+        InputBuilder copy = *slot.inputs;
+        inputs[static_cast<std::size_t>(pending[k])] =
+            copy.build(*slot.observation, std::move(features[k]));
+      }
+    }
+  }
+  return inputs;
+}
+
+// Step t of the rollout in every slot; an episode that ends starts the next.
+void TrainingRun::rollout_step(std::int64_t u, int t, bool ppo, Rollout& r) {
+  const auto batch = static_cast<int>(slots_.size());
+  auto inputs = build_inputs(true);
+  const auto out = model_->step(inputs);
+  std::vector<int> actions(static_cast<std::size_t>(batch));
+  std::vector<float> rewards(static_cast<std::size_t>(batch));
+  std::vector<bool> done(static_cast<std::size_t>(batch));
+  std::vector<float> log_probs, values;
+  if (ppo) {
+    log_probs.resize(static_cast<std::size_t>(batch));
+    values.resize(static_cast<std::size_t>(batch));
+  }
+  for (int b = 0; b < batch; ++b) {
+    Slot& slot = slots_[static_cast<std::size_t>(b)];
+    const auto& logits = out[static_cast<std::size_t>(b)].logits;
+    const int a = sample_action(logits, uniform(config_.seed, "action/" + key_of(u, b), t));
+    if (ppo) {
+      log_probs[static_cast<std::size_t>(b)] = log_probability(logits, a);
+      values[static_cast<std::size_t>(b)] = out[static_cast<std::size_t>(b)].value;
+    }
+    slot.inputs->record_action(a);
+    slot.observation = &slot.env->step(static_cast<Action>(a));
+    ++env_steps_;
+    ++slot.steps;
+    const StepTruth& truth = slot.env->truth();
+    const float reward = step_reward(config_.reward, static_cast<Action>(a), truth);
+    const bool success = step_succeeded(truth);
+    slot.episode_return += reward;
+    const bool ended = truth.done || slot.steps >= config_.episode_steps;
+    actions[static_cast<std::size_t>(b)] = a;
+    rewards[static_cast<std::size_t>(b)] = reward;
+    done[static_cast<std::size_t>(b)] = ended;
+    if (ended) {
+      ++row_episodes_;
+      row_successes_ += success;
+      row_return_ += slot.episode_return;
+      start_episode(u, b);
+    }
+  }
+  r.inputs.push_back(std::move(inputs));
+  r.actions.push_back(std::move(actions));
+  r.rewards.push_back(std::move(rewards));
+  r.done.push_back(std::move(done));
+  if (ppo) {
+    r.log_probs.push_back(std::move(log_probs));
+    r.values.push_back(std::move(values));
+  }
+}
+
+// A rollout of rollout_steps in every slot from fresh episodes, then one PPO
+// or A2C update.
+void TrainingRun::actor_critic_update(std::int64_t u, TrainProgress& p) {
+  const auto batch = static_cast<int>(slots_.size());
+  const bool ppo = config_.algorithm == "ppo";
+  // PPO collects and updates with dropout off, so the behaviour policy is the
+  // one its ratio compares with; A2C keeps the paper's training mode.
+  model_->set_training(!ppo);
+  model_->reset(batch);
+  for (int b = 0; b < batch; ++b) {
+    slots_[static_cast<std::size_t>(b)].episodes = 0;
+    start_episode(u, b);
+  }
+  trainer_->begin_rollout();
+  Rollout r;
+  for (int t = 0; t < config_.rollout_steps; ++t) rollout_step(u, t, ppo, r);
+  // Bootstrap the episodes still running with the critic's value (the next
+  // update starts fresh episodes anyway, so the memory is not kept).
+  const auto values = model_->step(build_inputs(false));
+  r.bootstrap_value.resize(static_cast<std::size_t>(batch));
+  for (int b = 0; b < batch; ++b) {
+    r.bootstrap_value[static_cast<std::size_t>(b)] =
+        r.done.back()[static_cast<std::size_t>(b)] ? 0.0f
+                                                   : values[static_cast<std::size_t>(b)].value;
+  }
+  const auto stats = ppo ? trainer_->ppo_update(r) : trainer_->actor_critic_update(r);
+  model_->set_training(true);
+  p.loss = stats.loss;
+  p.policy_loss = stats.policy_loss;
+  p.value_loss = stats.value_loss;
+  p.entropy = stats.entropy;
+}
+
+// After an update: the checkpoint, the validation and the log row when due.
+Expected<bool> TrainingRun::finish_update(
+    bool log_now, TrainProgress& p, const std::function<void(const TrainProgress&)>& progress) {
+  const std::int64_t done_updates = trainer_->updates();
+  if (done_updates % config_.checkpoint_every == 0 || done_updates == total_) {
     auto saved = save();
     if (!saved) return saved.error();
-    // Validation builds models (drawing their initial weights from LibTorch's
-    // RNG); the run continues from the RNG state it saved, as a resumed run does.
-    const auto rng = torch_rng_state();
-    auto sr = validate(checkpoint.string(), update);
-    set_torch_rng_state(rng);
+  }
+  if (validate_ && ((config_.validate_every > 0 && done_updates % config_.validate_every == 0) ||
+                    done_updates == total_)) {
+    auto sr = run_validation(done_updates);
     if (!sr) return sr.error();
-    if (*sr > best_sr) {
-      best_sr = *sr;
-      const fs::path tmp = best.string() + ".tmp";
-      fs::copy_file(checkpoint, tmp, fs::copy_options::overwrite_existing, ec);
-      if (!ec) fs::rename(tmp, best, ec);
-      if (ec) {
-        std::error_code ignored;
-        fs::remove(tmp, ignored);
-        return make_error(best.string(), "cannot write: " + ec.message());
-      }
-      std::ostringstream text;
-      text << best_sr << " " << update << "\n";
-      auto written = write_text(best_file, text.str());
-      if (!written) return written.error();
-    }
-    return *sr;
-  };
+    p.validation_sr = *sr;
+    result_.last_validation_sr = *sr;
+  }
+  if (log_now || p.validation_sr >= 0) {
+    p.episodes = row_episodes_;
+    p.episode_reward = row_episodes_ ? static_cast<float>(row_return_ / row_episodes_) : 0.0f;
+    p.episode_success =
+        row_episodes_ ? static_cast<float>(row_successes_) / static_cast<float>(row_episodes_) : -1;
+    row_episodes_ = row_successes_ = 0;
+    row_return_ = 0;
+    // Steps of the whole run (a resumed one included): fixed by the update count.
+    p.env_steps =
+        std::min(done_updates, imitation_) * config_.imitation_batch +
+        std::max<std::int64_t>(0, done_updates - imitation_) * config_.envs * config_.rollout_steps;
+    p.elapsed_s = std::chrono::duration<double>(Clock::now() - started_).count();
+    p.steps_per_second = p.elapsed_s > 0 ? static_cast<double>(env_steps_) / p.elapsed_s : 0;
+    log_ << log_row(p);
+    log_.flush();
+    if (!log_) return make_error(log_file_.string(), "cannot write the training log (disk full?)");
+    if (progress) progress(p);
+  }
+  return true;
+}
 
+Expected<TrainResult> TrainingRun::run(bool resume, const std::atomic<bool>* stop,
+                                       const std::function<void(const TrainProgress&)>& progress) {
   // A run killed during a validation (its checkpoint saved, best.pt and
   // best.txt not yet written) resumes after that update: validate its
   // checkpoint again, so that best.pt is the one the uninterrupted run keeps.
   // A validation that did finish gives the same SR again and changes nothing.
-  if (resume && validate) {
-    const std::int64_t u = trainer.updates();
-    if (u > 0 && ((config.validate_every > 0 && u % config.validate_every == 0) || u == total)) {
+  if (resume && validate_) {
+    const std::int64_t u = trainer_->updates();
+    if (u > 0 && ((config_.validate_every > 0 && u % config_.validate_every == 0) || u == total_)) {
       auto sr = run_validation(u);
       if (!sr) return sr.error();
-      result.last_validation_sr = *sr;
+      result_.last_validation_sr = *sr;
     }
   }
-
-  while (trainer.updates() < total) {
-    const std::int64_t u = trainer.updates();
+  while (trainer_->updates() < total_) {
+    const std::int64_t u = trainer_->updates();
     auto placed = place_scenes(u);
     if (!placed) return placed.error();
-    const bool imitating = u < imitation;
-    trainer.set_learning_rate(imitating ? config.imitation_learning_rate
-                                        : config.optimiser.learning_rate);
+    const bool imitating = u < imitation_;
+    trainer_->set_learning_rate(imitating ? config_.imitation_learning_rate
+                                          : config_.optimiser.learning_rate);
     TrainProgress p;
     p.update = u + 1;
-    p.total_updates = total;
+    p.total_updates = total_;
     p.phase = imitating ? "imitation" : "actor-critic";
-    const bool log_now = (u + 1) % config.log_every == 0 || u + 1 == total;
-
+    const bool log_now = (u + 1) % config_.log_every == 0 || u + 1 == total_;
     if (imitating) {
-      // Independent (state, target) samples, each from a zero memory: the
-      // expert's next action is the label.
-      std::vector<StepInput> inputs;
-      std::vector<int> expert;
-      std::vector<std::vector<std::uint8_t>> images;  // copies: a slot renders several samples
-      std::vector<std::size_t> encode;                // samples whose features are encoded here
-      int width = 0, height = 0;
-      for (int k = 0; k < config.imitation_batch; ++k) {
-        Slot& slot = slots[static_cast<std::size_t>(k) % slots.size()];
-        const std::string key = key_of(u, k);
-        const int target =
-            static_cast<int>(pick(config.seed, "imitation-target/" + key, 0, slot.targets.size()));
-        // A share of goal states (the expert says Done there), the rest uniform
-        // over the other states: uniform sampling alone almost never shows Done.
-        const bool at_goal =
-            uniform(config.seed, "imitation-goal/" + key, 0) < config.imitation_goal_share;
-        const int state =
-            at_goal ? draw_goal_state(slot, target, config.seed, "imitation-state/" + key)
-                    : draw_state(slot, target, 1, config.seed, "imitation-state/" + key, 0);
-        const int category = slot.targets[static_cast<std::size_t>(target)];
-        const auto& obs = slot.env->reset(slot.env->state_pose(state), category,
-                                          keyed_random(config.seed, "imitation-frame/" + key, 0));
-        ++env_steps;
-        slot.inputs->reset(category);
-        const bool cached = slot.inputs->uses_features(obs);
-        // Image features: the cache's, or batched through the encoder below.
-        StepInput in = cached ? slot.inputs->build(obs) : slot.inputs->build(obs, {});
-        if (!cached) {
-          encode.push_back(inputs.size());
-          images.push_back(obs.rgb ? *obs.rgb : std::vector<std::uint8_t>{});
-          width = obs.width;
-          height = obs.height;
-        }
-        std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
-        in.tomg_valid = 0;
-        inputs.push_back(std::move(in));
-        expert.push_back(
-            expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
-      }
-      if (!encode.empty()) {
-        std::vector<const std::uint8_t*> pointers;
-        for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
-        auto features = (*encoder)->encode_batch(pointers, width, height);
-        for (std::size_t k = 0; k < encode.size(); ++k)
-          inputs[encode[k]].image = std::move(features[k]);
-      }
-      if (log_now) {
-        model->set_training(false);
-        model->reset(static_cast<int>(inputs.size()));
-        const auto out = model->step(inputs);
-        int right = 0;
-        for (std::size_t k = 0; k < out.size(); ++k)
-          right += greedy_action(out[k].logits) == expert[k];
-        p.imitation_accuracy = static_cast<float>(right) / static_cast<float>(out.size());
-        model->set_training(true);
-      }
-      p.loss = trainer.imitation_update(inputs, expert);
+      imitation_update(u, log_now, p);
     } else {
-      // A rollout of rollout_steps in every slot from fresh episodes.
-      const auto batch = static_cast<int>(slots.size());
-      const bool ppo = config.algorithm == "ppo";
-      // PPO collects and updates with dropout off, so the behaviour policy is
-      // the one its ratio compares with; A2C keeps the paper's training mode.
-      model->set_training(!ppo);
-      auto start_episode = [&](int b) {
-        Slot& slot = slots[static_cast<std::size_t>(b)];
-        const std::string key = key_of(u, b) + "/" + std::to_string(slot.episodes++);
-        slot.target = static_cast<int>(pick(config.seed, "target/" + key, 0, slot.targets.size()));
-        const int state = draw_state(slot, slot.target, 1, config.seed, "start/" + key, 0);
-        const int category = slot.targets[static_cast<std::size_t>(slot.target)];
-        slot.observation = &slot.env->reset(slot.env->state_pose(state), category,
-                                            keyed_random(config.seed, "frame/" + key, 0));
-        slot.inputs->reset(category);
-        slot.steps = 0;
-        slot.episode_return = 0;
-        model->reset_agent(b);
-      };
-      model->reset(batch);
-      for (int b = 0; b < batch; ++b) {
-        slots[static_cast<std::size_t>(b)].episodes = 0;
-        start_episode(b);
-      }
-      trainer.begin_rollout();
-      Rollout r;
-      // The inputs of every slot's current observation: precomputed features
-      // where the observation carries the encoder's, one batched encoder
-      // forward for the rest.
-      auto build_inputs = [&](bool keep_memory) {
-        std::vector<StepInput> inputs(static_cast<std::size_t>(batch));
-        std::vector<int> pending;
-        std::vector<const std::uint8_t*> pointers;
-        for (int b = 0; b < batch; ++b) {
-          Slot& slot = slots[static_cast<std::size_t>(b)];
-          const Observation& o = *slot.observation;
-          if (slot.inputs->uses_features(o)) {
-            if (keep_memory) {
-              inputs[static_cast<std::size_t>(b)] = slot.inputs->build(o);
-            } else {
-              InputBuilder copy = *slot.inputs;  // a throwaway: the memory must not change
-              inputs[static_cast<std::size_t>(b)] = copy.build(o);
-            }
-            continue;
-          }
-          pending.push_back(b);
-          pointers.push_back(o.rgb && !o.rgb->empty() ? o.rgb->data() : nullptr);
-        }
-        if (!pending.empty()) {
-          const Observation& first = *slots[static_cast<std::size_t>(pending.front())].observation;
-          auto features = (*encoder)->encode_batch(pointers, first.width, first.height);
-          for (std::size_t k = 0; k < pending.size(); ++k) {
-            Slot& slot = slots[static_cast<std::size_t>(pending[k])];
-            if (keep_memory) {
-              inputs[static_cast<std::size_t>(pending[k])] =
-                  slot.inputs->build(*slot.observation, std::move(features[k]));
-            } else {
-              InputBuilder copy = *slot.inputs;
-              inputs[static_cast<std::size_t>(pending[k])] =
-                  copy.build(*slot.observation, std::move(features[k]));
-            }
-          }
-        }
-        return inputs;
-      };
-      for (int t = 0; t < config.rollout_steps; ++t) {
-        auto inputs = build_inputs(true);
-        const auto out = model->step(inputs);
-        std::vector<int> actions(static_cast<std::size_t>(batch));
-        std::vector<float> rewards(static_cast<std::size_t>(batch));
-        std::vector<bool> done(static_cast<std::size_t>(batch));
-        std::vector<float> log_probs, values;
-        if (ppo) {
-          log_probs.resize(static_cast<std::size_t>(batch));
-          values.resize(static_cast<std::size_t>(batch));
-        }
-        for (int b = 0; b < batch; ++b) {
-          Slot& slot = slots[static_cast<std::size_t>(b)];
-          const auto& logits = out[static_cast<std::size_t>(b)].logits;
-          const int a = sample_action(logits, uniform(config.seed, "action/" + key_of(u, b), t));
-          if (ppo) {
-            log_probs[static_cast<std::size_t>(b)] = log_probability(logits, a);
-            values[static_cast<std::size_t>(b)] = out[static_cast<std::size_t>(b)].value;
-          }
-          slot.inputs->record_action(a);
-          slot.observation = &slot.env->step(static_cast<Action>(a));
-          ++env_steps;
-          ++slot.steps;
-          const StepTruth& truth = slot.env->truth();
-          const float reward = step_reward(config.reward, static_cast<Action>(a), truth);
-          const bool success = step_succeeded(truth);
-          slot.episode_return += reward;
-          const bool ended = truth.done || slot.steps >= config.episode_steps;
-          actions[static_cast<std::size_t>(b)] = a;
-          rewards[static_cast<std::size_t>(b)] = reward;
-          done[static_cast<std::size_t>(b)] = ended;
-          if (ended) {
-            ++row_episodes;
-            row_successes += success;
-            row_return += slot.episode_return;
-            start_episode(b);
-          }
-        }
-        r.inputs.push_back(std::move(inputs));
-        r.actions.push_back(std::move(actions));
-        r.rewards.push_back(std::move(rewards));
-        r.done.push_back(std::move(done));
-        if (ppo) {
-          r.log_probs.push_back(std::move(log_probs));
-          r.values.push_back(std::move(values));
-        }
-      }
-      // Bootstrap the episodes still running with the critic's value (the
-      // next update starts fresh episodes anyway, so the memory is not kept).
-      const auto values = model->step(build_inputs(false));
-      r.bootstrap_value.resize(static_cast<std::size_t>(batch));
-      for (int b = 0; b < batch; ++b) {
-        r.bootstrap_value[static_cast<std::size_t>(b)] =
-            r.done.back()[static_cast<std::size_t>(b)] ? 0.0f
-                                                       : values[static_cast<std::size_t>(b)].value;
-      }
-      const auto stats = ppo ? trainer.ppo_update(r) : trainer.actor_critic_update(r);
-      model->set_training(true);
-      p.loss = stats.loss;
-      p.policy_loss = stats.policy_loss;
-      p.value_loss = stats.value_loss;
-      p.entropy = stats.entropy;
+      actor_critic_update(u, p);
     }
-
-    const std::int64_t done_updates = trainer.updates();
-    if (done_updates % config.checkpoint_every == 0 || done_updates == total) {
+    auto finished = finish_update(log_now, p, progress);
+    if (!finished) return finished.error();
+    if (stop && stop->load() && trainer_->updates() < total_) {
       auto saved = save();
       if (!saved) return saved.error();
-    }
-    if (validate && ((config.validate_every > 0 && done_updates % config.validate_every == 0) ||
-                     done_updates == total)) {
-      auto sr = run_validation(done_updates);
-      if (!sr) return sr.error();
-      p.validation_sr = *sr;
-      result.last_validation_sr = *sr;
-    }
-    if (log_now || p.validation_sr >= 0) {
-      p.episodes = row_episodes;
-      p.episode_reward = row_episodes ? static_cast<float>(row_return / row_episodes) : 0.0f;
-      p.episode_success =
-          row_episodes ? static_cast<float>(row_successes) / static_cast<float>(row_episodes) : -1;
-      row_episodes = row_successes = 0;
-      row_return = 0;
-      // Steps of the whole run (a resumed one included): fixed by the update count.
-      p.env_steps =
-          std::min(done_updates, imitation) * config.imitation_batch +
-          std::max<std::int64_t>(0, done_updates - imitation) * config.envs * config.rollout_steps;
-      p.elapsed_s = std::chrono::duration<double>(Clock::now() - started).count();
-      p.steps_per_second = p.elapsed_s > 0 ? static_cast<double>(env_steps) / p.elapsed_s : 0;
-      log << log_row(p);
-      log.flush();
-      if (!log) return make_error(log_file.string(), "cannot write the training log (disk full?)");
-      if (progress) progress(p);
-    }
-    if (stop && stop->load() && done_updates < total) {
-      auto saved = save();
-      if (!saved) return saved.error();
-      result.stopped = true;
+      result_.stopped = true;
       break;
     }
   }
-  if (trainer.updates() >= total && !fs::exists(checkpoint)) {
+  if (trainer_->updates() >= total_ && !fs::exists(checkpoint_)) {
     auto saved = save();  // a resume of a finished run: nothing to do but keep the file
     if (!saved) return saved.error();
   }
-  result.updates = trainer.updates();
-  if (best_sr >= 0) result.best = best.string();
-  return result;
+  result_.updates = trainer_->updates();
+  if (best_sr_ >= 0) result_.best = best_.string();
+  return result_;
+}
+
+}  // namespace
+
+Expected<TrainResult> train(const std::vector<std::string>& scenes, const std::string& out_dir,
+                            const TrainConfig& config, bool resume, const EnvironmentOpener& open,
+                            const Validator& validate, const std::atomic<bool>* stop,
+                            const std::function<void(const TrainProgress&)>& progress) {
+  if (auto ok = check_train_config(config, scenes.size()); !ok) return ok.error();
+  const ScopedTorchThreads threads(config.threads);
+  auto dat_config = train_model_config(config);
+  if (!dat_config) return dat_config.error();
+  TrainingRun run(scenes, out_dir, config, open, validate);
+  if (auto opened = run.open(*dat_config, resume); !opened) return opened.error();
+  return run.run(resume, stop, progress);
 }
 
 }  // namespace datnav::dat
