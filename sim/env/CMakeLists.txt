@@ -8,6 +8,7 @@ add_library(datnav_env
   src/planning.cpp
   src/hdf5_file.cpp
   src/state_cache.cpp
+  src/state_cache_writer.cpp
   src/cached_environment.cpp
   src/offline_export.cpp
 )
