@@ -439,121 +439,111 @@ Expected<std::string> sight_table(const std::vector<TableRun>& runs, const std::
   return o.str();
 }
 
-}  // namespace
-
-Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
-                                 const std::string& format, const std::string& seen) {
-  if (seen != "detector" && seen != "gt") return make_error("--seen", "must be detector or gt");
-  const bool detector = seen == "detector";
-  const std::string caption =
-      detector ? "SNE and the phase split: the navigate phase starts when the agent's detector "
-                 "first sees the target (confidence > 0.4)"
-               : "SNE and the phase split: the navigate phase starts when the target is first "
-                 "visible (ground truth)";
-  if (format != "md" && format != "latex" && format != "csv")
-    return make_error("--format", "must be md, latex or csv");
-  if (kind == "sight") {
-    if (!detector)
-      return make_error("--seen", "the sight table measures the detector's sight; drop --seen gt");
-    if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
-    for (const auto& run : runs)
-      if (run.files.empty()) return make_error("--run " + run.name, "no results file");
-    return sight_table(runs, format);
-  }
-  const bool phase = kind == "phase";
-  const bool memory = kind == "memory";
-  if (!phase && !memory && kind != "sota" && kind != "ablation" && kind != "tamsa" &&
-      kind != "structures" && kind != "robothor") {
-    return make_error(
-        "--kind", "must be sota, ablation, tamsa, structures, robothor, phase, sight or memory");
-  }
-  // The paper's structures and RoboTHOR tables end with the mean episode length (actions).
-  const bool with_length = kind == "structures" || kind == "robothor";
-  if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+// What make_table() draws for a kind: its flags and header.
+struct TableShape {
+  bool detector = true;  // --seen detector (else ground truth)
+  bool phase = false, memory = false;
+  bool with_length = false;  // the structures and RoboTHOR tables' mean episode length
   std::vector<std::string> header;
-  std::vector<std::string> groups;
-  if (phase) {
-    header = {"Method", "Path ALL",       "Path Search",     "Path Navigate",
-              "SR ALL", "SR Seen Target", "Rotation Search", "Rotation Navigate"};
-  } else if (memory) {
-    header = {"Memory", "L>=5 SR", "L>=5 SPL", "L>=5 SNE", "ALL SR", "KiB/agent", "Train steps/s"};
+};
+
+TableShape table_shape(const std::string& kind, bool detector) {
+  TableShape t;
+  t.detector = detector;
+  t.phase = kind == "phase";
+  t.memory = kind == "memory";
+  // The paper's structures and RoboTHOR tables end with the mean episode length (actions).
+  t.with_length = kind == "structures" || kind == "robothor";
+  if (t.phase) {
+    t.header = {"Method", "Path ALL",       "Path Search",     "Path Navigate",
+                "SR ALL", "SR Seen Target", "Rotation Search", "Rotation Navigate"};
+  } else if (t.memory) {
+    t.header = {"Memory", "L>=5 SR",   "L>=5 SPL",     "L>=5 SNE",
+                "ALL SR", "KiB/agent", "Train steps/s"};
   } else {
-    header = {kind == "sota" || kind == "robothor" ? "Method" : "Model",
-              "ALL SR",
-              "ALL SPL",
-              "ALL SNE",
-              "L>=5 SR",
-              "L>=5 SPL",
-              "L>=5 SNE"};
-    if (with_length) header.push_back("Episode Length");
+    t.header = {kind == "sota" || kind == "robothor" ? "Method" : "Model",
+                "ALL SR",
+                "ALL SPL",
+                "ALL SNE",
+                "L>=5 SR",
+                "L>=5 SPL",
+                "L>=5 SNE"};
+    if (t.with_length) t.header.push_back("Episode Length");
   }
-  std::vector<std::vector<std::string>> rows;
-  for (const auto& run : runs) {
-    if (run.files.empty()) {  // a missing row of a partial table
-      const std::string mark = format == "md" ? "—" : format == "latex" ? "--" : ",";
-      std::vector<std::string> row = {run.name};
-      row.insert(row.end(), header.size() - 1, mark);
-      rows.push_back(row);
+  return t;
+}
+
+// Per column, the figure of each of the run's result files (seeds).
+Expected<std::vector<std::vector<double>>> run_columns(const TableRun& run, const TableShape& t) {
+  const bool detector = t.detector;
+  std::vector<std::vector<double>> columns(t.header.size() - 1);
+  for (const auto& file : run.files) {
+    auto records = read_results({file});
+    if (!records) return records.error();
+    const Metrics m = compute_metrics(*records);
+    std::vector<double> v;
+    if (t.memory) {
+      v = {100 * m.long_paths.sr, 100 * m.long_paths.spl,
+           100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt), 100 * m.all.sr};
+    } else if (t.phase) {
+      const PhaseSplit& p = detector ? m.phase_detector : m.phase_gt;
+      v = {p.path_all,      p.path_search,           p.path_navigate,          100 * p.sr_all,
+           100 * p.sr_seen, 100 * p.rotation_search, 100 * p.rotation_navigate};
+    } else {
+      v = {100 * m.all.sr,
+           100 * m.all.spl,
+           100 * (detector ? m.all.sne : m.all.sne_gt),
+           100 * m.long_paths.sr,
+           100 * m.long_paths.spl,
+           100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt)};
+      if (t.with_length) v.push_back(m.all.mean_length);
+    }
+    for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
+  }
+  if (t.memory) {
+    // The run's own columns: one memory figure, the seeds' throughputs.
+    columns[4] = {run.memory_bytes >= 0 ? static_cast<double>(run.memory_bytes) / 1024.0 : NAN};
+    columns[5] = run.steps_per_second;
+  }
+  return columns;
+}
+
+// A row's cells: the name, then each column's mean (± sd) as the format writes it.
+std::vector<std::string> table_row(const TableRun& run,
+                                   const std::vector<std::vector<double>>& columns,
+                                   const TableShape& t, const std::string& format) {
+  std::vector<std::string> row = {run.name};
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    const bool pct = t.phase && c >= 3;
+    if (t.memory && c >= 4) {
+      const Stat s = stat(columns[c]);
+      char buffer[64];
+      if (columns[c].empty() || std::isnan(s.mean))
+        std::snprintf(buffer, sizeof buffer, "%s", format == "csv" ? "," : "n/a");
+      else if (format == "csv")
+        std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
+      else if (c == 4)
+        std::snprintf(buffer, sizeof buffer, "%.2f", s.mean);
+      else
+        std::snprintf(buffer, sizeof buffer, "%.0f", s.mean);
+      row.push_back(buffer);
       continue;
     }
-    std::vector<std::vector<double>> columns(header.size() - 1);
-    for (const auto& file : run.files) {
-      auto records = read_results({file});
-      if (!records) return records.error();
-      const Metrics m = compute_metrics(*records);
-      std::vector<double> v;
-      if (memory) {
-        v = {100 * m.long_paths.sr, 100 * m.long_paths.spl,
-             100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt), 100 * m.all.sr};
-      } else if (phase) {
-        const PhaseSplit& p = detector ? m.phase_detector : m.phase_gt;
-        v = {p.path_all,      p.path_search,           p.path_navigate,          100 * p.sr_all,
-             100 * p.sr_seen, 100 * p.rotation_search, 100 * p.rotation_navigate};
-      } else {
-        v = {100 * m.all.sr,
-             100 * m.all.spl,
-             100 * (detector ? m.all.sne : m.all.sne_gt),
-             100 * m.long_paths.sr,
-             100 * m.long_paths.spl,
-             100 * (detector ? m.long_paths.sne : m.long_paths.sne_gt)};
-        if (with_length) v.push_back(m.all.mean_length);
-      }
-      for (std::size_t c = 0; c < v.size(); ++c) columns[c].push_back(v[c]);
+    if (format == "csv") {
+      const Stat s = stat(columns[c]);
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
+      row.push_back(buffer);
+    } else {
+      row.push_back(cell(stat(columns[c]), format, pct, static_cast<int>(run.files.size())));
     }
-    if (memory) {
-      // The run's own columns: one memory figure, the seeds' throughputs.
-      columns[4] = {run.memory_bytes >= 0 ? static_cast<double>(run.memory_bytes) / 1024.0 : NAN};
-      columns[5] = run.steps_per_second;
-    }
-    std::vector<std::string> row = {run.name};
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      const bool pct = phase && c >= 3;
-      if (memory && c >= 4) {
-        const Stat s = stat(columns[c]);
-        char buffer[64];
-        if (columns[c].empty() || std::isnan(s.mean))
-          std::snprintf(buffer, sizeof buffer, "%s", format == "csv" ? "," : "n/a");
-        else if (format == "csv")
-          std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
-        else if (c == 4)
-          std::snprintf(buffer, sizeof buffer, "%.2f", s.mean);
-        else
-          std::snprintf(buffer, sizeof buffer, "%.0f", s.mean);
-        row.push_back(buffer);
-        continue;
-      }
-      if (format == "csv") {
-        const Stat s = stat(columns[c]);
-        char buffer[64];
-        std::snprintf(buffer, sizeof buffer, "%.4f,%.4f", s.mean, s.sd);
-        row.push_back(buffer);
-      } else {
-        row.push_back(cell(stat(columns[c]), format, pct, static_cast<int>(run.files.size())));
-      }
-    }
-    rows.push_back(row);
   }
-  // What the cells are: a single run's figures, or mean and sd over seeds.
+  return row;
+}
+
+// What the cells are: a single run's figures, or mean and sd over seeds, and
+// for a partial table how many seeds each short row has.
+Expected<std::string> table_spread(const std::vector<TableRun>& runs) {
   std::size_t fewest = 0, most = 0;
   bool any = false;
   std::string partial;  // "NAME k of N seeds" for each row short of its seeds
@@ -577,21 +567,15 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
     spread = "mean ± sd over the seeds of each row (" + std::to_string(fewest) + " to " +
              std::to_string(most) + "; a row of one run has no sd)";
   if (!partial.empty()) spread += "; partial table, seeds so far: " + partial + " (— none yet)";
-  std::ostringstream o;
-  if (format == "csv") {
-    write_csv(o, header, rows, "seen", detector ? "detector>0.4" : "ground-truth");
-  } else if (format == "md") {
-    write_md(o, header, rows, [&](const std::string& h) {
-      return !phase && h != header[0] && h != "Episode Length" && h != "KiB/agent" &&
-             h != "Train steps/s";
-    });
-    o << "\n" << caption << "; " << spread << ".\n";
-    if (memory)
-      o << "\nKiB/agent: the memory an agent's navigation thinking reads (L nodes: the TOMG's "
-           "9 floats each, or the pose and the stored object or image features); Train steps/s: "
-           "the training's env steps per second in its RL phase (mean over the seeds, as the "
-           "runs were run: compare rows of one reproduction).\n";
-  } else if (memory) {
+  return spread;
+}
+
+// The LaTeX tabular of every kind but sight.
+void write_latex_table(std::ostream& o, const TableShape& t,
+                       const std::vector<std::vector<std::string>>& rows,
+                       const std::string& caption, const std::string& spread) {
+  const bool phase = t.phase, with_length = t.with_length;
+  if (t.memory) {
     o << "% " << caption << "; " << spread << ".\n\\begin{tabular}{c|cccc|cc}\n\\hline\n";
     o << "Memory & $\\mathbb{L}\\ge 5$ SR & $\\mathbb{L}\\ge 5$ SPL & $\\mathbb{L}\\ge 5$ SNE & "
          "ALL SR & KiB/agent & Train steps/s \\\\ \\hline \\hline\n";
@@ -600,36 +584,98 @@ Expected<std::string> make_table(const std::string& kind, const std::vector<Tabl
       o << " \\\\\n";
     }
     o << "\\hline\n\\end{tabular}\n";
+    return;
+  }
+  const std::size_t n = t.header.size();
+  std::string ascii = spread;
+  if (const auto at = ascii.find("±"); at != std::string::npos) ascii.replace(at, 2, "+-");
+  if (const auto at = ascii.find("—"); at != std::string::npos) ascii.replace(at, 3, "--");
+  o << "% " << caption << "; " << ascii << ".\n";
+  o << "\\begin{tabular}{c|"
+    << (phase         ? "ccc|cc|cc"
+        : with_length ? "ccc|ccc|c"
+                      : "ccc|ccc")
+    << "}\n\\hline\n";
+  if (phase) {
+    o << "\\multirow{2}{*}{Method} & \\multicolumn{3}{c|}{Path Length} & "
+         "\\multicolumn{2}{c|}{Success Rate} & "
+         "\\multicolumn{2}{c}{Rotation Action Rate} \\\\\n & ALL & Search & Navigate & ALL & "
+         "Seen Target & Search & "
+         "Navigate \\\\ \\hline \\hline\n";
   } else {
-    const std::size_t n = header.size();
-    std::string ascii = spread;
-    if (const auto at = ascii.find("±"); at != std::string::npos) ascii.replace(at, 2, "+-");
-    if (const auto at = ascii.find("—"); at != std::string::npos) ascii.replace(at, 3, "--");
-    o << "% " << caption << "; " << ascii << ".\n";
-    o << "\\begin{tabular}{c|"
-      << (phase         ? "ccc|cc|cc"
-          : with_length ? "ccc|ccc|c"
-                        : "ccc|ccc")
-      << "}\n\\hline\n";
-    if (phase) {
-      o << "\\multirow{2}{*}{Method} & \\multicolumn{3}{c|}{Path Length} & "
-           "\\multicolumn{2}{c|}{Success Rate} & "
-           "\\multicolumn{2}{c}{Rotation Action Rate} \\\\\n & ALL & Search & Navigate & ALL & "
-           "Seen Target & Search & "
-           "Navigate \\\\ \\hline \\hline\n";
-    } else {
-      o << "\\multirow{2}{*}{" << header[0]
-        << "} & \\multicolumn{3}{c|}{ALL (\\%)} & \\multicolumn{3}{c" << (with_length ? "|" : "")
-        << "}{$\\mathbb{L}\\ge 5$ (\\%)}"
-        << (with_length ? " & \\multirow{2}{*}{Episode Length}" : "")
-        << " \\\\\n & SR & SPL & SNE & SR & SPL & SNE" << (with_length ? " &" : "")
-        << " \\\\ \\hline \\hline\n";
+    o << "\\multirow{2}{*}{" << t.header[0]
+      << "} & \\multicolumn{3}{c|}{ALL (\\%)} & \\multicolumn{3}{c" << (with_length ? "|" : "")
+      << "}{$\\mathbb{L}\\ge 5$ (\\%)}"
+      << (with_length ? " & \\multirow{2}{*}{Episode Length}" : "")
+      << " \\\\\n & SR & SPL & SNE & SR & SPL & SNE" << (with_length ? " &" : "")
+      << " \\\\ \\hline \\hline\n";
+  }
+  for (const auto& row : rows) {
+    for (std::size_t c = 0; c < n; ++c) o << (c ? " & " : "") << row[c];
+    o << " \\\\\n";
+  }
+  o << "\\hline\n\\end{tabular}\n";
+}
+
+}  // namespace
+
+Expected<std::string> make_table(const std::string& kind, const std::vector<TableRun>& runs,
+                                 const std::string& format, const std::string& seen) {
+  if (seen != "detector" && seen != "gt") return make_error("--seen", "must be detector or gt");
+  const bool detector = seen == "detector";
+  const std::string caption =
+      detector ? "SNE and the phase split: the navigate phase starts when the agent's detector "
+                 "first sees the target (confidence > 0.4)"
+               : "SNE and the phase split: the navigate phase starts when the target is first "
+                 "visible (ground truth)";
+  if (format != "md" && format != "latex" && format != "csv")
+    return make_error("--format", "must be md, latex or csv");
+  if (kind == "sight") {
+    if (!detector)
+      return make_error("--seen", "the sight table measures the detector's sight; drop --seen gt");
+    if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+    for (const auto& run : runs)
+      if (run.files.empty()) return make_error("--run " + run.name, "no results file");
+    return sight_table(runs, format);
+  }
+  if (kind != "phase" && kind != "memory" && kind != "sota" && kind != "ablation" &&
+      kind != "tamsa" && kind != "structures" && kind != "robothor") {
+    return make_error(
+        "--kind", "must be sota, ablation, tamsa, structures, robothor, phase, sight or memory");
+  }
+  const TableShape t = table_shape(kind, detector);
+  if (runs.empty()) return make_error("--run", "give at least one NAME=results.jsonl");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& run : runs) {
+    if (run.files.empty()) {  // a missing row of a partial table
+      const std::string mark = format == "md" ? "—" : format == "latex" ? "--" : ",";
+      std::vector<std::string> row = {run.name};
+      row.insert(row.end(), t.header.size() - 1, mark);
+      rows.push_back(row);
+      continue;
     }
-    for (const auto& row : rows) {
-      for (std::size_t c = 0; c < n; ++c) o << (c ? " & " : "") << row[c];
-      o << " \\\\\n";
-    }
-    o << "\\hline\n\\end{tabular}\n";
+    auto columns = run_columns(run, t);
+    if (!columns) return columns.error();
+    rows.push_back(table_row(run, *columns, t, format));
+  }
+  auto spread = table_spread(runs);
+  if (!spread) return spread.error();
+  std::ostringstream o;
+  if (format == "csv") {
+    write_csv(o, t.header, rows, "seen", detector ? "detector>0.4" : "ground-truth");
+  } else if (format == "md") {
+    write_md(o, t.header, rows, [&](const std::string& h) {
+      return !t.phase && h != t.header[0] && h != "Episode Length" && h != "KiB/agent" &&
+             h != "Train steps/s";
+    });
+    o << "\n" << caption << "; " << *spread << ".\n";
+    if (t.memory)
+      o << "\nKiB/agent: the memory an agent's navigation thinking reads (L nodes: the TOMG's "
+           "9 floats each, or the pose and the stored object or image features); Train steps/s: "
+           "the training's env steps per second in its RL phase (mean over the seeds, as the "
+           "runs were run: compare rows of one reproduction).\n";
+  } else {
+    write_latex_table(o, t, rows, caption, *spread);
   }
   return o.str();
 }
