@@ -508,6 +508,7 @@ void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& 
   }
   if (!encode.empty()) {
     std::vector<const std::uint8_t*> pointers;
+    pointers.reserve(images.size());
     for (const auto& image : images) pointers.push_back(image.empty() ? nullptr : image.data());
     auto features = encoder_->encode_batch(pointers, width, height);
     for (std::size_t k = 0; k < encode.size(); ++k)
