@@ -17,7 +17,7 @@ if(DATNAV_WITH_TORCH)
   set(DATNAV_TORCH_VERSION "${Torch_VERSION}" CACHE INTERNAL "LibTorch's version")
   add_library(datnav_dat dat/src/torch_info.cpp dat/src/blas.cpp dat/src/batched_matmul.cpp dat/src/tomg.cpp
                          dat/src/modules.cpp dat/src/model.cpp dat/src/image_features.cpp dat/src/image_encoder.cpp
-                         dat/src/dat_agent.cpp dat/src/trainer.cpp dat/src/training.cpp)
+                         dat/src/dat_agent.cpp dat/src/updates.cpp dat/src/training.cpp)
   target_include_directories(datnav_dat PUBLIC dat/include)
   target_link_libraries(datnav_dat PUBLIC datnav_agent datnav_dat_config PRIVATE datnav_warnings
                                                                     ${TORCH_LIBRARIES} ${CMAKE_DL_LIBS})

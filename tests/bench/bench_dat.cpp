@@ -6,7 +6,7 @@
 
 #include "datnav/base/heap.h"
 #include "datnav/dat/model.h"
-#include "datnav/dat/trainer.h"
+#include "datnav/dat/updates.h"
 
 namespace {
 

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "datnav/base/expected.h"
-#include "datnav/dat/trainer.h"
+#include "datnav/dat/updates.h"
 #include "datnav/env/environment.h"
 #include "datnav/env/task.h"
 

@@ -1,4 +1,4 @@
-#include "datnav/dat/trainer.h"
+#include "datnav/dat/updates.h"
 
 #include <algorithm>
 #include <cassert>
