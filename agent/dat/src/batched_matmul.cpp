@@ -70,7 +70,185 @@ struct BatchedMatmul : torch::autograd::Function<BatchedMatmul> {
   }
 };
 
+// Row-major C [m x n] = alpha op(A) op(B), each stored with its own row stride
+// (lda, ldb, ldc: elements between rows, as stored).
+void gemm(bool ta, bool tb, int m, int n, int k, float alpha, const float* a, int lda,
+          const float* b, int ldb, float* c, int ldc) {
+  const float zero = 0.0f;
+  const char op_a = ta ? 'T' : 'N', op_b = tb ? 'T' : 'N';
+  sgemm()(&op_b, &op_a, &n, &m, &k, &alpha, b, &ldb, a, &lda, &zero, c, &ldc);
+}
+
+// The sizes of a head-wise product, checked.
+struct HeadShape {
+  std::int64_t agents, heads, head_dim, width, t1, t2;
+};
+
+HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, bool x_is_scores) {
+  // x: q [B, T1, H] (scores) or a [B * NH, T1, T2] (values); y: [B, T2, H].
+  TORCH_CHECK(x.dim() == 3 && y.dim() == 3 && heads > 0 && y.size(2) % heads == 0,
+              "head products: shapes ", x.sizes(), " and ", y.sizes(), " with ", heads, " heads");
+  HeadShape s{y.size(0), heads, y.size(2) / heads, y.size(2), x.size(1), y.size(1)};
+  if (x_is_scores) {
+    TORCH_CHECK(x.size(0) == s.agents && x.size(2) == s.width, "head_scores: shapes ", x.sizes(),
+                " and ", y.sizes(), " do not multiply");
+  } else {
+    TORCH_CHECK(x.size(0) == s.agents * heads && x.size(2) == s.t2, "head_values: shapes ",
+                x.sizes(), " and ", y.sizes(), " do not multiply");
+  }
+  return s;
+}
+
+// For every agent b and head h: f(b, h, offset of head h of agent b in a
+// [B, T, H] tensor per row count T, item index b * NH + h).
+template <class F>
+void for_each_head(const HeadShape& s, F f) {
+  for (std::int64_t b = 0; b < s.agents; ++b) {
+    for (std::int64_t h = 0; h < s.heads; ++h) f(b, h, b * s.heads + h);
+  }
+}
+
+// scores [B * NH, T1, T2] = alpha q_h k_h^T.
+torch::Tensor scores_loop(const torch::Tensor& q, const torch::Tensor& k, const HeadShape& s,
+                          float alpha) {
+  auto out = torch::empty({s.agents * s.heads, s.t1, s.t2}, q.options());
+  const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>();
+  float* po = out.data_ptr<float>();
+  const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
+            hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
+  for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+    gemm(false, true, t1, t2, hd, alpha, pq + (b * s.t1 * s.width + h * s.head_dim), w,
+         pk + (b * s.t2 * s.width + h * s.head_dim), w, po + item * s.t1 * s.t2, t2);
+  });
+  return out;
+}
+
+struct HeadScores : torch::autograd::Function<HeadScores> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& q_in,
+                               const torch::Tensor& k_in, std::int64_t heads, double alpha) {
+    const auto q = q_in.contiguous(), k = k_in.contiguous();
+    ctx->save_for_backward({q, k});
+    ctx->saved_data["heads"] = heads;
+    ctx->saved_data["alpha"] = alpha;
+    return scores_loop(q, k, head_shape(q, k, static_cast<int>(heads), true),
+                       static_cast<float>(alpha));
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &q = saved[0], &k = saved[1];
+    const auto s = head_shape(q, k, static_cast<int>(ctx->saved_data["heads"].toInt()), true);
+    const auto alpha = static_cast<float>(ctx->saved_data["alpha"].toDouble());
+    const auto ds = grads[0].contiguous();
+    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
+              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
+    const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>(), *pd = ds.data_ptr<float>();
+    torch::Tensor dq, dk;
+    // S = alpha Q K^T: dQ = alpha dS K, dK = alpha dS^T Q, per head, in place.
+    if (ctx->needs_input_grad(0)) {
+      dq = torch::empty_like(q);
+      float* out = dq.data_ptr<float>();
+      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+        const auto at = b * s.t1 * s.width + h * s.head_dim;
+        gemm(false, false, t1, hd, t2, alpha, pd + item * s.t1 * s.t2, t2,
+             pk + (b * s.t2 * s.width + h * s.head_dim), w, out + at, w);
+      });
+    }
+    if (ctx->needs_input_grad(1)) {
+      dk = torch::empty_like(k);
+      float* out = dk.data_ptr<float>();
+      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+        const auto at = b * s.t2 * s.width + h * s.head_dim;
+        gemm(true, false, t2, hd, t1, alpha, pd + item * s.t1 * s.t2, t2,
+             pq + (b * s.t1 * s.width + h * s.head_dim), w, out + at, w);
+      });
+    }
+    return {dq, dk, torch::Tensor(), torch::Tensor()};
+  }
+};
+
+struct HeadValues : torch::autograd::Function<HeadValues> {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& a_in,
+                               const torch::Tensor& v_in, std::int64_t heads) {
+    const auto a = a_in.contiguous(), v = v_in.contiguous();
+    ctx->save_for_backward({a, v});
+    ctx->saved_data["heads"] = heads;
+    const auto s = head_shape(a, v, static_cast<int>(heads), false);
+    auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
+    const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>();
+    float* po = out.data_ptr<float>();
+    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
+              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
+    for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+      gemm(false, false, t1, hd, t2, 1.0f, pa + item * s.t1 * s.t2, t2,
+           pv + (b * s.t2 * s.width + h * s.head_dim), w,
+           po + (b * s.t1 * s.width + h * s.head_dim), w);
+    });
+    return out;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &a = saved[0], &v = saved[1];
+    const auto s = head_shape(a, v, static_cast<int>(ctx->saved_data["heads"].toInt()), false);
+    const auto dout = grads[0].contiguous();
+    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
+              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
+    const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>(), *pd = dout.data_ptr<float>();
+    torch::Tensor da, dv;
+    // O_h = A_h V_h: dA_h = dO_h V_h^T, dV_h = A_h^T dO_h.
+    if (ctx->needs_input_grad(0)) {
+      da = torch::empty_like(a);
+      float* out = da.data_ptr<float>();
+      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+        gemm(false, true, t1, t2, hd, 1.0f, pd + (b * s.t1 * s.width + h * s.head_dim), w,
+             pv + (b * s.t2 * s.width + h * s.head_dim), w, out + item * s.t1 * s.t2, t2);
+      });
+    }
+    if (ctx->needs_input_grad(1)) {
+      dv = torch::empty_like(v);
+      float* out = dv.data_ptr<float>();
+      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
+        gemm(true, false, t2, hd, t1, 1.0f, pa + item * s.t1 * s.t2, t2,
+             pd + (b * s.t1 * s.width + h * s.head_dim), w,
+             out + (b * s.t2 * s.width + h * s.head_dim), w);
+      });
+    }
+    return {da, dv, torch::Tensor()};
+  }
+};
+
+bool native_float_cpu(const torch::Tensor& a, const torch::Tensor& b) {
+  return sgemm() != nullptr && a.device() == torch::kCPU && b.device() == torch::kCPU &&
+         a.scalar_type() == torch::kFloat && b.scalar_type() == torch::kFloat;
+}
+
+// [B, T, NH * hd] -> [B * NH, T, hd], a copy (the fallback's layout).
+torch::Tensor split_heads(const torch::Tensor& x, int heads) {
+  const auto b = x.size(0), t = x.size(1), hd = x.size(2) / heads;
+  return x.view({b, t, heads, hd}).transpose(1, 2).reshape({b * heads, t, hd});
+}
+
 }  // namespace
+
+torch::Tensor head_scores(const torch::Tensor& q, const torch::Tensor& k, int heads, double alpha) {
+  head_shape(q, k, heads, true);
+  if (!native_float_cpu(q, k)) {
+    return batched_matmul(split_heads(q, heads), split_heads(k, heads), false, true, alpha);
+  }
+  return HeadScores::apply(q, k, static_cast<std::int64_t>(heads), alpha);
+}
+
+torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads) {
+  const auto s = head_shape(a, v, heads, false);
+  if (!native_float_cpu(a, v)) {
+    return batched_matmul(a, split_heads(v, heads))
+        .view({s.agents, heads, s.t1, s.head_dim})
+        .transpose(1, 2)
+        .reshape({s.agents, s.t1, s.width});
+  }
+  return HeadValues::apply(a, v, static_cast<std::int64_t>(heads));
+}
 
 bool batched_matmul_native() { return sgemm() != nullptr; }
 

@@ -21,6 +21,20 @@ torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b,
                              bool transpose_a = false, bool transpose_b = false,
                              double alpha = 1.0);
 
+// Multi-head attention products that read and write the heads in place: a
+// [B, T, NH * hd] tensor holds head h of agent b in columns h * hd .. h * hd +
+// hd - 1 (what a Linear gives), so no split or merge copies are made, forward
+// or backward. Each item is the same sgemm call as batched_matmul's on the
+// split heads, so the products are the same to the bit.
+//
+// head_scores: alpha q_{b,h} k_{b,h}^T for every agent b and head h:
+// q [B, T1, H], k [B, T2, H] -> [B * NH, T1, T2] (item b * NH + h).
+torch::Tensor head_scores(const torch::Tensor& q, const torch::Tensor& k, int heads,
+                          double alpha = 1.0);
+// head_values: a_{b,h} v_{b,h} written to head h's columns: a [B * NH, T1,
+// T2], v [B, T2, H] -> [B, T1, H].
+torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads);
+
 // Whether batched_matmul runs its own loop (false: it is torch::matmul).
 bool batched_matmul_native();
 

@@ -285,22 +285,16 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   const auto objects_hat = objects * (g * config.num_categories()).unsqueeze(-1);
   // Image attention (eq. 2-4): query D = G-weighted semantics, key/value = image cells.
   const int heads = config.image_attention_heads, hidden = config.image_attention_hidden;
-  const int head_dim = hidden / heads;
   const auto d = g.unsqueeze(-1) * semantic.unsqueeze(0);  // [B, 22, E]
   // [B, grid^2, C], contiguous: a Linear of a transposed 3-D input is a bmm over B.
   const auto cells = batch.image.flatten(2).transpose(1, 2).contiguous();
-  // Heads as items of one batch: [B * NH, T, hd] (batched_matmul.h: LibTorch's
-  // bmm spent most of a PPO update on these small products).
-  const auto split = [&](const torch::Tensor& x) {
-    return x.view({b, x.size(1), heads, head_dim})
-        .transpose(1, 2)
-        .reshape({b * heads, -1, head_dim});
-  };
-  const auto q = split(image_q(d)), k = split(image_k(cells));
-  const auto attention =
-      torch::softmax(batched_matmul(q, k, false, /*transpose_b=*/true,
-                                    1.0 / std::sqrt(static_cast<double>(hidden))),
-                     -1);  // [B * NH, 22, grid^2]
+  // Per agent and head, one small product each, read and written in the
+  // Linears' [B, T, NH * hd] layout (batched_matmul.h: LibTorch's bmm spent
+  // most of a PPO update on these products, and splitting the heads into
+  // items of their own cost a copy of every tensor forward and backward).
+  const auto attention = torch::softmax(
+      head_scores(image_q(d), image_k(cells), heads, 1.0 / std::sqrt(static_cast<double>(hidden))),
+      -1);  // [B * NH, 22, grid^2]
   if (config.image_branch == ImageBranch::Spatial) {
     // Each cell's share of the attention of every row and head ([B, grid^2]),
     // scaled so that a uniform attention gives 1 everywhere.
@@ -311,11 +305,7 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
     const auto image_hat = map * weight.view({b, 1, map.size(2), map.size(3)});
     return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
   }
-  const auto v = split(image_v(cells));
-  const auto image_hat = image_o(batched_matmul(attention, v)
-                                     .view({b, heads, -1, head_dim})
-                                     .transpose(1, 2)
-                                     .reshape({b, config.num_categories(), hidden}));
+  const auto image_hat = image_o(head_values(attention, image_v(cells), heads));  // [B, 22, out]
   return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
 }
 
