@@ -15,7 +15,7 @@ if(DATNAV_WITH_TORCH)
   find_package(Torch REQUIRED)
   # For `datnav version`, whose front end does not load LibTorch (tools/).
   set(DATNAV_TORCH_VERSION "${Torch_VERSION}" CACHE INTERNAL "LibTorch's version")
-  add_library(datnav_dat dat/src/torch_info.cpp dat/src/blas.cpp dat/src/batched_matmul.cpp dat/src/tomg.cpp
+  add_library(datnav_dat dat/src/torch_info.cpp dat/src/blas.cpp dat/src/batched_matmul.cpp dat/src/row_gather.cpp dat/src/tomg.cpp
                          dat/src/modules.cpp dat/src/model.cpp dat/src/image_features.cpp dat/src/image_encoder.cpp
                          dat/src/dat_agent.cpp dat/src/updates.cpp dat/src/training.cpp)
   target_include_directories(datnav_dat PUBLIC dat/include)

@@ -6,6 +6,7 @@
 
 #include "batched_matmul.h"
 #include "datnav/dat/tomg.h"
+#include "row_gather.h"
 
 namespace datnav::dat {
 namespace {
@@ -107,7 +108,7 @@ torch::Tensor TamsaImpl::kernel(const torch::Tensor& y, const std::vector<int>& 
       const auto index =
           conv_gather_index(valid, static_cast<int>(length), dilations[k], circle) * (convs * 3) +
           (conv * 3 + torch::arange(3, torch::kInt64));
-      const auto taps = projected.index_select(0, index.view({-1}).to(y.device()));
+      const auto taps = gather_rows(projected, index.view({-1}).to(y.device()));
       branch = taps.view({batch, length, 3, implicit_nodes}).sum(2) +
                conv_biases[static_cast<std::size_t>(conv)];
       ++conv;
