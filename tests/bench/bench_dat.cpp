@@ -152,6 +152,23 @@ BENCHMARK_CAPTURE(BM_DatPpoUpdate, cpu_baseline, "cpu", "ablation-1")
     ->Args({32, 64, 4, 2})
     ->Args({32, 64, 2, 1})
     ->Unit(benchmark::kMillisecond);
+// Every other row of the tables, as `datnav train` runs them.
+#define DATNAV_PPO_ROW(name, variant)                      \
+  BENCHMARK_CAPTURE(BM_DatPpoUpdate, name, "cpu", variant) \
+      ->Args({32, 64, 2, 2})                               \
+      ->Unit(benchmark::kMillisecond)
+DATNAV_PPO_ROW(cpu_ablation_2, "ablation-2");
+DATNAV_PPO_ROW(cpu_ablation_3, "ablation-3");
+DATNAV_PPO_ROW(cpu_ablation_4, "ablation-4");
+DATNAV_PPO_ROW(cpu_ablation_5, "ablation-5");
+DATNAV_PPO_ROW(cpu_ablation_6, "ablation-6");
+DATNAV_PPO_ROW(cpu_ablation_7, "ablation-7");
+DATNAV_PPO_ROW(cpu_ablation_8, "ablation-8");
+DATNAV_PPO_ROW(cpu_tamsa_avgpool, "tamsa-avgpool");
+DATNAV_PPO_ROW(cpu_tamsa_transformer, "tamsa-transformer");
+DATNAV_PPO_ROW(cpu_tamsa_tcn, "tamsa-tcn");
+DATNAV_PPO_ROW(cpu_memory_object_27, "memory-object-27");
+DATNAV_PPO_ROW(cpu_memory_image_27, "memory-image-27");
 BENCHMARK_CAPTURE(BM_DatPpoUpdate, paper_dat, "paper", "dat")
     ->Args({32, 64, 2, 1})
     ->Unit(benchmark::kMillisecond);
