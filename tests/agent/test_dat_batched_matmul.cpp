@@ -126,24 +126,6 @@ TEST(HeadProducts, EqualTheSplitHeadsProductsToTheBitWithTheirGradients) {
   EXPECT_TRUE(torch::allclose(scores, reference, 1e-5, 1e-6));
 }
 
-TEST(HeadProducts, TransposedAttentionGivesTheSameValuesAndGradients) {
-  torch::manual_seed(7);
-  const int agents = 3, heads = 2, hd = 4, t1 = 5, t2 = 6;
-  auto a = torch::softmax(torch::randn({agents * heads, t1, t2}), -1).requires_grad_();
-  auto at = a.detach().transpose(1, 2).contiguous().requires_grad_();
-  auto v = torch::randn({agents, t2, heads * hd}).requires_grad_();
-  auto v2 = v.detach().clone().requires_grad_();
-  const auto out = head_values(a, v, heads), out_t = head_values(at, v2, heads, true);
-  ASSERT_EQ(out_t.sizes(), out.sizes());
-  EXPECT_TRUE(torch::allclose(out_t, out, 1e-6, 1e-7));
-  const auto weights = torch::randn(out.sizes());
-  (out * weights).sum().backward();
-  (out_t * weights).sum().backward();
-  EXPECT_TRUE(torch::allclose(at.grad().transpose(1, 2), a.grad(), 1e-6, 1e-7));
-  EXPECT_TRUE(torch::allclose(v2.grad(), v.grad(), 1e-6, 1e-7));
-  EXPECT_THROW(head_values(at, v, heads), c10::Error);  // [.., t2, t1] is not [.., t1, t2]
-}
-
 TEST(HeadProducts, HandWorkedHeads) {
   // One agent, two heads of width 1: q = [[1, 2]], k = [[3, 4], [5, 6]]:
   // head 0 scores 1*3, 1*5; head 1 scores 2*4, 2*6.

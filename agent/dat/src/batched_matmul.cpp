@@ -84,20 +84,17 @@ struct HeadShape {
   std::int64_t agents, heads, head_dim, width, t1, t2;
 };
 
-HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, bool x_is_scores,
-                     bool transposed = false) {
-  // x: q [B, T1, H] (scores) or a [B * NH, T1, T2] ([B * NH, T2, T1]
-  // transposed; values); y: [B, T2, H].
+HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, bool x_is_scores) {
+  // x: q [B, T1, H] (scores) or a [B * NH, T1, T2] (values); y: [B, T2, H].
   TORCH_CHECK(x.dim() == 3 && y.dim() == 3 && heads > 0 && y.size(2) % heads == 0,
               "head products: shapes ", x.sizes(), " and ", y.sizes(), " with ", heads, " heads");
-  HeadShape s{y.size(0), heads, y.size(2) / heads, y.size(2), x.size(transposed ? 2 : 1),
-              y.size(1)};
+  HeadShape s{y.size(0), heads, y.size(2) / heads, y.size(2), x.size(1), y.size(1)};
   if (x_is_scores) {
     TORCH_CHECK(x.size(0) == s.agents && x.size(2) == s.width, "head_scores: shapes ", x.sizes(),
                 " and ", y.sizes(), " do not multiply");
   } else {
-    TORCH_CHECK(x.size(0) == s.agents * heads && x.size(transposed ? 1 : 2) == s.t2,
-                "head_values: shapes ", x.sizes(), " and ", y.sizes(), " do not multiply");
+    TORCH_CHECK(x.size(0) == s.agents * heads && x.size(2) == s.t2, "head_values: shapes ",
+                x.sizes(), " and ", y.sizes(), " do not multiply");
   }
   return s;
 }
@@ -170,22 +167,20 @@ struct HeadScores : torch::autograd::Function<HeadScores> {
   }
 };
 
-// a_h is stored [T1, T2] (lda T2), or [T2, T1] (lda T1) when transposed.
 struct HeadValues : torch::autograd::Function<HeadValues> {
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& a_in,
-                               const torch::Tensor& v_in, std::int64_t heads, bool transposed) {
+                               const torch::Tensor& v_in, std::int64_t heads) {
     const auto a = a_in.contiguous(), v = v_in.contiguous();
     ctx->save_for_backward({a, v});
     ctx->saved_data["heads"] = heads;
-    ctx->saved_data["transposed"] = transposed;
-    const auto s = head_shape(a, v, static_cast<int>(heads), false, transposed);
+    const auto s = head_shape(a, v, static_cast<int>(heads), false);
     auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
     const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>();
     float* po = out.data_ptr<float>();
     const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
               hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
     for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-      gemm(transposed, false, t1, hd, t2, 1.0f, pa + item * s.t1 * s.t2, transposed ? t1 : t2,
+      gemm(false, false, t1, hd, t2, 1.0f, pa + item * s.t1 * s.t2, t2,
            pv + (b * s.t2 * s.width + h * s.head_dim), w,
            po + (b * s.t1 * s.width + h * s.head_dim), w);
     });
@@ -195,38 +190,31 @@ struct HeadValues : torch::autograd::Function<HeadValues> {
                                                torch::autograd::tensor_list grads) {
     const auto saved = ctx->get_saved_variables();
     const auto &a = saved[0], &v = saved[1];
-    const bool transposed = ctx->saved_data["transposed"].toBool();
-    const auto s =
-        head_shape(a, v, static_cast<int>(ctx->saved_data["heads"].toInt()), false, transposed);
+    const auto s = head_shape(a, v, static_cast<int>(ctx->saved_data["heads"].toInt()), false);
     const auto dout = grads[0].contiguous();
     const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
               hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
     const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>(), *pd = dout.data_ptr<float>();
     torch::Tensor da, dv;
-    // O_h = A_h V_h: dA_h = dO_h V_h^T (stored transposed: V_h dO_h^T), dV_h = A_h^T dO_h.
+    // O_h = A_h V_h: dA_h = dO_h V_h^T, dV_h = A_h^T dO_h.
     if (ctx->needs_input_grad(0)) {
       da = torch::empty_like(a);
       float* out = da.data_ptr<float>();
       for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        const float* dout_h = pd + (b * s.t1 * s.width + h * s.head_dim);
-        const float* v_h = pv + (b * s.t2 * s.width + h * s.head_dim);
-        if (transposed) {
-          gemm(false, true, t2, t1, hd, 1.0f, v_h, w, dout_h, w, out + item * s.t1 * s.t2, t1);
-        } else {
-          gemm(false, true, t1, t2, hd, 1.0f, dout_h, w, v_h, w, out + item * s.t1 * s.t2, t2);
-        }
+        gemm(false, true, t1, t2, hd, 1.0f, pd + (b * s.t1 * s.width + h * s.head_dim), w,
+             pv + (b * s.t2 * s.width + h * s.head_dim), w, out + item * s.t1 * s.t2, t2);
       });
     }
     if (ctx->needs_input_grad(1)) {
       dv = torch::empty_like(v);
       float* out = dv.data_ptr<float>();
       for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        gemm(!transposed, false, t2, hd, t1, 1.0f, pa + item * s.t1 * s.t2, transposed ? t1 : t2,
+        gemm(true, false, t2, hd, t1, 1.0f, pa + item * s.t1 * s.t2, t2,
              pd + (b * s.t1 * s.width + h * s.head_dim), w,
              out + (b * s.t2 * s.width + h * s.head_dim), w);
       });
     }
-    return {da, dv, torch::Tensor(), torch::Tensor()};
+    return {da, dv, torch::Tensor()};
   }
 };
 
@@ -251,16 +239,15 @@ torch::Tensor head_scores(const torch::Tensor& q, const torch::Tensor& k, int he
   return HeadScores::apply(q, k, static_cast<std::int64_t>(heads), alpha);
 }
 
-torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads,
-                          bool transpose_a) {
-  const auto s = head_shape(a, v, heads, false, transpose_a);
+torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads) {
+  const auto s = head_shape(a, v, heads, false);
   if (!native_float_cpu(a, v)) {
-    return batched_matmul(a, split_heads(v, heads), transpose_a)
+    return batched_matmul(a, split_heads(v, heads))
         .view({s.agents, heads, s.t1, s.head_dim})
         .transpose(1, 2)
         .reshape({s.agents, s.t1, s.width});
   }
-  return HeadValues::apply(a, v, static_cast<std::int64_t>(heads), transpose_a);
+  return HeadValues::apply(a, v, static_cast<std::int64_t>(heads));
 }
 
 bool batched_matmul_native() { return sgemm() != nullptr; }

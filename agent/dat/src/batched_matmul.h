@@ -32,10 +32,8 @@ torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b,
 torch::Tensor head_scores(const torch::Tensor& q, const torch::Tensor& k, int heads,
                           double alpha = 1.0);
 // head_values: a_{b,h} v_{b,h} written to head h's columns: a [B * NH, T1,
-// T2] (or [B * NH, T2, T1] with transpose_a: a_{b,h}^T v_{b,h}), v [B, T2, H]
-// -> [B, T1, H].
-torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads,
-                          bool transpose_a = false);
+// T2], v [B, T2, H] -> [B, T1, H].
+torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int heads);
 
 // Whether batched_matmul runs its own loop (false: it is torch::matmul).
 bool batched_matmul_native();

@@ -85,32 +85,22 @@ TamsaImpl::TamsaImpl(const DatConfig& config)
 torch::Tensor TamsaImpl::kernel(const torch::Tensor& y, const std::vector<int>& valid) {
   const auto batch = y.size(0), length = y.size(1), c = y.size(2);
   const auto padded = torch::cat({y, torch::zeros({batch, 1, c}, y.options())}, 1).reshape({-1, c});
-  // Every convolution's three taps projected at once, before the gather:
-  // sum over taps j and channels c of y[source(l, j), c] w[p, c, j] is the sum
-  // over j of row source(l, j) of y W_j. One product [B (L+1), C] x [C, 3P per
-  // dilation], then P values gathered a tap instead of C (the gather and its
-  // scatter-add backward were most of TAMSA's time).
-  torch::Tensor projected;  // [B (L+1) * dilations * 3, P]
-  if (!conv_weights.empty()) {
-    std::vector<torch::Tensor> columns;
-    for (const auto& w : conv_weights) columns.push_back(w.permute({1, 2, 0}).reshape({c, -1}));
-    projected = padded.matmul(torch::cat(columns, 1)).view({-1, implicit_nodes});
-  }
-  const auto convs = static_cast<std::int64_t>(conv_weights.size());
   auto h = torch::zeros({batch, length, implicit_nodes}, y.options());
-  std::int64_t conv = 0;
+  std::size_t conv = 0;
   for (std::size_t k = 0; k < dilations.size(); ++k) {
     torch::Tensor branch;
     if (dilations[k] == 0) {
       branch = point(y);
     } else {
-      // Row r's tap j of convolution `conv` is row (r * convs + conv) * 3 + j.
       const auto index =
-          conv_gather_index(valid, static_cast<int>(length), dilations[k], circle) * (convs * 3) +
-          (conv * 3 + torch::arange(3, torch::kInt64));
-      const auto taps = gather_rows(projected, index.view({-1}).to(y.device()));
-      branch = taps.view({batch, length, 3, implicit_nodes}).sum(2) +
-               conv_biases[static_cast<std::size_t>(conv)];
+          conv_gather_index(valid, static_cast<int>(length), dilations[k], circle).to(y.device());
+      // gather_rows, not index_select: its backward adds one row at a time (row_gather.h).
+      const auto taps = gather_rows(padded, index.view({-1})).view({batch, length, 3, c});
+      // sum over taps j and channels c of taps[b,l,j,c] w[p,c,j]: one matrix
+      // product [B*L, 3C] x [3C, P] (einsum took several small batched ones).
+      const auto w = conv_weights[conv].permute({2, 1, 0}).reshape({3 * c, implicit_nodes});
+      branch = taps.reshape({batch * length, 3 * c}).matmul(w).view({batch, length, -1}) +
+               conv_biases[conv];
       ++conv;
     }
     h = h + scale_weights[static_cast<std::int64_t>(k)] * branch;
@@ -304,24 +294,20 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   // Linears' [B, T, NH * hd] layout (batched_matmul.h: LibTorch's bmm spent
   // most of a PPO update on these products, and splitting the heads into
   // items of their own cost a copy of every tensor forward and backward).
-  // Each row's attention over the cells is held transposed, [B * NH, grid^2,
-  // 22], and normalised over dimension 1: LibTorch 1.13's CPU softmax over a
-  // short last dimension (49) is slower than over a middle one.
-  const auto attention_t = torch::softmax(
-      head_scores(image_k(cells), image_q(d), heads, 1.0 / std::sqrt(static_cast<double>(hidden))),
-      1);
+  const auto attention = torch::softmax(
+      head_scores(image_q(d), image_k(cells), heads, 1.0 / std::sqrt(static_cast<double>(hidden))),
+      -1);  // [B * NH, 22, grid^2]
   if (config.image_branch == ImageBranch::Spatial) {
     // Each cell's share of the attention of every row and head ([B, grid^2]),
     // scaled so that a uniform attention gives 1 everywhere.
     const auto cells_n = static_cast<double>(cells.size(1));
-    const auto weight = attention_t.view({b, heads, attention_t.size(1), -1}).mean(1).sum(2) *
+    const auto weight = attention.view({b, heads, -1, attention.size(2)}).mean(1).sum(1) *
                         (cells_n / config.num_categories());
     const auto map = torch::relu(spatial_image(batch.image));  // [B, C', grid, grid]
     const auto image_hat = map * weight.view({b, 1, map.size(2), map.size(3)});
     return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
   }
-  const auto image_hat = image_o(
-      head_values(attention_t, image_v(cells), heads, /*transpose_a=*/true));  // [B, 22, out]
+  const auto image_hat = image_o(head_values(attention, image_v(cells), heads));  // [B, 22, out]
   return torch::cat({objects_hat.flatten(1), image_hat.flatten(1), previous}, 1);
 }
 
