@@ -16,7 +16,17 @@ Sgemm sgemm() {
   return found;
 }
 
-// Row-major C = op(A) op(B) through the column-major sgemm: C^T = op(B)^T op(A)^T.
+// Row-major C [m x n] = alpha op(A) op(B), each stored with its own row stride
+// (lda, ldb, ldc: elements between rows, as stored), through the column-major
+// sgemm: C^T = op(B)^T op(A)^T.
+void gemm(bool ta, bool tb, int m, int n, int k, float alpha, const float* a, int lda,
+          const float* b, int ldb, float* c, int ldc) {
+  const float zero = 0.0f;
+  const char op_a = ta ? 'T' : 'N', op_b = tb ? 'T' : 'N';
+  sgemm()(&op_b, &op_a, &n, &m, &k, &alpha, b, &ldb, a, &lda, &zero, c, &ldc);
+}
+
+// Row-major C = alpha op(A) op(B) for every item of [items, ., .] tensors.
 torch::Tensor loop(const torch::Tensor& a_in, const torch::Tensor& b_in, bool ta, bool tb,
                    float alpha) {
   const auto a = a_in.contiguous(), b = b_in.contiguous();
@@ -30,15 +40,11 @@ torch::Tensor loop(const torch::Tensor& a_in, const torch::Tensor& b_in, bool ta
   if (k == 0) return c.zero_();
   const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
   const int lda = ta ? mi : ki, ldb = tb ? ki : ni;
-  const float zero = 0.0f;
-  const char op_a = ta ? 'T' : 'N', op_b = tb ? 'T' : 'N';
   const float* pa = a.data_ptr<float>();
   const float* pb = b.data_ptr<float>();
   float* pc = c.data_ptr<float>();
-  const auto call = sgemm();
   for (std::int64_t i = 0; i < items; ++i) {
-    call(&op_b, &op_a, &ni, &mi, &ki, &alpha, pb + i * k * n, &ldb, pa + i * m * k, &lda, &zero,
-         pc + i * m * n, &ni);
+    gemm(ta, tb, mi, ni, ki, alpha, pa + i * m * k, lda, pb + i * k * n, ldb, pc + i * m * n, ni);
   }
   return c;
 }
@@ -70,18 +76,15 @@ struct BatchedMatmul : torch::autograd::Function<BatchedMatmul> {
   }
 };
 
-// Row-major C [m x n] = alpha op(A) op(B), each stored with its own row stride
-// (lda, ldb, ldc: elements between rows, as stored).
-void gemm(bool ta, bool tb, int m, int n, int k, float alpha, const float* a, int lda,
-          const float* b, int ldb, float* c, int ldc) {
-  const float zero = 0.0f;
-  const char op_a = ta ? 'T' : 'N', op_b = tb ? 'T' : 'N';
-  sgemm()(&op_b, &op_a, &n, &m, &k, &alpha, b, &ldb, a, &lda, &zero, c, &ldc);
-}
-
-// The sizes of a head-wise product, checked.
+// The sizes of a head-wise product, checked, and where its blocks start.
 struct HeadShape {
   std::int64_t agents, heads, head_dim, width, t1, t2;
+  // Head h of agent b in a [B, rows, NH * hd] tensor (rows: t1 or t2).
+  std::int64_t head(std::int64_t b, std::int64_t rows, std::int64_t h) const {
+    return b * rows * width + h * head_dim;
+  }
+  // Item b * NH + h of a [B * NH, T1, T2] tensor.
+  std::int64_t item(std::int64_t i) const { return i * t1 * t2; }
 };
 
 HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, bool x_is_scores) {
@@ -99,12 +102,17 @@ HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, 
   return s;
 }
 
-// For every agent b and head h: f(b, h, offset of head h of agent b in a
-// [B, T, H] tensor per row count T, item index b * NH + h).
+// One product per agent b and head h: gemm(offset of b's head h in a [B, T1, H]
+// tensor, the same in a [B, T2, H] tensor, offset of item b * NH + h in a
+// [B * NH, T1, T2] tensor), with the sizes as sgemm takes them (T1, T2, hd, H).
 template <class F>
-void for_each_head(const HeadShape& s, F f) {
+void for_each_head(const HeadShape& s, F gemm_at) {
+  const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
+            hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
   for (std::int64_t b = 0; b < s.agents; ++b) {
-    for (std::int64_t h = 0; h < s.heads; ++h) f(b, h, b * s.heads + h);
+    for (std::int64_t h = 0; h < s.heads; ++h) {
+      gemm_at(s.head(b, s.t1, h), s.head(b, s.t2, h), s.item(b * s.heads + h), t1, t2, hd, w);
+    }
   }
 }
 
@@ -114,11 +122,19 @@ torch::Tensor scores_loop(const torch::Tensor& q, const torch::Tensor& k, const 
   auto out = torch::empty({s.agents * s.heads, s.t1, s.t2}, q.options());
   const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>();
   float* po = out.data_ptr<float>();
-  const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
-            hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
-  for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-    gemm(false, true, t1, t2, hd, alpha, pq + (b * s.t1 * s.width + h * s.head_dim), w,
-         pk + (b * s.t2 * s.width + h * s.head_dim), w, po + item * s.t1 * s.t2, t2);
+  for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+    gemm(false, true, t1, t2, hd, alpha, pq + at1, w, pk + at2, w, po + item, t2);
+  });
+  return out;
+}
+
+// out [B, T1, H], head h = a_h v_h.
+torch::Tensor values_loop(const torch::Tensor& a, const torch::Tensor& v, const HeadShape& s) {
+  auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
+  const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>();
+  float* po = out.data_ptr<float>();
+  for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+    gemm(false, false, t1, hd, t2, 1.0f, pa + item, t2, pv + at2, w, po + at1, w);
   });
   return out;
 }
@@ -140,27 +156,21 @@ struct HeadScores : torch::autograd::Function<HeadScores> {
     const auto s = head_shape(q, k, static_cast<int>(ctx->saved_data["heads"].toInt()), true);
     const auto alpha = static_cast<float>(ctx->saved_data["alpha"].toDouble());
     const auto ds = grads[0].contiguous();
-    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
-              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
     const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>(), *pd = ds.data_ptr<float>();
     torch::Tensor dq, dk;
     // S = alpha Q K^T: dQ = alpha dS K, dK = alpha dS^T Q, per head, in place.
     if (ctx->needs_input_grad(0)) {
       dq = torch::empty_like(q);
       float* out = dq.data_ptr<float>();
-      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        const auto at = b * s.t1 * s.width + h * s.head_dim;
-        gemm(false, false, t1, hd, t2, alpha, pd + item * s.t1 * s.t2, t2,
-             pk + (b * s.t2 * s.width + h * s.head_dim), w, out + at, w);
+      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+        gemm(false, false, t1, hd, t2, alpha, pd + item, t2, pk + at2, w, out + at1, w);
       });
     }
     if (ctx->needs_input_grad(1)) {
       dk = torch::empty_like(k);
       float* out = dk.data_ptr<float>();
-      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        const auto at = b * s.t2 * s.width + h * s.head_dim;
-        gemm(true, false, t2, hd, t1, alpha, pd + item * s.t1 * s.t2, t2,
-             pq + (b * s.t1 * s.width + h * s.head_dim), w, out + at, w);
+      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+        gemm(true, false, t2, hd, t1, alpha, pd + item, t2, pq + at1, w, out + at2, w);
       });
     }
     return {dq, dk, torch::Tensor(), torch::Tensor()};
@@ -173,18 +183,7 @@ struct HeadValues : torch::autograd::Function<HeadValues> {
     const auto a = a_in.contiguous(), v = v_in.contiguous();
     ctx->save_for_backward({a, v});
     ctx->saved_data["heads"] = heads;
-    const auto s = head_shape(a, v, static_cast<int>(heads), false);
-    auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
-    const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>();
-    float* po = out.data_ptr<float>();
-    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
-              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
-    for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-      gemm(false, false, t1, hd, t2, 1.0f, pa + item * s.t1 * s.t2, t2,
-           pv + (b * s.t2 * s.width + h * s.head_dim), w,
-           po + (b * s.t1 * s.width + h * s.head_dim), w);
-    });
-    return out;
+    return values_loop(a, v, head_shape(a, v, static_cast<int>(heads), false));
   }
   static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
                                                torch::autograd::tensor_list grads) {
@@ -192,26 +191,21 @@ struct HeadValues : torch::autograd::Function<HeadValues> {
     const auto &a = saved[0], &v = saved[1];
     const auto s = head_shape(a, v, static_cast<int>(ctx->saved_data["heads"].toInt()), false);
     const auto dout = grads[0].contiguous();
-    const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
-              hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
     const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>(), *pd = dout.data_ptr<float>();
     torch::Tensor da, dv;
     // O_h = A_h V_h: dA_h = dO_h V_h^T, dV_h = A_h^T dO_h.
     if (ctx->needs_input_grad(0)) {
       da = torch::empty_like(a);
       float* out = da.data_ptr<float>();
-      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        gemm(false, true, t1, t2, hd, 1.0f, pd + (b * s.t1 * s.width + h * s.head_dim), w,
-             pv + (b * s.t2 * s.width + h * s.head_dim), w, out + item * s.t1 * s.t2, t2);
+      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+        gemm(false, true, t1, t2, hd, 1.0f, pd + at1, w, pv + at2, w, out + item, t2);
       });
     }
     if (ctx->needs_input_grad(1)) {
       dv = torch::empty_like(v);
       float* out = dv.data_ptr<float>();
-      for_each_head(s, [&](std::int64_t b, std::int64_t h, std::int64_t item) {
-        gemm(true, false, t2, hd, t1, 1.0f, pa + item * s.t1 * s.t2, t2,
-             pd + (b * s.t1 * s.width + h * s.head_dim), w,
-             out + (b * s.t2 * s.width + h * s.head_dim), w);
+      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
+        gemm(true, false, t2, hd, t1, 1.0f, pa + item, t2, pd + at1, w, out + at2, w);
       });
     }
     return {da, dv, torch::Tensor()};
@@ -256,8 +250,7 @@ torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b, boo
                              bool transpose_b, double alpha) {
   TORCH_CHECK(a.dim() == 3 && b.dim() == 3, "batched_matmul: 3-D tensors, got ", a.sizes(), " and ",
               b.sizes());
-  if (!batched_matmul_native() || a.device() != torch::kCPU || b.device() != torch::kCPU ||
-      a.scalar_type() != torch::kFloat || b.scalar_type() != torch::kFloat) {
+  if (!native_float_cpu(a, b)) {
     const auto c =
         torch::matmul(transpose_a ? a.transpose(1, 2) : a, transpose_b ? b.transpose(1, 2) : b);
     return alpha == 1.0 ? c : c * alpha;

@@ -1,6 +1,5 @@
 #include "row_gather.h"
 
-#include <algorithm>
 #include <cstring>
 
 namespace datnav::dat {
