@@ -11,11 +11,14 @@
       by side, mean +- std over the files of a run, i.e. its seeds), and SR
       against L* buckets; the SR/SPL figures are `datnav metrics --json`'s.
 
-  python3 tools/plot.py memory TABLE.csv --out memory.png
+  python3 tools/plot.py memory TABLE.csv [--speed SPEED.csv] --out memory.png
       the memory figure from `datnav table --kind memory --format csv`: SR, SPL
       and SNE on L >= 5 paths, ALL SR, the memory an agent reads and the
       training steps/s against the stored nodes L, one line per stored feature
-      (TOMG, object, image), a red star on the best choice of each panel.
+      (TOMG, object, image), a red star on the best choice of each panel. The
+      table's steps/s are each training's own rate as it ran; --speed takes
+      them instead from tools/memory-speed.sh's CSV (every row measured one at
+      a time on a quiet machine).
 
 --print writes the plotted numbers to stdout. Bad input (a missing or
 malformed file) gives one message naming it and exit status 1.
@@ -304,10 +307,58 @@ def read_memory_table(path):
     return table
 
 
-def plot_memory(path, out, show):
+SPEED_COLUMNS = ["feature", "L", "variant", "from", "updates", "env_steps", "seconds",
+                 "steps_per_s"]
+
+
+def read_speed(path):
+    """{feature label: {L: steps/s}} from tools/memory-speed.sh's CSV."""
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            header = reader.fieldnames or []
+    except OSError as e:
+        raise InputError(f"{path}: {e.strerror}")
+    if header != SPEED_COLUMNS or not rows:
+        raise InputError(f"{path}: not a speed table of tools/memory-speed.sh (header "
+                         f"{','.join(SPEED_COLUMNS)} and at least one row)")
+    labels = {"tomg": "TOMG", "object": "Object", "image": "Image"}
+    speed = {}
+    for n, row in enumerate(rows, start=2):
+        try:
+            label, length, rate = labels[row["feature"]], int(row["L"]), float(row["steps_per_s"])
+        except (KeyError, ValueError, TypeError):
+            raise InputError(f"{path}:{n}: bad row (feature tomg/object/image, L an integer, "
+                             f"steps_per_s a number)")
+        if not rate > 0:
+            raise InputError(f"{path}:{n}: steps_per_s must be positive")
+        speed.setdefault(label, {})[length] = rate
+    return speed
+
+
+# The same colour for a stored feature in every panel.
+FEATURE_COLOURS = {"TOMG": "C0", "Object": "C1", "Image": "C2"}
+
+
+def colour_of(feature):
+    return FEATURE_COLOURS.get(feature, "C3")
+
+
+def plot_memory(path, out, show, speed_path=None):
     table = read_memory_table(path)
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    title_of = {}
+    if speed_path:
+        for feature, by_length in table.items():
+            for cells in by_length.values():
+                cells.pop("Train steps/s", None)
+        for feature, by_length in read_speed(speed_path).items():
+            for length, rate in by_length.items():
+                table.setdefault(feature, {}).setdefault(length, {})["Train steps/s"] = (rate, 0.0)
+        title_of["Train steps/s"] = "training env steps/s (one at a time)"
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
     for ax, (column, title, best) in zip(axes.flat, MEMORY_PANELS):
+        title = title_of.get(column, title)
         points = []
         for feature, by_length in table.items():
             xs = sorted(l for l in by_length if column in by_length[l])
@@ -315,7 +366,8 @@ def plot_memory(path, out, show):
                 continue
             ys = [by_length[l][column][0] for l in xs]
             es = [by_length[l][column][1] for l in xs]
-            ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=feature)
+            ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=feature,
+                        color=colour_of(feature))
             points += [(y, x, feature) for x, y in zip(xs, ys)]
             if show:
                 for x, y, e in zip(xs, ys, es):
@@ -328,7 +380,15 @@ def plot_memory(path, out, show):
         ax.set_title(title)
         ax.set_xlabel("stored nodes L")
         ax.grid(alpha=0.3)
-    axes.flat[0].legend()
+    # One legend for every feature drawn anywhere (a panel may lack one).
+    handles = {}
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    order = [f for f in FEATURE_COLOURS if f in handles] + sorted(
+        f for f in handles if f not in FEATURE_COLOURS)
+    if order:
+        axes.flat[0].legend([handles[f] for f in order], order)
     fig.suptitle("Navigation thinking's memory: stored feature and length (red star: best choice)")
     save(fig, out)
 
@@ -349,6 +409,8 @@ def main():
     r.add_argument("--print", action="store_true", dest="show")
     m = sub.add_parser("memory", help="the memory figure from a memory table CSV")
     m.add_argument("table", metavar="TABLE.csv")
+    m.add_argument("--speed", metavar="SPEED.csv",
+                   help="the steps/s panel from tools/memory-speed.sh's CSV instead of the table")
     m.add_argument("--out", required=True, help="output PNG")
     m.add_argument("--print", action="store_true", dest="show")
     args = parser.parse_args()
@@ -357,7 +419,7 @@ def main():
             plot_curves(args.runs, args.out, args.show)
             print(f"wrote {args.out}")
         elif args.command == "memory":
-            plot_memory(args.table, args.out, args.show)
+            plot_memory(args.table, args.out, args.show, args.speed)
             print(f"wrote {args.out}")
         else:
             plot_results(args.runs, args.out_dir, args.datnav, args.show)

@@ -13,6 +13,7 @@ export LP_NUM_THREADS=1
 failed=0
 bad() { failed=$((failed + 1)); echo "FAIL: $*"; }
 PY=/usr/bin/python3
+src=$(cd "$(dirname "$0")/../.." && pwd)  # the repository (tools/memory-speed.sh)
 
 args=(--table sota --rows Baseline,DAT --seeds 2 --types bathroom --floorplans 1,2,21,22
       --pack builtin --per-type 6 --size 64 --imitation-updates 6 --updates 4 --envs 4
@@ -233,6 +234,30 @@ grep -q "| 0.35 |" "$work/m/again.md" || bad "table --run does not find the run'
 "$DATNAV" plot memory "$work/m/table.md" --out "$work/m/bad.png" >/dev/null 2>"$work/m.bad" \
   && bad "plot memory took a Markdown table"
 grep -q "not a memory table" "$work/m.bad" || bad "plot memory's refusal: $(cat "$work/m.bad")"
+# The figure's speed panel measured one row at a time on the run's own cache
+# (tools/memory-speed.sh): updates 1..3 of 64 envs x 32 steps are 4096 env
+# steps by hand, and the plotted steps/s are the script's, per feature.
+det=$(grep -o -m1 -- '--detector [^ "]*' "$work/m/manifest.json" | head -1 | cut -d' ' -f2)
+[ -n "$det" ] || bad "no --detector in the memory run's manifest"
+SIZE=64 UPDATES=3 FROM=1 LENGTHS=10 FEATURES="tomg object" \
+  bash "$src/tools/memory-speed.sh" "$DATNAV" "$work/lib" "$work/m/cache" "$work/m/speed.csv" "$det" \
+  >/dev/null 2>"$work/m.speed" || bad "memory-speed.sh: $(tail -3 "$work/m.speed")"
+[ "$(head -1 "$work/m/speed.csv")" = "feature,L,variant,from,updates,env_steps,seconds,steps_per_s" ] \
+  && grep -q "^tomg,10,memory-tomg-10,1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/speed.csv" \
+  && grep -q "^object,10,memory-object-10,1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/speed.csv" \
+  || bad "memory-speed.sh's CSV: $(cat "$work/m/speed.csv" 2>&1)"
+"$DATNAV" plot memory "$work/m/table.csv" --speed "$work/m/speed.csv" --out "$work/m/speed.png" \
+  --print >"$work/m.speed.print" 2>&1 && [ -s "$work/m/speed.png" ] \
+  || bad "plot memory --speed: $(tail -3 "$work/m.speed.print")"
+for f in tomg:TOMG object:Object; do
+  rate=$(grep "^${f%%:*},10," "$work/m/speed.csv" | cut -d, -f8)
+  grep -q "^Train steps/s	${f#*:}	L=10	$(printf %.4f "$rate")	" "$work/m.speed.print" \
+    || bad "plot memory --speed did not plot ${f#*:}'s $rate steps/s: $(grep steps "$work/m.speed.print")"
+done
+printf 'feature,L,steps\ntomg,10,5\n' >"$work/m/bad-speed.csv"
+"$DATNAV" plot memory "$work/m/table.csv" --speed "$work/m/bad-speed.csv" --out "$work/m/b.png" \
+  >/dev/null 2>"$work/m.bad" && bad "plot memory --speed took a file of other columns"
+grep -q "bad-speed.csv: not a speed table" "$work/m.bad" || bad "--speed's refusal: $(cat "$work/m.bad")"
 
 if [ "$failed" -ne 0 ]; then
   echo "$failed check(s) failed"
