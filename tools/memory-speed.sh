@@ -34,8 +34,8 @@ if ! [ "$from" -ge 1 ] 2>/dev/null || ! [ "$updates" -gt "$from" ] 2>/dev/null; 
   exit 2
 fi
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 tmp=$out.tmp
+trap 'rm -rf "$work" "$tmp"' EXIT  # a failed run leaves no partial table
 echo "feature,L,variant,from,updates,env_steps,seconds,steps_per_s" > "$tmp"
 for feature in $features; do
   for l in $lengths; do
