@@ -31,3 +31,5 @@ if(TARGET datnav-core)
              DATNAV_CODEC=/no/such/libdatnav_codec.so $<TARGET_FILE:datnav> \
                    scene-info ${DATNAV_SHARED_DIR}/assets/chair.glb >/dev/null")
 endif()
+# The C allocator's settings (datnav/base/heap.h); each test in its own process.
+datnav_add_test(test_heap base/test_heap.cpp)
