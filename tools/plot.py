@@ -323,7 +323,7 @@ def read_speed(path):
     if header != SPEED_COLUMNS or not rows:
         raise InputError(f"{path}: not a speed table of tools/memory-speed.sh (header "
                          f"{','.join(SPEED_COLUMNS)} and at least one row)")
-    labels = {"tomg": "TOMG", "object": "Object", "image": "Image"}
+    labels = {key: label for key, label, _ in STORED_FEATURES}
     speed = {}
     for n, row in enumerate(rows, start=2):
         try:
@@ -337,8 +337,10 @@ def read_speed(path):
     return speed
 
 
-# The same colour for a stored feature in every panel.
-FEATURE_COLOURS = {"TOMG": "C0", "Object": "C1", "Image": "C2"}
+# The stored features of the memory figure: memory-speed.sh's key, the
+# table's label and one colour in every panel.
+STORED_FEATURES = [("tomg", "TOMG", "C0"), ("object", "Object", "C1"), ("image", "Image", "C2")]
+FEATURE_COLOURS = {label: colour for _, label, colour in STORED_FEATURES}
 
 
 def colour_of(feature):
