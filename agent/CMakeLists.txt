@@ -28,4 +28,20 @@ if(DATNAV_WITH_TORCH)
   target_sources(datnav_dat PRIVATE dat/src/cnn_encoder.cpp dat/src/encoder_training.cpp
                                     dat/src/torchscript_agent.cpp dat/src/detector_net.cpp
                                     dat/src/detector_training.cpp)
+  # The image attention's softmax (dat/src/softmax.h): rows in LibTorch's AVX2
+  # order of operations, with SLEEF's exponential as LibTorch's (libsleef-dev);
+  # without SLEEF or off x86-64, LibTorch's softmax.
+  target_sources(datnav_dat PRIVATE dat/src/softmax.cpp)
+  find_path(DATNAV_SLEEF_INCLUDE sleef.h)
+  find_library(DATNAV_SLEEF_LIBRARY sleef)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND DATNAV_SLEEF_INCLUDE AND DATNAV_SLEEF_LIBRARY)
+    target_sources(datnav_dat PRIVATE dat/src/softmax_avx2.cpp)
+    set_source_files_properties(dat/src/softmax_avx2.cpp PROPERTIES
+                                COMPILE_OPTIONS "-mavx2;-mfma;-ffp-contract=off")
+    target_compile_definitions(datnav_dat PRIVATE DATNAV_SOFTMAX_AVX2)
+    target_include_directories(datnav_dat PRIVATE ${DATNAV_SLEEF_INCLUDE})
+    target_link_libraries(datnav_dat PRIVATE ${DATNAV_SLEEF_LIBRARY})
+  else()
+    message(STATUS "datnav: SLEEF (libsleef-dev) or x86-64 missing: the attention uses LibTorch's softmax")
+  endif()
 endif()
