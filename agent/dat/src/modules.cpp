@@ -295,10 +295,10 @@ torch::Tensor SearchImpl::forward(const StepBatch& batch, const torch::Tensor& t
   // Linears' [B, T, NH * hd] layout (batched_matmul.h: LibTorch's bmm spent
   // most of a PPO update on these products, and splitting the heads into
   // items of their own cost a copy of every tensor forward and backward).
-  // softmax.h: torch::softmax over the cells, the same values, faster.
+  // [B * NH, 22, grid^2]; softmax.h: torch::softmax over the cells, the same
+  // values, faster.
   const auto attention = softmax_last_dim(
       head_scores(image_q(d), image_k(cells), heads, 1.0 / std::sqrt(static_cast<double>(hidden))));
-  // [B * NH, 22, grid^2]
   if (config.image_branch == ImageBranch::Spatial) {
     // Each cell's share of the attention of every row and head ([B, grid^2]),
     // scaled so that a uniform attention gives 1 everywhere.
