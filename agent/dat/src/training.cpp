@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -34,14 +35,27 @@ std::size_t pick(std::uint64_t seed, const std::string& what, std::uint64_t coun
                   static_cast<std::size_t>(uniform(seed, what, counter) * static_cast<double>(n)));
 }
 
-// One environment slot of the batch: its scene, the targets reachable there
-// and their distance fields.
-struct Slot {
-  std::string scene;
-  std::unique_ptr<EnvironmentInterface> env;
+// A scene's targets and their distance fields: the same for every slot that
+// draws the scene, so a run computes them once per scene (SceneGoalsByName).
+struct SceneGoals {
   std::vector<int> targets;                // category indices with a reachable goal
   std::vector<std::vector<int>> distance;  // per entry of `targets`
   std::vector<std::vector<int>> goals;     // per entry of `targets`: states at distance 0
+};
+using SceneGoalsByName = std::map<std::string, std::shared_ptr<const SceneGoals>, std::less<>>;
+
+// One environment slot of the batch: its scene and that scene's goals.
+struct Slot {
+  std::string scene;
+  std::unique_ptr<EnvironmentInterface> env;
+  std::shared_ptr<const SceneGoals> scene_goals;
+  const std::vector<int>& targets() const { return scene_goals->targets; }
+  const std::vector<int>& distance(int target) const {
+    return scene_goals->distance[static_cast<std::size_t>(target)];
+  }
+  const std::vector<int>& goals(int target) const {
+    return scene_goals->goals[static_cast<std::size_t>(target)];
+  }
   std::unique_ptr<InputBuilder> inputs;
   // The running episode.
   int target = 0;  // index into `targets`
@@ -51,8 +65,36 @@ struct Slot {
   std::uint64_t episodes = 0;  // started in this update (keys the next start)
 };
 
+// The targets of the scene's room type (a single room's, or an apartment's
+// whole set; a scene without a room type: every category of its set) that
+// some state sees, with their distance fields.
+Expected<std::shared_ptr<const SceneGoals>> scene_goals_of(EnvironmentInterface& env,
+                                                           const std::string& scene) {
+  const TargetSet& set = env.target_set();
+  std::vector<std::string_view> names;
+  for (auto name : targets_of_room_type(env.room_type())) {
+    if (set.contains(name)) names.push_back(name);
+  }
+  if (names.empty()) names.assign(set.categories.begin(), set.categories.end());
+  auto out = std::make_shared<SceneGoals>();
+  for (auto name : names) {
+    const auto& goal = env.goal_states(std::string(name));
+    if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
+    out->targets.push_back(*set.index(name));
+    out->distance.push_back(distances_to_goal(env, goal));
+    auto& goals = out->goals.emplace_back();
+    for (std::size_t s = 0; s < goal.size(); ++s) {
+      if (goal[s]) goals.push_back(static_cast<int>(s));
+    }
+  }
+  if (out->targets.empty()) {
+    return make_error(scene, "no target category is visible from any reachable state");
+  }
+  return std::shared_ptr<const SceneGoals>(std::move(out));
+}
+
 Expected<bool> load_scene(Slot& slot, const std::string& scene, const EnvironmentOpener& open,
-                          const DatConfig& config) {
+                          const DatConfig& config, SceneGoalsByName& known) {
   if (slot.scene == scene && slot.env) return true;
   slot.env.reset();
   auto env = open(scene);
@@ -66,36 +108,20 @@ Expected<bool> load_scene(Slot& slot, const std::string& scene, const Environmen
                                  "train on scenes of one set)");
   slot.env = std::move(env).value();
   slot.scene = scene;
-  slot.targets.clear();
-  slot.distance.clear();
-  slot.goals.clear();
-  // The room type's targets (a single room's, or an apartment's whole set);
-  // a scene without a room type: every category of its set.
-  std::vector<std::string_view> names;
-  for (auto name : targets_of_room_type(slot.env->room_type())) {
-    if (set.contains(name)) names.push_back(name);
+  auto found = known.find(scene);
+  if (found == known.end()) {
+    auto goals = scene_goals_of(*slot.env, scene);
+    if (!goals) return goals.error();
+    found = known.emplace(scene, std::move(goals).value()).first;
   }
-  if (names.empty()) names.assign(set.categories.begin(), set.categories.end());
-  for (auto name : names) {
-    const auto& goal = slot.env->goal_states(std::string(name));
-    if (std::find(goal.begin(), goal.end(), std::uint8_t{1}) == goal.end()) continue;
-    slot.targets.push_back(*set.index(name));
-    slot.distance.push_back(distances_to_goal(*slot.env, goal));
-    auto& goals = slot.goals.emplace_back();
-    for (std::size_t s = 0; s < goal.size(); ++s) {
-      if (goal[s]) goals.push_back(static_cast<int>(s));
-    }
-  }
-  if (slot.targets.empty()) {
-    return make_error(scene, "no target category is visible from any reachable state");
-  }
+  slot.scene_goals = found->second;
   return true;
 }
 
-// A start state towards `target` (index into slot.targets) at distance >= min_distance.
+// A start state towards `target` (index into slot.targets()) at distance >= min_distance.
 int draw_state(const Slot& slot, int target, int min_distance, std::uint64_t seed,
                const std::string& what, std::uint64_t counter) {
-  const auto& d = slot.distance[static_cast<std::size_t>(target)];
+  const auto& d = slot.distance(target);
   const auto n = d.size();
   for (std::uint64_t attempt = 0; attempt < 64; ++attempt) {
     const auto s = pick(seed, what, counter * 64 + attempt, n);
@@ -112,7 +138,7 @@ int draw_state(const Slot& slot, int target, int min_distance, std::uint64_t see
 
 // A goal state of `target` (distance 0), uniform over the goal set.
 int draw_goal_state(const Slot& slot, int target, std::uint64_t seed, const std::string& what) {
-  const auto& goals = slot.goals[static_cast<std::size_t>(target)];
+  const auto& goals = slot.goals(target);
   return goals[pick(seed, what + "/goal", 0, goals.size())];
 }
 
@@ -327,6 +353,7 @@ class TrainingRun {
   std::optional<Trainer> trainer_;
   std::ofstream log_;
   std::vector<Slot> slots_;
+  SceneGoalsByName scene_goals_;  // of every scene a slot has drawn
   float best_sr_ = -1;
   TrainResult result_;
   std::int64_t env_steps_ = 0;
@@ -424,7 +451,7 @@ Expected<bool> TrainingRun::place_scenes(std::int64_t update) {
   const auto epoch = static_cast<std::uint64_t>(update / config_.scene_switch_updates);
   for (std::size_t b = 0; b < slots_.size(); ++b) {
     const auto index = pick(config_.seed, "scene/" + std::to_string(b), epoch, scenes_.size());
-    auto loaded = load_scene(slots_[b], scenes_[index], open_, model_->config());
+    auto loaded = load_scene(slots_[b], scenes_[index], open_, model_->config(), scene_goals_);
     if (!loaded) return loaded.error();
   }
   return true;
@@ -478,7 +505,7 @@ void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& 
     Slot& slot = slots_[static_cast<std::size_t>(k) % slots_.size()];
     const std::string key = key_of(u, k);
     const int target =
-        static_cast<int>(pick(config_.seed, "imitation-target/" + key, 0, slot.targets.size()));
+        static_cast<int>(pick(config_.seed, "imitation-target/" + key, 0, slot.targets().size()));
     // A share of goal states (the expert says Done there), the rest uniform
     // over the other states: uniform sampling alone almost never shows Done.
     const bool at_goal =
@@ -486,7 +513,7 @@ void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& 
     const int state = at_goal
                           ? draw_goal_state(slot, target, config_.seed, "imitation-state/" + key)
                           : draw_state(slot, target, 1, config_.seed, "imitation-state/" + key, 0);
-    const int category = slot.targets[static_cast<std::size_t>(target)];
+    const int category = slot.targets()[static_cast<std::size_t>(target)];
     const auto& obs = slot.env->reset(slot.env->state_pose(state), category,
                                       keyed_random(config_.seed, "imitation-frame/" + key, 0));
     ++env_steps_;
@@ -503,8 +530,7 @@ void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& 
     std::fill(in.tomg.begin(), in.tomg.end(), 0.0f);
     in.tomg_valid = 0;
     inputs.push_back(std::move(in));
-    expert.push_back(
-        expert_action(*slot.env, slot.distance[static_cast<std::size_t>(target)], state));
+    expert.push_back(expert_action(*slot.env, slot.distance(target), state));
   }
   if (!encode.empty()) {
     std::vector<const std::uint8_t*> pointers;
@@ -529,9 +555,9 @@ void TrainingRun::imitation_update(std::int64_t u, bool log_now, TrainProgress& 
 void TrainingRun::start_episode(std::int64_t u, int b) {
   Slot& slot = slots_[static_cast<std::size_t>(b)];
   const std::string key = key_of(u, b) + "/" + std::to_string(slot.episodes++);
-  slot.target = static_cast<int>(pick(config_.seed, "target/" + key, 0, slot.targets.size()));
+  slot.target = static_cast<int>(pick(config_.seed, "target/" + key, 0, slot.targets().size()));
   const int state = draw_state(slot, slot.target, 1, config_.seed, "start/" + key, 0);
-  const int category = slot.targets[static_cast<std::size_t>(slot.target)];
+  const int category = slot.targets()[static_cast<std::size_t>(slot.target)];
   slot.observation = &slot.env->reset(slot.env->state_pose(state), category,
                                       keyed_random(config_.seed, "frame/" + key, 0));
   slot.inputs->reset(category);
