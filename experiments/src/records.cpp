@@ -142,6 +142,26 @@ const std::vector<std::string>& committed_training_files() {
   return files;
 }
 
+const std::vector<std::string>& optional_training_files() {
+  static const std::vector<std::string> files = {"machine.txt"};
+  return files;
+}
+
+namespace {
+
+// The optional_training_files() that `from` has, copied into `to`.
+Expected<bool> copy_optional_files(const fs::path& from, const fs::path& to) {
+  for (const auto& f : optional_training_files()) {
+    if (!fs::is_regular_file(from / f)) continue;
+    auto bytes = read_text((from / f).string());
+    if (!bytes) return bytes.error();
+    if (auto w = write_file_atomic((to / f).string(), *bytes); !w) return w.error();
+  }
+  return true;
+}
+
+}  // namespace
+
 CommittedRun find_committed_run(const std::string& folder, const std::string& name,
                                 const std::string& training, const nlohmann::json& key) {
   CommittedRun run;
@@ -201,6 +221,7 @@ Expected<bool> publish_run(const std::string& folder, const std::string& name,
       if (!bytes) return bytes.error();
       if (auto w = write_file_atomic((to / f).string(), *bytes); !w) return w.error();
     }
+    if (auto copied = copy_optional_files(training_dir, to); !copied) return copied;
   }
   // Records first, the key last: a key only ever stands beside its records.
   // Records already there with the same content stay as they are (a folder
@@ -233,7 +254,7 @@ Expected<bool> import_run(const CommittedRun& run, const std::string& records_to
     if (auto w = write_file_atomic((fs::path(training_to) / f).string(), *file); !w)
       return w.error();
   }
-  return true;
+  return copy_optional_files(run.training, training_to);
 }
 
 }  // namespace datnav

@@ -4,9 +4,11 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "datnav/base/categories.h"
+#include "datnav/dat/torch_info.h"
 #include "datnav/nav/world.h"
 #include "hand_room.h"
 #include "test_files.h"
@@ -211,6 +213,16 @@ TEST(DatTraining, StopAndResumeContinueExactly) {
   ASSERT_TRUE(b.ok()) << b.error().message;
   EXPECT_FALSE(b->stopped);
   EXPECT_EQ(b->updates, 16);
+
+  // machine.txt: one line per session, from the update it started at.
+  const std::string session = ": " + torch_build_info() + "; BLAS: " + blas_info() + "\n";
+  auto read_text_file = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(read_text_file(straight / "machine.txt"), "from update 0" + session);
+  EXPECT_EQ(read_text_file(interrupted / "machine.txt"),
+            "from update 0" + session + "from update 7" + session + "from update 14" + session);
 
   const auto x = read_log(straight / "log.csv"), y = read_log(interrupted / "log.csv");
   ASSERT_EQ(x.size(), 16u);

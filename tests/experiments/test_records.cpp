@@ -173,6 +173,38 @@ TEST_F(PublishedRun, WritesRecordsKeyAndTrainingFiles) {
   EXPECT_EQ(read(folder.path / "dat-seed1.jsonl.gz"), packed);
 }
 
+// machine.txt is kept when a run has it (published and imported with the
+// rest) and not asked of one that lacks it (runs committed before it existed).
+TEST_F(PublishedRun, MachineFileTravelsWhenThereAndIsNotRequired) {
+  ASSERT_EQ(optional_training_files(), std::vector<std::string>{"machine.txt"});
+  TempDir bare;
+  ASSERT_TRUE(publish_run(bare.path.string(), "dat-seed1", "dat-seed1",
+                          (out.path / "results" / "dat-seed1.jsonl").string(),
+                          (out.path / "runs" / "dat-seed1").string(), key));
+  EXPECT_FALSE(fs::exists(bare.path / "runs" / "dat-seed1" / "machine.txt"));
+  const CommittedRun old_run =
+      find_committed_run(bare.path.string(), "dat-seed1", "dat-seed1", key);
+  EXPECT_EQ(old_run.state, CommittedRun::State::Match) << old_run.why;
+  TempDir old_copy;
+  ASSERT_TRUE(import_run(old_run, (old_copy.path / "r.jsonl").string(),
+                         (old_copy.path / "runs" / "dat-seed1").string()));
+  EXPECT_FALSE(fs::exists(old_copy.path / "runs" / "dat-seed1" / "machine.txt"));
+
+  const std::string machine = "from update 0: LibTorch 1.13.0, CPU; BLAS: OpenBLAS Haswell\n";
+  write(out.path / "runs" / "dat-seed1" / "machine.txt", machine);
+  ASSERT_TRUE(publish_run(folder.path.string(), "dat-seed1", "dat-seed1",
+                          (out.path / "results" / "dat-seed1.jsonl").string(),
+                          (out.path / "runs" / "dat-seed1").string(), key));
+  EXPECT_EQ(read(folder.path / "runs" / "dat-seed1" / "machine.txt"), machine);
+  const CommittedRun found =
+      find_committed_run(folder.path.string(), "dat-seed1", "dat-seed1", key);
+  ASSERT_EQ(found.state, CommittedRun::State::Match) << found.why;
+  TempDir again;
+  ASSERT_TRUE(import_run(found, (again.path / "r.jsonl").string(),
+                         (again.path / "runs" / "dat-seed1").string()));
+  EXPECT_EQ(read(again.path / "runs" / "dat-seed1" / "machine.txt"), machine);
+}
+
 // Records committed before keys existed (gzip made elsewhere): publishing
 // adds the key and leaves their bytes as they are.
 TEST_F(PublishedRun, OlderRecordsGetOnlyTheirKey) {

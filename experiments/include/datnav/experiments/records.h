@@ -62,6 +62,10 @@ CommittedRun find_committed_run(const std::string& folder, const std::string& na
 
 // The training files a records folder keeps of each run.
 const std::vector<std::string>& committed_training_files();
+// Those it keeps when a run has them, and does not ask of a committed run:
+// machine.txt (the LibTorch and BLAS kernels of each training session; runs
+// committed before it existed lack it).
+const std::vector<std::string>& optional_training_files();
 
 // Writes one finished run into `folder`: the records file `records` (plain or
 // gzip JSON lines) gzip-compressed as NAME.jsonl.gz, NAME.key.json, and the
