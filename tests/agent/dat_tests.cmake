@@ -30,6 +30,16 @@ foreach(variant sequential pthreads)
                          ENVIRONMENT "LD_LIBRARY_PATH=${dir};DATNAV_EXPECT_BLAS=${variant}" TIMEOUT 600)
   endif()
 endforeach()
+# The golden logits under each of OpenBLAS's x86-64 kernel sets this CPU can
+# run (OPENBLAS_CORETYPE): their sums differ in the last bits, and the model
+# must keep the stated tolerance under every one (skipped, 77, where the CPU or
+# the BLAS cannot run that set).
+foreach(core Haswell SkylakeX Cooperlake)
+  add_test(NAME test_dat_golden_openblas_${core}
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/golden_under_blas_core.sh
+                   $<TARGET_FILE:test_dat_modules> ${core})
+  set_tests_properties(test_dat_golden_openblas_${core} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
 find_package(Torch REQUIRED QUIET)  # its targets are scoped to agent/; find them here too
 target_include_directories(test_dat_modules PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
 target_include_directories(test_dat_batched_matmul PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)

@@ -116,6 +116,10 @@ for n in ablation-1-seed1 ablation-1-seed2 dat-seed1 dat-seed2; do
   cmp -s <(gzip -dc "$work/res/$n.jsonl.gz") "$work/a/results/$n.jsonl" || bad "$n: committed records differ"
 done
 [ -e "$work/res/runs/dat-seed1/best.pt" ] && bad "a checkpoint was committed"
+# The kernels each run trained with travel with it (one line per session).
+grep -qx "from update 0: LibTorch .*; BLAS: .*" "$work/res/runs/dat-seed1/machine.txt" \
+  && [ "$(wc -l <"$work/res/runs/dat-seed1/machine.txt")" -eq 1 ] \
+  || bad "runs/dat-seed1/machine.txt: $(cat "$work/res/runs/dat-seed1/machine.txt" 2>&1)"
 cmp -s "$work/res/test.json.gz" "$work/a/test.json.gz" || bad "the test episodes were not committed"
 grep -q '"test Baseline seed 1"' "$work/res/manifest.json" || bad "the committed manifest lacks the runs"
 "$DATNAV" reproduce "${args[@]}" --scenes "$work/lib" --out "$work/c" --results "$work/res" \
@@ -246,6 +250,26 @@ SIZE=64 UPDATES=3 FROM=1 LENGTHS=10 FEATURES="tomg object" \
   && grep -q "^tomg,10,memory-tomg-10,1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/speed.csv" \
   && grep -q "^object,10,memory-object-10,1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/speed.csv" \
   || bad "memory-speed.sh's CSV: $(cat "$work/m/speed.csv" 2>&1)"
+# Any variant's speed the same way (tools/train-speed.sh), with the OpenBLAS
+# kernels that ran named as `datnav version --torch` names them.
+kernels=$("$DATNAV" version --torch | sed -n 's/^BLAS: OpenBLAS.* \([A-Za-z0-9]*\) MAX_THREADS.*/\1/p')
+SIZE=64 UPDATES=3 FROM=1 VARIANTS="ablation-1 tamsa-tcn" \
+  bash "$src/tools/train-speed.sh" "$DATNAV" "$work/lib" "$work/m/cache" "$work/m/rows.csv" "$det" \
+  >/dev/null 2>"$work/m.rows" || bad "train-speed.sh: $(tail -3 "$work/m.rows")"
+[ "$(head -1 "$work/m/rows.csv")" = "variant,blas_kernels,from,updates,env_steps,seconds,steps_per_s" ] \
+  && grep -q "^ablation-1,${kernels:-unknown},1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/rows.csv" \
+  && grep -q "^tamsa-tcn,${kernels:-unknown},1,3,4096,[0-9.]*,[0-9.]*$" "$work/m/rows.csv" \
+  && [ "$(wc -l <"$work/m/rows.csv")" -eq 3 ] \
+  || bad "train-speed.sh's CSV: $(cat "$work/m/rows.csv" 2>&1)"
+UPDATES=3 FROM=3 bash "$src/tools/train-speed.sh" "$DATNAV" "$work/lib" "$work/m/cache" \
+  "$work/m/no.csv" >/dev/null 2>"$work/m.norows" && bad "train-speed.sh took FROM = UPDATES"
+grep -q "need 1 <= FROM < UPDATES" "$work/m.norows" && [ ! -e "$work/m/no.csv" ] \
+  || bad "train-speed.sh's refusal: $(cat "$work/m.norows")"
+VARIANTS="ablation-1 no-such-row" SIZE=64 UPDATES=3 FROM=1 bash "$src/tools/train-speed.sh" \
+  "$DATNAV" "$work/lib" "$work/m/cache" "$work/m/half.csv" "$det" >/dev/null 2>"$work/m.half" \
+  && bad "train-speed.sh took an unknown variant"
+grep -q "unknown DAT variant 'no-such-row'" "$work/m.half" && [ ! -e "$work/m/half.csv" ] \
+  || bad "train-speed.sh after a failed row: $(tail -2 "$work/m.half"); $(ls "$work/m")"
 "$DATNAV" plot memory "$work/m/table.csv" --speed "$work/m/speed.csv" --out "$work/m/speed.png" \
   --print >"$work/m.speed.print" 2>&1 && [ -s "$work/m/speed.png" ] \
   || bad "plot memory --speed: $(tail -3 "$work/m.speed.print")"
