@@ -49,20 +49,9 @@ for variant in $variants; do
     --preset cpu --variant "$variant" --seed "$seed" --envs 64 --rollout 32 \
     --updates "$updates" --imitation-updates 0 --val-per-type 0 --threads 1 \
     --size "$size" --detector "$detector" --log-every 1 --checkpoint-every 100000 --quiet
-  # log.csv: one row per update; its columns found by name in the header.
-  awk -F, -v from="$from" -v to="$updates" -v v="$variant" -v k="$kernels" '
-    NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i
-              if (!col["update"] || !col["env_steps"] || !col["elapsed_s"]) {
-                print "train-speed: " v ": log.csv has no update, env_steps or elapsed_s column" > "/dev/stderr"
-                bad = 1; exit 1 }
-              u = col["update"]; e = col["env_steps"]; t = col["elapsed_s"]; next }
-    $u == from { s0 = $e; t0 = $t }
-    $u == to { s1 = $e; t1 = $t }
-    END {
-      if (bad) exit 1
-      if (t1 <= t0) { print "train-speed: " v ": no rate in its log" > "/dev/stderr"; exit 1 }
-      printf "%s,%s,%d,%d,%d,%.2f,%.1f\n", v, k, from, to, s1 - s0, t1 - t0, (s1 - s0) / (t1 - t0)
-    }' "$work/$variant/log.csv" >> "$tmp"
+  rate=$(awk -F, -v from="$from" -v to="$updates" -v what="train-speed: $variant" \
+    -f "$(dirname "$0")/log-rate.awk" "$work/$variant/log.csv")
+  echo "$variant,$kernels,$from,$updates,$rate" >> "$tmp"
   rm -rf "${work:?}/$variant"
 done
 mv "$tmp" "$out"
