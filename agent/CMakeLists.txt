@@ -28,6 +28,19 @@ if(DATNAV_WITH_TORCH)
   target_sources(datnav_dat PRIVATE dat/src/cnn_encoder.cpp dat/src/encoder_training.cpp
                                     dat/src/torchscript_agent.cpp dat/src/detector_net.cpp
                                     dat/src/detector_training.cpp)
+  # The learned detector's and the image encoder's frames through oneDNN
+  # (dat/src/conv_stack.h; libdnnl-dev, the oneDNN LibTorch itself runs on);
+  # without it, LibTorch's forward.
+  target_sources(datnav_dat PRIVATE dat/src/conv_stack.cpp)
+  find_path(DATNAV_DNNL_INCLUDE oneapi/dnnl/dnnl.hpp)
+  find_library(DATNAV_DNNL_LIBRARY dnnl)
+  if(DATNAV_DNNL_INCLUDE AND DATNAV_DNNL_LIBRARY)
+    target_compile_definitions(datnav_dat PRIVATE DATNAV_HAVE_DNNL)
+    target_include_directories(datnav_dat PRIVATE ${DATNAV_DNNL_INCLUDE})
+    target_link_libraries(datnav_dat PRIVATE ${DATNAV_DNNL_LIBRARY})
+  else()
+    message(STATUS "datnav: oneDNN (libdnnl-dev) missing: the detector and encoder use LibTorch's convolutions")
+  endif()
   # The image attention's softmax (dat/src/softmax.h): rows in LibTorch's AVX2
   # order of operations, with SLEEF's exponential as LibTorch's (libsleef-dev);
   # without SLEEF or off x86-64, LibTorch's softmax.

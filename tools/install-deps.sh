@@ -17,6 +17,7 @@ PACKAGES=(
   libopencv-dev libeigen3-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libhdf5-dev libmeshoptimizer-dev
   libtorch-dev libsleef-dev  # SLEEF: the attention's softmax (agent/dat/src/softmax.h)
+  libdnnl-dev  # oneDNN: the detector's and encoder's frames (agent/dat/src/conv_stack.h)
   libopenblas0-pthread libopenblas0-serial
   sweethome3d-furniture
   python3 python3-numpy python3-h5py python3-torch

@@ -16,6 +16,7 @@ datnav_add_test(test_dat_torchscript_agent agent/test_dat_torchscript_agent.cpp 
 datnav_add_test(test_dat_encoder_training agent/test_dat_encoder_training.cpp datnav_dat)
 datnav_add_test(test_dat_blas agent/test_dat_blas.cpp datnav_dat)
 datnav_add_test(test_dat_learned_detector agent/test_dat_learned_detector.cpp datnav_dat)
+datnav_add_test(test_dat_conv_stack agent/test_dat_conv_stack.cpp datnav_dat)
 # The same tests under each of Debian's OpenBLAS builds that are installed,
 # whichever the libblas.so.3 alternative points at: the sequential one (no
 # locking: datnav serialises LibTorch forwards) and the pthreads one.
@@ -52,6 +53,12 @@ target_compile_options(test_dat_softmax PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(test_dat_row_gather PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(test_dat_row_gather PRIVATE ${TORCH_CXX_FLAGS})
 target_include_directories(test_dat_learned_detector PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
+target_include_directories(test_dat_image_encoder PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
+target_link_libraries(test_dat_image_encoder PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(test_dat_image_encoder PRIVATE ${TORCH_CXX_FLAGS})
+target_include_directories(test_dat_conv_stack PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
+target_link_libraries(test_dat_conv_stack PRIVATE ${TORCH_LIBRARIES})
+target_compile_options(test_dat_conv_stack PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(test_dat_modules PRIVATE ${TORCH_LIBRARIES})
 target_compile_options(test_dat_modules PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(test_dat_learned_detector PRIVATE ${TORCH_LIBRARIES})
@@ -60,6 +67,14 @@ target_compile_options(test_dat_learned_detector PRIVATE ${TORCH_CXX_FLAGS})
 # Forward time per step for both presets (not run by ctest): build/tests/bench_dat
 add_executable(bench_dat ${CMAKE_CURRENT_LIST_DIR}/../bench/bench_dat.cpp)
 target_link_libraries(bench_dat PRIVATE datnav_warnings datnav_dat benchmark::benchmark)
+# The detector's and the encoder's time per frame on each convolution path
+# (not run by ctest): build/tests/bench_perception
+add_executable(bench_perception ${CMAKE_CURRENT_LIST_DIR}/../bench/bench_perception.cpp)
+target_include_directories(bench_perception PRIVATE ${PROJECT_SOURCE_DIR}/agent/dat/src)
+target_compile_definitions(bench_perception PRIVATE DATNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_perception PRIVATE ${TORCH_CXX_FLAGS})
+target_link_libraries(bench_perception PRIVATE datnav_warnings datnav_dat benchmark::benchmark
+                                               ${TORCH_LIBRARIES})
 
 # The end-to-end runs below train real models: 15 minutes at most, three times
 # that in the sanitizer build (train_cli_end_to_end took 712 s under ASan with

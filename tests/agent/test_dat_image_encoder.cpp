@@ -10,6 +10,8 @@
 #include <fstream>
 #include <random>
 
+#include "cnn_encoder.h"
+#include "cnn_encoder_net.h"
 #include "datnav/dat/config.h"
 #include "datnav/dat/encoder_training.h"
 #include "datnav/dat/model.h"
@@ -261,6 +263,77 @@ TEST(ImageEncoder, BatchedEncodingEqualsOneByOne) {
     }
     EXPECT_GT(differ, 1e-3) << spec << ": two images, two feature maps";
   }
+}
+
+// The area resampling: every output to the bit as a per-output loop (the
+// windows' rows summed left to right and scaled, then those summed top to
+// bottom and scaled), within 1e-6 of torch's adaptive_avg_pool2d (which sums
+// in another order), and preprocess_rgb to the bit normalise_input of it; on
+// sizes that shrink, keep and grow the image, not square.
+TEST(ImageEncoder, AreaResamplingIsTheSeparableWindowMean) {
+  const std::pair<int, int> shapes[] = {{300, 300}, {301, 199}, {96, 96}, {17, 23}};
+  for (const auto& [width, height] : shapes) {
+    const auto rgb = random_image(width, height, static_cast<unsigned>(width * height));
+    for (const int size : {160, 96, 7}) {
+      const auto got = resample_rgb(rgb.data(), width, height, size);
+      const float* g = got.data_ptr<float>();
+      auto lo = [size](int n, int i) { return int(long(i) * n / size); };
+      auto hi = [size](int n, int i) { return int((long(i + 1) * n + size - 1) / size); };
+      int differ = 0;
+      for (int c = 0; c < 3; ++c) {
+        for (int i = 0; i < size; ++i) {
+          for (int j = 0; j < size; ++j) {
+            const int x0 = lo(width, j), x1 = hi(width, j), y0 = lo(height, i), y1 = hi(height, i);
+            float total = 0;
+            for (int y = y0; y < y1; ++y) {
+              float row = 0;
+              for (int x = x0; x < x1; ++x) row += rgb[(std::size_t(y) * width + x) * 3 + c];
+              total += row * (1.0f / (255.0f * float(x1 - x0)));
+            }
+            differ += g[(c * size + i) * size + j] != total * (1.0f / float(y1 - y0));
+          }
+        }
+      }
+      EXPECT_EQ(differ, 0) << width << "x" << height << " -> " << size;
+      const auto bytes = torch::from_blob(const_cast<std::uint8_t*>(rgb.data()), {height, width, 3},
+                                          torch::kUInt8);
+      const auto pooled = torch::adaptive_avg_pool2d(
+          bytes.permute({2, 0, 1}).to(torch::kFloat32).div(255.0f).unsqueeze(0), {size, size})[0];
+      EXPECT_LT((pooled - got).abs().max().item<float>(), 1e-6f) << width << " -> " << size;
+      EXPECT_TRUE(
+          torch::equal(preprocess_rgb(rgb.data(), width, height, size), normalise_input(got)))
+          << width << " -> " << size;
+    }
+  }
+}
+
+// The shipped encoder through the oneDNN graph (conv_stack.h, the default)
+// gives LibTorch's features to 1e-4 of their range, on images of the
+// render size and of the encoder's own input size.
+TEST(ImageEncoder, TheOneDnnGraphGivesLibTorchsFeatures) {
+  if (!conv_stack_available()) GTEST_SKIP() << "built without oneDNN (libdnnl-dev)";
+  auto file = find_model_file("encoder-cpu");
+  ASSERT_TRUE(file) << file.error().message;
+  auto reference = make_cnn_encoder_on(*file, "builtin:encoder-cpu", 32, 7, ConvBackend::kTorch);
+  auto fast = make_cnn_encoder_on(*file, "builtin:encoder-cpu", 32, 7, ConvBackend::kWinograd);
+  ASSERT_TRUE(reference && fast);
+  int compared = 0;
+  for (const int side : {300, 96}) {
+    for (const auto& rgb : {random_image(side, side, 3), formula_image(side, side)}) {
+      const auto want = (*reference)->encode(rgb.data(), side, side);
+      const auto got = (*fast)->encode(rgb.data(), side, side);
+      ASSERT_EQ(want.size(), got.size());
+      float range = 0, worst = 0;
+      for (std::size_t i = 0; i < want.size(); ++i) {
+        range = std::max(range, std::abs(want[i]));
+        worst = std::max(worst, std::abs(want[i] - got[i]));
+      }
+      EXPECT_GT(range, 0.01f);
+      EXPECT_LT(worst, 1e-4f * range) << side;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 4);
 }
 
 }  // namespace

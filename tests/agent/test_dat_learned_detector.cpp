@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "cnn_encoder_net.h"
 #include "datnav/env/cached_environment.h"
 #include "datnav/env/environment.h"
 #include "datnav/env/state_cache.h"
@@ -168,6 +169,76 @@ TEST(LearnedDetector, RowsOnARealRenderDifferFromTheOraclesAndCarryAppearance) {
   }
   EXPECT_GT(oracle_present, 0);
   EXPECT_GT(differ, 0);
+  fs::remove_all(dir);
+}
+
+// The shipped detector through the oneDNN graph (conv_stack.h, the default)
+// against LibTorch's forward on 300-px renders of a room: the network's
+// outputs to 1e-4 of their range, and the rows they decode to. A row may only
+// differ where LibTorch's own outputs are that close to a decision: its best
+// cell within 1e-4 of the next, or its confidence within 1e-4 of the threshold.
+TEST(LearnedDetector, TheOneDnnGraphGivesLibTorchsOutputsAndRowsOnRenders) {
+  if (!conv_stack_available()) GTEST_SKIP() << "built without oneDNN (libdnnl-dev)";
+  const std::string file = DATNAV_SOURCE_DIR "/models/detector-cpu.pt";
+  auto loaded = load_detector(file);
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  DetectorNetImpl& net = *loaded->net;
+  net.eval();
+  std::string why;
+  auto stack = detector_stack(net, ConvAlgorithm::kWinograd, &why);
+  ASSERT_TRUE(stack) << why;
+  auto torch_rows = make_learned_detector_on(file, ai2thor_target_set(), ConvBackend::kTorch);
+  auto dnnl_rows = make_learned_detector_on(file, ai2thor_target_set(), ConvBackend::kWinograd);
+  ASSERT_TRUE(torch_rows && dnnl_rows);
+  const auto dir = testing::temp_folder();
+  const TinySet set = tiny_set(dir);
+  EnvironmentConfig config;
+  config.render_config.set_image_size(300);
+  auto env = open_live_environment(set.train[0], WorldOptions{}, config);
+  ASSERT_TRUE(env) << env.error().message;
+  double worst[3] = {0, 0, 0};
+  int rows = 0, present = 0, near_decision = 0;
+  for (int s = 0; s < (*env)->state_count(); s += (*env)->state_count() / 12 + 1) {
+    const Observation& o = (*env)->reset((*env)->state_pose(s), 0, 0);
+    torch::NoGradGuard no_grad;
+    const auto image = preprocess_rgb(o.rgb->data(), o.width, o.height, net.shape.size);
+    const auto want = net.forward(image.unsqueeze(0));
+    stack->run(image.data_ptr<float>());
+    const torch::Tensor wanted[3] = {want.heat[0], want.box[0], want.embed[0]};
+    for (int k = 0; k < 3; ++k) {
+      const auto got = torch::from_blob(const_cast<float*>(stack->output(k)), wanted[k].sizes());
+      const double range = wanted[k].abs().max().item<double>();
+      ASSERT_GT(range, 0.0);
+      worst[k] = std::max(worst[k], (got - wanted[k]).abs().max().item<double>() / range);
+    }
+    Detections a, b;
+    std::vector<float> va, vb;
+    (*torch_rows)->detect(o.rgb->data(), o.width, o.height, a, va);
+    (*dnnl_rows)->detect(o.rgb->data(), o.width, o.height, b, vb);
+    ASSERT_EQ(a.size(), b.size());
+    const auto heat = torch::sigmoid(want.heat[0]).flatten(1);  // [C, cells]
+    const int dims = net.shape.embed;
+    for (std::size_t c = 0; c < a.size(); ++c) {
+      ++rows;
+      const auto top = heat[static_cast<std::int64_t>(c)].topk(2);
+      const float best = std::get<0>(top)[0].item<float>(),
+                  next = std::get<0>(top)[1].item<float>();
+      if (best - next < 1e-4f || std::abs(best - loaded->min_confidence) < 1e-4f) {
+        ++near_decision;
+        continue;
+      }
+      EXPECT_EQ(a[c].present, b[c].present) << s << " " << c;
+      present += a[c].present;
+      if (!a[c].present) continue;
+      EXPECT_NEAR(a[c].confidence, b[c].confidence, 1e-5) << s << " " << c;
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(a[c].box[j], b[c].box[j], 0.05) << s << " " << c;
+      for (int k = 0; k < dims; ++k)
+        EXPECT_NEAR(va[c * dims + k], vb[c * dims + k], 1e-4 * (1 + std::abs(va[c * dims + k])));
+    }
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_LT(worst[k], 1e-4) << "output " << k;
+  EXPECT_GT(present, 10);
+  EXPECT_LT(near_decision, rows / 20) << "too few rows compared";
   fs::remove_all(dir);
 }
 

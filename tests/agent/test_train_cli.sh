@@ -18,7 +18,10 @@ PY=/usr/bin/python3
   --out "$work/test.json.gz" >/dev/null || { echo "FAIL: gen-episodes"; exit 1; }
 
 # A short run: imitation, then a few actor-critic updates, validation at the end.
-"$DATNAV" train --scenes "$work/lib" --out "$work/run" --imitation-updates 400 --updates 8 \
+# 800 imitation updates: after 400 the argmax policy had not always learned to
+# call Done (one run of six in stop 39, with the features' last bits changed,
+# gave SR 1.7 %; 800 updates gave 18-40 % in four runs, random 5 %).
+"$DATNAV" train --scenes "$work/lib" --out "$work/run" --imitation-updates 800 --updates 8 \
   --envs 4 --size 64 --val-per-type 6 --val-every 0 --log-every 20 --seed 2 \
   2>"$work/train.err" || { cat "$work/train.err"; echo "FAIL: train"; exit 1; }
 for f in checkpoint.pt best.pt log.csv train.txt config.txt val_episodes.json.gz; do
@@ -33,12 +36,12 @@ import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 imit = [r for r in rows if r["phase"] == "imitation"]
 ac = [r for r in rows if r["phase"] == "actor-critic"]
-assert len(imit) == 20 and len(ac) >= 1, (len(imit), len(ac))
+assert len(imit) == 40 and len(ac) >= 1, (len(imit), len(ac))
 first = sum(float(r["loss"]) for r in imit[:3]) / 3
 last = sum(float(r["loss"]) for r in imit[-3:]) / 3
 print(f"imitation loss {first:.3f} -> {last:.3f}")
 assert last < 0.8 * first, (first, last)
-assert int(rows[-1]["update"]) == 408
+assert int(rows[-1]["update"]) == 808
 assert float(rows[-1]["validation_sr"]) >= 0
 PY
 

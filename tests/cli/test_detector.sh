@@ -94,6 +94,25 @@ PY
 expect_fail "export-offline learned from an oracle cache" "holds no learned detector" \
   "$DATNAV" export-offline --cache "$work/ocache" --out "$work/x" --detector "learned:$work/det/detector.pt" --quiet
 
+# The shipped detector on its default path (oneDNN, conv_stack.h) and on
+# LibTorch's forward: the same scores on 300-px renders of a bathroom furnished
+# with Sweet Home 3D models (every column but the time); DATNAV_CONV=bad is
+# refused naming the variable.
+"$DATNAV" gen-scenes --out "$work/shlib" --types bathroom --floorplans 24 --seed 0 --quiet \
+  >/dev/null || bad "gen-scenes (Sweet Home 3D pack)"
+scores() { grep "^| learned" "$1" | cut -d'|' -f2-7; }
+for conv in torch winograd; do
+  DATNAV_CONV=$conv "$DATNAV" eval-detector --scenes "$work/shlib" --split test --frames 60 \
+    --detector "learned:$MODELS/detector-cpu.pt" >"$work/conv-$conv.out" 2>"$work/conv-$conv.err" ||
+    { bad "eval-detector DATNAV_CONV=$conv"; cat "$work/conv-$conv.err"; }
+done
+if [ -n "$(scores "$work/conv-torch.out")" ] &&
+   [ "$(scores "$work/conv-torch.out")" = "$(scores "$work/conv-winograd.out")" ]; then ok; else
+  bad "the oneDNN detector scores differ from LibTorch's"; cat "$work/conv-torch.out" "$work/conv-winograd.out"; fi
+expect_fail "DATNAV_CONV=bad" "DATNAV_CONV=bad is not a convolution path: expected torch, direct or winograd" \
+  env DATNAV_CONV=bad "$DATNAV" eval-detector --scenes "$work/shlib" --split test --frames 4 \
+  --detector "learned:$MODELS/detector-cpu.pt"
+
 # The shipped DAT checkpoint was trained with the shipped learned detector:
 # refused under another detector, run with its own when --detector is not given.
 expect_fail "checkpoint under another detector" "was trained with --detector learned but the run uses noisy" \

@@ -9,6 +9,7 @@
 
 #include "blas.h"
 #include "cnn_encoder_net.h"
+#include "conv_stack.h"
 #include "model_impl.h"
 #include "torch_text.h"
 
@@ -54,18 +55,45 @@ bool parse_shape(const std::string& text, CnnShape& shape) {
   return shape.size >= 8;
 }
 
+// The backbone's convolutions as a oneDNN graph (conv_stack.h); the pooling
+// stays LibTorch's. Null where oneDNN is not there or refuses (*why).
+std::unique_ptr<ConvStack> encoder_stack(CnnBackboneImpl& net, ConvAlgorithm algorithm,
+                                         std::string* why) {
+  if (!contiguous_float_parameters(net)) {
+    if (why != nullptr) *why = "the encoder's weights are not contiguous floats";
+    return nullptr;
+  }
+  const std::vector<ConvLayerSpec> layers = {
+      conv_layer("conv1", -1, net.conv1, true), conv_layer("conv2", 0, net.conv2, true),
+      conv_layer("conv3", 1, net.conv3, true), conv_layer("conv4", 2, net.conv4, true),
+      conv_layer("out", 3, net.out, true)};
+  return ConvStack::create(layers, 3, net.shape.size, {4}, algorithm, why);
+}
+
 class CnnImageEncoder final : public ImageEncoder {
  public:
-  CnnImageEncoder(CnnBackbone net, std::string spec)
+  CnnImageEncoder(CnnBackbone net, std::string spec, ConvBackend backend)
       : net_(std::move(net)), spec_(std::move(spec)) {
     net_->eval();
+    if (backend != ConvBackend::kTorch) {
+      std::string why;
+      stack_ = encoder_stack(
+          *net_,
+          backend == ConvBackend::kDirect ? ConvAlgorithm::kDirect : ConvAlgorithm::kWinograd,
+          &why);
+      if (!stack_) warn_torch_fallback("image encoder", why);
+    }
   }
   std::vector<float> encode(const std::uint8_t* rgb, int width, int height) override {
     const CnnShape& s = net_->shape;
     std::vector<float> out(static_cast<std::size_t>(s.channels) * s.grid * s.grid, 0.0f);
     if (rgb == nullptr || width <= 0 || height <= 0) return out;
-    const auto blas_lock = lock_blas_if_unsafe();
     torch::NoGradGuard no_grad;
+    if (stack_) {
+      encode_with_stack(rgb, width, height, out.data());
+      return out;
+    }
+    const auto blas_lock = lock_blas_if_unsafe();
     const auto features =
         net_->forward(preprocess_rgb(rgb, width, height, s.size).unsqueeze(0)).contiguous();
     std::memcpy(out.data(), features.data_ptr<float>(), out.size() * sizeof(float));
@@ -76,6 +104,16 @@ class CnnImageEncoder final : public ImageEncoder {
     const CnnShape& s = net_->shape;
     const auto size = static_cast<std::size_t>(s.channels) * s.grid * s.grid;
     std::vector<std::vector<float>> out(rgb.size(), std::vector<float>(size, 0.0f));
+    if (stack_) {
+      // One frame at a time: oneDNN gains nothing from batches of such small
+      // images, and each frame's features are those of encode().
+      torch::NoGradGuard no_grad;
+      for (std::size_t i = 0; i < rgb.size(); ++i) {
+        if (rgb[i] != nullptr && width > 0 && height > 0)
+          encode_with_stack(rgb[i], width, height, out[i].data());
+      }
+      return out;
+    }
     std::vector<torch::Tensor> images;
     std::vector<std::size_t> index;
     for (std::size_t i = 0; i < rgb.size(); ++i) {
@@ -98,8 +136,22 @@ class CnnImageEncoder final : public ImageEncoder {
   std::string spec() const override { return spec_; }
 
  private:
+  // The backbone's forward through the oneDNN graph, pooled as forward() pools.
+  void encode_with_stack(const std::uint8_t* rgb, int width, int height, float* into) {
+    const CnnShape& s = net_->shape;
+    const torch::Tensor image = preprocess_rgb(rgb, width, height, s.size);
+    stack_->run(image.data_ptr<float>());
+    const std::int64_t side = stack_->output_side(0);
+    const auto map = torch::from_blob(const_cast<float*>(stack_->output(0)),
+                                      {1, stack_->output_channels(0), side, side});
+    const auto pooled = torch::adaptive_avg_pool2d(map, {s.grid, s.grid}).contiguous();
+    std::memcpy(into, pooled.data_ptr<float>(),
+                sizeof(float) * static_cast<std::size_t>(s.channels) * s.grid * s.grid);
+  }
+
   CnnBackbone net_;
   std::string spec_;
+  std::unique_ptr<ConvStack> stack_;  // null: LibTorch's forward
 };
 
 }  // namespace
@@ -123,6 +175,30 @@ torch::Tensor CnnBackboneImpl::forward(const torch::Tensor& x) {
   h = torch::relu(conv4->forward(h));
   h = torch::relu(out->forward(h));
   return torch::adaptive_avg_pool2d(h, {shape.grid, shape.grid});
+}
+
+ConvLayerSpec conv_layer(const char* name, int input, const torch::nn::Conv2d& conv, bool relu) {
+  const auto& o = conv->options;
+  ConvLayerSpec l;
+  l.name = name;
+  l.input = input;
+  l.in_channels = static_cast<int>(o.in_channels());
+  l.out_channels = static_cast<int>(o.out_channels());
+  l.kernel = static_cast<int>((*o.kernel_size())[0]);
+  l.stride = static_cast<int>((*o.stride())[0]);
+  l.padding = static_cast<int>((*c10::get<torch::ExpandingArray<2>>(o.padding()))[0]);
+  l.dilation = static_cast<int>((*o.dilation())[0]);
+  l.relu = relu;
+  l.weight = conv->weight.data_ptr<float>();
+  l.bias = conv->bias.data_ptr<float>();
+  return l;
+}
+
+bool contiguous_float_parameters(const torch::nn::Module& net) {
+  for (const auto& p : net.parameters()) {
+    if (!p.is_contiguous() || p.scalar_type() != torch::kFloat) return false;
+  }
+  return true;
 }
 
 torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int size) {
@@ -251,6 +327,14 @@ Expected<LoadedCnn> load_cnn(const std::string& path) {
 Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder(const std::string& file,
                                                          const std::string& spec, int channels,
                                                          int grid) {
+  const ConvBackendChoice choice = conv_backend_from_env();
+  if (!choice.error.empty()) return make_error("", choice.error);
+  return make_cnn_encoder_on(file, spec, channels, grid, choice.backend);
+}
+
+Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder_on(const std::string& file,
+                                                            const std::string& spec, int channels,
+                                                            int grid, ConvBackend backend) {
   auto loaded = load_cnn(file);
   if (!loaded) return loaded.error();
   const CnnShape& s = loaded->net->shape;
@@ -261,7 +345,7 @@ Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder(const std::string& file
                                 " x " + std::to_string(grid) + " x " + std::to_string(grid));
   }
   return std::unique_ptr<ImageEncoder>(
-      std::make_unique<CnnImageEncoder>(std::move(loaded->net), spec));
+      std::make_unique<CnnImageEncoder>(std::move(loaded->net), spec, backend));
 }
 
 }  // namespace datnav::dat

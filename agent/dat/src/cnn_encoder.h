@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "conv_stack.h"
 #include "datnav/dat/image_encoder.h"
 
 namespace datnav::dat {
@@ -15,5 +16,9 @@ namespace datnav::dat {
 Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder(const std::string& file,
                                                          const std::string& spec, int channels,
                                                          int grid);
+// The same on a given convolution path (conv_stack.h), not DATNAV_CONV's.
+Expected<std::unique_ptr<ImageEncoder>> make_cnn_encoder_on(const std::string& file,
+                                                            const std::string& spec, int channels,
+                                                            int grid, ConvBackend backend);
 
 }  // namespace datnav::dat

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "conv_stack.h"
 #include "datnav/base/expected.h"
 
 namespace datnav::dat {
@@ -40,6 +41,12 @@ torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int s
 torch::Tensor normalise_input(const torch::Tensor& resampled);
 // normalise_input(resample_rgb(...)).
 torch::Tensor preprocess_rgb(const std::uint8_t* rgb, int width, int height, int size);
+
+// One convolution of a network as a layer of a oneDNN graph (conv_stack.h),
+// pointing at the module's weights (which must outlive ConvStack::create).
+ConvLayerSpec conv_layer(const char* name, int input, const torch::nn::Conv2d& conv, bool relu);
+// Whether every parameter of `net` is a contiguous float tensor (as conv_layer needs).
+bool contiguous_float_parameters(const torch::nn::Module& net);
 
 // File format (a torch::serialize archive): "datnav_cnn_encoder_format" (int64
 // tensor, 1), "datnav_cnn_encoder_shape" (text "channels=..\ngrid=..\nsize=..\nwidth=.."),

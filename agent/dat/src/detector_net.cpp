@@ -8,6 +8,7 @@
 
 #include "blas.h"
 #include "cnn_encoder_net.h"
+#include "conv_stack.h"
 #include "datnav/base/categories.h"
 #include "datnav/dat/learned_detector.h"
 #include "torch_text.h"
@@ -74,11 +75,37 @@ std::string resolve(const std::string& file) {
   return file;
 }
 
+}  // namespace
+
+std::unique_ptr<ConvStack> detector_stack(DetectorNetImpl& net, ConvAlgorithm algorithm,
+                                          std::string* why) {
+  if (!contiguous_float_parameters(net)) {
+    if (why != nullptr) *why = "the detector's weights are not contiguous floats";
+    return nullptr;
+  }
+  const std::vector<ConvLayerSpec> layers = {
+      conv_layer("conv1", -1, net.conv1, true),     conv_layer("conv2", 0, net.conv2, true),
+      conv_layer("conv3", 1, net.conv3, true),      conv_layer("conv4", 2, net.conv4, true),
+      conv_layer("conv5", 3, net.conv5, true),      conv_layer("embedding", 4, net.embedding, true),
+      conv_layer("heatmap", 5, net.heatmap, false), conv_layer("boxes", 4, net.boxes, false)};
+  return ConvStack::create(layers, 3, net.shape.size, {6, 7, 5}, algorithm, why);
+}
+
+namespace {
+
 class LearnedPixelDetector final : public PixelDetector {
  public:
-  LearnedPixelDetector(DetectorFile file, std::string spec)
+  LearnedPixelDetector(DetectorFile file, std::string spec, ConvBackend backend)
       : file_(std::move(file)), spec_(std::move(spec)) {
     file_.net->eval();
+    if (backend != ConvBackend::kTorch) {
+      std::string why;
+      stack_ = detector_stack(
+          *file_.net,
+          backend == ConvBackend::kDirect ? ConvAlgorithm::kDirect : ConvAlgorithm::kWinograd,
+          &why);
+      if (!stack_) warn_torch_fallback("learned detector", why);
+    }
   }
   void detect(const std::uint8_t* rgb, int width, int height, Detections& rows,
               std::vector<float>& appearance) override {
@@ -88,9 +115,24 @@ class LearnedPixelDetector final : public PixelDetector {
       appearance.assign(static_cast<std::size_t>(s.categories) * s.embed, 0.0f);
       return;
     }
-    const auto blas_lock = lock_blas_if_unsafe();
     torch::NoGradGuard no_grad;
-    const auto out = file_.net->forward(preprocess_rgb(rgb, width, height, s.size).unsqueeze(0));
+    const torch::Tensor image = preprocess_rgb(rgb, width, height, s.size);
+    if (stack_) {
+      stack_->run(image.data_ptr<float>());
+      const std::int64_t g = stack_->output_side(0);
+      DetectorNetImpl::Output out;
+      auto view = [&](int k) {
+        return torch::from_blob(const_cast<float*>(stack_->output(k)),
+                                {1, stack_->output_channels(k), g, g});
+      };
+      out.heat = view(0);
+      out.box = view(1);
+      out.embed = view(2);
+      decode_rows(out, 0, width, height, file_.min_confidence, rows, appearance);
+      return;
+    }
+    const auto blas_lock = lock_blas_if_unsafe();
+    const auto out = file_.net->forward(image.unsqueeze(0));
     decode_rows(out, 0, width, height, file_.min_confidence, rows, appearance);
   }
   int appearance_dim() const override { return file_.net->shape.embed; }
@@ -99,6 +141,7 @@ class LearnedPixelDetector final : public PixelDetector {
  private:
   DetectorFile file_;
   std::string spec_;
+  std::unique_ptr<ConvStack> stack_;  // null: LibTorch's forward
 };
 
 }  // namespace
@@ -233,14 +276,22 @@ Expected<LearnedDetectorInfo> read_learned_detector_info(const std::string& file
 
 Expected<std::unique_ptr<PixelDetector>> make_learned_detector(const std::string& file,
                                                                const TargetSet& targets) {
+  const ConvBackendChoice choice = conv_backend_from_env();
+  if (!choice.error.empty()) return make_error("", choice.error);
+  return make_learned_detector_on(file, targets, choice.backend);
+}
+
+Expected<std::unique_ptr<PixelDetector>> make_learned_detector_on(const std::string& file,
+                                                                  const TargetSet& targets,
+                                                                  ConvBackend backend) {
   auto loaded = load_detector(file);
   if (!loaded) return loaded.error();
   if (loaded->target_set != std::string(targets.name))
     return make_error(resolve(file), "detects the " + loaded->target_set +
                                          " target set; the scene uses " +
                                          std::string(targets.name));
-  return std::unique_ptr<PixelDetector>(
-      std::make_unique<LearnedPixelDetector>(std::move(loaded).value(), "learned:" + file));
+  return std::unique_ptr<PixelDetector>(std::make_unique<LearnedPixelDetector>(
+      std::move(loaded).value(), "learned:" + file, backend));
 }
 
 }  // namespace datnav::dat

@@ -6,6 +6,7 @@
 
 #include <string>
 
+#include "conv_stack.h"
 #include "datnav/base/expected.h"
 #include "datnav/render/detector.h"
 
@@ -51,5 +52,19 @@ struct DetectorFile {
 // "datnav_detector_info" (free text), "weights/NAME" tensors.
 Expected<bool> save_detector(const DetectorFile& file, const std::string& path);
 Expected<DetectorFile> load_detector(const std::string& path);
+
+// The network as a oneDNN graph (conv_stack.h) for one [3, size, size] image:
+// conv1-5, the embedding and the box head on conv5, the heat map on the
+// embedding; outputs 0, 1, 2 are heat, box and embed of forward(). Null where
+// oneDNN is not there or refuses, with the reason in *why.
+std::unique_ptr<ConvStack> detector_stack(DetectorNetImpl& net, ConvAlgorithm algorithm,
+                                          std::string* why);
+
+// make_learned_detector (learned_detector.h) on a given convolution path, not
+// DATNAV_CONV's: kTorch runs LibTorch's forward, the others the oneDNN graph
+// (falling back to LibTorch, with one warning on stderr, where it is refused).
+Expected<std::unique_ptr<PixelDetector>> make_learned_detector_on(const std::string& file,
+                                                                  const TargetSet& targets,
+                                                                  ConvBackend backend);
 
 }  // namespace datnav::dat
