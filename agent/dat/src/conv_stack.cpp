@@ -66,11 +66,24 @@ struct ConvStack::Impl {
     steps.push_back(std::move(p));
     arguments.push_back(std::move(args));
   }
-  void add_convolution(const dnnl::convolution_forward::primitive_desc& pd,
-                       std::unordered_map<int, dnnl::memory> args) {
+  void add_convolution(const dnnl::convolution_forward::primitive_desc& pd, const dnnl::memory& src,
+                       const dnnl::memory& weights, const dnnl::memory& bias,
+                       const dnnl::memory& dst) {
     const dnnl::memory::desc need = pd.scratchpad_desc();
     if (need.get_size() > 0) scratch.emplace_back(steps.size(), need);
-    add(dnnl::convolution_forward(pd), std::move(args));
+    add(dnnl::convolution_forward(pd), {{DNNL_ARG_SRC, src},
+                                        {DNNL_ARG_WEIGHTS, weights},
+                                        {DNNL_ARG_BIAS, bias},
+                                        {DNNL_ARG_DST, dst}});
+  }
+  // A layer's output (in whatever layout it has), its size, and how oneDNN ran it.
+  void record_layer(const dnnl::memory& result, int side, int out_channels,
+                    const std::string& how) {
+    results.push_back(result);
+    sides.push_back(side);
+    channels.push_back(out_channels);
+    if (!implementations.empty()) implementations += ", ";
+    implementations += how;
   }
   // After the last step: the scratch buffer, shared by the steps that need one.
   void bind_scratch() {
@@ -194,10 +207,7 @@ std::unique_ptr<ConvStack> ConvStack::create(const std::vector<ConvLayerSpec>& l
                     {{DNNL_ARG_FROM, in_view}, {DNNL_ARG_TO, batch_in_view}});
           const memory src = impl->in_layout(batch_in, pd.src_desc());
           memory dst(pd.dst_desc(), impl->engine);
-          impl->add_convolution(pd, {{DNNL_ARG_SRC, src},
-                                     {DNNL_ARG_WEIGHTS, weights_for(pd)},
-                                     {DNNL_ARG_BIAS, bias},
-                                     {DNNL_ARG_DST, dst}});
+          impl->add_convolution(pd, src, weights_for(pd), bias, dst);
           const memory batch_out =
               impl->in_layout(dst, memory::desc({d * d, l.out_channels, h, h}, dt::f32, tag::nchw));
           const memory batch_out_view(
@@ -207,12 +217,9 @@ std::unique_ptr<ConvStack> ConvStack::create(const std::vector<ConvLayerSpec>& l
           const memory out_view = phases_view(l.out_channels, plain_out);
           impl->add(dnnl::reorder(batch_out_view, out_view),
                     {{DNNL_ARG_FROM, batch_out_view}, {DNNL_ARG_TO, out_view}});
-          impl->results.push_back(plain_out);
-          impl->sides.push_back(side);
-          impl->channels.push_back(l.out_channels);
-          if (!impl->implementations.empty()) impl->implementations += ", ";
-          impl->implementations +=
-              current + " " + std::to_string(d * d) + " phases " + pd.impl_info_str();
+          impl->record_layer(
+              plain_out, side, l.out_channels,
+              current + " " + std::to_string(d * d) + " phases " + pd.impl_info_str());
           continue;
         }
       }
@@ -233,15 +240,8 @@ std::unique_ptr<ConvStack> ConvStack::create(const std::vector<ConvLayerSpec>& l
             describe(dnnl::algorithm::convolution_direct), attr, impl->engine);
       const memory src = impl->in_layout(source, pd.src_desc());
       memory dst(pd.dst_desc(), impl->engine);
-      impl->add_convolution(pd, {{DNNL_ARG_SRC, src},
-                                 {DNNL_ARG_WEIGHTS, weights_for(pd)},
-                                 {DNNL_ARG_BIAS, bias},
-                                 {DNNL_ARG_DST, dst}});
-      impl->results.push_back(dst);
-      impl->sides.push_back(side);
-      impl->channels.push_back(l.out_channels);
-      if (!impl->implementations.empty()) impl->implementations += ", ";
-      impl->implementations += current + " " + pd.impl_info_str();
+      impl->add_convolution(pd, src, weights_for(pd), bias, dst);
+      impl->record_layer(dst, side, l.out_channels, current + " " + pd.impl_info_str());
     }
     current = "the outputs";
     for (int k : outputs) {
