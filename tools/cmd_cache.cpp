@@ -2,7 +2,6 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
-#include <mutex>
 #include <sstream>
 
 #include "commands.h"
@@ -109,11 +108,24 @@ Runner add_cache(CLI::App& app) {
       char tail = 0;
       if (std::sscanf(feature_shape->c_str(), "%d,%d%c", &channels, &grid, &tail) != 2)
         return fail("--feature-shape \"" + *feature_shape + "\": expected CHANNELS,GRID");
+      // The spec is checked here, before any job starts; then each job makes
+      // its own encoder and encodes its frames with no lock between the jobs.
       auto encoder = dat::make_image_encoder(*features, channels, grid);
       if (!encoder) return fail(encoder.error().message);
-      std::shared_ptr<dat::ImageEncoder> shared(std::move(encoder).value());
-      config->features = [shared](const std::uint8_t* rgb, int w, int h) {
-        return Expected<std::vector<float>>(shared->encode(rgb, w, h));
+      const std::string spec = *features;
+      config->make_features = [spec, channels, grid]() {
+        auto made = dat::make_image_encoder(spec, channels, grid);
+        if (!made) {
+          const Error error = made.error();
+          return StateFeatureFunction(
+              [error](const std::uint8_t*, int, int) -> Expected<std::vector<float>> {
+                return error;
+              });
+        }
+        std::shared_ptr<dat::ImageEncoder> mine(std::move(made).value());
+        return StateFeatureFunction([mine](const std::uint8_t* rgb, int w, int h) {
+          return Expected<std::vector<float>>(mine->encode(rgb, w, h));
+        });
       };
       config->features_spec = *features;
 #else

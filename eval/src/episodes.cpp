@@ -83,6 +83,9 @@ Expected<std::vector<SceneEntry>> discover_scenes(const std::string& dir) {
     s.split = meta.is_object() && meta.contains("split") && meta["split"].is_string()
                   ? meta["split"].get<std::string>()
                   : split_of_floorplan(s.floorplan);
+    if (meta.is_object() && meta.contains("reachable_positions") &&
+        meta["reachable_positions"].is_number_integer())
+      s.reachable_positions = meta["reachable_positions"].get<int>();
     out.push_back(s);
   }
   if (out.empty()) return make_error(dir, "holds no scene folders (sub-folders with a scene.json)");

@@ -177,27 +177,27 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
   std::vector<const SceneEntry*> work;
   for (const SceneEntry& s : selected) {
     if (already_cached(fs::path(config.out_dir) / s.scene_id, config.cache,
-                       static_cast<bool>(config.features)))
+                       static_cast<bool>(config.make_features)))
       ++summary.skipped;
     else
       work.push_back(&s);
   }
+  // Longest first: the last scene of a run runs on one core while the other
+  // jobs sit idle, so it had better be a small one.
+  std::stable_sort(work.begin(), work.end(), [](const SceneEntry* a, const SceneEntry* b) {
+    return a->reachable_positions > b->reachable_positions;
+  });
 
   std::atomic<long> states_done{0};
   std::atomic<int> scenes_done{0};
-  std::mutex error_mutex, feature_mutex;
+  std::mutex error_mutex;
   std::optional<Error> failure;
   std::atomic<bool> failed{false};
   const auto start = Clock::now();
-  StateFeatureFunction features;
-  if (config.features) {
-    features = [&](const std::uint8_t* rgb, int w, int h) {
-      std::lock_guard<std::mutex> lock(feature_mutex);
-      return config.features(rgb, w, h);
-    };
-  }
   WorkQueue queue(work.size());
   auto worker = [&](int) {
+    const StateFeatureFunction features =
+        config.make_features ? config.make_features() : StateFeatureFunction();
     WorldOptions options;
     options.protocol = config.protocol;
     while (!failed && !(stop && stop->load())) {

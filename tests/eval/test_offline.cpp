@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -191,6 +192,51 @@ TEST_F(OfflineCache, DiscoveryRestartAndErrors) {
   EXPECT_NE(wrong.error().message.find("--size"), std::string::npos) << wrong.error().message;
   auto empty = discover_cache((*dir_ / "nothing_here").string());
   ASSERT_FALSE(empty.ok());
+}
+
+// The jobs take the scenes largest first (metadata.reachable_positions), the
+// ones that do not say last in id order; one job runs them one after another,
+// so the order shows in the times the caches were written.
+TEST_F(OfflineCache, ScenesAreCachedLargestFirst) {
+  const fs::path scenes = *dir_ / "sized_scenes";
+  fs::copy(*scenes_, scenes, fs::copy_options::recursive);
+  const std::vector<std::pair<std::string, int>> sizes = {{"living_room_05", 12},
+                                                          {"living_room_24", 340}};
+  for (const auto& [id, positions] : sizes) {
+    const fs::path file = scenes / id / "scene.json";
+    std::string text = read_text(file.string());
+    ASSERT_EQ(text.find("\"metadata\""), std::string::npos);  // a primitive room says nothing
+    ASSERT_EQ(text.front(), '{');
+    text.insert(1, "\"metadata\": {\"reachable_positions\": " + std::to_string(positions) + "}, ");
+    std::ofstream(file, std::ios::binary) << text;
+  }
+  auto entries = discover_scenes(scenes.string());
+  ASSERT_TRUE(entries.ok()) << entries.error().message;
+  ASSERT_EQ(entries->size(), 3u);
+  EXPECT_EQ((*entries)[0].reachable_positions, 12);   // living_room_05
+  EXPECT_EQ((*entries)[1].reachable_positions, 0);    // living_room_22: not said
+  EXPECT_EQ((*entries)[2].reachable_positions, 340);  // living_room_24
+  CacheBuildConfig config = build_config();
+  config.scenes_dir = scenes.string();
+  config.out_dir = (*dir_ / "sized_cache").string();
+  config.cache.render_size = 0;
+  config.jobs = 1;
+  auto summary = build_cache(config);
+  ASSERT_TRUE(summary.ok()) << summary.error().message;
+  ASSERT_EQ(summary->built, 3);
+  std::vector<std::pair<fs::file_time_type, std::string>> written;
+  for (const auto& id : {"living_room_05", "living_room_22", "living_room_24"})
+    written.emplace_back(fs::last_write_time(fs::path(config.out_dir) / id / "cache.json"), id);
+  std::sort(written.begin(), written.end());
+  EXPECT_EQ(written[0].second, "living_room_24");
+  EXPECT_EQ(written[1].second, "living_room_05");
+  EXPECT_EQ(written[2].second, "living_room_22");
+  // The order does not change what a scene's cache holds.
+  for (const auto& id : {"living_room_05", "living_room_24"}) {
+    EXPECT_EQ(read_text(config.out_dir + "/" + id + "/graph.json"),
+              read_text(cache_dir() + "/" + id + "/graph.json"))
+        << id;
+  }
 }
 
 TEST_F(OfflineCache, ExportWritesEveryScene) {

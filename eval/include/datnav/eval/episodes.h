@@ -20,6 +20,9 @@ struct SceneEntry {
   std::string room_type;  // "kitchen", ..., "apartment"
   std::string split;      // "train", "val", "test" (scene.json metadata, else the floorplan number)
   int floorplan = 0;      // 1..30 (apartments 1..89), 0 when unknown
+  // metadata.reachable_positions of a generated scene (grid cells the agent
+  // can stand on), 0 when scene.json does not say: how much work a scene is.
+  int reachable_positions = 0;
 };
 
 // Split of a floorplan number per docs/design.md: train 1-20, val odd 21-29, test even 22-30.

@@ -39,13 +39,22 @@ struct CacheBuildConfig {
   int shard_count = 1;
   StateCacheConfig cache;
   ProtocolConfig protocol;
-  int jobs = 1;  // scenes cached in parallel, each with its own renderer
+  // Scenes cached in parallel, each job with its own renderer. The jobs take
+  // the scenes largest first (SceneEntry::reachable_positions; ties and
+  // scenes that do not say keep their id order), so that no large room is
+  // left to run alone at the end. What each scene's cache holds does not
+  // depend on the order or on the number of jobs.
+  int jobs = 1;
   // Called on the calling thread about every 250 ms while the jobs run (and
   // with the final counts), then once with CacheProgress::last; never when no
   // scene is left to cache. Empty: nothing is said. draw_cache_progress() is
   // the CLI's bar.
   std::function<void(const CacheProgress&)> progress;
-  StateFeatureFunction features;  // optional; called from the worker threads one at a time
+  // Optional image features: called once by each job, on its own thread,
+  // before its first scene; that job alone calls the function it returns, so
+  // the function need not be thread-safe (each job has its own encoder).
+  // Empty: no features.
+  std::function<StateFeatureFunction()> make_features;
   std::string features_spec;
 };
 
