@@ -9,6 +9,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <optional>
 #include <set>
 #include <thread>
@@ -122,14 +123,15 @@ void draw_cache_progress(const CacheProgress& p) {
   const int done = p.scenes_done;
   const std::size_t todo = p.scenes_total;
   const double elapsed = p.seconds;
-  // Wall time per finished scene (the jobs run in parallel, so no / jobs).
-  const double per_scene = done > 0 ? elapsed / done : NAN;
+  const double f = std::clamp(p.fraction, 0.0, 1.0);
+  // The scenes differ in size (largest first), so the time left follows the
+  // share of the work done, not the count of scenes.
+  const double left = f > 0 ? elapsed * (1 - f) / f : NAN;
   const int width = 30;
-  const int filled = static_cast<int>(width * double(done) / todo);
+  const int filled = static_cast<int>(width * f);
   std::fprintf(stderr, "\r[%s%s] %d/%zu scenes  %ld states  %.0f states/s  ETA %s   ",
                std::string(filled, '=').c_str(), std::string(width - filled, ' ').c_str(), done,
-               todo, p.states, elapsed > 0 ? p.states / elapsed : 0.0,
-               eta_text(per_scene * double(todo - done)).c_str());
+               todo, p.states, elapsed > 0 ? p.states / elapsed : 0.0, eta_text(left).c_str());
   std::fflush(stderr);
 }
 
@@ -188,6 +190,25 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
     return a->reachable_positions > b->reachable_positions;
   });
 
+  // Each scene's weight in CacheProgress::fraction, and how much of it is done
+  // (in thousandths of a position, so that the jobs can add it atomically).
+  std::vector<double> weight(work.size(), 0.0);
+  {
+    double known = 0;
+    int count = 0;
+    for (const SceneEntry* s : work) {
+      if (s->reachable_positions > 0) {
+        known += s->reachable_positions;
+        ++count;
+      }
+    }
+    const double stand_in = count > 0 ? known / count : 1.0;
+    for (std::size_t i = 0; i < work.size(); ++i)
+      weight[i] = work[i]->reachable_positions > 0 ? work[i]->reachable_positions : stand_in;
+  }
+  const double total_weight = std::accumulate(weight.begin(), weight.end(), 0.0);
+  std::vector<std::atomic<long>> weight_done(work.size());
+  for (auto& w : weight_done) w = 0;
   std::atomic<long> states_done{0};
   std::atomic<int> scenes_done{0};
   std::mutex error_mutex;
@@ -213,14 +234,16 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
       if (!world) return fail(world.error());
       const CacheSceneInfo info{s.scene_id, s.room_type, s.split, s.floorplan};
       int last = 0;
-      auto progress = [&](int done, int /*total*/) {
+      auto progress = [&](int done, int total) {
         states_done += done - last;
         last = done;
+        if (total > 0) weight_done[*i] = std::lround(1000.0 * weight[*i] * done / total);
       };
       auto written =
           write_state_cache(**world, (fs::path(config.out_dir) / s.scene_id).string(), info,
                             config.cache, progress, features, config.features_spec);
       if (!written) return fail(written.error());
+      weight_done[*i] = std::lround(1000.0 * weight[*i]);
       ++scenes_done;
     }
   };
@@ -234,6 +257,9 @@ Expected<CacheBuildSummary> build_cache(const CacheBuildConfig& config,
     p.scenes_total = todo;
     p.states = states_done.load();
     p.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    long thousandths = 0;
+    for (const auto& w : weight_done) thousandths += w.load();
+    p.fraction = total_weight > 0 ? std::min(1.0, thousandths / (1000.0 * total_weight)) : 0.0;
     config.progress(p);
   };
   if (!work.empty()) {

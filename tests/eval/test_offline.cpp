@@ -161,6 +161,12 @@ TEST_F(OfflineCache, DiscoveryRestartAndErrors) {
   EXPECT_EQ(final_counts.scenes_total, 1u);
   EXPECT_EQ(final_counts.states, summary->states);
   for (std::size_t i = 0; i + 1 < calls.size(); ++i) EXPECT_FALSE(calls[i].last);
+  // The share of the work done only grows, and is all of it at the end.
+  EXPECT_NEAR(final_counts.fraction, 1.0, 1e-9);
+  for (std::size_t i = 0; i + 2 < calls.size(); ++i) {
+    EXPECT_GE(calls[i].fraction, 0.0);
+    EXPECT_LE(calls[i].fraction, calls[i + 1].fraction);
+  }
   config.progress = nullptr;
   EXPECT_FALSE(fs::exists(copy / "living_room_24.partial"));
   EXPECT_EQ(read_text((copy / "living_room_24" / "graph.json").string()),

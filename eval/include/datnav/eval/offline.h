@@ -21,11 +21,16 @@ struct CacheProgress {
   std::size_t scenes_total = 0;  // to cache (those already complete excluded)
   long states = 0;               // cached so far
   double seconds = 0;            // since the build started
-  bool last = false;             // the build has ended: no new counts, end the line
+  // Of the work, the share done (0..1): each scene weighs its reachable
+  // positions (the mean of the others where scene.json does not say), a scene
+  // in progress its share of states written. The ETA comes from it.
+  double fraction = 0;
+  bool last = false;  // the build has ended: no new counts, end the line
 };
 
 // The CLI's bar on stderr: "[===   ] 3/8 scenes  9120 states  410 states/s
-// ETA 0m12s", redrawn in place; a newline on the last call.
+// ETA 0m12s" (the bar and the ETA from CacheProgress::fraction), redrawn in
+// place; a newline on the last call.
 void draw_cache_progress(const CacheProgress& progress);
 
 struct CacheBuildConfig {
