@@ -72,6 +72,7 @@ Runner add_version(CLI::App& app) {
 #ifdef DATNAV_HAVE_TORCH
     std::cout << dat::torch_build_info() << "\n";
     std::cout << "BLAS: " << dat::blas_info() << "\n";
+    std::cout << "Batched products: " << dat::batched_products_info() << "\n";
 #else
     std::cout << "built without LibTorch (DATNAV_WITH_TORCH=OFF)\n";
 #endif

@@ -215,7 +215,8 @@ TEST(DatTraining, StopAndResumeContinueExactly) {
   EXPECT_EQ(b->updates, 16);
 
   // machine.txt: one line per session, from the update it started at.
-  const std::string session = ": " + torch_build_info() + "; BLAS: " + blas_info() + "\n";
+  const std::string session = ": " + torch_build_info() + "; BLAS: " + blas_info() +
+                              "; batched products: " + batched_products_info() + "\n";
   auto read_text_file = [](const std::filesystem::path& p) {
     std::ifstream in(p);
     return std::string(std::istreambuf_iterator<char>(in), {});

@@ -2,6 +2,15 @@
 
 #include <dlfcn.h>
 
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <optional>
+
+#ifdef DATNAV_HAVE_DNNL
+#include <oneapi/dnnl/dnnl.hpp>
+#endif
+
 namespace datnav::dat {
 namespace {
 
@@ -26,6 +35,159 @@ void gemm(bool ta, bool tb, int m, int n, int k, float alpha, const float* a, in
   sgemm()(&op_b, &op_a, &n, &m, &k, &alpha, b, &ldb, a, &lda, &zero, c, &ldc);
 }
 
+// One operand of a batch of products, seen as [b0, b1, rows, cols] floats
+// with the strides (in elements) at which it is stored: a Linear's [B, T, NH *
+// hd] output seen head by head, a [B * NH, T1, T2] tensor item by item, either
+// of them transposed.
+struct View {
+  std::int64_t dims[4];
+  std::int64_t strides[4];
+  std::int64_t rows() const { return dims[2]; }
+  std::int64_t cols() const { return dims[3]; }
+  std::int64_t offset(std::int64_t i0, std::int64_t i1) const {
+    return i0 * strides[0] + i1 * strides[1];
+  }
+};
+
+// Whether BLAS reads the matrix as stored ('N') or transposed ('T'), and its
+// leading dimension in the row-major convention of gemm() above.
+bool blas_transposed(const View& v) {
+  if (v.strides[3] == 1 && (v.rows() == 1 || v.strides[2] >= v.cols())) return false;
+  TORCH_CHECK(v.strides[2] == 1, "batched products: an operand with neither unit stride");
+  return true;
+}
+int blas_ld(const View& v) {
+  return static_cast<int>(blas_transposed(v) ? std::max(v.strides[3], v.rows())
+                                             : std::max(v.strides[2], v.cols()));
+}
+
+// out[i0, i1] = alpha x[i0, i1] y[i0, i1] through one sgemm call per item.
+void blas_products(const View& x, const float* px, const View& y, const float* py, const View& out,
+                   float* po, float alpha) {
+  const bool tx = blas_transposed(x), ty = blas_transposed(y);
+  const int lx = blas_ld(x), ly = blas_ld(y), lo = blas_ld(out);
+  TORCH_CHECK(!blas_transposed(out), "batched products: a transposed output");
+  const int m = static_cast<int>(x.rows()), n = static_cast<int>(y.cols()),
+            k = static_cast<int>(x.cols());
+  for (std::int64_t i0 = 0; i0 < out.dims[0]; ++i0) {
+    for (std::int64_t i1 = 0; i1 < out.dims[1]; ++i1) {
+      gemm(tx, ty, m, n, k, alpha, px + x.offset(i0, i1), lx, py + y.offset(i0, i1), ly,
+           po + out.offset(i0, i1), lo);
+    }
+  }
+}
+
+MatmulPath chosen_path() {
+  static const MatmulPath from_env = [] {
+    const MatmulPathChoice c = matmul_path_from_env();
+    return c.error.empty() ? c.path : MatmulPath::kOneDnn;
+  }();
+  return from_env;
+}
+std::optional<MatmulPath>& path_override() {
+  static std::optional<MatmulPath> forced;
+  return forced;
+}
+
+#ifdef DATNAV_HAVE_DNNL
+// oneDNN's batched matmul (brgemm kernels on AVX-512 / AVX2): one primitive
+// call for a whole batch of products, made once per shape and thread.
+struct DnnProduct {
+  dnnl::matmul primitive;
+  dnnl::memory x, y, out, scratch;
+  bool usable = false;  // oneDNN has a JIT kernel for it (no reference loop)
+  std::string implementation;
+};
+
+struct DnnThread {
+  dnnl::engine engine{dnnl::engine::kind::cpu, 0};
+  dnnl::stream stream{engine};
+  std::map<std::vector<std::int64_t>, DnnProduct> products;
+  std::vector<char> scratch;
+};
+
+DnnThread& dnn_thread() {
+  thread_local DnnThread t;
+  return t;
+}
+
+dnnl::memory::desc dnn_desc(const View& v) {
+  return dnnl::memory::desc(dnnl::memory::dims(v.dims, v.dims + 4), dnnl::memory::data_type::f32,
+                            dnnl::memory::dims(v.strides, v.strides + 4));
+}
+
+DnnProduct& dnn_product(const View& x, const View& y, const View& out, float alpha) {
+  DnnThread& t = dnn_thread();
+  std::vector<std::int64_t> key;
+  for (const View* v : {&x, &y, &out}) {
+    key.insert(key.end(), v->dims, v->dims + 4);
+    key.insert(key.end(), v->strides, v->strides + 4);
+  }
+  std::uint32_t alpha_bits = 0;
+  std::memcpy(&alpha_bits, &alpha, sizeof alpha_bits);
+  key.push_back(alpha_bits);
+  auto [at, added] = t.products.try_emplace(key);
+  DnnProduct& p = at->second;
+  if (!added) return p;
+  try {
+    dnnl::primitive_attr attr;
+    attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+    if (alpha != 1.0f) attr.set_output_scales(0, {alpha});
+    const dnnl::matmul::primitive_desc pd(
+        dnnl::matmul::desc(dnn_desc(x), dnn_desc(y), dnn_desc(out)), attr, t.engine);
+    p.implementation = pd.impl_info_str();
+    p.usable = p.implementation.rfind("ref", 0) != 0;
+    p.primitive = dnnl::matmul(pd);
+    p.x = dnnl::memory(pd.src_desc(), t.engine, DNNL_MEMORY_NONE);
+    p.y = dnnl::memory(pd.weights_desc(), t.engine, DNNL_MEMORY_NONE);
+    p.out = dnnl::memory(pd.dst_desc(), t.engine, DNNL_MEMORY_NONE);
+    const std::size_t need = pd.scratchpad_desc().get_size();
+    if (t.scratch.size() < need + 64) t.scratch.resize(need + 64);
+    p.scratch = dnnl::memory(pd.scratchpad_desc(), t.engine, DNNL_MEMORY_NONE);
+  } catch (const dnnl::error&) {
+    p.usable = false;
+  }
+  return p;
+}
+
+bool dnn_products(const View& x, const float* px, const View& y, const float* py, const View& out,
+                  float* po, float alpha) {
+  DnnProduct& p = dnn_product(x, y, out, alpha);
+  if (!p.usable) return false;
+  DnnThread& t = dnn_thread();
+  void* scratch = t.scratch.data();
+  std::size_t space = t.scratch.size();
+  std::align(64, space - 64, scratch, space);
+  p.x.set_data_handle(const_cast<float*>(px));
+  p.y.set_data_handle(const_cast<float*>(py));
+  p.out.set_data_handle(po);
+  p.scratch.set_data_handle(scratch);
+  p.primitive.execute(t.stream, {{DNNL_ARG_SRC, p.x},
+                                 {DNNL_ARG_WEIGHTS, p.y},
+                                 {DNNL_ARG_DST, p.out},
+                                 {DNNL_ARG_SCRATCHPAD, p.scratch}});
+  t.stream.wait();
+  return true;
+}
+#endif
+
+// out[i0, i1] = alpha x[i0, i1] y[i0, i1] for every item: [rows x cols]
+// blocks, x's cols = y's rows, none of size 0.
+void products(const View& x, const float* px, const View& y, const float* py, const View& out,
+              float* po, float alpha) {
+#ifdef DATNAV_HAVE_DNNL
+  if (matmul_path() == MatmulPath::kOneDnn && dnn_products(x, px, y, py, out, po, alpha)) return;
+#endif
+  blas_products(x, px, y, py, out, po, alpha);
+}
+
+// Item i of a [items, rows, cols] tensor, as stored or transposed.
+View items_view(std::int64_t items, std::int64_t rows, std::int64_t cols, bool transposed) {
+  const std::int64_t size = rows * cols;
+  if (!transposed) return View{{items, 1, rows, cols}, {size, size, cols, 1}};
+  return View{{items, 1, cols, rows}, {size, size, 1, cols}};
+}
+
 // Row-major C = alpha op(A) op(B) for every item of [items, ., .] tensors.
 torch::Tensor loop(const torch::Tensor& a_in, const torch::Tensor& b_in, bool ta, bool tb,
                    float alpha) {
@@ -38,14 +200,9 @@ torch::Tensor loop(const torch::Tensor& a_in, const torch::Tensor& b_in, bool ta
   auto c = torch::empty({items, m, n}, a.options());
   if (items == 0 || m == 0 || n == 0) return c;
   if (k == 0) return c.zero_();
-  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
-  const int lda = ta ? mi : ki, ldb = tb ? ki : ni;
-  const float* pa = a.data_ptr<float>();
-  const float* pb = b.data_ptr<float>();
-  float* pc = c.data_ptr<float>();
-  for (std::int64_t i = 0; i < items; ++i) {
-    gemm(ta, tb, mi, ni, ki, alpha, pa + i * m * k, lda, pb + i * k * n, ldb, pc + i * m * n, ni);
-  }
+  products(ta ? items_view(items, k, m, true) : items_view(items, m, k, false), a.data_ptr<float>(),
+           tb ? items_view(items, n, k, true) : items_view(items, k, n, false), b.data_ptr<float>(),
+           items_view(items, m, n, false), c.data_ptr<float>(), alpha);
   return c;
 }
 
@@ -79,12 +236,6 @@ struct BatchedMatmul : torch::autograd::Function<BatchedMatmul> {
 // The sizes of a head-wise product, checked, and where its blocks start.
 struct HeadShape {
   std::int64_t agents, heads, head_dim, width, t1, t2;
-  // Head h of agent b in a [B, rows, NH * hd] tensor (rows: t1 or t2).
-  std::int64_t head(std::int64_t b, std::int64_t rows, std::int64_t h) const {
-    return b * rows * width + h * head_dim;
-  }
-  // Item b * NH + h of a [B * NH, T1, T2] tensor.
-  std::int64_t item(std::int64_t i) const { return i * t1 * t2; }
 };
 
 HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, bool x_is_scores) {
@@ -102,40 +253,39 @@ HeadShape head_shape(const torch::Tensor& x, const torch::Tensor& y, int heads, 
   return s;
 }
 
-// One product per agent b and head h: gemm(offset of b's head h in a [B, T1, H]
-// tensor, the same in a [B, T2, H] tensor, offset of item b * NH + h in a
-// [B * NH, T1, T2] tensor), with the sizes as sgemm takes them (T1, T2, hd, H).
-template <class F>
-void for_each_head(const HeadShape& s, F gemm_at) {
-  const int t1 = static_cast<int>(s.t1), t2 = static_cast<int>(s.t2),
-            hd = static_cast<int>(s.head_dim), w = static_cast<int>(s.width);
-  for (std::int64_t b = 0; b < s.agents; ++b) {
-    for (std::int64_t h = 0; h < s.heads; ++h) {
-      gemm_at(s.head(b, s.t1, h), s.head(b, s.t2, h), s.item(b * s.heads + h), t1, t2, hd, w);
-    }
-  }
+// Head h of agent b of a [B, T, NH * hd] tensor as a [T, hd] block (or its
+// transpose, [hd, T]).
+View head_view(const HeadShape& s, std::int64_t t, bool transposed) {
+  if (!transposed)
+    return View{{s.agents, s.heads, t, s.head_dim}, {t * s.width, s.head_dim, s.width, 1}};
+  return View{{s.agents, s.heads, s.head_dim, t}, {t * s.width, s.head_dim, 1, s.width}};
+}
+// Item b * NH + h of a [B * NH, T1, T2] tensor (or its transpose, [T2, T1]).
+View scores_view(const HeadShape& s, bool transposed) {
+  const std::int64_t item = s.t1 * s.t2;
+  if (!transposed) return View{{s.agents, s.heads, s.t1, s.t2}, {s.heads * item, item, s.t2, 1}};
+  return View{{s.agents, s.heads, s.t2, s.t1}, {s.heads * item, item, 1, s.t2}};
+}
+bool empty(const HeadShape& s) {
+  return s.agents == 0 || s.head_dim == 0 || s.t1 == 0 || s.t2 == 0;
 }
 
 // scores [B * NH, T1, T2] = alpha q_h k_h^T.
 torch::Tensor scores_loop(const torch::Tensor& q, const torch::Tensor& k, const HeadShape& s,
                           float alpha) {
   auto out = torch::empty({s.agents * s.heads, s.t1, s.t2}, q.options());
-  const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>();
-  float* po = out.data_ptr<float>();
-  for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-    gemm(false, true, t1, t2, hd, alpha, pq + at1, w, pk + at2, w, po + item, t2);
-  });
+  if (empty(s)) return out.zero_();
+  products(head_view(s, s.t1, false), q.data_ptr<float>(), head_view(s, s.t2, true),
+           k.data_ptr<float>(), scores_view(s, false), out.data_ptr<float>(), alpha);
   return out;
 }
 
 // out [B, T1, H], head h = a_h v_h.
 torch::Tensor values_loop(const torch::Tensor& a, const torch::Tensor& v, const HeadShape& s) {
   auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
-  const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>();
-  float* po = out.data_ptr<float>();
-  for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-    gemm(false, false, t1, hd, t2, 1.0f, pa + item, t2, pv + at2, w, po + at1, w);
-  });
+  if (empty(s)) return out.zero_();
+  products(scores_view(s, false), a.data_ptr<float>(), head_view(s, s.t2, false),
+           v.data_ptr<float>(), head_view(s, s.t1, false), out.data_ptr<float>(), 1.0f);
   return out;
 }
 
@@ -156,22 +306,19 @@ struct HeadScores : torch::autograd::Function<HeadScores> {
     const auto s = head_shape(q, k, static_cast<int>(ctx->saved_data["heads"].toInt()), true);
     const auto alpha = static_cast<float>(ctx->saved_data["alpha"].toDouble());
     const auto ds = grads[0].contiguous();
-    const float *pq = q.data_ptr<float>(), *pk = k.data_ptr<float>(), *pd = ds.data_ptr<float>();
     torch::Tensor dq, dk;
     // S = alpha Q K^T: dQ = alpha dS K, dK = alpha dS^T Q, per head, in place.
     if (ctx->needs_input_grad(0)) {
-      dq = torch::empty_like(q);
-      float* out = dq.data_ptr<float>();
-      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-        gemm(false, false, t1, hd, t2, alpha, pd + item, t2, pk + at2, w, out + at1, w);
-      });
+      dq = empty(s) ? torch::zeros_like(q) : torch::empty_like(q);
+      if (!empty(s))
+        products(scores_view(s, false), ds.data_ptr<float>(), head_view(s, s.t2, false),
+                 k.data_ptr<float>(), head_view(s, s.t1, false), dq.data_ptr<float>(), alpha);
     }
     if (ctx->needs_input_grad(1)) {
-      dk = torch::empty_like(k);
-      float* out = dk.data_ptr<float>();
-      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-        gemm(true, false, t2, hd, t1, alpha, pd + item, t2, pq + at1, w, out + at2, w);
-      });
+      dk = empty(s) ? torch::zeros_like(k) : torch::empty_like(k);
+      if (!empty(s))
+        products(scores_view(s, true), ds.data_ptr<float>(), head_view(s, s.t1, false),
+                 q.data_ptr<float>(), head_view(s, s.t2, false), dk.data_ptr<float>(), alpha);
     }
     return {dq, dk, torch::Tensor(), torch::Tensor()};
   }
@@ -191,24 +338,72 @@ struct HeadValues : torch::autograd::Function<HeadValues> {
     const auto &a = saved[0], &v = saved[1];
     const auto s = head_shape(a, v, static_cast<int>(ctx->saved_data["heads"].toInt()), false);
     const auto dout = grads[0].contiguous();
-    const float *pa = a.data_ptr<float>(), *pv = v.data_ptr<float>(), *pd = dout.data_ptr<float>();
     torch::Tensor da, dv;
     // O_h = A_h V_h: dA_h = dO_h V_h^T, dV_h = A_h^T dO_h.
     if (ctx->needs_input_grad(0)) {
-      da = torch::empty_like(a);
-      float* out = da.data_ptr<float>();
-      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-        gemm(false, true, t1, t2, hd, 1.0f, pd + at1, w, pv + at2, w, out + item, t2);
-      });
+      da = empty(s) ? torch::zeros_like(a) : torch::empty_like(a);
+      if (!empty(s))
+        products(head_view(s, s.t1, false), dout.data_ptr<float>(), head_view(s, s.t2, true),
+                 v.data_ptr<float>(), scores_view(s, false), da.data_ptr<float>(), 1.0f);
     }
     if (ctx->needs_input_grad(1)) {
-      dv = torch::empty_like(v);
-      float* out = dv.data_ptr<float>();
-      for_each_head(s, [&](auto at1, auto at2, auto item, int t1, int t2, int hd, int w) {
-        gemm(true, false, t2, hd, t1, 1.0f, pa + item, t2, pd + at1, w, out + at2, w);
-      });
+      dv = empty(s) ? torch::zeros_like(v) : torch::empty_like(v);
+      if (!empty(s))
+        products(scores_view(s, true), a.data_ptr<float>(), head_view(s, s.t1, false),
+                 dout.data_ptr<float>(), head_view(s, s.t2, false), dv.data_ptr<float>(), 1.0f);
     }
-    return {da, dv, torch::Tensor()};
+    return {da, dv, torch::Tensor(), torch::Tensor()};
+  }
+};
+
+// y [M, N] = x [M, K] W^T (W [N, K]) + b, through products().
+struct DenseLinear : torch::autograd::Function<DenseLinear> {
+  static View matrix(std::int64_t rows, std::int64_t cols) {
+    return View{{1, 1, rows, cols}, {rows * cols, rows * cols, cols, 1}};
+  }
+  static View transposed(std::int64_t rows, std::int64_t cols) {  // of a stored [cols, rows]
+    return View{{1, 1, rows, cols}, {rows * cols, rows * cols, 1, rows}};
+  }
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in,
+                               const torch::Tensor& w_in, const torch::Tensor& bias,
+                               bool has_bias) {
+    const auto x = x_in.contiguous(), w = w_in.contiguous();
+    ctx->save_for_backward({x, w});
+    ctx->saved_data["bias"] = has_bias;
+    const std::int64_t m = x.size(0), k = x.size(1), n = w.size(0);
+    auto y = torch::empty({m, n}, x.options());
+    if (m > 0 && n > 0) {
+      if (k == 0)
+        y.zero_();
+      else
+        products(matrix(m, k), x.data_ptr<float>(), transposed(k, n), w.data_ptr<float>(),
+                 matrix(m, n), y.data_ptr<float>(), 1.0f);
+    }
+    if (has_bias) y.add_(bias);
+    return y;
+  }
+  static torch::autograd::tensor_list backward(torch::autograd::AutogradContext* ctx,
+                                               torch::autograd::tensor_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const auto &x = saved[0], &w = saved[1];
+    const auto dy = grads[0].contiguous();
+    const std::int64_t m = x.size(0), k = x.size(1), n = w.size(0);
+    const bool some = m > 0 && n > 0 && k > 0;
+    torch::Tensor dx, dw, db;
+    if (ctx->needs_input_grad(0)) {  // dx [M, K] = dy [M, N] W [N, K]
+      dx = some ? torch::empty_like(x) : torch::zeros_like(x);
+      if (some)
+        products(matrix(m, n), dy.data_ptr<float>(), matrix(n, k), w.data_ptr<float>(),
+                 matrix(m, k), dx.data_ptr<float>(), 1.0f);
+    }
+    if (ctx->needs_input_grad(1)) {  // dW [N, K] = dy^T [N, M] x [M, K]
+      dw = some ? torch::empty_like(w) : torch::zeros_like(w);
+      if (some)
+        products(transposed(n, m), dy.data_ptr<float>(), matrix(m, k), x.data_ptr<float>(),
+                 matrix(n, k), dw.data_ptr<float>(), 1.0f);
+    }
+    if (ctx->saved_data["bias"].toBool() && ctx->needs_input_grad(2)) db = dy.sum(0);
+    return {dx, dw, db, torch::Tensor()};
   }
 };
 
@@ -245,6 +440,63 @@ torch::Tensor head_values(const torch::Tensor& a, const torch::Tensor& v, int he
 }
 
 bool batched_matmul_native() { return sgemm() != nullptr; }
+
+torch::Tensor fast_linear(const torch::Tensor& x, const torch::Tensor& weight,
+                          const torch::Tensor& bias) {
+  TORCH_CHECK(weight.dim() == 2 && x.dim() >= 1 && x.size(-1) == weight.size(1),
+              "fast_linear: input ", x.sizes(), " and weight ", weight.sizes());
+  const bool dnn =
+      matmul_path() == MatmulPath::kOneDnn && native_float_cpu(x, weight) &&
+      (!bias.defined() || (bias.device() == torch::kCPU && bias.scalar_type() == torch::kFloat));
+  if (!dnn) return torch::nn::functional::linear(x, weight, bias);
+  auto sizes = x.sizes().vec();
+  sizes.back() = weight.size(0);
+  // A Linear without bias passes an empty stand-in (autograd takes no undefined input).
+  const bool has_bias = bias.defined();
+  const auto y =
+      DenseLinear::apply(x.reshape({-1, x.size(-1)}), weight,
+                         has_bias ? bias : torch::zeros({0}, weight.options()), has_bias);
+  return y.view(sizes);
+}
+
+torch::Tensor FastLinearImpl::forward(const torch::Tensor& input) {
+  if (matmul_path() != MatmulPath::kOneDnn) return torch::nn::LinearImpl::forward(input);
+  return fast_linear(input, weight, bias);
+}
+
+MatmulPathChoice matmul_path_from_env() {
+  MatmulPathChoice choice;
+#ifndef DATNAV_HAVE_DNNL
+  choice.path = MatmulPath::kBlas;
+#endif
+  const char* value = std::getenv("DATNAV_MATMUL");
+  if (value == nullptr || *value == '\0') return choice;
+  if (std::strcmp(value, "blas") == 0) {
+    choice.path = MatmulPath::kBlas;
+  } else if (std::strcmp(value, "onednn") != 0) {
+    choice.error = std::string("\"") + value +
+                   "\" is not a matrix product path: expected blas or onednn (the default)";
+  }
+  return choice;
+}
+
+MatmulPath matmul_path() { return path_override().value_or(chosen_path()); }
+
+void set_matmul_path(std::optional<MatmulPath> path) { path_override() = path; }
+
+std::string matmul_path_info() {
+#ifdef DATNAV_HAVE_DNNL
+  if (matmul_path() == MatmulPath::kOneDnn) {
+    // The kernel of the image attention's scores on one agent of 4 heads.
+    const HeadShape s{1, 4, 8, 32, 22, 49};
+    const DnnProduct& p = dnn_product(head_view(s, s.t1, false), head_view(s, s.t2, true),
+                                      scores_view(s, false), 0.5f);
+    if (p.usable) return "oneDNN " + p.implementation;
+    return "BLAS sgemm (oneDNN has no kernel: " + p.implementation + ")";
+  }
+#endif
+  return "BLAS sgemm";
+}
 
 torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b, bool transpose_a,
                              bool transpose_b, double alpha) {

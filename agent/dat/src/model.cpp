@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "batched_matmul.h"
 #include "blas.h"
 #include "datnav/dat/torch_info.h"
 #include "model_impl.h"
@@ -34,7 +35,17 @@ DatModel::DatModel(DatModel&&) noexcept = default;
 DatModel& DatModel::operator=(DatModel&&) noexcept = default;
 DatModel::~DatModel() = default;
 
+namespace {
+// A DATNAV_MATMUL that names no path is refused before any product runs.
+Expected<bool> check_matmul_path() {
+  const MatmulPathChoice choice = matmul_path_from_env();
+  if (!choice.error.empty()) return make_error("DATNAV_MATMUL", choice.error);
+  return true;
+}
+}  // namespace
+
 Expected<DatModel> DatModel::create(const DatConfig& config, std::uint64_t seed) {
+  if (auto path = check_matmul_path(); !path) return path.error();
   auto valid = validate_config(config);
   if (!valid) return valid.error();
   torch::manual_seed(seed);
@@ -182,6 +193,7 @@ Expected<bool> open_archive(const std::string& path, torch::serialize::InputArch
 }
 
 Expected<DatModel> DatModel::load(const std::string& path) {
+  if (auto matmul = check_matmul_path(); !matmul) return matmul.error();
   torch::serialize::InputArchive archive;
   auto opened = open_archive(path, archive);
   if (!opened) return opened.error();

@@ -64,7 +64,7 @@ TamsaImpl::TamsaImpl(const DatConfig& config)
   dilations = config.multi_scale ? std::vector<int>{0, 1, 2} : std::vector<int>{1};
   for (int d : dilations) {
     if (d == 0) {
-      point = register_module("point", nn::Linear(channels, implicit_nodes));
+      point = register_module("point", FastLinear(channels, implicit_nodes));
     } else {
       const std::string name = "conv_d" + std::to_string(d);
       conv_weights.push_back(register_parameter(
@@ -77,10 +77,10 @@ TamsaImpl::TamsaImpl(const DatConfig& config)
       register_parameter("scale_weights", torch::full({static_cast<std::int64_t>(dilations.size())},
                                                       1.0 / static_cast<double>(dilations.size())));
   if (target_aware) {
-    gate1 = register_module("gate1", nn::Linear(config.num_categories(), channels));
-    gate2 = register_module("gate2", nn::Linear(channels, channels));
+    gate1 = register_module("gate1", FastLinear(config.num_categories(), channels));
+    gate2 = register_module("gate2", FastLinear(channels, channels));
   }
-  out = register_module("out", nn::Linear(implicit_nodes * channels, channels));
+  out = register_module("out", FastLinear(implicit_nodes * channels, channels));
 }
 
 torch::Tensor TamsaImpl::kernel(const torch::Tensor& y, const std::vector<int>& valid) {
@@ -127,12 +127,12 @@ NavigationImpl::NavigationImpl(const DatConfig& c) : config(c) {
   dropout = register_module("dropout", nn::Dropout(c.nav_dropout));
   if (c.structure == Structure::PartiallySeparated) {
     separated = register_module(
-        "separated", nn::Linear(c.image_channels + c.num_categories() * c.object_dim(), hidden));
+        "separated", FastLinear(c.image_channels + c.num_categories() * c.object_dim(), hidden));
     return;
   }
-  fc1 = register_module("fc1", nn::Linear(c.memory_node_inputs(), 16));
+  fc1 = register_module("fc1", FastLinear(c.memory_node_inputs(), 16));
   norm = register_module("norm", nn::LayerNorm(nn::LayerNormOptions({16})));
-  fc2 = register_module("fc2", nn::Linear(16, hidden));
+  fc2 = register_module("fc2", FastLinear(16, hidden));
   switch (c.aggregator) {
     case Aggregator::AveragePool:
       break;
@@ -200,9 +200,9 @@ torch::Tensor NavigationImpl::forward(const StepBatch& batch, const torch::Tenso
 // ---------------------------------------------------------------- search thinking
 
 SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
-  object1 = register_module("object1", nn::Linear(c.object_dim(), c.object_hidden));
-  object2 = register_module("object2", nn::Linear(c.object_hidden, c.object_embed));
-  action = register_module("action", nn::Linear(kNumActions, c.action_embed));
+  object1 = register_module("object1", FastLinear(c.object_dim(), c.object_hidden));
+  object2 = register_module("object2", FastLinear(c.object_hidden, c.object_embed));
+  action = register_module("action", FastLinear(kNumActions, c.action_embed));
   if (!c.associate) {
     baseline_image = register_module(
         "baseline_image",
@@ -213,30 +213,30 @@ SearchImpl::SearchImpl(const DatConfig& c) : config(c) {
   intrinsic =
       register_parameter("intrinsic", torch::full({categories, categories}, 1.0 / categories));
   mixing = register_parameter("mixing", torch::full({2}, 0.5));
-  target1 = register_module("target1", nn::Linear(categories, 32));
-  target2 = register_module("target2", nn::Linear(32, c.target_embed));
+  target1 = register_module("target1", FastLinear(categories, 32));
+  target2 = register_module("target2", FastLinear(32, c.target_embed));
   query =
-      register_module("query", nn::Linear(c.image_channels + c.target_embed, c.association_hidden));
-  key = register_module("key", nn::Linear(c.object_dim(), c.association_hidden));
+      register_module("query", FastLinear(c.image_channels + c.target_embed, c.association_hidden));
+  key = register_module("key", FastLinear(c.object_dim(), c.association_hidden));
   // No bias: a constant added to every row's score does not change the softmax.
   head_mix = register_module("head_mix",
-                             nn::Linear(nn::LinearOptions(c.association_heads, 1).bias(false)));
+                             FastLinear(nn::LinearOptions(c.association_heads, 1).bias(false)));
   attention_dropout = register_module("attention_dropout", nn::Dropout(c.attention_dropout));
   semantic = register_parameter("semantic", torch::randn({categories, c.semantic_embed}) /
                                                 std::sqrt(static_cast<double>(c.semantic_embed)));
-  image_q = register_module("image_q", nn::Linear(c.semantic_embed, c.image_attention_hidden));
+  image_q = register_module("image_q", FastLinear(c.semantic_embed, c.image_attention_hidden));
   // No key bias: it adds the same q.b to every cell's score, which the softmax ignores.
   image_k = register_module(
       "image_k",
-      nn::Linear(nn::LinearOptions(c.image_channels, c.image_attention_hidden).bias(false)));
+      FastLinear(nn::LinearOptions(c.image_channels, c.image_attention_hidden).bias(false)));
   if (c.image_branch == ImageBranch::Spatial) {
     spatial_image = register_module(
         "spatial_image",
         nn::Conv2d(nn::Conv2dOptions(c.image_channels, c.baseline_image_channels, 1)));
     return;
   }
-  image_v = register_module("image_v", nn::Linear(c.image_channels, c.image_attention_hidden));
-  image_o = register_module("image_o", nn::Linear(c.image_attention_hidden, c.image_attention_out));
+  image_v = register_module("image_v", FastLinear(c.image_channels, c.image_attention_hidden));
+  image_o = register_module("image_o", FastLinear(c.image_attention_hidden, c.image_attention_out));
 }
 
 int SearchImpl::output_dim() const {
@@ -323,13 +323,13 @@ DatNetImpl::DatNetImpl(const DatConfig& c) : config(c) {
     if (c.fusion_layer_norm) {
       fusion_norm = register_module("fusion_norm", nn::LayerNorm(nn::LayerNormOptions({concat})));
     }
-    fusion = register_module("fusion", nn::Linear(concat, c.fusion_out));
+    fusion = register_module("fusion", FastLinear(concat, c.fusion_out));
   }
   lstm = register_module(
       "lstm", nn::LSTM(nn::LSTMOptions(fusion_dim(), c.lstm_hidden).num_layers(c.lstm_layers)));
-  actor = register_module("actor", nn::Linear(c.lstm_hidden, kNumActions));
-  critic1 = register_module("critic1", nn::Linear(c.lstm_hidden, c.critic_hidden));
-  critic2 = register_module("critic2", nn::Linear(c.critic_hidden, 1));
+  actor = register_module("actor", FastLinear(c.lstm_hidden, kNumActions));
+  critic1 = register_module("critic1", FastLinear(c.lstm_hidden, c.critic_hidden));
+  critic2 = register_module("critic2", FastLinear(c.critic_hidden, 1));
   // The authors' actor initialisation: small column-normalised weights, zero bias,
   // so that the first policy is close to uniform.
   torch::NoGradGuard no_grad;

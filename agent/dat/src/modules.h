@@ -8,6 +8,7 @@
 #include <tuple>
 #include <vector>
 
+#include "batched_matmul.h"
 #include "datnav/dat/config.h"
 
 namespace datnav::dat {
@@ -41,12 +42,12 @@ struct TamsaImpl : torch::nn::Module {
   std::vector<int> dilations;
   bool circle = true, target_aware = true;
   int implicit_nodes = 3, channels = 32;
-  torch::nn::Linear point{nullptr};                  // dilation 0 (an FC layer)
-  std::vector<torch::Tensor> conv_weights;           // [P, C, 3] per dilation >= 1
-  std::vector<torch::Tensor> conv_biases;            // [P]
-  torch::Tensor scale_weights;                       // w_d, one per dilation
-  torch::nn::Linear gate1{nullptr}, gate2{nullptr};  // one-hot target -> C -> C
-  torch::nn::Linear out{nullptr};                    // flatten(P x C) -> C
+  FastLinear point{nullptr};                  // dilation 0 (an FC layer)
+  std::vector<torch::Tensor> conv_weights;    // [P, C, 3] per dilation >= 1
+  std::vector<torch::Tensor> conv_biases;     // [P]
+  torch::Tensor scale_weights;                // w_d, one per dilation
+  FastLinear gate1{nullptr}, gate2{nullptr};  // one-hot target -> C -> C
+  FastLinear out{nullptr};                    // flatten(P x C) -> C
 };
 TORCH_MODULE(Tamsa);
 
@@ -58,12 +59,12 @@ struct NavigationImpl : torch::nn::Module {
   torch::Tensor forward(const StepBatch& batch, const torch::Tensor& target_one_hot);
 
   DatConfig config;
-  torch::nn::Linear fc1{nullptr}, fc2{nullptr};
+  FastLinear fc1{nullptr}, fc2{nullptr};
   torch::nn::LayerNorm norm{nullptr};
   Tamsa tamsa{nullptr};
   torch::nn::TransformerEncoderLayer transformer{nullptr};
   torch::nn::Conv1d tcn1{nullptr}, tcn2{nullptr};
-  torch::nn::Linear separated{nullptr};  // partially separated: search inputs -> NT
+  FastLinear separated{nullptr};  // partially separated: search inputs -> NT
   torch::nn::Dropout dropout{nullptr};
 };
 TORCH_MODULE(Navigation);
@@ -77,14 +78,14 @@ struct SearchImpl : torch::nn::Module {
   int output_dim() const;
 
   DatConfig config;
-  torch::nn::Linear object1{nullptr}, object2{nullptr}, action{nullptr};
+  FastLinear object1{nullptr}, object2{nullptr}, action{nullptr};
   torch::Tensor intrinsic;  // [22, 22] (object q, target t), softmax over q
   torch::Tensor mixing;     // [2]
-  torch::nn::Linear target1{nullptr}, target2{nullptr};
-  torch::nn::Linear query{nullptr}, key{nullptr}, head_mix{nullptr};
+  FastLinear target1{nullptr}, target2{nullptr};
+  FastLinear query{nullptr}, key{nullptr}, head_mix{nullptr};
   torch::nn::Dropout attention_dropout{nullptr};
   torch::Tensor semantic;  // [22, semantic_embed]
-  torch::nn::Linear image_q{nullptr}, image_k{nullptr}, image_v{nullptr}, image_o{nullptr};
+  FastLinear image_q{nullptr}, image_k{nullptr}, image_v{nullptr}, image_o{nullptr};
   torch::nn::Conv2d baseline_image{nullptr};
   torch::nn::Conv2d spatial_image{nullptr};  // ImageBranch::Spatial's 1 x 1 convolution
 };
@@ -119,9 +120,9 @@ struct DatNetImpl : torch::nn::Module {
   Search search{nullptr};
   Navigation navigation{nullptr};
   torch::nn::LayerNorm fusion_norm{nullptr};
-  torch::nn::Linear fusion{nullptr};
+  FastLinear fusion{nullptr};
   torch::nn::LSTM lstm{nullptr};
-  torch::nn::Linear actor{nullptr}, critic1{nullptr}, critic2{nullptr};
+  FastLinear actor{nullptr}, critic1{nullptr}, critic2{nullptr};
 };
 TORCH_MODULE(DatNet);
 

@@ -1,5 +1,7 @@
 #include "datnav/dat/torch_info.h"
 
+#include "batched_matmul.h"
+
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -40,5 +42,7 @@ void set_torch_rng_state(const std::vector<std::uint8_t>& state) {
 }
 
 double torch_smoke_sum() { return torch::ones({2, 3}, torch::kFloat64).sum().item<double>(); }
+
+std::string batched_products_info() { return matmul_path_info(); }
 
 }  // namespace datnav::dat

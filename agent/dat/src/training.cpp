@@ -384,13 +384,14 @@ Expected<bool> TrainingRun::open(const DatConfig& dat_config, bool resume) {
   auto config_written =
       write_text(dir_ / "config.txt", config_to_text(dat_config) + train_config_to_text(config_));
   if (!config_written) return config_written.error();
-  // machine.txt: the LibTorch and the BLAS kernels each session of the run
+  // machine.txt: the LibTorch, the BLAS and the batched products' kernels each session of the run
   // trained with, one line per session from the update it started at (a
   // training's last bits depend on them: docs/dat.md, "The BLAS kernels").
   {
     std::ofstream machine(dir_ / "machine.txt", resume ? std::ios::app : std::ios::trunc);
     machine << "from update " << trainer_->updates() << ": " << torch_build_info()
-            << "; BLAS: " << blas_info() << "\n";
+            << "; BLAS: " << blas_info() << "; batched products: " << batched_products_info()
+            << "\n";
     if (!machine) return make_error((dir_ / "machine.txt").string(), "cannot be written");
   }
 

@@ -19,6 +19,11 @@ double torch_smoke_sum();
 // pools are set to one thread on first use unless OPENBLAS_NUM_THREADS is set.
 std::string blas_info();
 
+// What multiplies the DAT modules' batched products (the image attention's
+// heads, the TAMSA aggregation), e.g. "oneDNN brg:avx512_core" (the default)
+// or "BLAS sgemm" (DATNAV_MATMUL=blas, or a build without oneDNN).
+std::string batched_products_info();
+
 // True when that BLAS is not safe for concurrent callers (a sequential
 // OpenBLAS built without locking, such as Debian's libopenblas0-serial): then
 // datnav runs one agent step or image-encoder forward at a time in the process,
