@@ -28,6 +28,11 @@ if(DATNAV_WITH_TORCH)
   target_sources(datnav_dat PRIVATE dat/src/cnn_encoder.cpp dat/src/encoder_training.cpp
                                     dat/src/torchscript_agent.cpp dat/src/detector_net.cpp
                                     dat/src/detector_training.cpp)
+  # The frames' area resampling (resample_rgb): element-wise loops over a row,
+  # vectorised at -O2 only with GCC's dynamic cost model (the same bits: the
+  # sums keep their order, nothing is reassociated).
+  set_source_files_properties(dat/src/cnn_encoder.cpp PROPERTIES
+                              COMPILE_OPTIONS "-fvect-cost-model=dynamic")
   # The learned detector's and the image encoder's frames through oneDNN
   # (dat/src/conv_stack.h; libdnnl-dev, the oneDNN LibTorch itself runs on);
   # without it, LibTorch's forward.

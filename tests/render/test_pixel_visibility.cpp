@@ -47,6 +47,23 @@ TEST(PixelVisibility, CountsPixelsDistancesAndBoxes) {
   EXPECT_EQ(counts[2].pixels, 0);
 }
 
+// Without distances: the same pixels and boxes, no near pixels.
+TEST(PixelVisibility, CountsWithoutDistancesKeepPixelsAndBoxes) {
+  const auto with = count_object_pixels(hand_frame(), 3, 1.5f);
+  const auto without = count_object_pixels(hand_frame(), 3);
+  ASSERT_EQ(without.size(), 3u);
+  for (std::size_t o = 0; o < 3; ++o) {
+    EXPECT_EQ(without[o].pixels, with[o].pixels) << o;
+    EXPECT_EQ(without[o].near_pixels, 0) << o;
+    EXPECT_EQ(without[o].x0, with[o].x0) << o;
+    EXPECT_EQ(without[o].y0, with[o].y0) << o;
+    EXPECT_EQ(without[o].x1, with[o].x1) << o;
+    EXPECT_EQ(without[o].y1, with[o].y1) << o;
+  }
+  EXPECT_EQ(without[0].pixels, 3);
+  EXPECT_EQ(without[0].x1, 3);
+}
+
 TEST(PixelVisibility, NeedsNPixelsWithinTheRadius) {
   PixelVisibilityConfig config;
   EXPECT_EQ(pixel_visible_objects(hand_frame(), 3, config), (std::vector<int>{0, 1}));

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -210,20 +211,34 @@ torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int s
     const auto hi = static_cast<int>((static_cast<long>(i + 1) * n + size - 1) / size);
     return std::pair<int, int>{lo, hi};
   };
-  std::vector<float> columns(static_cast<std::size_t>(height) * size * 3);  // [y][j][c]
+  // Pass 1, along the rows: columns[c][y][j] = the window's sum (an exact
+  // integer, as a float sum of bytes is) times 1 / (255 width of the window).
+  // Pass 2, down the columns: each output the float sum of its window's rows,
+  // first to last, times 1 / height of the window. Planes keep both passes'
+  // inner loops over contiguous j.
+  std::vector<int> x0(size), x1(size);
+  std::vector<float> x_scale(size);
   for (int j = 0; j < size; ++j) {
-    const auto [x0, x1] = window(width, j);
-    const float scale = 1.0f / (255.0f * static_cast<float>(x1 - x0));
-    for (int y = 0; y < height; ++y) {
-      float sum[3] = {0, 0, 0};
-      const std::uint8_t* row = rgb + (static_cast<std::size_t>(y) * width + x0) * 3;
-      for (int x = x0; x < x1; ++x, row += 3) {
-        sum[0] += row[0];
-        sum[1] += row[1];
-        sum[2] += row[2];
+    std::tie(x0[j], x1[j]) = window(width, j);
+    x_scale[j] = 1.0f / (255.0f * static_cast<float>(x1[j] - x0[j]));
+  }
+  const std::size_t column_plane = static_cast<std::size_t>(height) * size;
+  std::vector<float> columns(column_plane * 3);  // [c][y][j]
+  for (int y = 0; y < height; ++y) {
+    const std::uint8_t* row = rgb + static_cast<std::size_t>(y) * width * 3;
+    float* r = columns.data() + static_cast<std::size_t>(y) * size;
+    float* g = r + column_plane;
+    float* b = g + column_plane;
+    for (int j = 0; j < size; ++j) {
+      int sum_r = 0, sum_g = 0, sum_b = 0;
+      for (int x = x0[j]; x < x1[j]; ++x) {
+        sum_r += row[3 * x];
+        sum_g += row[3 * x + 1];
+        sum_b += row[3 * x + 2];
       }
-      float* out = columns.data() + (static_cast<std::size_t>(y) * size + j) * 3;
-      for (int c = 0; c < 3; ++c) out[c] = sum[c] * scale;
+      r[j] = static_cast<float>(sum_r) * x_scale[j];
+      g[j] = static_cast<float>(sum_g) * x_scale[j];
+      b[j] = static_cast<float>(sum_b) * x_scale[j];
     }
   }
   auto image = torch::empty({3, size, size});
@@ -232,16 +247,16 @@ torch::Tensor resample_rgb(const std::uint8_t* rgb, int width, int height, int s
   for (int i = 0; i < size; ++i) {
     const auto [y0, y1] = window(height, i);
     const float scale = 1.0f / static_cast<float>(y1 - y0);
-    for (int j = 0; j < size; ++j) {
-      float sum[3] = {0, 0, 0};
-      for (int y = y0; y < y1; ++y) {
-        const float* in = columns.data() + (static_cast<std::size_t>(y) * size + j) * 3;
-        sum[0] += in[0];
-        sum[1] += in[1];
-        sum[2] += in[2];
+    for (int c = 0; c < 3; ++c) {
+      float* __restrict o = out + c * plane + static_cast<std::size_t>(i) * size;
+      const float* in = columns.data() + c * column_plane;
+      const float* __restrict first = in + static_cast<std::size_t>(y0) * size;
+      for (int j = 0; j < size; ++j) o[j] = first[j];
+      for (int y = y0 + 1; y < y1; ++y) {
+        const float* __restrict next = in + static_cast<std::size_t>(y) * size;
+        for (int j = 0; j < size; ++j) o[j] += next[j];
       }
-      for (int c = 0; c < 3; ++c)
-        out[c * plane + static_cast<std::size_t>(i) * size + j] = sum[c] * scale;
+      for (int j = 0; j < size; ++j) o[j] *= scale;
     }
   }
   return image;

@@ -46,7 +46,7 @@ Detector::Detector(const Scene& scene, const DetectorConfig& config)
 Detections Detector::detect(const Frame& frame, std::uint64_t frame_key) const {
   Detections out(static_cast<std::size_t>(rows_));
   const int objects = int(category_of_.size());
-  const auto counts = count_object_pixels(frame, objects, 0.0f);
+  const auto counts = count_object_pixels(frame, objects);
   for (int o = 0; o < objects; ++o) {
     const int c = category_of_[o];
     if (c < 0 || counts[o].pixels < std::max(config_.min_pixels, 1)) continue;
@@ -66,7 +66,7 @@ Detections Detector::detect(const Frame& frame, std::uint64_t frame_key) const {
 }
 
 FrameTruth frame_truth(const Frame& frame, const Scene& scene) {
-  const auto counts = count_object_pixels(frame, static_cast<int>(scene.objects.size()), 0.0f);
+  const auto counts = count_object_pixels(frame, static_cast<int>(scene.objects.size()));
   FrameTruth out;
   for (std::size_t o = 0; o < scene.objects.size(); ++o) {
     const auto row = scene.targets().index(scene.objects[o].category);

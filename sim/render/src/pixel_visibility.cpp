@@ -5,11 +5,13 @@
 
 namespace datnav {
 
-std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_count,
-                                              float max_distance_m) {
+namespace {
+
+std::vector<ObjectPixels> count_pixels(const Frame& frame, int object_count, bool distances,
+                                       float max_distance_m) {
   std::vector<ObjectPixels> out(std::max(object_count, 0));
   if (frame.instance.empty()) return out;
-  const bool have_depth = !frame.depth.empty();
+  const bool have_depth = distances && !frame.depth.empty();
   const float tan_v = std::tan(0.5f * frame.vertical_fov_deg * float(M_PI) / 180.0f);
   const float tan_h = tan_v * float(frame.width) / float(frame.height);
   for (int v = 0; v < frame.height; ++v) {
@@ -35,6 +37,17 @@ std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_cou
     }
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_count,
+                                              float max_distance_m) {
+  return count_pixels(frame, object_count, true, max_distance_m);
+}
+
+std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_count) {
+  return count_pixels(frame, object_count, false, 0.0f);
 }
 
 std::vector<int> pixel_visible_objects(const Frame& frame, int object_count,

@@ -31,6 +31,9 @@ struct ObjectPixels {
 // instance (and, for near_pixels, depth) buffers.
 std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_count,
                                               float max_distance_m);
+// The same without the distances: pixels and boxes only, near_pixels 0 (what
+// the rule detector and the frame's truth need; the depth is not read).
+std::vector<ObjectPixels> count_object_pixels(const Frame& frame, int object_count);
 
 // Indices of the visible objects, ascending.
 std::vector<int> pixel_visible_objects(const Frame& frame, int object_count,
