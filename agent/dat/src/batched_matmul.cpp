@@ -269,24 +269,28 @@ View scores_view(const HeadShape& s, bool transposed) {
 bool empty(const HeadShape& s) {
   return s.agents == 0 || s.head_dim == 0 || s.t1 == 0 || s.t2 == 0;
 }
+// `into` (an uninitialised tensor that `out` covers) = alpha x y per item, or
+// zeros when the product has no terms.
+torch::Tensor head_product(torch::Tensor into, const HeadShape& s, const View& x, const float* px,
+                           const View& y, const float* py, const View& out, float alpha) {
+  if (empty(s)) return into.zero_();
+  products(x, px, y, py, out, into.data_ptr<float>(), alpha);
+  return into;
+}
 
 // scores [B * NH, T1, T2] = alpha q_h k_h^T.
 torch::Tensor scores_loop(const torch::Tensor& q, const torch::Tensor& k, const HeadShape& s,
                           float alpha) {
-  auto out = torch::empty({s.agents * s.heads, s.t1, s.t2}, q.options());
-  if (empty(s)) return out.zero_();
-  products(head_view(s, s.t1, false), q.data_ptr<float>(), head_view(s, s.t2, true),
-           k.data_ptr<float>(), scores_view(s, false), out.data_ptr<float>(), alpha);
-  return out;
+  return head_product(torch::empty({s.agents * s.heads, s.t1, s.t2}, q.options()), s,
+                      head_view(s, s.t1, false), q.data_ptr<float>(), head_view(s, s.t2, true),
+                      k.data_ptr<float>(), scores_view(s, false), alpha);
 }
 
 // out [B, T1, H], head h = a_h v_h.
 torch::Tensor values_loop(const torch::Tensor& a, const torch::Tensor& v, const HeadShape& s) {
-  auto out = torch::empty({s.agents, s.t1, s.width}, v.options());
-  if (empty(s)) return out.zero_();
-  products(scores_view(s, false), a.data_ptr<float>(), head_view(s, s.t2, false),
-           v.data_ptr<float>(), head_view(s, s.t1, false), out.data_ptr<float>(), 1.0f);
-  return out;
+  return head_product(torch::empty({s.agents, s.t1, s.width}, v.options()), s,
+                      scores_view(s, false), a.data_ptr<float>(), head_view(s, s.t2, false),
+                      v.data_ptr<float>(), head_view(s, s.t1, false), 1.0f);
 }
 
 struct HeadScores : torch::autograd::Function<HeadScores> {
@@ -308,18 +312,14 @@ struct HeadScores : torch::autograd::Function<HeadScores> {
     const auto ds = grads[0].contiguous();
     torch::Tensor dq, dk;
     // S = alpha Q K^T: dQ = alpha dS K, dK = alpha dS^T Q, per head, in place.
-    if (ctx->needs_input_grad(0)) {
-      dq = empty(s) ? torch::zeros_like(q) : torch::empty_like(q);
-      if (!empty(s))
-        products(scores_view(s, false), ds.data_ptr<float>(), head_view(s, s.t2, false),
-                 k.data_ptr<float>(), head_view(s, s.t1, false), dq.data_ptr<float>(), alpha);
-    }
-    if (ctx->needs_input_grad(1)) {
-      dk = empty(s) ? torch::zeros_like(k) : torch::empty_like(k);
-      if (!empty(s))
-        products(scores_view(s, true), ds.data_ptr<float>(), head_view(s, s.t1, false),
-                 q.data_ptr<float>(), head_view(s, s.t2, false), dk.data_ptr<float>(), alpha);
-    }
+    if (ctx->needs_input_grad(0))
+      dq = head_product(torch::empty_like(q), s, scores_view(s, false), ds.data_ptr<float>(),
+                        head_view(s, s.t2, false), k.data_ptr<float>(), head_view(s, s.t1, false),
+                        alpha);
+    if (ctx->needs_input_grad(1))
+      dk = head_product(torch::empty_like(k), s, scores_view(s, true), ds.data_ptr<float>(),
+                        head_view(s, s.t1, false), q.data_ptr<float>(), head_view(s, s.t2, false),
+                        alpha);
     return {dq, dk, torch::Tensor(), torch::Tensor()};
   }
 };
@@ -340,18 +340,13 @@ struct HeadValues : torch::autograd::Function<HeadValues> {
     const auto dout = grads[0].contiguous();
     torch::Tensor da, dv;
     // O_h = A_h V_h: dA_h = dO_h V_h^T, dV_h = A_h^T dO_h.
-    if (ctx->needs_input_grad(0)) {
-      da = empty(s) ? torch::zeros_like(a) : torch::empty_like(a);
-      if (!empty(s))
-        products(head_view(s, s.t1, false), dout.data_ptr<float>(), head_view(s, s.t2, true),
-                 v.data_ptr<float>(), scores_view(s, false), da.data_ptr<float>(), 1.0f);
-    }
-    if (ctx->needs_input_grad(1)) {
-      dv = empty(s) ? torch::zeros_like(v) : torch::empty_like(v);
-      if (!empty(s))
-        products(scores_view(s, true), a.data_ptr<float>(), head_view(s, s.t1, false),
-                 dout.data_ptr<float>(), head_view(s, s.t2, false), dv.data_ptr<float>(), 1.0f);
-    }
+    if (ctx->needs_input_grad(0))
+      da = head_product(torch::empty_like(a), s, head_view(s, s.t1, false), dout.data_ptr<float>(),
+                        head_view(s, s.t2, true), v.data_ptr<float>(), scores_view(s, false), 1.0f);
+    if (ctx->needs_input_grad(1))
+      dv = head_product(torch::empty_like(v), s, scores_view(s, true), a.data_ptr<float>(),
+                        head_view(s, s.t1, false), dout.data_ptr<float>(),
+                        head_view(s, s.t2, false), 1.0f);
     return {da, dv, torch::Tensor(), torch::Tensor()};
   }
 };
@@ -459,8 +454,9 @@ torch::Tensor fast_linear(const torch::Tensor& x, const torch::Tensor& weight,
   return y.view(sizes);
 }
 
+// fast_linear's BLAS path is LibTorch's Linear itself (F::linear, what
+// LinearImpl::forward calls).
 torch::Tensor FastLinearImpl::forward(const torch::Tensor& input) {
-  if (matmul_path() != MatmulPath::kOneDnn) return torch::nn::LinearImpl::forward(input);
   return fast_linear(input, weight, bias);
 }
 
